@@ -1,0 +1,411 @@
+"""Text -> model. Parses .mnv text with the LALR grammar in mnv.lark and builds the frozen model.
+
+Parsing never starts anything and never reads a vehicle or bench; the checker does that.
+Every lark error is turned into a SequenceSyntaxError with the file position and, where a keyword
+or unit was misspelt, a did-you-mean.
+"""
+
+from __future__ import annotations
+
+import difflib
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+from lark.indenter import Indenter
+
+from maneuver import units
+from maneuver.errors import SequenceSemanticError, SequenceSyntaxError, Span
+from maneuver.model import sequence as m
+
+
+class _IndentError(Exception):
+    def __init__(self, token: Token, message: str):
+        self.token = token
+        self.message = message
+
+
+class _MnvIndenter(Indenter):
+    NL_type = "_NL"
+    OPEN_PAREN_types: list[str] = ["LPAR"]
+    CLOSE_PAREN_types: list[str] = ["RPAR"]
+    INDENT_type = "_INDENT"
+    DEDENT_type = "_DEDENT"
+    tab_len = 8
+
+    def handle_NL(self, token: Token):
+        if self.paren_level > 0:
+            return
+        yield token
+        indent_str = token.rsplit("\n", 1)[1]
+        indent = indent_str.count(" ") + indent_str.count("\t") * self.tab_len
+        if indent > self.indent_level[-1]:
+            self.indent_level.append(indent)
+            yield Token.new_borrow_pos(self.INDENT_type, indent_str, token)
+        else:
+            while indent < self.indent_level[-1]:
+                self.indent_level.pop()
+                yield Token.new_borrow_pos(self.DEDENT_type, indent_str, token)
+            if indent != self.indent_level[-1]:
+                raise _IndentError(token, "this line's indentation matches no enclosing block")
+
+
+@lru_cache(maxsize=1)
+def _parser() -> Lark:
+    grammar = resources.files("maneuver.dsl").joinpath("mnv.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", postlex=_MnvIndenter(), propagate_positions=True,
+                maybe_placeholders=True, cache=False)
+
+
+# Human names for the grammar's terminals, used in "expected ..." messages.
+_TERMINAL_NAMES = {
+    "NUMBER": "a number",
+    "INT": "a whole number",
+    "UNIT": "a unit",
+    "NAME": "a name",
+    "STRING": 'a "quoted string"',
+    "CMP": "a comparison (<, <=, >, >=)",
+    "_NL": "end of line",
+    "_INDENT": "an indented block",
+    "_DEDENT": "the end of the block",
+    "$END": "end of file",
+    "COLON": "':'",
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "EQUAL": "'='",
+    "__ANON_0": "'+-'",
+}
+
+
+def _keywords_of(expected: set[str], parser: Lark) -> list[str]:
+    """The literal keywords among the expected terminals."""
+    out = []
+    for name in expected:
+        term = next((t for t in parser.terminals if t.name == name), None)
+        if term is not None and term.pattern.type == "str" and term.pattern.value.isalpha():
+            out.append(term.pattern.value)
+    return sorted(out)
+
+
+def _describe(expected: set[str], parser: Lark) -> str:
+    words = []
+    for name in sorted(expected):
+        term = next((t for t in parser.terminals if t.name == name), None)
+        if term is not None and term.pattern.type == "str":
+            words.append(f"'{term.pattern.value}'")
+        else:
+            words.append(_TERMINAL_NAMES.get(name, name))
+    words = sorted(set(words))
+    if len(words) > 12:
+        words = words[:12] + ["..."]
+    return ", ".join(words)
+
+
+def _token_span(tok: Token) -> Span:
+    line = tok.line or 1
+    col = tok.column or 1
+    return Span(line, col, max(1, len(str(tok).split("\n")[0])))
+
+
+def _syntax_error(path: str, text: str, err: UnexpectedInput | _IndentError) -> SequenceSyntaxError:
+    parser = _parser()
+    if isinstance(err, _IndentError):
+        tok = err.token
+        line = (tok.end_line or tok.line or 1)
+        return SequenceSyntaxError(path, Span(line, 1, 1), err.message,
+                                   hint="indent each block consistently (4 spaces is usual)", source=text)
+    if isinstance(err, UnexpectedCharacters):
+        span = Span(err.line, err.column, 1)
+        ch = text[err.pos_in_stream] if 0 <= err.pos_in_stream < len(text) else "?"
+        word = _word_at(text, err.pos_in_stream)
+        expected = set(err.allowed or ())
+        if "UNIT" in expected:
+            return SequenceSyntaxError(path, Span(err.line, err.column, max(1, len(word))),
+                                       f"expected a unit after the number, found '{word or ch}'",
+                                       hint=_unit_hint(word), source=text)
+        return SequenceSyntaxError(path, Span(err.line, err.column, max(1, len(word))),
+                                   f"unexpected character '{ch}'",
+                                   hint=f"expected {_describe(expected, parser)}" if expected else None,
+                                   source=text)
+    if isinstance(err, UnexpectedEOF) or (isinstance(err, UnexpectedToken) and err.token.type == "$END"):
+        lines = text.splitlines() or [""]
+        expected = set(err.expected or ())
+        return SequenceSyntaxError(path, Span(len(lines), len(lines[-1]) + 1, 1), "unexpected end of file",
+                                   hint=f"expected {_describe(expected, parser)}" if expected else None,
+                                   source=text)
+    assert isinstance(err, UnexpectedToken)
+    tok = err.token
+    expected = set(err.expected or ())
+    value = str(tok)
+    span = _token_span(tok)
+    if tok.type in ("_INDENT",):
+        return SequenceSyntaxError(path, Span(tok.end_line or span.line, 1, 1), "unexpected indentation",
+                                   hint="only the statements of a step, a repeat or a monitor block are indented",
+                                   source=text)
+    if tok.type == "_NL" or tok.type == "_DEDENT":
+        line = tok.line or 1
+        lines = text.splitlines()
+        col = len(lines[line - 1]) + 1 if 0 < line <= len(lines) else 1
+        return SequenceSyntaxError(path, Span(line, col, 1), "unexpected end of line",
+                                   hint=f"expected {_describe(expected, parser)}", source=text)
+    keywords = _keywords_of(expected, parser)
+    if keywords and value.replace("_", "").isalnum():
+        close = difflib.get_close_matches(value, keywords, n=1, cutoff=0.6)
+        if close:
+            return SequenceSyntaxError(path, span, f"unknown keyword '{value}'",
+                                       hint=f"did you mean '{close[0]}'?", source=text)
+        what = "statement" if {"hold", "coastdown", "check"} & set(keywords) else "word"
+        return SequenceSyntaxError(path, span, f"unknown {what} '{value}'",
+                                   hint=f"expected {_describe(expected, parser)}", source=text)
+    return SequenceSyntaxError(path, span, f"unexpected '{value}'",
+                               hint=f"expected {_describe(expected, parser)}", source=text)
+
+
+def _word_at(text: str, pos: int) -> str:
+    end = pos
+    while end < len(text) and not text[end].isspace():
+        end += 1
+    return text[pos:end]
+
+
+def _unit_hint(word: str) -> str:
+    close = units.suggest(word) if word else None
+    return f"did you mean '{close}'?" if close else "units are written after the number, e.g. 80 km/h"
+
+
+def _span(meta) -> Span:
+    if getattr(meta, "empty", True):
+        return Span(1, 1, 1)
+    length = (meta.end_column - meta.column) if meta.end_line == meta.line else 1
+    return Span(meta.line, meta.column, max(1, length))
+
+
+class _Semantic(Exception):
+    def __init__(self, span: Span, message: str, hint: str | None = None):
+        self.span, self.message, self.hint = span, message, hint
+
+
+@v_args(meta=True, inline=True)
+class _ToModel(Transformer):
+    """One method per grammar alternative; each returns a typed model node."""
+
+    # ---- quantities
+    def quantity(self, meta, number: Token, unit: Token) -> m.Quantity:
+        u = units.lookup(str(unit))
+        if u is None:
+            close = units.suggest(str(unit))
+            raise _Semantic(_token_span(unit), f"unknown unit '{unit}'",
+                            f"did you mean '{close}'?" if close else "known units: " + ", ".join(units.UNITS))
+        return m.Quantity(u.to_si(float(number)), u.dimension, f"{number} {unit}", _span(meta))
+
+    # ---- header
+    def h_sequence(self, meta, s):
+        return ("name", m.Setting(str(s)[1:-1], _span(meta)))
+
+    def h_vehicle(self, meta, s):
+        return ("vehicle", m.Setting(str(s)[1:-1], _span(meta)))
+
+    def h_bench(self, meta, s):
+        v = str(s)
+        return ("bench", m.Setting(v[1:-1] if v.startswith('"') else v, _span(meta)))
+
+    def h_timestep(self, meta, q):
+        return ("timestep", q)
+
+    def h_record(self, meta, q):
+        return ("record_rate", q)
+
+    def h_seed(self, meta, n):
+        return ("seed", m.Setting(int(n), _span(meta)))
+
+    # ---- blocks
+    def step(self, meta, name, timeout, *stmts):
+        body = tuple(s for s in stmts if not isinstance(s, (m.BandTimeCheck, m.CoefCheck, m.SignalCheck)))
+        checks = tuple(s for s in stmts if isinstance(s, (m.BandTimeCheck, m.CoefCheck, m.SignalCheck)))
+        return m.Step(str(name), body, checks, timeout, _span(meta))
+
+    def repeat(self, meta, count, *stmts):
+        for s in stmts:
+            if isinstance(s, (m.BandTimeCheck, m.CoefCheck, m.SignalCheck)):
+                raise _Semantic(s.span, "checks belong to the step, not inside a repeat",
+                                "move the check out of the repeat block; it is judged for every repetition")
+        return m.Repeat(int(count), tuple(stmts), _span(meta))
+
+    def monitors(self, meta, *mons):
+        return ("monitors", tuple(mons))
+
+    def monitor(self, meta, cond, reaction):
+        return m.Monitor(cond, reaction, _span(meta))
+
+    def reaction(self, meta, tok):
+        return str(tok)
+
+    # ---- actions
+    def timeout(self, meta, q):
+        return q
+
+    def rate(self, meta, q):
+        return q
+
+    def bands(self, meta, q):
+        return q
+
+    def fit(self, meta, *coefs):
+        return tuple(coefs)
+
+    def accelerate(self, meta, speed, rate, timeout):
+        return m.Accelerate(speed, rate, timeout, _span(meta))
+
+    def hold(self, meta, speed, duration, timeout):
+        return m.Hold(speed, duration, timeout, _span(meta))
+
+    def shift_neutral(self, meta):
+        return m.ShiftNeutral(_span(meta))
+
+    def shift_gear(self, meta, gear):
+        return m.ShiftGear(int(gear), _span(meta))
+
+    def coast(self, meta, cond, timeout):
+        return m.Coast(cond, timeout, _span(meta))
+
+    def coastdown(self, meta, v1, v2, bands, fit, timeout):
+        return m.Coastdown(v1, v2, bands, fit or ("f0", "f1", "f2"), timeout, _span(meta))
+
+    def wait(self, meta, duration):
+        return m.Wait(duration, _span(meta))
+
+    # ---- conditions
+    def any_of(self, meta, *terms):
+        return terms[0] if len(terms) == 1 else m.AnyOf(tuple(terms), _span(meta))
+
+    def all_of(self, meta, *terms):
+        return terms[0] if len(terms) == 1 else m.AllOf(tuple(terms), _span(meta))
+
+    def compare(self, meta, sig, op, q):
+        return m.Compare(sig, str(op), q, _span(meta))
+
+    def between(self, meta, sig, lo, hi):
+        return m.Between(sig, lo, hi, _span(meta))
+
+    def sig(self, meta, name):
+        return m.SignalRef(str(name), False, _token_span(name))
+
+    def sig_abs(self, meta, name):
+        return m.SignalRef(str(name), True, _span(meta))
+
+    # ---- criteria
+    def agg(self, meta, tok):
+        return str(tok)
+
+    def coef(self, meta, tok):
+        return str(tok)
+
+    def check_band_time(self, meta, tol, band_range):
+        return m.BandTimeCheck(tol, band_range, _span(meta))
+
+    def check_coef(self, meta, coef, tol):
+        return m.CoefCheck(coef, tol, _span(meta))
+
+    def check_compare(self, meta, agg, sig, op, q, window):
+        return m.SignalCheck(agg, sig, "compare", str(op), q, None, None, False, window or m.Window("step"),
+                             _span(meta))
+
+    def check_between(self, meta, agg, sig, lo, hi, window):
+        return m.SignalCheck(agg, sig, "between", None, lo, hi, None, False, window or m.Window("step"),
+                             _span(meta))
+
+    def check_equal(self, meta, agg, sig, q, tol, window):
+        tol_q, relative = tol
+        return m.SignalCheck(agg, sig, "equal", None, q, None, tol_q, relative, window or m.Window("step"),
+                             _span(meta))
+
+    def above(self, meta, q):
+        return m.BandRange("above", q)
+
+    def below(self, meta, q):
+        return m.BandRange("below", q)
+
+    def at_or_below(self, meta, q):
+        return m.BandRange("at or below", q)
+
+    def at_or_above(self, meta, q):
+        return m.BandRange("at or above", q)
+
+    def tol_abs(self, meta, q):
+        return (q, False)
+
+    def tol_rel(self, meta, q):
+        return (q, True)
+
+    def w_step(self, meta):
+        return m.Window("step")
+
+    def w_end(self, meta):
+        return m.Window("end")
+
+    def w_last(self, meta, q):
+        return m.Window("last", q)
+
+    def w_first(self, meta, q):
+        return m.Window("first", q)
+
+
+def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
+    """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError."""
+    path = str(path)
+    src = text if text.endswith("\n") else text + "\n"
+    try:
+        tree = _parser().parse(src)
+    except _IndentError as e:
+        raise _syntax_error(path, text, e) from None
+    except UnexpectedInput as e:
+        raise _syntax_error(path, text, e) from None
+    except LarkError as e:  # any other parser failure still gets a position
+        raise SequenceSyntaxError(path, Span(1, 1, 1), f"cannot parse: {e}", source=text) from e
+    try:
+        items = _ToModel().transform(tree).children
+    except VisitError as e:
+        inner = e.orig_exc
+        if isinstance(inner, _Semantic):
+            raise SequenceSemanticError(path, inner.span, inner.message, inner.hint, source=text) from None
+        raise
+    fields: dict[str, object] = {}
+    steps: list[m.Step] = []
+    monitors: list[m.Monitor] = []
+    for item in items:
+        if isinstance(item, m.Step):
+            steps.append(item)
+        elif isinstance(item, tuple) and item[0] == "monitors":
+            monitors.extend(item[1])
+        else:
+            key, value = item
+            if key in fields:
+                span = value.span
+                raise SequenceSemanticError(path, span, f"'{key}' is given twice", source=text)
+            fields[key] = value
+    seed = fields.get("seed")
+    return m.Sequence(
+        path=path,
+        name=fields["name"].value if "name" in fields else None,
+        vehicle=fields.get("vehicle"),
+        bench=fields.get("bench"),
+        timestep=fields.get("timestep"),
+        record_rate=fields.get("record_rate"),
+        seed=seed.value if seed else None,
+        steps=tuple(steps),
+        monitors=tuple(monitors),
+        source=text,
+    )
+
+
+def parse_file(path: str | Path) -> m.Sequence:
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SequenceSyntaxError(str(path), Span(1, 1, 1), "no such file", source="") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SequenceSyntaxError(str(path), Span(1, 1, 1), f"cannot read the file: {e}", source="") from None
+    return parse(text, path)

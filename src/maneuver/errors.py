@@ -1,0 +1,127 @@
+"""The one exception tree of maneuver.
+
+    ManeuverError
+    +-- SourceError            a file a user wrote is wrong; carries path, line, column
+    |   +-- SequenceSyntaxError    the .mnv text does not parse
+    |   +-- SequenceSemanticError  it parses but means something impossible (wrong unit, V2 >= V1)
+    |   +-- ConfigFileError        a vehicle or bench file (TOML) is malformed or out of range
+    +-- SourceErrors           several SourceErrors found in one pass, reported together
+    +-- PluginNotFound         a bench (or other plug-in) name nobody provides
+    +-- BenchError             the bench misbehaved
+    |   +-- BenchInitError
+    |   +-- BenchOperationError
+    |   +-- BenchTimeoutError
+    +-- RunAborted             a monitor or the user stopped the run
+
+Foreign errors are wrapped with ``raise ... from e`` so their cause stays visible to developers,
+while the CLI shows users only the rendered message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+class ManeuverError(Exception):
+    """Base of every error maneuver raises on purpose."""
+
+
+@dataclass(frozen=True, slots=True)
+class Span:
+    """A place in a source file: 1-based line and column, and the length to underline."""
+
+    line: int
+    column: int
+    length: int = 1
+
+
+class SourceError(ManeuverError):
+    kind = "error"
+
+    def __init__(self, path: str | Path, span: Span, message: str, hint: str | None = None,
+                 source: str | None = None):
+        self.path = str(path)
+        self.span = span
+        self.message = message
+        self.hint = hint
+        self.source = source
+        super().__init__(self.render())
+
+    def source_line(self) -> str | None:
+        text = self.source
+        if text is None:
+            try:
+                text = Path(self.path).read_text(encoding="utf-8", errors="replace")
+            except OSError:
+                return None
+        lines = text.splitlines()
+        if 1 <= self.span.line <= len(lines):
+            return lines[self.span.line - 1]
+        return None
+
+    def render(self) -> str:
+        head = f"{self.path}:{self.span.line}:{self.span.column}: {self.kind}: {self.message}"
+        out = [head]
+        line = self.source_line()
+        if line is not None:
+            line = line.expandtabs(1)
+            out.append(f"    {line}")
+            col = max(1, min(self.span.column, len(line) + 1))
+            width = max(1, min(self.span.length, len(line) - col + 1))
+            out.append("    " + " " * (col - 1) + "^" + "~" * (width - 1))
+        if self.hint:
+            out.append(f"    hint: {self.hint}")
+        return "\n".join(out)
+
+
+class SequenceSyntaxError(SourceError):
+    pass
+
+
+class SequenceSemanticError(SourceError):
+    pass
+
+
+class ConfigFileError(SourceError):
+    pass
+
+
+class SourceErrors(ManeuverError):
+    """Several source errors found in one pass; each is rendered on its own."""
+
+    def __init__(self, errors: list[SourceError]):
+        self.errors = list(errors)
+        super().__init__("\n".join(e.render() for e in self.errors))
+
+    def render(self) -> str:
+        return "\n".join(e.render() for e in self.errors)
+
+
+class PluginNotFound(ManeuverError):
+    pass
+
+
+class BenchError(ManeuverError):
+    pass
+
+
+class BenchInitError(BenchError):
+    pass
+
+
+class BenchOperationError(BenchError):
+    pass
+
+
+class BenchTimeoutError(BenchError):
+    pass
+
+
+class RunAborted(ManeuverError):
+    """A run stopped before its end: a monitor tripped, the bench failed, or the user interrupted."""
+
+    def __init__(self, reason: str, time_s: float | None = None):
+        self.reason = reason
+        self.time_s = time_s
+        super().__init__(reason)

@@ -1,0 +1,206 @@
+"""A typed, frozen description of a sequence. It names vehicles and benches; it never holds one.
+
+All quantities are SI floats (see maneuver.units); every node keeps the Span it came from so the
+checker and the runner can point at the source.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from maneuver.errors import Span
+
+
+@dataclass(frozen=True, slots=True)
+class Quantity:
+    value: float  # SI
+    dimension: str
+    text: str  # as written, for messages
+    span: Span
+
+
+# ---- conditions ---------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class SignalRef:
+    name: str
+    absolute: bool
+    span: Span
+
+    def label(self) -> str:
+        return f"abs({self.name})" if self.absolute else self.name
+
+
+@dataclass(frozen=True, slots=True)
+class Compare:
+    signal: SignalRef
+    op: str  # one of < <= > >=
+    value: Quantity
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Between:
+    signal: SignalRef
+    low: Quantity
+    high: Quantity
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class AllOf:
+    terms: tuple["Condition", ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class AnyOf:
+    terms: tuple["Condition", ...]
+    span: Span
+
+
+Condition = Compare | Between | AllOf | AnyOf
+
+
+# ---- actions ------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class Accelerate:
+    speed: Quantity
+    rate: Quantity | None
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Hold:
+    speed: Quantity
+    duration: Quantity
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class ShiftNeutral:
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class ShiftGear:
+    gear: int
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Coast:
+    until: Condition
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Coastdown:
+    v_start: Quantity
+    v_end: Quantity
+    band_width: Quantity | None
+    fit_terms: tuple[str, ...]  # ("f0", "f1", "f2") or ("f0", "f2")
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Wait:
+    duration: Quantity
+    span: Span
+    timeout: None = None
+
+
+Action = Accelerate | Hold | ShiftNeutral | ShiftGear | Coast | Coastdown | Wait
+
+
+@dataclass(frozen=True, slots=True)
+class Repeat:
+    count: int
+    body: tuple["Statement", ...]
+    span: Span
+
+
+# ---- criteria -----------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class BandRange:
+    op: str  # "above", "below", "at or above", "at or below"
+    speed: Quantity
+
+
+@dataclass(frozen=True, slots=True)
+class BandTimeCheck:
+    tolerance: Quantity  # ratio
+    band_range: BandRange | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class CoefCheck:
+    coef: str  # f0 | f1 | f2
+    tolerance: Quantity  # ratio
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Window:
+    kind: str  # "step" | "end" | "last" | "first"
+    duration: Quantity | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class SignalCheck:
+    agg: str | None  # None (every sample) | "max" | "min" | "mean"
+    signal: SignalRef
+    kind: str  # "compare" | "between" | "equal"
+    op: str | None
+    value: Quantity  # compare: limit; between: low; equal: nominal
+    high: Quantity | None  # between: high
+    tol: Quantity | None  # equal: tolerance (absolute in the signal's dimension, or a ratio)
+    tol_relative: bool
+    window: Window
+    span: Span
+
+
+Criterion = BandTimeCheck | CoefCheck | SignalCheck
+Statement = Action | Repeat | Criterion
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    name: str
+    body: tuple[Action | Repeat, ...]
+    checks: tuple[Criterion, ...]
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Monitor:
+    condition: Condition  # what must hold; the reaction fires when it does not
+    reaction: str  # "stop" | "warn"
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Setting:
+    value: object
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Sequence:
+    path: str
+    name: str | None
+    vehicle: Setting | None  # str path as written
+    bench: Setting | None  # str name or path
+    timestep: Quantity | None
+    record_rate: Quantity | None
+    seed: int | None
+    steps: tuple[Step, ...]
+    monitors: tuple[Monitor, ...]
+    source: str = field(repr=False, default="")
