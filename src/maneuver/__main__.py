@@ -1,0 +1,3 @@
+from maneuver.cli import main
+
+raise SystemExit(main())

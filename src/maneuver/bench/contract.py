@@ -1,0 +1,60 @@
+"""The bench contract: what every bench adapter (virtual, CAN, ...) provides.
+
+A bench is driven, it never drives: the runner calls ``step`` once per control period with a
+roller speed set point and its acceleration, then reads the measurements from attributes (no
+allocation per step). A bench is a context manager; ``close()`` is safe to call twice and leaves
+the rollers at rest.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+from maneuver.sim.roadload import Coefficients
+
+
+@dataclass(frozen=True, slots=True)
+class BenchInfo:
+    """What the bench knows about itself: the only bench facts the rest of maneuver may use."""
+
+    name: str
+    layout: str
+    rollers: int
+    roller_mass_kg: float  # I_R / R^2, from the bench's data
+    calibration: Coefficients  # calibrated parasitic loss F_p,cal(v)
+    force_limit_N: float
+    speed_limit_mps: float
+    motoring_accel_mps2: float
+    stop_decel_mps2: float
+    capabilities: frozenset[str]
+
+
+class Bench(ABC):
+    info: BenchInfo
+    #: measurements, valid after open() and after every step()
+    speed_mps: float = 0.0  # encoder: roller surface speed
+    load_cell_N: float = 0.0  # machine force, positive when braking the roller
+    distance_m: float = 0.0
+
+    @abstractmethod
+    def open(self) -> None: ...
+
+    @abstractmethod
+    def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
+        """Advance one control period with this set point."""
+
+    @abstractmethod
+    def set_gear(self, gear: int) -> None:
+        """The gear actuator of the car on the rollers (0 = neutral)."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Bring the rollers to rest and release the hardware. Safe to call twice."""
+
+    def __enter__(self) -> "Bench":
+        self.open()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,140 @@
+"""The virtual roller bench: a full implementation of the bench contract, not a mock.
+
+2WD single axle (seed 001 section 3.2.6): a roller with its inertia and a true quadratic parasitic
+loss, an electric machine under a PI speed controller with inertia and loss feed-forward and a
+force limit, a load cell with seeded noise and resolution, an encoder that reports the speed one
+control step late (seed 001 section 4.1), and the simulated car standing on the roller.
+Equations: docs/physics.md, BENCH-1..BENCH-4.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from maneuver.bench.contract import Bench, BenchInfo
+from maneuver.errors import BenchInitError
+from maneuver.params.bench import Bench as BenchParams
+from maneuver.sim.car import STANDSTILL_MPS, CarOnRollers
+
+_NOISE_BLOCK = 4096
+
+
+class VirtualBench(Bench):
+    def __init__(self, params: BenchParams, car: CarOnRollers, dt: float, seed: int = 0,
+                 noise: bool = True):
+        if params.layout != "2wd_single_axle":
+            raise BenchInitError(f"the virtual bench has no layout '{params.layout}' yet")
+        self.params = params
+        self.car = car
+        self.dt = dt
+        self.info = BenchInfo(
+            name=params.name,
+            layout=params.layout,
+            rollers=1,
+            roller_mass_kg=params.roller_mass_kg,
+            calibration=params.calibration.coefficients(),
+            force_limit_N=params.machine.force_limit_N,
+            speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
+            motoring_accel_mps2=params.machine.motoring_accel_mps2,
+            stop_decel_mps2=params.machine.stop_decel_mps2,
+            capabilities=frozenset({"speed_control"}),
+        )
+        self._m_roller = params.roller_mass_kg
+        self._p = params.parasitic_loss.coefficients().si()  # the truth, hidden from the procedures
+        self._cal = self.info.calibration.si()
+        self._kp = params.speed_controller.kp_N_per_mps
+        self._ki = params.speed_controller.ki_N_per_m
+        self._f_max = params.machine.force_limit_N
+        self._sigma = params.load_cell.noise_N if noise else 0.0
+        self._res = params.load_cell.resolution_N
+        self._rng = np.random.Generator(np.random.PCG64(seed))
+        self._noise = self._draw()
+        self._ni = 0
+        self._delay = params.encoder_delay_steps
+        self._opened = False
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self._v = 0.0
+        self._integ = 0.0
+        self._history = [0.0] * (self._delay + 1)
+        self._hi = 0
+        self.speed_mps = 0.0
+        self.load_cell_N = 0.0
+        self.distance_m = 0.0
+        self.force_saturated = False
+
+    def _draw(self) -> list[float]:
+        if self._sigma == 0.0:
+            return [0.0] * _NOISE_BLOCK
+        return (self._rng.standard_normal(_NOISE_BLOCK) * self._sigma).tolist()
+
+    # ---- contract
+    def open(self) -> None:
+        self._opened = True
+
+    def set_gear(self, gear: int) -> None:
+        self.car.set_gear(gear)
+
+    def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
+        v = self._v
+        v_fbk = self.speed_mps
+        # drive controller: feed-forward of the bench's own inertia and calibrated loss, PI on error
+        c0, c1, c2 = self._cal
+        e = set_speed_mps - v_fbk
+        f_m = self._m_roller * set_accel_mps2 + c0 + (c1 + c2 * set_speed_mps) * set_speed_mps
+        f_m += self._kp * e + self._ki * self._integ
+        f_max = self._f_max
+        if f_m > f_max:
+            f_m = f_max
+            self.force_saturated = True
+        elif f_m < -f_max:
+            f_m = -f_max
+            self.force_saturated = True
+        else:
+            self._integ += e * self.dt  # anti-windup: integrate only while unsaturated
+            self.force_saturated = False
+        # physics of roller + car (same surface speed: no slip on a 2WD single roller)
+        p0, p1, p2 = self._p
+        car = self.car
+        if v > 0.0:
+            f0 = p0 + car.c0 if v >= STANDSTILL_MPS else (p0 + car.c0) * v / STANDSTILL_MPS
+            f_loss = f0 + (p1 + car.c1 + (p2 + car.c2) * v) * v
+        else:
+            f_loss = 0.0
+        a = (f_m - f_loss) / (self._m_roller + car.mass_on_rollers_kg)
+        v_new = v + a * self.dt
+        if v_new < 0.0:
+            v_new = 0.0
+        self._v = v_new
+        self.distance_m += v_new * self.dt
+        # encoder: report the speed `delay` steps back
+        hist = self._history
+        n = len(hist)
+        hi = self._hi
+        hist[hi] = v_new
+        hi = (hi + 1) % n
+        self._hi = hi
+        self.speed_mps = hist[hi]  # the oldest entry
+        # load cell: machine force, braking positive, with noise and resolution
+        ni = self._ni
+        if ni == _NOISE_BLOCK:
+            self._noise = self._draw()
+            ni = 0
+        cell = -f_m + self._noise[ni]
+        self._ni = ni + 1
+        if self._res > 0.0:
+            cell = round(cell / self._res) * self._res
+        self.load_cell_N = cell
+
+    def close(self) -> None:
+        """Rollers to rest. The virtual rig simply stops; a second call does nothing more."""
+        if self._opened:
+            self._opened = False
+        self._v = 0.0
+        self.speed_mps = 0.0
+        self._history = [0.0] * (self._delay + 1)
+
+    @property
+    def true_speed_mps(self) -> float:
+        return self._v

@@ -1,0 +1,187 @@
+"""Command line: ``maneuver check FILE...`` and ``maneuver run FILE``.
+
+Exit codes: 0 every check passed, 1 a check failed, 2 bad input or an aborted run.
+No traceback reaches a user for bad input: every ManeuverError is rendered as path:line:col.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from maneuver import __version__
+from maneuver.errors import ManeuverError, SourceError, SourceErrors
+from maneuver.units import UNITS
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD = 0, 1, 2
+
+
+def _parse_duration(text: str) -> float:
+    """'1ms', '10 ms', '0.001 s' -> seconds."""
+    t = text.replace(" ", "")
+    for unit in ("ms", "min", "s", "h"):
+        if t.endswith(unit):
+            try:
+                return UNITS[unit].to_si(float(t[: -len(unit)]))
+            except ValueError:
+                break
+    raise argparse.ArgumentTypeError(f"not a duration: '{text}' (write e.g. 1ms or 0.01s)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="maneuver", description="Test sequences for chassis dynamometers.")
+    p.add_argument("--version", action="version", version=f"maneuver {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    c = sub.add_parser("check", help="parse and validate sequences without running them")
+    c.add_argument("files", nargs="+", type=Path)
+    c.add_argument("--vehicle", type=Path, help="vehicle file instead of the one the sequence names")
+    c.add_argument("--bench", help="bench name or file instead of the one the sequence names")
+
+    r = sub.add_parser("run", help="check, then run a sequence on its bench")
+    r.add_argument("file", type=Path)
+    r.add_argument("--vehicle", type=Path, help="vehicle file instead of the one the sequence names")
+    r.add_argument("--bench", help="bench name or file instead of the one the sequence names")
+    r.add_argument("--out", type=Path, help="output folder (default: runs/<sequence name>)")
+    r.add_argument("--step", type=_parse_duration, help="control and physics step, e.g. 1ms (default 10 ms)")
+    r.add_argument("--seed", type=int, help="seed of the load-cell noise")
+    r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
+    r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
+    return p
+
+
+def _print_errors(err: ManeuverError, console: Console) -> None:
+    text = err.render() if isinstance(err, (SourceError, SourceErrors)) else f"error: {err}"
+    console.print(text, markup=False, highlight=False)
+
+
+def cmd_check(args, err: Console, out: Console) -> int:
+    from maneuver.model.check import check_sequence
+
+    worst = EXIT_OK
+    for f in args.files:
+        try:
+            check_sequence(f, args.vehicle, args.bench)
+            out.print(f"{f}: ok", markup=False, highlight=False)
+        except ManeuverError as e:
+            _print_errors(e, err)
+            worst = EXIT_BAD
+    return worst
+
+
+def cmd_run(args, err: Console, out: Console) -> int:
+    from maneuver.model.check import check_sequence
+    from maneuver.report.result import EXIT_CODES, write_result
+    from maneuver.scheduler.runner import RunOptions, Runner
+
+    try:
+        plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed)
+    except ManeuverError as e:
+        _print_errors(e, err)
+        return EXIT_BAD
+    out_dir = args.out or Path("runs") / args.file.stem
+    show = not args.quiet
+    progress = None
+    task = None
+    if show:
+        progress = Progress(TextColumn("[bold]{task.fields[step]}[/]"), TextColumn("{task.fields[stmt]}"),
+                            BarColumn(bar_width=None), TextColumn("{task.fields[speed]:>6.1f} km/h"),
+                            TextColumn("t = {task.completed:>7.1f} s"), TimeElapsedColumn(),
+                            console=out, transient=True)
+        task = progress.add_task("run", total=None, step="", stmt="", speed=0.0)
+
+    def observe(snap) -> None:
+        progress.update(task, completed=snap.t_s, step=snap.step, stmt=snap.statement, speed=snap.speed_kmh)
+
+    options = RunOptions(out_dir=out_dir, noise=not args.no_noise, observer=observe if show else None)
+    try:
+        runner = Runner(plan, options)
+    except ManeuverError as e:
+        _print_errors(e, err)
+        return EXIT_BAD
+    wall0 = time.perf_counter()
+    if progress is not None:
+        with progress:
+            result = runner.run()
+    else:
+        result = runner.run()
+    wall = time.perf_counter() - wall0
+    write_result(result, out_dir)
+    if show:
+        _print_summary(result, out, out_dir, wall)
+    return EXIT_CODES[result.verdict]
+
+
+_STYLE = {"passed": "green", "failed": "red", "aborted": "bold red", "skipped": "dim", "not evaluated": "yellow"}
+
+
+def _print_summary(result, out: Console, out_dir: Path, wall_s: float) -> None:
+    seq = result.plan.sequence
+    out.print(f"[bold]{seq.name or seq.path}[/]  vehicle: {result.plan.vehicle.name}  bench: {result.plan.bench.name}")
+    t = Table(title="Steps and criteria", show_lines=False)
+    for col in ("step", "criterion", "expected", "actual", "verdict"):
+        t.add_column(col)
+    for s in result.steps:
+        t.add_row(f"[bold]{s.name}[/]", s.message[:80] if s.verdict != "passed" else "", "",
+                  "", f"[{_STYLE.get(s.verdict, '')}]{s.verdict}[/]")
+        for c in s.criteria:
+            actual = "" if c.actual is None else f"{c.actual:.4g} {c.unit}".strip()
+            t.add_row("", c.name.removeprefix("check "), c.expected, actual,
+                      f"[{_STYLE.get(c.verdict, '')}]{c.verdict}[/]")
+    out.print(t)
+    for s in result.steps:
+        for cdn in s.coastdowns:
+            bt = Table(title=f"{s.name}: coastdown {cdn['index']}", show_lines=False)
+            for col in ("band km/h", "t target s", "t measured s", "error %", "tol %", "verdict"):
+                bt.add_column(col, justify="right")
+            for b in cdn["bands"]:
+                meas = "-" if b["t_measured_s"] is None else f"{b['t_measured_s']:.3f}"
+                errp = "-" if b["error_pct"] is None else f"{b['error_pct']:+.2f}"
+                tol = "-" if b["tolerance_pct"] is None else f"{b['tolerance_pct']:g}"
+                bt.add_row(f"{b['v_high_kmh']:.0f}-{b['v_low_kmh']:.0f}", f"{b['t_target_s']:.3f}", meas, errp, tol,
+                           f"[{_STYLE.get(b['verdict'], '')}]{b['verdict']}[/]")
+            fit = cdn["fit"]
+            if fit:
+                bt.caption = (f"fit: f0 {fit['f0_N']:.2f} N, f1 {fit['f1_N_per_kmh']:.4f} N/(km/h), "
+                              f"f2 {fit['f2_N_per_kmh2']:.5f} N/(km/h)^2")
+            out.print(bt)
+        if s.statistics:
+            st = s.statistics["fit"]
+            out.print(f"{s.name}: over {s.statistics['coastdowns']} coastdowns: "
+                      f"f0 {st['f0_N']['mean']:.2f} +- {st['f0_N']['stdev']:.2f} N, "
+                      f"f1 {st['f1_N_per_kmh']['mean']:.4f} +- {st['f1_N_per_kmh']['stdev']:.4f} N/(km/h), "
+                      f"f2 {st['f2_N_per_kmh2']['mean']:.5f} +- {st['f2_N_per_kmh2']['stdev']:.5f} N/(km/h)^2",
+                      markup=False, highlight=False)
+    style = _STYLE.get(result.verdict, "")
+    reason = f" ({result.reason})" if result.reason else ""
+    factor = result.duration_s / wall_s if wall_s > 0 else float("inf")
+    out.print(f"[{style}]verdict: {result.verdict}[/]{reason}  simulated {result.duration_s:.1f} s in "
+              f"{wall_s:.2f} s ({factor:.0f}x real time)  ->  {out_dir}/result.json")
+
+
+def main(argv: list[str] | None = None) -> int:
+    no_color = bool(os.environ.get("NO_COLOR"))
+    out = Console(no_color=no_color, highlight=False)
+    err = Console(stderr=True, no_color=no_color, highlight=False)
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "check":
+            return cmd_check(args, err, out)
+        return cmd_run(args, err, out)
+    except ManeuverError as e:
+        _print_errors(e, err)
+        return EXIT_BAD
+    except KeyboardInterrupt:
+        err.print("interrupted", markup=False)
+        return EXIT_BAD
+
+
+if __name__ == "__main__":
+    sys.exit(main())

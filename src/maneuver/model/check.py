@@ -1,0 +1,283 @@
+"""Check everything before anything moves: resolve the vehicle and the bench, and validate every
+statement's units, ranges and meaning. Returns a Plan, or raises every error found at once.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+from pathlib import Path
+
+from maneuver import units
+from maneuver.dsl.parser import parse_file
+from maneuver.errors import ManeuverError, PluginNotFound, SequenceSemanticError, SourceError, SourceErrors, Span
+from maneuver.model import sequence as m
+from maneuver.model.signals import SIGNALS
+from maneuver.params.bench import Bench as BenchParams
+from maneuver.params.bench import load_bench, resolve_bench
+from maneuver.params.vehicle import Vehicle, load_vehicle
+
+DEFAULT_BENCH = "single_roller_2wd"
+DEFAULT_TIMESTEP_S = 0.01
+DEFAULT_RECORD_HZ = 10.0
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A checked sequence with everything it names resolved; what the runner executes."""
+
+    sequence: m.Sequence
+    vehicle: Vehicle
+    vehicle_path: str
+    bench: BenchParams
+    bench_ref: str
+    timestep_s: float
+    record_hz: float
+    seed: int
+
+
+class _Checker:
+    def __init__(self, seq: m.Sequence):
+        self.seq = seq
+        self.errors: list[SourceError] = []
+
+    def error(self, span: Span, message: str, hint: str | None = None) -> None:
+        self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
+
+    def dim(self, q: m.Quantity | None, dimension: str, role: str) -> bool:
+        if q is None:
+            return True
+        if q.dimension != dimension:
+            self.error(q.span, f"{role} must be a {dimension} ({units.DIMENSION_EXAMPLES[dimension]}), "
+                               f"got {q.text} (a {q.dimension})")
+            return False
+        return True
+
+    def positive(self, q: m.Quantity | None, role: str) -> None:
+        if q is not None and q.value <= 0.0:
+            self.error(q.span, f"{role} must be greater than zero, got {q.text}")
+
+    def signal(self, ref: m.SignalRef) -> str | None:
+        info = SIGNALS.get(ref.name)
+        if info is None:
+            close = difflib.get_close_matches(ref.name, list(SIGNALS), n=1, cutoff=0.5)
+            self.error(ref.span, f"unknown signal '{ref.name}'",
+                       f"did you mean '{close[0]}'?" if close else "known signals: " + ", ".join(SIGNALS))
+            return None
+        return info.dimension
+
+    def condition(self, cond: m.Condition) -> None:
+        if isinstance(cond, (m.AllOf, m.AnyOf)):
+            for t in cond.terms:
+                self.condition(t)
+            return
+        dim = self.signal(cond.signal)
+        if dim is None:
+            return
+        qs = [cond.value] if isinstance(cond, m.Compare) else [cond.low, cond.high]
+        for q in qs:
+            self.dim(q, dim, f"'{cond.signal.name}' is a {dim}; the value it is compared with")
+        if isinstance(cond, m.Between) and cond.low.value > cond.high.value:
+            self.error(cond.span, f"between {cond.low.text} and {cond.high.text}: the first bound is the larger")
+
+
+def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: str | None = None,
+                   timestep_s: float | None = None, seed: int | None = None) -> Plan:
+    """Parse and check a sequence file; overrides come from the command line."""
+    seq = parse_file(path)
+    return check_model(seq, vehicle, bench, timestep_s, seed)
+
+
+def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
+                timestep_s: float | None = None, seed: int | None = None) -> Plan:
+    c = _Checker(seq)
+    base = Path(seq.path).parent
+
+    # ---- settings
+    dt = DEFAULT_TIMESTEP_S
+    if seq.timestep is not None and c.dim(seq.timestep, "time", "the timestep"):
+        if not 1e-4 <= seq.timestep.value <= 0.1:
+            c.error(seq.timestep.span, f"the timestep must lie between 0.1 ms and 100 ms, got {seq.timestep.text}")
+        else:
+            dt = seq.timestep.value
+    if timestep_s is not None:
+        dt = timestep_s
+    record_hz = DEFAULT_RECORD_HZ
+    if seq.record_rate is not None and c.dim(seq.record_rate, "frequency", "the recording rate"):
+        if not 0.0 < seq.record_rate.value <= 1.0 / dt + 1e-9:
+            c.error(seq.record_rate.span, f"the recording rate must lie in (0, {1.0 / dt:g} Hz], "
+                                          f"the control rate; got {seq.record_rate.text}")
+        else:
+            record_hz = seq.record_rate.value
+
+    # ---- vehicle and bench
+    veh: Vehicle | None = None
+    vehicle_path = None
+    if vehicle_override is not None:
+        vehicle_path = str(vehicle_override)
+    elif seq.vehicle is not None:
+        vehicle_path = str(base / seq.vehicle.value) if not Path(seq.vehicle.value).is_absolute() else seq.vehicle.value
+    else:
+        c.error(Span(1, 1, 1), "the sequence names no vehicle",
+                'add a line such as: vehicle "../vehicles/sedan_1600.toml", or pass --vehicle FILE')
+    if vehicle_path is not None:
+        if not Path(vehicle_path).is_file() and vehicle_override is None and seq.vehicle is not None:
+            c.error(seq.vehicle.span, f"vehicle file not found: {vehicle_path}",
+                    "paths are relative to the sequence file's folder")
+        else:
+            try:
+                veh = load_vehicle(vehicle_path)
+            except SourceErrors as e:
+                c.errors.extend(e.errors)
+            except SourceError as e:
+                c.errors.append(e)
+
+    bench_ref = bench_override or (seq.bench.value if seq.bench is not None else DEFAULT_BENCH)
+    bench_params: BenchParams | None = None
+    try:
+        bench_path = resolve_bench(bench_ref, None if bench_override else base)
+        if not bench_path.is_file():
+            raise PluginNotFound(f"bench file not found: {bench_path}")
+        bench_params = load_bench(bench_path)
+    except PluginNotFound as e:
+        span = seq.bench.span if (seq.bench is not None and not bench_override) else Span(1, 1, 1)
+        c.error(span, str(e))
+    except SourceErrors as e:
+        c.errors.extend(e.errors)
+    except SourceError as e:
+        c.errors.append(e)
+
+    # ---- steps
+    names: set[str] = set()
+    for step in seq.steps:
+        if step.name in names:
+            c.error(step.span, f"a step named '{step.name}' already exists")
+        names.add(step.name)
+        c.dim(step.timeout, "time", "a timeout")
+        c.positive(step.timeout, "a timeout")
+        _check_body(c, step.body, veh, bench_params, last_speed=[None])
+        coastdowns = list(_coastdowns(step.body))
+        for chk in step.checks:
+            _check_criterion(c, chk, coastdowns)
+    for mon in seq.monitors:
+        c.condition(mon.condition)
+
+    if c.errors:
+        raise SourceErrors(c.errors)
+    assert veh is not None and bench_params is not None and vehicle_path is not None
+    return Plan(seq, veh, vehicle_path, bench_params, bench_ref, dt, record_hz,
+                seed if seed is not None else (seq.seed if seq.seed is not None else 0))
+
+
+def _coastdowns(body):
+    for node in body:
+        if isinstance(node, m.Repeat):
+            yield from _coastdowns(node.body)
+        elif isinstance(node, m.Coastdown):
+            yield node
+
+
+def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | None, last_speed: list) -> None:
+    v_max = bench.machine.speed_limit_kmh / 3.6 if bench else None
+
+    def speed_ok(q: m.Quantity, role: str) -> None:
+        if not c.dim(q, "speed", role):
+            return
+        if q.value < 0.0:
+            c.error(q.span, f"{role} cannot be negative, got {q.text}")
+        elif v_max is not None and q.value > v_max + 1e-9:
+            c.error(q.span, f"{role} {q.text} exceeds the bench's speed limit of {bench.machine.speed_limit_kmh:g} km/h")
+
+    for node in body:
+        if isinstance(node, m.Repeat):
+            if node.count < 1:
+                c.error(node.span, "repeat needs a count of at least 1")
+            _check_body(c, node.body, veh, bench, last_speed)
+            continue
+        timeout = getattr(node, "timeout", None)
+        if timeout is not None:
+            c.dim(timeout, "time", "a timeout")
+            c.positive(timeout, "a timeout")
+        if isinstance(node, m.Accelerate):
+            speed_ok(node.speed, "the target speed")
+            if c.dim(node.rate, "acceleration", "the acceleration"):
+                c.positive(node.rate, "the acceleration")
+            last_speed[0] = node.speed
+        elif isinstance(node, m.Hold):
+            speed_ok(node.speed, "the hold speed")
+            if c.dim(node.duration, "time", "the hold duration"):
+                c.positive(node.duration, "the hold duration")
+            last_speed[0] = node.speed
+        elif isinstance(node, m.Wait):
+            if c.dim(node.duration, "time", "the wait"):
+                c.positive(node.duration, "the wait")
+        elif isinstance(node, m.ShiftGear):
+            if veh is not None and veh.gears == 0:
+                c.error(node.span, f"the vehicle '{veh.name}' has no gearbox in its file; only 'shift neutral' is possible")
+            elif veh is not None and not 1 <= node.gear <= veh.gears:
+                c.error(node.span, f"gear {node.gear} does not exist: the vehicle has gears 1 to {veh.gears}")
+        elif isinstance(node, m.Coast):
+            c.condition(node.until)
+        elif isinstance(node, m.Coastdown):
+            ok1 = c.dim(node.v_start, "speed", "the coastdown start speed V1")
+            ok2 = c.dim(node.v_end, "speed", "the coastdown end speed V2")
+            if ok1:
+                speed_ok(node.v_start, "the coastdown start speed V1")
+            if ok1 and ok2:
+                if node.v_end.value >= node.v_start.value:
+                    c.error(node.v_end.span, f"a coastdown runs downwards: V2 ({node.v_end.text}) must be below "
+                                             f"V1 ({node.v_start.text})")
+                elif node.v_end.value <= 0.0:
+                    c.error(node.v_end.span, "the coastdown end speed V2 must be above 0")
+                prev = last_speed[0]
+                if prev is not None and prev.dimension == "speed" and prev.value < node.v_start.value:
+                    c.error(node.v_start.span, f"the coastdown starts at {node.v_start.text} but the car is only "
+                                               f"brought to {prev.text} before it",
+                            "accelerate above V1 first, e.g. 'accelerate to 130 km/h'")
+            if node.band_width is not None and c.dim(node.band_width, "speed", "the band width"):
+                c.positive(node.band_width, "the band width")
+                if ok1 and ok2 and node.band_width.value > node.v_start.value - node.v_end.value + 1e-9:
+                    c.error(node.band_width.span, f"bands of {node.band_width.text} are wider than the whole "
+                                                  f"coastdown from {node.v_start.text} to {node.v_end.text}")
+            if "f0" not in node.fit_terms or "f2" not in node.fit_terms or len(set(node.fit_terms)) != len(node.fit_terms):
+                c.error(node.span, "the fit takes 'fit f0 f1 f2' or 'fit f0 f2'")
+            last_speed[0] = node.v_end
+
+
+def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown]) -> None:
+    if isinstance(chk, m.BandTimeCheck):
+        if not coastdowns:
+            c.error(chk.span, "check band_time needs a coastdown in the same step")
+        if c.dim(chk.tolerance, "ratio", "a band-time tolerance"):
+            c.positive(chk.tolerance, "a band-time tolerance")
+        if chk.band_range is not None:
+            c.dim(chk.band_range.speed, "speed", "the band's speed bound")
+    elif isinstance(chk, m.CoefCheck):
+        if not coastdowns:
+            c.error(chk.span, f"check {chk.coef} needs a coastdown in the same step")
+        elif any(chk.coef not in cd.fit_terms for cd in coastdowns):
+            c.error(chk.span, f"{chk.coef} is not fitted by this step's coastdown ('fit f0 f2')")
+        if c.dim(chk.tolerance, "ratio", "a coefficient tolerance"):
+            c.positive(chk.tolerance, "a coefficient tolerance")
+    else:
+        dim = c.signal(chk.signal)
+        if chk.window.duration is not None:
+            if c.dim(chk.window.duration, "time", "the window"):
+                c.positive(chk.window.duration, "the window")
+        if dim is None:
+            return
+        c.dim(chk.value, dim, f"'{chk.signal.name}' is a {dim}; the value")
+        if chk.high is not None:
+            c.dim(chk.high, dim, f"'{chk.signal.name}' is a {dim}; the value")
+            if chk.value.dimension == chk.high.dimension and chk.value.value > chk.high.value:
+                c.error(chk.span, "between A and B needs A <= B")
+        if chk.tol is not None:
+            if chk.tol_relative:
+                c.dim(chk.tol, "ratio", "a relative tolerance ('within')")
+            else:
+                c.dim(chk.tol, dim, f"'{chk.signal.name}' is a {dim}; its tolerance")
+            if chk.tol.value < 0:
+                c.error(chk.tol.span, "a tolerance cannot be negative")
+
+
+__all__ = ["Plan", "check_sequence", "check_model", "ManeuverError"]

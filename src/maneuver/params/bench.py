@@ -1,0 +1,85 @@
+"""Bench configuration files (TOML). Shipped benches live in maneuver/benches/ and are named by
+file stem (``bench single_roller_2wd``); a sequence may also give a path to a file of its own.
+
+A bench file, like a vehicle file, separates what the bench knows (its calibration, its limits,
+its controller) from the hidden truth of the virtual rig (the real parasitic loss), which only the
+virtual bench's physics reads.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from maneuver.errors import PluginNotFound
+from maneuver.params import tomlfile
+from maneuver.params.vehicle import RoadLoadCoefficients
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Roller(_Strict):
+    radius_m: float = Field(gt=0.1, le=2.0, description="roller (drum) radius R")
+    inertia_kg_m2: float = Field(gt=0.0, le=10000.0, description="roller and machine rotor inertia I_R")
+
+
+class Machine(_Strict):
+    force_limit_N: float = Field(gt=0.0, le=100000.0, description="tangential force limit at the roller")
+    speed_limit_kmh: float = Field(gt=0.0, le=400.0)
+    motoring_accel_mps2: float = Field(default=1.0, gt=0.0, le=10.0,
+                                       description="set-point ramp when the bench motors the car")
+    stop_decel_mps2: float = Field(default=2.0, gt=0.0, le=10.0,
+                                   description="ramp of the controlled stop")
+
+
+class SpeedController(_Strict):
+    kp_N_per_mps: float = Field(gt=0.0, le=1e7)
+    ki_N_per_m: float = Field(ge=0.0, le=1e8)
+
+
+class LoadCell(_Strict):
+    noise_N: float = Field(default=0.0, ge=0.0, le=1000.0, description="standard deviation of the reading")
+    resolution_N: float = Field(default=0.0, ge=0.0, le=100.0)
+
+
+class Bench(_Strict):
+    name: str
+    kind: str = Field(default="virtual", description="bench adapter: virtual")
+    layout: str = Field(default="2wd_single_axle")
+    roller: Roller
+    machine: Machine
+    speed_controller: SpeedController
+    load_cell: LoadCell = LoadCell()
+    encoder_delay_steps: int = Field(default=1, ge=0, le=10)
+    parasitic_loss: RoadLoadCoefficients = Field(description="true loss of the virtual rig (hidden)")
+    calibration: RoadLoadCoefficients = Field(description="the bench's calibrated loss curve F_p(v)")
+
+    @property
+    def roller_mass_kg(self) -> float:
+        return self.roller.inertia_kg_m2 / self.roller.radius_m**2
+
+
+def shipped_benches() -> dict[str, Path]:
+    folder = resources.files("maneuver").joinpath("benches")
+    return {Path(str(p)).stem: Path(str(p)) for p in folder.iterdir() if str(p).endswith(".toml")}
+
+
+def resolve_bench(name_or_path: str, base: Path | None = None) -> Path:
+    """A shipped bench by name, or a file path (relative to ``base``, the sequence's folder)."""
+    shipped = shipped_benches()
+    if name_or_path in shipped:
+        return shipped[name_or_path]
+    if name_or_path.endswith(".toml") or "/" in name_or_path:
+        p = Path(name_or_path)
+        if not p.is_absolute() and base is not None:
+            p = base / p
+        return p
+    raise PluginNotFound(f"unknown bench '{name_or_path}'; shipped benches: {', '.join(sorted(shipped))}")
+
+
+def load_bench(path: str | Path) -> Bench:
+    return tomlfile.load(path, Bench, "bench")

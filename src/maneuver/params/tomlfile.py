@@ -1,0 +1,104 @@
+"""Load a TOML parameter file into a pydantic model, with errors at path:line:col.
+
+tomllib gives no positions for values, so a validation error's key path is located in the text
+by a small scan for the table header and the key (good enough for the flat files we ship).
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import tomllib
+from pathlib import Path
+from typing import TypeVar
+
+from pydantic import BaseModel, ValidationError
+
+from maneuver.errors import ConfigFileError, SourceErrors, Span
+
+M = TypeVar("M", bound=BaseModel)
+
+_TOML_POS = re.compile(r"\(at line (\d+), column (\d+)\)")
+
+
+def locate(text: str, loc: tuple) -> Span:
+    """Best position of a key path like ('road_load', 'f0_N') in TOML text."""
+    lines = text.splitlines()
+    keys = [k for k in loc if isinstance(k, str)]
+    table: list[str] = []
+    best = Span(1, 1, 1)
+    for i, raw in enumerate(lines, 1):
+        line = raw.strip()
+        header = re.match(r"^\[+\s*([^\]]+?)\s*\]+", line)
+        if header:
+            table = [p.strip().strip('"') for p in header.group(1).split(".")]
+            if table == keys[: len(table)] and len(table) == len(keys):
+                best = Span(i, raw.index("[") + 1, len(line))
+            continue
+        m = re.match(r"^([A-Za-z0-9_\-\"]+)\s*=", line)
+        if m and keys and table == keys[:-1] and m.group(1).strip('"') == keys[-1]:
+            j = raw.index("=") + 1
+            while j < len(raw) and raw[j] == " ":
+                j += 1
+            value_text = raw[j:].split("#")[0].rstrip()
+            return Span(i, j + 1, max(1, len(value_text)))
+    # a missing key: point at its table's header
+    return best
+
+
+def load(path: str | Path, model: type[M], what: str) -> M:
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigFileError(str(path), Span(1, 1, 1), f"{what} file not found", source="") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigFileError(str(path), Span(1, 1, 1), f"cannot read {what} file: {e}", source="") from None
+    return loads(text, str(path), model, what)
+
+
+def loads(text: str, path: str, model: type[M], what: str) -> M:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        msg = str(e)
+        pos = _TOML_POS.search(msg)
+        line, col = (int(pos.group(1)), int(pos.group(2))) if pos else (1, 1)
+        msg = _TOML_POS.sub("", msg).strip()
+        raise ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}", source=text) from None
+    try:
+        return model.model_validate(data)
+    except ValidationError as e:
+        errors = []
+        for err in e.errors():
+            loc = tuple(err.get("loc", ()))
+            keypath = ".".join(str(k) for k in loc) or "(file)"
+            kind = err.get("type", "")
+            msg = err.get("msg", "invalid value")
+            hint = None
+            if kind == "extra_forbidden":
+                parent = _submodel(model, loc[:-1])
+                known = list(parent.model_fields) if parent else []
+                close = difflib.get_close_matches(str(loc[-1]), known, n=1, cutoff=0.6)
+                msg = f"unknown {what} parameter '{keypath}'"
+                hint = f"did you mean '{close[0]}'?" if close else ("known here: " + ", ".join(known) if known else None)
+            elif kind == "missing":
+                msg = f"missing {what} parameter '{keypath}'"
+            else:
+                msg = f"{keypath}: {msg}"
+            errors.append(ConfigFileError(path, locate(text, loc), msg, hint, source=text))
+        if len(errors) == 1:
+            raise errors[0] from None
+        raise SourceErrors(errors) from None
+
+
+def _submodel(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    cur: type[BaseModel] | None = model
+    for key in loc:
+        if cur is None or not isinstance(key, str) or key not in cur.model_fields:
+            return None
+        ann = cur.model_fields[key].annotation
+        args = getattr(ann, "__args__", None)
+        cands = [ann] + list(args or [])
+        cur = next((c for c in cands if isinstance(c, type) and issubclass(c, BaseModel)), None)
+    return cur

@@ -1,0 +1,113 @@
+"""Vehicle parameter files (TOML), validated by pydantic. Units are in the key names.
+
+A vehicle file holds two kinds of numbers, and docs/vehicles.md says which is which:
+- what the lab knows from the data sheet (test mass, target road load, dyno set coefficients);
+- the hidden truth of the *simulated* car on the rollers (its own losses there), which only the
+  virtual bench uses. A real bench never reads it; the bench logic in maneuver never does either.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from maneuver.params import tomlfile
+from maneuver.sim.roadload import Coefficients
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Mass(_Strict):
+    test_mass_kg: float = Field(gt=100.0, le=60000.0, description="test mass (inertia class) M")
+    rotating_mass_kg: float | None = Field(
+        default=None, ge=0.0, le=5000.0,
+        description="equivalent mass of all rotating parts; default 3 % of M (NBR 10312, J2263)")
+
+    @property
+    def effective_kg(self) -> float:
+        rot = self.rotating_mass_kg if self.rotating_mass_kg is not None else 0.03 * self.test_mass_kg
+        return self.test_mass_kg + rot
+
+
+class RoadLoadCoefficients(_Strict):
+    f0_N: float = Field(ge=-2000.0, le=5000.0)
+    f1_N_per_kmh: float = Field(default=0.0, ge=-20.0, le=20.0)
+    f2_N_per_kmh2: float = Field(ge=-1.0, le=2.0)
+
+    def coefficients(self) -> Coefficients:
+        return Coefficients(self.f0_N, self.f1_N_per_kmh, self.f2_N_per_kmh2)
+
+
+class TargetRoadLoad(RoadLoadCoefficients):
+    f0_N: float = Field(gt=0.0, le=5000.0, description="road-load constant term F0")
+    f2_N_per_kmh2: float = Field(ge=0.0, le=2.0, description="road-load quadratic term F2")
+
+
+class Wheels(_Strict):
+    radius_m: float = Field(gt=0.15, le=0.8, description="dynamic rolling radius of the driven wheels")
+    driven_axle_inertia_kg_m2: float = Field(
+        ge=0.0, le=50.0, description="inertia turning with the driven wheels on the rollers in neutral")
+
+
+class Gearbox(_Strict):
+    ratios: list[float] = Field(min_length=1, max_length=12, description="gear ratios, 1st first")
+    final_drive: float = Field(gt=0.5, le=20.0)
+    engine_drag_torque_Nm: float = Field(default=0.0, ge=0.0, le=500.0,
+                                         description="engine drag at the crankshaft when in gear, fuel cut")
+
+    @model_validator(mode="after")
+    def _positive(self) -> "Gearbox":
+        if any(r <= 0.0 or r > 20.0 for r in self.ratios):
+            raise ValueError("every gear ratio must be in (0, 20]")
+        return self
+
+
+class Vehicle(_Strict):
+    name: str = Field(min_length=1)
+    source: str = ""
+    mass: Mass
+    road_load: TargetRoadLoad
+    wheels: Wheels
+    on_rollers: RoadLoadCoefficients = Field(
+        description="the simulated car's own losses on the rollers in neutral (tyres, drive line)")
+    dyno: "DynoSetting | None" = None
+    gearbox: Gearbox | None = None
+
+    @model_validator(mode="after")
+    def _road_load_positive(self) -> "Vehicle":
+        # A target that reaches zero force would never end a coastdown: reject it here.
+        c = self.road_load.coefficients()
+        for v_kmh in range(0, 251, 5):
+            if c.force_at_kmh(float(v_kmh)) <= 0.0:
+                raise ValueError(f"the target road load is not positive at {v_kmh} km/h")
+        return self
+
+    @property
+    def effective_mass_kg(self) -> float:
+        return self.mass.effective_kg
+
+    def dyno_set(self) -> Coefficients:
+        """Dyno set coefficients; without a [dyno] table the bench is set to the target itself."""
+        if self.dyno is None:
+            return self.road_load.coefficients()
+        return Coefficients(self.dyno.set_f0_N, self.dyno.set_f1_N_per_kmh, self.dyno.set_f2_N_per_kmh2)
+
+    @property
+    def gears(self) -> int:
+        return len(self.gearbox.ratios) if self.gearbox else 0
+
+
+class DynoSetting(_Strict):
+    set_f0_N: float = Field(ge=-3000.0, le=5000.0)
+    set_f1_N_per_kmh: float = Field(default=0.0, ge=-20.0, le=20.0)
+    set_f2_N_per_kmh2: float = Field(ge=-1.0, le=2.0)
+
+
+Vehicle.model_rebuild()
+
+
+def load_vehicle(path: str | Path) -> Vehicle:
+    return tomlfile.load(path, Vehicle, "vehicle")

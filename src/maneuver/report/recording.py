@@ -1,0 +1,50 @@
+"""Recorded channels, written as the run goes (memory does not grow with run length).
+
+CSV with a header of channel names carrying their units. Rows are formatted with a fixed number of
+significant digits, so the same run gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+from maneuver.model.signals import RECORDED
+from maneuver.scheduler.signals import Signals
+
+_FLUSH_EVERY_ROWS = 10  # at the default 10 Hz: at most a second of samples is ever unwritten
+
+
+class CsvRecorder:
+    def __init__(self, path: Path):
+        self.path = path
+        self._f: io.TextIOWrapper | None = open(path, "w", encoding="utf-8", newline="\n")
+        self._f.write(",".join(col for col, _, _ in RECORDED) + "\n")
+        self.rows = 0
+
+    def write(self, sig: Signals) -> None:
+        # one row in the column order of RECORDED (tests hold the two together)
+        f = self._f
+        if f is None:
+            return
+        t = sig.t_s
+        f.write(f"{t:.3f},{sig.speed_mps * 3.6:.5f},{sig.set_speed_mps * 3.6:.5f},{sig.force_N:.3f},"
+                f"{sig.load_cell_N:.3f},{sig.accel_mps2:.6f},{sig.gear}\n")
+        self.rows += 1
+        if self.rows % _FLUSH_EVERY_ROWS == 0:
+            f.flush()
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+
+
+class NullRecorder:
+    rows = 0
+
+    def write(self, sig: Signals) -> None:
+        pass
+
+    def close(self) -> None:
+        pass

@@ -1,0 +1,70 @@
+"""result.json: the one record of a run that every report is written from (docs/results.md).
+
+No wall-clock time and no host names go in, so the same inputs and seed give the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from maneuver import __version__
+from maneuver.scheduler.runner import RunResult
+
+SCHEMA = "maneuver.result/1"
+
+
+def result_dict(res: RunResult) -> dict:
+    plan = res.plan
+    veh = plan.vehicle
+    seq = plan.sequence
+    return {
+        "schema": SCHEMA,
+        "maneuver_version": __version__,
+        "sequence": {"path": seq.path, "name": seq.name},
+        "vehicle": {
+            "path": plan.vehicle_path,
+            "name": veh.name,
+            "test_mass_kg": veh.mass.test_mass_kg,
+            "effective_mass_kg": round(veh.effective_mass_kg, 6),
+            "target": veh.road_load.coefficients().as_dict(),
+            "dyno_set": veh.dyno_set().as_dict(),
+        },
+        "bench": {"ref": plan.bench_ref, "name": plan.bench.name, "kind": plan.bench.kind,
+                  "layout": plan.bench.layout},
+        "settings": {"timestep_s": plan.timestep_s, "record_hz": plan.record_hz, "seed": plan.seed,
+                     "load_cell_noise": res.noise},
+        "verdict": res.verdict,
+        "reason": res.reason,
+        "duration_s": round(res.duration_s, 6),
+        "steps": [
+            {
+                "name": s.name,
+                "verdict": s.verdict,
+                "start_s": None if s.start_s is None else round(s.start_s, 6),
+                "end_s": None if s.end_s is None else round(s.end_s, 6),
+                "message": s.message,
+                "criteria": [c.as_dict() for c in s.criteria],
+                "coastdowns": s.coastdowns,
+                "statistics": s.statistics,
+            }
+            for s in res.steps
+        ],
+        "monitors": [
+            {"condition": mon.text, "reaction": mon.monitor.reaction, "line": mon.monitor.span.line,
+             "triggered": mon.triggered, "first_time_s": mon.first_time_s}
+            for mon in res.monitors
+        ],
+        "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows},
+    }
+
+
+def write_result(res: RunResult, out_dir: Path) -> Path:
+    path = out_dir / "result.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result_dict(res), indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    tmp.replace(path)
+    return path
+
+
+EXIT_CODES = {"passed": 0, "failed": 1, "aborted": 2}

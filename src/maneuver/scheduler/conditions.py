@@ -1,0 +1,43 @@
+"""Model conditions -> closures over the live Signals. No eval: a sequence can never run code."""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable
+
+from maneuver.model import sequence as m
+from maneuver.model.signals import SIGNALS
+from maneuver.scheduler.signals import Signals
+
+OPS: dict[str, Callable[[float, float], bool]] = {
+    "<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
+}
+
+
+def reader(ref: m.SignalRef, sig: Signals) -> Callable[[], float]:
+    get = operator.attrgetter(SIGNALS[ref.name].attr)
+    if ref.absolute:
+        return lambda: abs(get(sig))
+    return lambda: get(sig)
+
+
+def compile_condition(cond: m.Condition, sig: Signals) -> Callable[[], bool]:
+    if isinstance(cond, m.Compare):
+        read, op, limit = reader(cond.signal, sig), OPS[cond.op], cond.value.value
+        return lambda: op(read(), limit)
+    if isinstance(cond, m.Between):
+        read, lo, hi = reader(cond.signal, sig), cond.low.value, cond.high.value
+        return lambda: lo <= read() <= hi
+    parts = [compile_condition(t, sig) for t in cond.terms]
+    if isinstance(cond, m.AllOf):
+        return lambda: all(p() for p in parts)
+    return lambda: any(p() for p in parts)
+
+
+def describe(cond: m.Condition) -> str:
+    if isinstance(cond, m.Compare):
+        return f"{cond.signal.label()} {cond.op} {cond.value.text}"
+    if isinstance(cond, m.Between):
+        return f"{cond.signal.label()} between {cond.low.text} and {cond.high.text}"
+    joiner = " and " if isinstance(cond, m.AllOf) else " or "
+    return joiner.join(describe(t) for t in cond.terms)

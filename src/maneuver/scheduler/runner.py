@@ -1,0 +1,363 @@
+"""The runner owns time. Fixed step, t = k * dt; one control step (the hot loop) is:
+
+    set point (motoring ramp, or the road-load simulation)  ->  bench.step
+    ->  signals  ->  monitors  ->  active checks  ->  recording (decimated)
+
+Steps run their actions in order; a repeat runs its body N times. Whatever happens, the bench is
+brought to rest and the recording, the event log and the result are completed (``finally``).
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from maneuver.bench import bench_factory
+from maneuver.bench.contract import Bench
+from maneuver.criteria.signal_check import CriterionResult, WindowStats, judge_signal_check
+from maneuver.criteria.step_checks import judge_coastdowns
+from maneuver.errors import RunAborted
+from maneuver.model import sequence as m
+from maneuver.model.check import Plan
+from maneuver.report.events import EventLog
+from maneuver.report.recording import CsvRecorder, NullRecorder
+from maneuver.scheduler import actions as act
+from maneuver.scheduler.clock import Pacer
+from maneuver.scheduler.conditions import compile_condition, describe, reader
+from maneuver.scheduler.signals import Signals
+from maneuver.sim.car import CarOnRollers
+from maneuver.sim.road_sim import RoadLoadSimulator
+
+
+@dataclass
+class RunOptions:
+    out_dir: Path | None = None
+    noise: bool = True
+    pacer: Pacer | None = None
+    observer: Callable[["Snapshot"], None] | None = None  # gets a snapshot a few times per sim second
+    publish_every_s: float = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class Snapshot:
+    """An immutable view of the run for displays; they never read the runner itself."""
+
+    t_s: float
+    step: str
+    statement: str
+    speed_kmh: float
+    set_speed_kmh: float
+    force_N: float
+    gear: int
+
+
+@dataclass
+class StepResult:
+    name: str
+    verdict: str = "skipped"  # passed | failed | aborted | skipped
+    start_s: float | None = None
+    end_s: float | None = None
+    message: str = ""
+    criteria: list[CriterionResult] = field(default_factory=list)
+    coastdowns: list[dict] = field(default_factory=list)
+    statistics: dict | None = None
+    stopped: bool = False  # a statement failed (a timeout, say): the run goes no further
+
+
+@dataclass
+class MonitorState:
+    monitor: m.Monitor
+    ok: object  # compiled condition
+    text: str
+    triggered: int = 0
+    first_time_s: float | None = None
+    violating: bool = False
+
+
+@dataclass
+class RunResult:
+    plan: Plan
+    verdict: str
+    reason: str | None
+    duration_s: float
+    steps: list[StepResult]
+    monitors: list[MonitorState]
+    recording_rows: int
+    noise: bool
+
+
+class Runner:
+    def __init__(self, plan: Plan, options: RunOptions | None = None, bench: Bench | None = None):
+        self.plan = plan
+        self.options = options or RunOptions()
+        self.dt = plan.timestep_s
+        vehicle = plan.vehicle
+        if bench is None:
+            car = CarOnRollers(vehicle)
+            bench = bench_factory(plan.bench.kind)(plan.bench, car, self.dt, seed=plan.seed,
+                                                   noise=self.options.noise)
+        self.bench = bench
+        info = bench.info
+        # The bench's inertia setting: the effective mass less what turns physically on the rollers
+        # (GTR 15 sets a single-axle dyno to the test mass plus the non-driven axle's share).
+        r = vehicle.wheels.radius_m
+        inertia = vehicle.effective_mass_kg - vehicle.wheels.driven_axle_inertia_kg_m2 / (r * r)
+        self.road = RoadLoadSimulator(vehicle.dyno_set(), inertia, info.roller_mass_kg, info.calibration, self.dt)
+        self.sig = Signals()
+        self.k = 0
+        self._pace = self.options.pacer.wait_until if self.options.pacer else None
+        self._observer = self.options.observer
+        self._publish_k = max(1, round(self.options.publish_every_s / self.dt))
+        self._step_name = ""
+        self._statement = ""
+        self._road_mode = False
+        self._v_cmd = 0.0
+        self._v_target = 0.0
+        self._rate = info.motoring_accel_mps2
+        self._a_cmd = 0.0
+        self._action_t0 = 0.0
+        self._decim = max(1, round(1.0 / (plan.record_hz * self.dt)))
+        self._checks: list[tuple[object, WindowStats]] = []
+        self._stopping = False
+        self.step_coastdowns: list[act.CoastdownRecord] = []
+        self.monitors = [MonitorState(mon, compile_condition(mon.condition, self.sig), describe(mon.condition))
+                         for mon in plan.sequence.monitors]
+        # the bench's own speed limit is a monitor the sequence cannot remove
+        self._v_limit = info.speed_limit_mps
+        out = self.options.out_dir
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+        self.events = EventLog(out / "events.jsonl" if out else None)
+        self.recorder = CsvRecorder(out / "recording.csv") if out else NullRecorder()
+
+    # ---- control API used by actions ------------------------------------------------------------
+    def motor_to(self, v_target: float, rate: float) -> None:
+        """The bench drives the rollers (and the car on them) to a speed along a ramp."""
+        if self._road_mode:
+            self._v_cmd = self.road.V
+        self._road_mode = False
+        self._v_target = v_target
+        self._rate = rate
+
+    def simulate_road(self) -> None:
+        """Speed control from the road-load model: the car rolls as it would on the road."""
+        if not self._road_mode:
+            self.road.reset(self.sig.speed_mps, 0.0)
+        self._road_mode = True
+
+    def shift(self, gear: int) -> None:
+        self.bench.set_gear(gear)
+        self.sig.gear = gear
+        self.events.emit(self.sig.t_s, "shift", gear=gear)
+
+    # ---- the hot loop -----------------------------------------------------------------------------
+    def _tick(self) -> None:
+        bench = self.bench
+        sig = self.sig
+        road = self.road
+        dt = self.dt
+        if self._road_mode:
+            v_set = road.update(bench.load_cell_N, bench.speed_mps)
+            a_set = road.a
+            force = road.force_N
+        else:
+            v = self._v_cmd
+            step = self._rate * dt
+            tgt = self._v_target
+            if v < tgt:
+                v = min(tgt, v + step)
+                a_set = (v - self._v_cmd) / dt
+            elif v > tgt:
+                v = max(tgt, v - step)
+                a_set = (v - self._v_cmd) / dt
+            else:
+                a_set = 0.0
+            # the tyre force from the load cell, as the road model would derive it
+            force = bench.load_cell_N + road.p0 + (road.p1 + road.p2 * bench.speed_mps) * bench.speed_mps \
+                + road.m_roller * self._a_cmd
+            self._v_cmd = v_set = v
+        self._a_cmd = a_set
+        bench.step(v_set, a_set)
+        k = self.k + 1
+        self.k = k
+        t = k * dt
+        sig.t_s = t
+        sig.step_time_s = t - self._action_t0
+        sig.speed_mps = speed = bench.speed_mps
+        sig.set_speed_mps = v_set
+        sig.load_cell_N = bench.load_cell_N
+        sig.force_N = force
+        sig.accel_mps2 = a_set
+        sig.distance_m = bench.distance_m
+        if speed > self._v_limit and not self._stopping:
+            raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
+                             f"{self._v_limit * 3.6:.0f} km/h", t)
+        for mon in self.monitors:
+            if not mon.ok():
+                self._monitor_violated(mon, t)
+            elif mon.violating:
+                mon.violating = False
+        for read, w in self._checks:
+            w.observe(sig.step_time_s, t, read())
+        if k % self._decim == 0:
+            self.recorder.write(sig)
+            if self._observer is not None and k % self._publish_k == 0:
+                self._publish()
+        if self._pace is not None:
+            self._pace(t)
+
+    def _publish(self) -> None:
+        s = self.sig
+        self._observer(Snapshot(s.t_s, self._step_name, self._statement, s.speed_mps * 3.6,
+                                s.set_speed_mps * 3.6, s.force_N, s.gear))
+
+    def _monitor_violated(self, mon: MonitorState, t: float) -> None:
+        if mon.violating:
+            return
+        mon.violating = True
+        mon.triggered += 1
+        if mon.first_time_s is None:
+            mon.first_time_s = t
+        self.events.emit(t, "monitor", condition=mon.text, reaction=mon.monitor.reaction)
+        if mon.monitor.reaction == "stop" and not self._stopping:
+            raise RunAborted(f"monitor: {mon.text} no longer holds at t = {t:.2f} s", t)
+
+    # ---- statements -------------------------------------------------------------------------------
+    def _run_action(self, a: act.Action, step_deadline_k: int | None) -> tuple[act.Status, str]:
+        self._action_t0 = self.sig.t_s
+        self.sig.step_time_s = 0.0
+        a.start(self)
+        status = act.Status.RUNNING
+        message = ""
+        try:
+            deadline = self.k + math.ceil(a.timeout_s / self.dt - 1e-9)
+            if step_deadline_k is not None:
+                deadline = min(deadline, step_deadline_k)
+            while True:
+                status = a.update(self)
+                if status is not act.Status.RUNNING:
+                    break
+                if self.k >= deadline:
+                    status = act.Status.FAILED
+                    message = a.timeout_message() if (step_deadline_k is None or deadline < step_deadline_k) \
+                        else "the step's timeout ran out"
+                    break
+                self._tick()
+            if status is act.Status.FAILED and not message:
+                message = a.failure or "failed"
+        finally:
+            a.end(self, status)
+        return status, message
+
+    def _run_body(self, body, step_deadline_k, counter, source) -> tuple[act.Status, str]:
+        for node in body:
+            if isinstance(node, m.Repeat):
+                for i in range(node.count):
+                    self.events.emit(self.sig.t_s, "repeat", iteration=i + 1, of=node.count)
+                    status, msg = self._run_body(node.body, step_deadline_k, counter, source)
+                    if status is act.Status.FAILED:
+                        return status, msg
+                continue
+            action = act.build(node, source, counter)
+            self._statement = action.label
+            self.events.emit(self.sig.t_s, "statement", text=action.label, line=node.span.line)
+            if self._observer is not None:
+                self._publish()
+            status, msg = self._run_action(action, step_deadline_k)
+            if status is act.Status.FAILED:
+                return status, f"line {node.span.line}: {action.label}: {msg}"
+        return act.Status.SUCCEEDED, ""
+
+    def _run_step(self, step: m.Step, result: StepResult) -> None:
+        sig = self.sig
+        result.start_s = sig.t_s
+        self._step_name = step.name
+        self.events.emit(sig.t_s, "step_start", step=step.name)
+        self.step_coastdowns = []
+        signal_checks = [c for c in step.checks if isinstance(c, m.SignalCheck)]
+        self._checks = [(reader(c.signal, sig), WindowStats(c.window, self.dt)) for c in signal_checks]
+        deadline = self.k + math.ceil(step.timeout.value / self.dt) if step.timeout else None
+        status = act.Status.FAILED
+        msg = ""
+        try:
+            status, msg = self._run_body(step.body, deadline, [0], self.plan.sequence.source)
+        finally:
+            result.end_s = sig.t_s
+            windows = [w for _, w in self._checks]
+            self._checks = []
+            result.criteria.extend(judge_signal_check(c, w, step.name) for c, w in zip(signal_checks, windows))
+            crit, tables, stats = judge_coastdowns(step, self.step_coastdowns, self.plan.vehicle)
+            result.criteria.extend(crit)
+            result.coastdowns = tables
+            result.statistics = stats
+        failed = [c for c in result.criteria if c.verdict == "failed"]
+        if status is act.Status.FAILED:
+            result.verdict, result.message, result.stopped = "failed", msg, True
+        elif failed:
+            result.verdict = "failed"
+            result.message = "; ".join(c.message for c in failed[:3])
+        else:
+            result.verdict = "passed"
+        self.events.emit(sig.t_s, "step_end", step=step.name, verdict=result.verdict)
+
+    def _controlled_stop(self) -> None:
+        """Ramp the rollers down at the bench's stop deceleration; no sequence monitor can stop it."""
+        self._stopping = True
+        self._checks = []
+        self._step_name, self._statement = "(end)", "controlled stop"
+        self.motor_to(0.0, self.bench.info.stop_decel_mps2)
+        self._action_t0 = self.sig.t_s
+        limit = self.k + math.ceil((self.sig.speed_mps / self.bench.info.stop_decel_mps2 + 30.0) / self.dt)
+        while (self.sig.speed_mps > 1e-3 or self._v_cmd > 0.0) and self.k < limit:
+            self._tick()
+
+    def run(self) -> RunResult:
+        steps = [StepResult(s.name) for s in self.plan.sequence.steps]
+        verdict, reason = "passed", None
+        current: StepResult | None = None
+        self.events.emit(0.0, "run_start", sequence=self.plan.sequence.name or self.plan.sequence.path)
+        try:
+            self.bench.open()
+            for step, res in zip(self.plan.sequence.steps, steps):
+                current = res
+                self._run_step(step, res)
+                current = None
+                if res.verdict == "failed":
+                    verdict = "failed"
+                    if res.stopped:
+                        reason = f"step {res.name}: {res.message}"
+                        break
+        except RunAborted as e:
+            verdict, reason = "aborted", e.reason
+            self.events.emit(self.sig.t_s, "abort", reason=e.reason)
+        except KeyboardInterrupt:
+            verdict, reason = "aborted", "interrupted by the user"
+            self.events.emit(self.sig.t_s, "abort", reason=reason)
+        except Exception as e:  # a bench fault or a bug: still stop safely and leave a result
+            verdict, reason = "aborted", f"{type(e).__name__}: {e}"
+            self.events.emit(self.sig.t_s, "abort", reason=reason, traceback=traceback.format_exc())
+        finally:
+            if current is not None and verdict == "aborted":
+                current.verdict = "aborted"
+                current.message = reason or ""
+            try:
+                self._controlled_stop()
+            except RunAborted as e:  # only the bench's own limit can end up here
+                verdict, reason = "aborted", e.reason
+            finally:
+                self.bench.close()
+                self.events.emit(self.sig.t_s, "run_end", verdict=verdict)
+                self.recorder.close()
+                self.events.close()
+        return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors,
+                         self.recorder.rows, self.options.noise)
+
+
+def run_plan(plan: Plan, options: RunOptions | None = None) -> RunResult:
+    return Runner(plan, options).run()
+
+
+__all__ = ["Runner", "RunOptions", "RunResult", "run_plan"]

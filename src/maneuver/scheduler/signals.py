@@ -1,0 +1,22 @@
+"""The live signal values of a run: one mutable record, updated in place every control step.
+
+Slots, not a dict, so conditions and monitors read a value with one attribute access.
+"""
+
+from __future__ import annotations
+
+
+class Signals:
+    __slots__ = ("t_s", "step_time_s", "speed_mps", "set_speed_mps", "force_N", "load_cell_N",
+                 "accel_mps2", "gear", "distance_m")
+
+    def __init__(self) -> None:
+        self.t_s = 0.0
+        self.step_time_s = 0.0
+        self.speed_mps = 0.0
+        self.set_speed_mps = 0.0
+        self.force_N = 0.0
+        self.load_cell_N = 0.0
+        self.accel_mps2 = 0.0
+        self.gear = 0
+        self.distance_m = 0.0

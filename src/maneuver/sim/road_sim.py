@@ -1,0 +1,53 @@
+"""The road-load simulation in speed control (vehicle-in-the-loop), seed 001 section 3.2.4.
+
+Each control step the tyre force is derived from the load cell, the road-load vehicle model is
+advanced, and its speed becomes the roller set point (docs/physics.md, eqs. XIL-1..XIL-3):
+
+    F_x    = F_cell + F_p,cal(v_fbk) + m_R a_set[k-1]        (load cell -> tyre force)
+    a      = (F_x - F_M,set(V)) / m_sim                        (road equation)
+    V[k+1] = V[k] + a dt                                       (set point for the rollers)
+
+Everything here is what a real bench knows: its calibrated loss, its roller inertia, the dyno set
+coefficients and the inertia setting. Pure arithmetic, no clock and no bench object.
+"""
+
+from __future__ import annotations
+
+from maneuver.sim.roadload import Coefficients
+
+
+class RoadLoadSimulator:
+    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "p0", "p1", "p2", "V", "a", "force_N")
+
+    def __init__(self, set_coefficients: Coefficients, inertia_kg: float, roller_mass_kg: float,
+                 calibration: Coefficients, dt: float):
+        self.dt = dt
+        self.m_sim = inertia_kg
+        self.m_roller = roller_mass_kg
+        self.s0, self.s1, self.s2 = set_coefficients.si()
+        self.p0, self.p1, self.p2 = calibration.si()
+        self.V = 0.0
+        self.a = 0.0
+        self.force_N = 0.0
+
+    def set_coefficients(self, c: Coefficients) -> None:
+        self.s0, self.s1, self.s2 = c.si()
+
+    def reset(self, v_mps: float, a_mps2: float = 0.0) -> None:
+        self.V = v_mps
+        self.a = a_mps2
+
+    def update(self, load_cell_N: float, v_fbk: float) -> float:
+        """One control step; returns the new speed set point (m/s). ``self.a`` is its acceleration."""
+        fx = load_cell_N + self.p0 + (self.p1 + self.p2 * v_fbk) * v_fbk + self.m_roller * self.a
+        V = self.V
+        fm = self.s0 + (self.s1 + self.s2 * V) * V
+        a = (fx - fm) / self.m_sim
+        V += a * self.dt
+        if V <= 0.0:  # the model car stops; it does not roll backwards
+            V = 0.0
+            a = 0.0
+        self.V = V
+        self.a = a
+        self.force_N = fx
+        return V
