@@ -58,8 +58,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _print_errors(err: ManeuverError, console: Console) -> None:
+    # plain text, never wrapped or styled: editors and CI parse path:line:col
     text = err.render() if isinstance(err, (SourceError, SourceErrors)) else f"error: {err}"
-    console.print(text, markup=False, highlight=False)
+    stream = console.file
+    stream.write(text + "\n")
+    stream.flush()
 
 
 def cmd_check(args, err: Console, out: Console) -> int:

@@ -58,6 +58,7 @@ class VirtualBench(Bench):
         self._v = 0.0
         self._integ = 0.0
         self._history = [0.0] * (self._delay + 1)
+        self._hn = self._delay + 1
         self._hi = 0
         self.speed_mps = 0.0
         self.load_cell_N = 0.0
@@ -110,10 +111,11 @@ class VirtualBench(Bench):
         self.distance_m += v_new * self.dt
         # encoder: report the speed `delay` steps back
         hist = self._history
-        n = len(hist)
         hi = self._hi
         hist[hi] = v_new
-        hi = (hi + 1) % n
+        hi += 1
+        if hi == self._hn:
+            hi = 0
         self._hi = hi
         self.speed_mps = hist[hi]  # the oldest entry
         # load cell: machine force, braking positive, with noise and resolution

@@ -150,7 +150,7 @@ def judge_signal_check(c: m.SignalCheck, w: WindowStats, step: str) -> Criterion
         else:
             actual, t = lo, t_lo
             ok = actual > limit if c.op == ">" else actual >= limit
-        expected = f"{c.op} {_show(show, limit)} {unit_name}".strip()
+        expected = f"{c.op} {show(limit):.6g} {unit_name}".strip()
         exp_value = show(limit)
     elif c.kind == "between":
         a, b = c.value.value, c.high.value
@@ -160,7 +160,7 @@ def judge_signal_check(c: m.SignalCheck, w: WindowStats, step: str) -> Criterion
         else:
             actual, t = hi, t_hi
         ok = lo >= a and hi <= b
-        expected = f"between {_show(show, a)} and {_show(show, b)} {unit_name}".strip()
+        expected = f"between {show(a):.6g} and {show(b):.6g} {unit_name}".strip()
         exp_value = None
     else:
         nominal = c.value.value
@@ -170,13 +170,9 @@ def judge_signal_check(c: m.SignalCheck, w: WindowStats, step: str) -> Criterion
         else:
             actual, t = lo, t_lo
         ok = abs(actual - nominal) <= tol + 1e-12
-        expected = f"{_show(show, nominal)} +- {_show(show, nominal + tol) - _show(show, nominal):.4g} {unit_name}".strip()
+        expected = f"{show(nominal):.6g} +- {show(nominal + tol) - show(nominal):.4g} {unit_name}".strip()
         exp_value = show(nominal)
     verdict = "passed" if ok else "failed"
     what = f"{c.agg} {c.signal.label()}" if c.agg else (f"worst {c.signal.label()}")
-    message = f"{what} {_show(show, actual)} {unit_name} at t = {t:.2f} s; expected {expected}".replace("  ", " ")
+    message = f"{what} {show(actual):.6g} {unit_name} at t = {t:.2f} s; expected {expected}".replace("  ", " ")
     return CriterionResult(name, "signal", expected, exp_value, show(actual), unit_name, t, verdict, message, step)
-
-
-def _show(show, x: float) -> float:
-    return float(f"{show(x):.6g}")

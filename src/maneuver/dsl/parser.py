@@ -103,6 +103,45 @@ def _describe(expected: set[str], parser: Lark) -> str:
     return ", ".join(words)
 
 
+def _expected(err: UnexpectedInput) -> set[str]:
+    """The terminals the parser really accepts at the error (lark's own set is the lexer state's,
+    which for LALR is often far wider, or misses the indenter's tokens)."""
+    ip = getattr(err, "interactive_parser", None)
+    if ip is not None:
+        try:
+            return set(ip.accepts())
+        except LarkError:
+            pass
+    return set(getattr(err, "expected", None) or getattr(err, "allowed", None) or ())
+
+
+def _keywords(parser: Lark) -> set[str]:
+    return {t.pattern.value for t in parser.terminals if t.pattern.type == "str" and t.pattern.value.isalpha()}
+
+
+def _missing_unit(path: str, text: str, number: Token) -> SequenceSyntaxError:
+    return SequenceSyntaxError(path, _token_span(number), f"missing unit after the number {number}",
+                               hint=f"write the unit after the number, e.g. {number} km/h or {number} s",
+                               source=text)
+
+
+def _unit_problem(path: str, text: str, err: UnexpectedInput, expected: set[str]) -> SequenceSyntaxError | None:
+    """A parse error right after a number whose unit is missing (or is a keyword, which the lexer
+    read as a unit) is reported as what it is."""
+    ip = getattr(err, "interactive_parser", None)
+    stack = list(ip.parser_state.value_stack) if ip is not None else []
+    last = stack[-1] if stack else None
+    if isinstance(last, Token) and last.type == "NUMBER" and "UNIT" in expected:
+        return _missing_unit(path, text, last)
+    if (isinstance(last, Token) and last.type == "UNIT" and units.lookup(str(last)) is None and len(stack) >= 2
+            and isinstance(stack[-2], Token) and stack[-2].type == "NUMBER"):
+        if str(last) in _keywords(_parser()):
+            return _missing_unit(path, text, stack[-2])
+        return SequenceSyntaxError(path, _token_span(last), f"unknown unit '{last}'", hint=_unit_hint(str(last)),
+                                   source=text)
+    return None
+
+
 def _token_span(tok: Token) -> Span:
     line = tok.line or 1
     col = tok.column or 1
@@ -116,11 +155,13 @@ def _syntax_error(path: str, text: str, err: UnexpectedInput | _IndentError) -> 
         line = (tok.end_line or tok.line or 1)
         return SequenceSyntaxError(path, Span(line, 1, 1), err.message,
                                    hint="indent each block consistently (4 spaces is usual)", source=text)
+    expected = _expected(err)
+    unit_problem = _unit_problem(path, text, err, expected)
+    if unit_problem is not None:
+        return unit_problem
     if isinstance(err, UnexpectedCharacters):
-        span = Span(err.line, err.column, 1)
         ch = text[err.pos_in_stream] if 0 <= err.pos_in_stream < len(text) else "?"
         word = _word_at(text, err.pos_in_stream)
-        expected = set(err.allowed or ())
         if "UNIT" in expected:
             return SequenceSyntaxError(path, Span(err.line, err.column, max(1, len(word))),
                                        f"expected a unit after the number, found '{word or ch}'",
@@ -131,13 +172,11 @@ def _syntax_error(path: str, text: str, err: UnexpectedInput | _IndentError) -> 
                                    source=text)
     if isinstance(err, UnexpectedEOF) or (isinstance(err, UnexpectedToken) and err.token.type == "$END"):
         lines = text.splitlines() or [""]
-        expected = set(err.expected or ())
         return SequenceSyntaxError(path, Span(len(lines), len(lines[-1]) + 1, 1), "unexpected end of file",
                                    hint=f"expected {_describe(expected, parser)}" if expected else None,
                                    source=text)
     assert isinstance(err, UnexpectedToken)
     tok = err.token
-    expected = set(err.expected or ())
     value = str(tok)
     span = _token_span(tok)
     if tok.type in ("_INDENT",):

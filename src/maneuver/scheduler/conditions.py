@@ -9,11 +9,6 @@ from maneuver.model import sequence as m
 from maneuver.model.signals import SIGNALS
 from maneuver.scheduler.signals import Signals
 
-OPS: dict[str, Callable[[float, float], bool]] = {
-    "<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
-}
-
-
 def reader(ref: m.SignalRef, sig: Signals) -> Callable[[], float]:
     get = operator.attrgetter(SIGNALS[ref.name].attr)
     if ref.absolute:
@@ -22,9 +17,18 @@ def reader(ref: m.SignalRef, sig: Signals) -> Callable[[], float]:
 
 
 def compile_condition(cond: m.Condition, sig: Signals) -> Callable[[], bool]:
+    """A closure per condition; comparisons are specialised so a check costs one call (hot loop)."""
     if isinstance(cond, m.Compare):
-        read, op, limit = reader(cond.signal, sig), OPS[cond.op], cond.value.value
-        return lambda: op(read(), limit)
+        get, limit = operator.attrgetter(SIGNALS[cond.signal.name].attr), cond.value.value
+        if cond.signal.absolute:
+            return {
+                "<": lambda: abs(get(sig)) < limit, "<=": lambda: abs(get(sig)) <= limit,
+                ">": lambda: abs(get(sig)) > limit, ">=": lambda: abs(get(sig)) >= limit,
+            }[cond.op]
+        return {
+            "<": lambda: get(sig) < limit, "<=": lambda: get(sig) <= limit,
+            ">": lambda: get(sig) > limit, ">=": lambda: get(sig) >= limit,
+        }[cond.op]
     if isinstance(cond, m.Between):
         read, lo, hi = reader(cond.signal, sig), cond.low.value, cond.high.value
         return lambda: lo <= read() <= hi

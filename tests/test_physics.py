@@ -1,0 +1,67 @@
+"""The simulated coastdown against the analytic integral, and the fit against the target."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from maneuver.analysis import coastdown as cd
+from maneuver.params.vehicle import load_vehicle
+from maneuver.sim.roadload import Coefficients
+
+from conftest import COASTDOWN_ONLY, plan_from_text, run
+
+
+def test_band_time_integral_matches_closed_form():
+    # F = a + c v^2 has the closed form t = m / sqrt(a c) * (atan(v_hi k) - atan(v_lo k)), k = sqrt(c / a)
+    c = Coefficients(110.0, 0.0, 0.04)
+    a0, _, a2 = c.si()
+    m = 1163.9
+    k = math.sqrt(a2 / a0)
+    for hi, lo in cd.band_edges(125 / 3.6, 15 / 3.6, 10 / 3.6):
+        exact = m / math.sqrt(a0 * a2) * (math.atan(hi * k) - math.atan(lo * k))
+        assert cd.band_time_exact(c, m, hi, lo) == pytest.approx(exact, rel=1e-10)
+
+
+def test_band_edges_cover_range_with_a_short_last_band():
+    edges = cd.band_edges(100 / 3.6, 30 / 3.6, 15 / 3.6)
+    kmh = [(round(h * 3.6, 6), round(lo * 3.6, 6)) for h, lo in edges]
+    assert kmh == [(100, 85), (85, 70), (70, 55), (55, 40), (40, 30)]
+
+
+@pytest.mark.parametrize("terms", [("f0", "f1", "f2"), ("f0", "f2")])
+def test_fit_recovers_coefficients_from_exact_band_times(terms):
+    c = Coefficients(142.0, -0.407 if "f1" in terms else 0.0, 0.0289)
+    edges = cd.band_edges(125 / 3.6, 15 / 3.6, 10 / 3.6)
+    times = cd.target_band_times(c, 1648.0, edges)
+    fit = cd.fit_coefficients(edges, times, 1648.0, terms).coefficients
+    assert fit.f0_N == pytest.approx(c.f0_N, abs=1e-6)
+    assert fit.f1_N_per_kmh == pytest.approx(c.f1_N_per_kmh, abs=1e-8)
+    assert fit.f2_N_per_kmh2 == pytest.approx(c.f2_N_per_kmh2, rel=1e-8)
+
+
+def test_simulated_coastdown_matches_analytic_integral(tmp_path, vehicle_path):
+    """Each shipped vehicle: band times within 0.5 % of the integral, F0 within 2 N, F2 within 1 %."""
+    plan = plan_from_text(COASTDOWN_ONLY, tmp_path, vehicle=vehicle_path)
+    res = run(plan)
+    assert res.verdict == "passed", res.reason
+    veh = load_vehicle(vehicle_path)
+    table = res.steps[0].coastdowns[0]
+    for band in table["bands"]:
+        exact = cd.band_time_exact(veh.road_load.coefficients(), veh.effective_mass_kg,
+                                   band["v_high_kmh"] / 3.6, band["v_low_kmh"] / 3.6)
+        assert band["t_target_s"] == pytest.approx(exact, abs=1e-6)  # result.json keeps 6 decimals
+        assert abs(band["t_measured_s"] - exact) / exact < 0.005, band
+    fit = table["fit"]
+    assert abs(fit["f0_N"] - veh.road_load.f0_N) < 2.0
+    assert fit["f2_N_per_kmh2"] == pytest.approx(veh.road_load.f2_N_per_kmh2, rel=0.01)
+
+
+def test_coastdown_at_1ms_step_agrees_with_10ms(tmp_path):
+    fine = run(plan_from_text(COASTDOWN_ONLY, tmp_path, timestep_s=0.001))
+    coarse = run(plan_from_text(COASTDOWN_ONLY, tmp_path))
+    t_fine = np.array([b["t_measured_s"] for b in fine.steps[0].coastdowns[0]["bands"]])
+    t_coarse = np.array([b["t_measured_s"] for b in coarse.steps[0].coastdowns[0]["bands"]])
+    assert np.max(np.abs(t_fine - t_coarse) / t_fine) < 0.002
