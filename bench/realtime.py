@@ -1,0 +1,74 @@
+"""Real-time factor and peak memory of a sequence on the virtual bench.
+
+    python bench/realtime.py [SEQUENCE] [--repeat N]
+
+Each configuration runs in a fresh process, so the peak resident memory (ru_maxrss) is that run's
+alone. The real-time factor is simulated seconds per wall second of Runner.run() (parse, check and
+imports excluded; the recording and event log are written to a temporary folder, as in a real run).
+A second sequence that holds a speed for 2 h shows whether memory grows with run length.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+_CHILD = textwrap.dedent("""
+    import json, resource, sys, tempfile, time
+    from pathlib import Path
+    from maneuver.model.check import check_sequence
+    from maneuver.scheduler.runner import RunOptions, Runner
+    seq, step, repeat = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
+    best = 0.0
+    for _ in range(repeat):
+        plan = check_sequence(seq, timestep_s=step)
+        with tempfile.TemporaryDirectory() as out:
+            runner = Runner(plan, RunOptions(out_dir=Path(out), noise=True))
+            t0 = time.perf_counter()
+            res = runner.run()
+            wall = time.perf_counter() - t0
+        best = max(best, res.duration_s / wall)
+    print(json.dumps({"sim_s": res.duration_s, "steps": runner.k, "rtf": best, "verdict": res.verdict,
+                      "peak_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+""")
+
+
+def measure(seq: Path, step: float, repeat: int) -> dict:
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(seq), str(step), str(repeat)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("sequence", nargs="?", default=str(ROOT / "sequences" / "coastdown.mnv"))
+    ap.add_argument("--repeat", type=int, default=3, help="runs per configuration; the best is kept")
+    args = ap.parse_args()
+    seq = Path(args.sequence)
+    print(f"sequence: {seq.relative_to(ROOT) if seq.is_relative_to(ROOT) else seq}")
+    print(f"{'step':>8} {'sim s':>8} {'steps':>9} {'x real time':>12} {'us/step':>8} {'peak MiB':>9} verdict")
+    for step in (0.01, 0.001):
+        r = measure(seq, step, args.repeat)
+        us = 1e6 * step / r["rtf"]
+        print(f"{step * 1000:>6g}ms {r['sim_s']:>8.1f} {r['steps']:>9d} {r['rtf']:>12.0f} {us:>8.2f} "
+              f"{r['peak_rss_MiB']:>9.1f} {r['verdict']}")
+    with tempfile.TemporaryDirectory() as d:
+        print("memory against run length (1 ms step, hold 80 km/h):")
+        for minutes in (5, 120):
+            p = Path(d) / f"hold_{minutes}.mnv"
+            p.write_text(f'vehicle "{ROOT}/vehicles/sedan_1600.toml"\nstep hold:\n'
+                         f"    hold 80 km/h for {minutes} min\n")
+            r = measure(p, 0.001, 1)
+            print(f"  {minutes:>4} min: {r['steps']:>9d} steps, peak {r['peak_rss_MiB']:.1f} MiB, "
+                  f"{r['rtf']:.0f}x real time")
+
+
+if __name__ == "__main__":
+    main()
