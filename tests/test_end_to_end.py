@@ -77,7 +77,7 @@ def test_bad_input_exits_2_without_traceback(tmp_path):
     proc = maneuver("run", seq, "--out", tmp_path / "o")
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
-    assert f"{seq}:2:1: error: vehicle file not found" in proc.stderr
+    assert f"{seq}:2:9: error: vehicle file not found" in proc.stderr
     assert f"{seq}:4:10: error: the hold speed must be a speed" in proc.stderr
     assert not (tmp_path / "o").exists(), "nothing may move, nor be written, for a sequence that fails its check"
 
