@@ -33,6 +33,8 @@ _UNITS = [
     Unit("mph", "speed", MPH),
     Unit("m/s", "speed", 1.0),
     Unit("m/s^2", "acceleration", 1.0),
+    Unit("m/s^3", "jerk", 1.0),
+    Unit("rpm", "rotational_speed", 1.0),
     Unit("g", "acceleration", 9.80665),
     Unit("ms", "time", 1e-3),
     Unit("s", "time", 1.0),
@@ -62,6 +64,8 @@ UNITS: dict[str, Unit] = {u.name: u for u in _UNITS}
 DISPLAY: dict[str, str] = {
     "speed": "km/h",
     "acceleration": "m/s^2",
+    "jerk": "m/s^3",
+    "rotational_speed": "rpm",
     "time": "s",
     "frequency": "Hz",
     "force": "N",
@@ -77,6 +81,9 @@ DISPLAY: dict[str, str] = {
 DIMENSION_EXAMPLES: dict[str, str] = {
     "speed": "km/h, mph, m/s",
     "acceleration": "m/s^2",
+    "jerk": "m/s^3",
+    "rotational_speed": "rpm",
+    "count": "a plain number",
     "time": "s, min, h",
     "frequency": "Hz",
     "force": "N, kN",

@@ -56,6 +56,7 @@ class VirtualBench(Bench):
 
     def _reset_state(self) -> None:
         self._v = 0.0
+        self._a = 0.0
         self._integ = 0.0
         self._history = [0.0] * (self._delay + 1)
         self._hn = self._delay + 1
@@ -76,6 +77,11 @@ class VirtualBench(Bench):
 
     def set_gear(self, gear: int) -> None:
         self.car.set_gear(gear)
+
+    @property
+    def vehicle(self) -> CarOnRollers:
+        """The car's actuators and its own readings (engine speed), as the driver robot reaches them."""
+        return self.car
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         v = self._v
@@ -98,12 +104,14 @@ class VirtualBench(Bench):
         # physics of roller + car (same surface speed: no slip on a 2WD single roller)
         p0, p1, p2 = self._p
         car = self.car
+        f_drive, m_coupled = car.drive(v, self._a, self.dt)
         if v > 0.0:
             f0 = p0 + car.c0 if v >= STANDSTILL_MPS else (p0 + car.c0) * v / STANDSTILL_MPS
             f_loss = f0 + (p1 + car.c1 + (p2 + car.c2) * v) * v
         else:
             f_loss = 0.0
-        a = (f_m - f_loss) / (self._m_roller + car.mass_on_rollers_kg)
+        a = (f_m + f_drive - f_loss) / (self._m_roller + car.mass_on_rollers_kg + m_coupled)
+        self._a = a
         v_new = v + a * self.dt
         if v_new < 0.0:
             v_new = 0.0

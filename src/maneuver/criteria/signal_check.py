@@ -86,6 +86,7 @@ class WindowStats:
         if not self.ring:
             return
         t_end = self.ring[-1][0]
+        self.tlast, self.last = t_end, self.ring[-1][1]
         for t, v in self.ring:
             if t < t_end - self.duration - 1e-9:
                 continue
@@ -106,8 +107,9 @@ def _window_text(w: m.Window) -> str:
     return f"during {w.kind} {w.duration.text}"
 
 
-def check_text(c: m.SignalCheck) -> str:
-    sig = (c.agg + " " if c.agg else "") + c.signal.label()
+def check_text(c: m.SignalCheck | m.MetricCheck) -> str:
+    ref = c.signal if isinstance(c, m.SignalCheck) else c.metric
+    sig = (c.agg + " " if c.agg else "") + ref.label()
     if c.kind == "compare":
         body = f"{sig} {c.op} {c.value.text}"
     elif c.kind == "between":
@@ -115,23 +117,54 @@ def check_text(c: m.SignalCheck) -> str:
     else:
         tol = f"within {c.tol.text}" if c.tol_relative else f"+- {c.tol.text}"
         body = f"{sig} = {c.value.text} {tol}"
-    return f"check {body} {_window_text(c.window)}"
+    if isinstance(c, m.SignalCheck):
+        return f"check {body} {_window_text(c.window)}"
+    return f"check {body}"
+
+
+def display(dimension: str):
+    """(unit name, SI -> display function) for a dimension."""
+    unit_name = units.DISPLAY.get(dimension, "")
+    unit = units.UNITS.get(unit_name)
+    return unit_name, ((lambda x: unit.from_si(x)) if unit else (lambda x: x))
+
+
+def decide(c: m.SignalCheck | m.MetricCheck, lo: float, hi: float, t_lo: float, t_hi: float, show, unit_name: str):
+    """Judge a comparison from the smallest and largest value in its window (equal for one value).
+
+    -> (passed, the deciding value SI, its time, expected text, expected value in display units)
+    """
+    if c.kind == "compare":
+        limit = c.value.value
+        if c.op in ("<", "<="):
+            actual, t = hi, t_hi
+            ok = actual < limit if c.op == "<" else actual <= limit
+        else:
+            actual, t = lo, t_lo
+            ok = actual > limit if c.op == ">" else actual >= limit
+        return ok, actual, t, f"{c.op} {show(limit):.6g} {unit_name}".strip(), show(limit)
+    if c.kind == "between":
+        a, b = c.value.value, c.high.value
+        actual, t = (lo, t_lo) if a - lo >= hi - b else (hi, t_hi)
+        return lo >= a and hi <= b, actual, t, f"between {show(a):.6g} and {show(b):.6g} {unit_name}".strip(), None
+    nominal = c.value.value
+    tol = c.tol.value * abs(nominal) if c.tol_relative else c.tol.value
+    actual, t = (hi, t_hi) if abs(hi - nominal) >= abs(lo - nominal) else (lo, t_lo)
+    ok = abs(actual - nominal) <= tol + 1e-12
+    expected = f"{show(nominal):.6g} +- {show(nominal + tol) - show(nominal):.4g} {unit_name}".strip()
+    return ok, actual, t, expected, show(nominal)
 
 
 def judge_signal_check(c: m.SignalCheck, w: WindowStats, step: str) -> CriterionResult:
     w.finish()
-    dim = SIGNALS[c.signal.name].dimension
-    unit_name = units.DISPLAY.get(dim, "")
-    unit = units.UNITS.get(unit_name)
-    show = (lambda x: unit.from_si(x)) if unit else (lambda x: x)
+    unit_name, show = display(SIGNALS[c.signal.name].dimension)
     name = check_text(c)
     if w.n == 0:
         return CriterionResult(name, "signal", "", None, None, unit_name, None, "not evaluated",
                                "the window holds no samples", step)
-    mean = w.total / w.n
     # which statistic decides, and when it happened
     if c.agg == "mean":
-        lo = hi = mean
+        lo = hi = w.total / w.n
         t_lo = t_hi = w.tlast
     elif c.agg == "max":
         lo = hi = w.vmax
@@ -141,38 +174,8 @@ def judge_signal_check(c: m.SignalCheck, w: WindowStats, step: str) -> Criterion
         t_lo = t_hi = w.tmin
     else:
         lo, hi, t_lo, t_hi = w.vmin, w.vmax, w.tmin, w.tmax
-
-    if c.kind == "compare":
-        limit = c.value.value
-        if c.op in ("<", "<="):
-            actual, t = hi, t_hi
-            ok = actual < limit if c.op == "<" else actual <= limit
-        else:
-            actual, t = lo, t_lo
-            ok = actual > limit if c.op == ">" else actual >= limit
-        expected = f"{c.op} {show(limit):.6g} {unit_name}".strip()
-        exp_value = show(limit)
-    elif c.kind == "between":
-        a, b = c.value.value, c.high.value
-        below, above = a - lo, hi - b
-        if below >= above:
-            actual, t = lo, t_lo
-        else:
-            actual, t = hi, t_hi
-        ok = lo >= a and hi <= b
-        expected = f"between {show(a):.6g} and {show(b):.6g} {unit_name}".strip()
-        exp_value = None
-    else:
-        nominal = c.value.value
-        tol = c.tol.value * abs(nominal) if c.tol_relative else c.tol.value
-        if abs(hi - nominal) >= abs(lo - nominal):
-            actual, t = hi, t_hi
-        else:
-            actual, t = lo, t_lo
-        ok = abs(actual - nominal) <= tol + 1e-12
-        expected = f"{show(nominal):.6g} +- {show(nominal + tol) - show(nominal):.4g} {unit_name}".strip()
-        exp_value = show(nominal)
-    verdict = "passed" if ok else "failed"
-    what = f"{c.agg} {c.signal.label()}" if c.agg else (f"worst {c.signal.label()}")
+    ok, actual, t, expected, exp_value = decide(c, lo, hi, t_lo, t_hi, show, unit_name)
+    what = f"{c.agg} {c.signal.label()}" if c.agg else f"worst {c.signal.label()}"
     message = f"{what} {show(actual):.6g} {unit_name} at t = {t:.2f} s; expected {expected}".replace("  ", " ")
-    return CriterionResult(name, "signal", expected, exp_value, show(actual), unit_name, t, verdict, message, step)
+    return CriterionResult(name, "signal", expected, exp_value, show(actual), unit_name, t,
+                           "passed" if ok else "failed", message, step)

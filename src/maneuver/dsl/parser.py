@@ -8,6 +8,7 @@ or unit was misspelt, a did-you-mean.
 from __future__ import annotations
 
 import difflib
+import re
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -19,6 +20,7 @@ from lark.indenter import Indenter
 from maneuver import units
 from maneuver.errors import SequenceSemanticError, SequenceSyntaxError, Span
 from maneuver.model import sequence as m
+from maneuver.model.signals import METRICS
 
 
 class _IndentError(Exception):
@@ -115,8 +117,11 @@ def _expected(err: UnexpectedInput) -> set[str]:
     return set(getattr(err, "expected", None) or getattr(err, "allowed", None) or ())
 
 
-def _keywords(parser: Lark) -> set[str]:
-    return {t.pattern.value for t in parser.terminals if t.pattern.type == "str" and t.pattern.value.isalpha()}
+@lru_cache(maxsize=1)
+def _keywords() -> frozenset[str]:
+    """Every keyword of the language ('hold', 'for', 'timeout', ...)."""
+    return frozenset(t.pattern.value for t in _parser().terminals
+                     if t.pattern.type == "str" and t.pattern.value.isalpha())
 
 
 def _missing_unit(path: str, text: str, number: Token) -> SequenceSyntaxError:
@@ -131,11 +136,11 @@ def _unit_problem(path: str, text: str, err: UnexpectedInput, expected: set[str]
     ip = getattr(err, "interactive_parser", None)
     stack = list(ip.parser_state.value_stack) if ip is not None else []
     last = stack[-1] if stack else None
-    if isinstance(last, Token) and last.type == "NUMBER" and "UNIT" in expected:
+    if isinstance(err, UnexpectedToken) and isinstance(last, Token) and last.type == "NUMBER" and "UNIT" in expected:
         return _missing_unit(path, text, last)
     if (isinstance(last, Token) and last.type == "UNIT" and units.lookup(str(last)) is None and len(stack) >= 2
             and isinstance(stack[-2], Token) and stack[-2].type == "NUMBER"):
-        if str(last) in _keywords(_parser()):
+        if str(last) in _keywords():
             return _missing_unit(path, text, stack[-2])
         return SequenceSyntaxError(path, _token_span(last), f"unknown unit '{last}'", hint=_unit_hint(str(last)),
                                    source=text)
@@ -166,13 +171,21 @@ def _syntax_error(path: str, text: str, err: UnexpectedInput | _IndentError) -> 
             return SequenceSyntaxError(path, Span(err.line, err.column, max(1, len(word))),
                                        f"expected a unit after the number, found '{word or ch}'",
                                        hint=_unit_hint(word), source=text)
+        if ch == '"':
+            return SequenceSyntaxError(path, Span(err.line, err.column, max(1, len(word))),
+                                       "this string has no closing '\"'", hint="a string ends on the line it starts",
+                                       source=text)
         return SequenceSyntaxError(path, Span(err.line, err.column, max(1, len(word))),
                                    f"unexpected character '{ch}'",
                                    hint=f"expected {_describe(expected, parser)}" if expected else None,
                                    source=text)
     if isinstance(err, UnexpectedEOF) or (isinstance(err, UnexpectedToken) and err.token.type == "$END"):
-        lines = text.splitlines() or [""]
-        return SequenceSyntaxError(path, Span(len(lines), len(lines[-1]) + 1, 1), "unexpected end of file",
+        # point just after the last thing written, not at trailing blank or comment lines
+        lines = text.split("\n")  # as lark counts lines: only '\n' ends one
+        n = len(lines)
+        while n > 1 and lines[n - 1].strip()[:1] in ("", "#"):
+            n -= 1
+        return SequenceSyntaxError(path, Span(n, _end_of_code(lines[n - 1]), 1), "unexpected end of file",
                                    hint=f"expected {_describe(expected, parser)}" if expected else None,
                                    source=text)
     assert isinstance(err, UnexpectedToken)
@@ -185,10 +198,17 @@ def _syntax_error(path: str, text: str, err: UnexpectedInput | _IndentError) -> 
                                    source=text)
     if tok.type == "_NL" or tok.type == "_DEDENT":
         line = tok.line or 1
-        lines = text.splitlines()
-        col = len(lines[line - 1]) + 1 if 0 < line <= len(lines) else 1
+        lines = text.split("\n")
+        col = _end_of_code(lines[line - 1]) if 0 < line <= len(lines) else 1
         return SequenceSyntaxError(path, Span(line, col, 1), "unexpected end of line",
                                    hint=f"expected {_describe(expected, parser)}", source=text)
+    if expected == {"_INDENT"}:
+        return SequenceSyntaxError(path, span, "expected an indented block after the line that ends in ':'",
+                                   hint="indent the statements of a step, a repeat or a monitor block "
+                                        "(4 spaces is usual)", source=text)
+    if value in _HEADER_KEYWORDS and tok.type != "NAME":
+        return SequenceSyntaxError(path, span, f"'{value}' belongs to the header, before the first step or monitor",
+                                   hint="move this line to the top of the file", source=text)
     keywords = _keywords_of(expected, parser)
     if keywords and value.replace("_", "").isalnum():
         close = difflib.get_close_matches(value, keywords, n=1, cutoff=0.6)
@@ -200,6 +220,14 @@ def _syntax_error(path: str, text: str, err: UnexpectedInput | _IndentError) -> 
                                    hint=f"expected {_describe(expected, parser)}", source=text)
     return SequenceSyntaxError(path, span, f"unexpected '{value}'",
                                hint=f"expected {_describe(expected, parser)}", source=text)
+
+
+def _end_of_code(line: str) -> int:
+    """The column just after the last thing written on a line, before any comment."""
+    return len(re.sub(r'#[^"]*$', "", line).rstrip()) + 1
+
+
+_HEADER_KEYWORDS = {"sequence", "vehicle", "bench", "timestep", "record", "seed"}
 
 
 def _word_at(text: str, pos: int) -> str:
@@ -221,6 +249,9 @@ def _span(meta) -> Span:
     return Span(meta.line, meta.column, max(1, length))
 
 
+_CRITERIA = (m.BandTimeCheck, m.CoefCheck, m.SignalCheck, m.TraceWindowCheck, m.MetricCheck)
+
+
 class _Semantic(Exception):
     def __init__(self, span: Span, message: str, hint: str | None = None):
         self.span, self.message, self.hint = span, message, hint
@@ -233,6 +264,9 @@ class _ToModel(Transformer):
     # ---- quantities
     def quantity(self, meta, number: Token, unit: Token) -> m.Quantity:
         u = units.lookup(str(unit))
+        if u is None and str(unit) in _keywords():  # 'wait 5 timeout': the lexer took a keyword as unit
+            raise _Semantic(_token_span(number), f"missing unit after the number {number}",
+                            f"write the unit after the number, e.g. {number} km/h or {number} s")
         if u is None:
             close = units.suggest(str(unit))
             raise _Semantic(_token_span(unit), f"unknown unit '{unit}'",
@@ -241,14 +275,14 @@ class _ToModel(Transformer):
 
     # ---- header
     def h_sequence(self, meta, s):
-        return ("name", m.Setting(str(s)[1:-1], _span(meta)))
+        return ("name", m.Setting(str(s)[1:-1], _token_span(s)))
 
     def h_vehicle(self, meta, s):
-        return ("vehicle", m.Setting(str(s)[1:-1], _span(meta)))
+        return ("vehicle", m.Setting(str(s)[1:-1], _token_span(s)))
 
     def h_bench(self, meta, s):
         v = str(s)
-        return ("bench", m.Setting(v[1:-1] if v.startswith('"') else v, _span(meta)))
+        return ("bench", m.Setting(v[1:-1] if v.startswith('"') else v, _token_span(s)))
 
     def h_timestep(self, meta, q):
         return ("timestep", q)
@@ -257,17 +291,17 @@ class _ToModel(Transformer):
         return ("record_rate", q)
 
     def h_seed(self, meta, n):
-        return ("seed", m.Setting(int(n), _span(meta)))
+        return ("seed", m.Setting(int(n), _token_span(n)))
 
     # ---- blocks
     def step(self, meta, name, timeout, *stmts):
-        body = tuple(s for s in stmts if not isinstance(s, (m.BandTimeCheck, m.CoefCheck, m.SignalCheck)))
-        checks = tuple(s for s in stmts if isinstance(s, (m.BandTimeCheck, m.CoefCheck, m.SignalCheck)))
+        body = tuple(s for s in stmts if not isinstance(s, _CRITERIA))
+        checks = tuple(s for s in stmts if isinstance(s, _CRITERIA))
         return m.Step(str(name), body, checks, timeout, _span(meta))
 
     def repeat(self, meta, count, *stmts):
         for s in stmts:
-            if isinstance(s, (m.BandTimeCheck, m.CoefCheck, m.SignalCheck)):
+            if isinstance(s, _CRITERIA):
                 raise _Semantic(s.span, "checks belong to the step, not inside a repeat",
                                 "move the check out of the repeat block; it is judged for every repetition")
         return m.Repeat(int(count), tuple(stmts), _span(meta))
@@ -315,6 +349,31 @@ class _ToModel(Transformer):
     def wait(self, meta, duration):
         return m.Wait(duration, _span(meta))
 
+    def shift_auto(self, meta):
+        return m.ShiftAuto(_span(meta))
+
+    def cycle_name(self, meta, tok):
+        return (str(tok), False, _token_span(tok))
+
+    def cycle_file(self, meta, tok):
+        return (str(tok)[1:-1], True, _token_span(tok))
+
+    def phase(self, meta, tok):
+        return str(tok)
+
+    def cycle_repeat(self, meta, n):
+        return int(n)
+
+    def drive_cycle(self, meta, ref, phase, repeat, timeout):
+        name, is_file, span = ref
+        return m.DriveCycle(name, is_file, phase, repeat if repeat is not None else 1, timeout, _span(meta), span)
+
+    def shift_manoeuvre(self, meta, g1, g2, speed, pedal, timeout):
+        return m.ShiftManoeuvre(int(g1), int(g2), speed, pedal, timeout, _span(meta))
+
+    def decelerate_with(self, meta, tok):
+        return m.DecelerateWith(str(tok), _span(meta))
+
     # ---- conditions
     def any_of(self, meta, *terms):
         return terms[0] if len(terms) == 1 else m.AnyOf(tuple(terms), _span(meta))
@@ -347,18 +406,25 @@ class _ToModel(Transformer):
     def check_coef(self, meta, coef, tol):
         return m.CoefCheck(coef, tol, _span(meta))
 
+    def check_trace_window(self, meta, kind):
+        return m.TraceWindowCheck(str(kind), _span(meta), _token_span(kind))
+
+    def _signal_or_metric(self, meta, agg, sig, kind, op, value, high, tol, relative, window):
+        if sig.name in METRICS and not sig.absolute:
+            if window is not None:
+                raise _Semantic(_span(meta), f"'{sig.name}' is a figure of the whole step; it takes no window")
+            return m.MetricCheck(agg, sig, kind, op, value, high, tol, relative, _span(meta))
+        return m.SignalCheck(agg, sig, kind, op, value, high, tol, relative, window or m.Window("step"), _span(meta))
+
     def check_compare(self, meta, agg, sig, op, q, window):
-        return m.SignalCheck(agg, sig, "compare", str(op), q, None, None, False, window or m.Window("step"),
-                             _span(meta))
+        return self._signal_or_metric(meta, agg, sig, "compare", str(op), q, None, None, False, window)
 
     def check_between(self, meta, agg, sig, lo, hi, window):
-        return m.SignalCheck(agg, sig, "between", None, lo, hi, None, False, window or m.Window("step"),
-                             _span(meta))
+        return self._signal_or_metric(meta, agg, sig, "between", None, lo, hi, None, False, window)
 
     def check_equal(self, meta, agg, sig, q, tol, window):
         tol_q, relative = tol
-        return m.SignalCheck(agg, sig, "equal", None, q, None, tol_q, relative, window or m.Window("step"),
-                             _span(meta))
+        return self._signal_or_metric(meta, agg, sig, "equal", None, q, None, tol_q, relative, window)
 
     def above(self, meta, q):
         return m.BandRange("above", q)
@@ -389,6 +455,9 @@ class _ToModel(Transformer):
 
     def w_first(self, meta, q):
         return m.Window("first", q)
+
+
+_HEADER_WORDS = {"name": "sequence", "record_rate": "record at"}
 
 
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
@@ -422,7 +491,8 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
             key, value = item
             if key in fields:
                 span = value.span
-                raise SequenceSemanticError(path, span, f"'{key}' is given twice", source=text)
+                raise SequenceSemanticError(path, span, f"'{_HEADER_WORDS.get(key, key)}' is given twice",
+                                            hint="a sequence's header names each setting once", source=text)
             fields[key] = value
     seed = fields.get("seed")
     return m.Sequence(

@@ -8,11 +8,11 @@ import difflib
 from dataclasses import dataclass
 from pathlib import Path
 
-from maneuver import units
+from maneuver import cycles, units
 from maneuver.dsl.parser import parse_file
 from maneuver.errors import ManeuverError, PluginNotFound, SequenceSemanticError, SourceError, SourceErrors, Span
 from maneuver.model import sequence as m
-from maneuver.model.signals import SIGNALS
+from maneuver.model.signals import METRICS, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.vehicle import Vehicle, load_vehicle
@@ -48,8 +48,13 @@ class _Checker:
         if q is None:
             return True
         if q.dimension != dimension:
-            self.error(q.span, f"{role} must be a {dimension} ({units.DIMENSION_EXAMPLES[dimension]}), "
-                               f"got {q.text} (a {q.dimension})")
+            examples = units.DIMENSION_EXAMPLES.get(dimension)
+            want, got = _a(dimension), _a(q.dimension)
+            if examples is None:  # 'gear' is a count: a number without a unit, which the language cannot write
+                self.error(q.span, f"{role} must be {want}, got {q.text} ({got})",
+                           f"{want} has no unit, so this comparison cannot be written yet")
+            else:
+                self.error(q.span, f"{role} must be {want} ({examples}), got {q.text} ({got})")
             return False
         return True
 
@@ -76,7 +81,7 @@ class _Checker:
             return
         qs = [cond.value] if isinstance(cond, m.Compare) else [cond.low, cond.high]
         for q in qs:
-            self.dim(q, dim, f"'{cond.signal.name}' is a {dim}; the value it is compared with")
+            self.dim(q, dim, f"'{cond.signal.name}' is {_a(dim)}; the value it is compared with")
         if isinstance(cond, m.Between) and cond.low.value > cond.high.value:
             self.error(cond.span, f"between {cond.low.text} and {cond.high.text}: the first bound is the larger")
 
@@ -101,7 +106,11 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         else:
             dt = seq.timestep.value
     if timestep_s is not None:
-        dt = timestep_s
+        if not 1e-4 <= timestep_s <= 0.1:
+            c.error(Span(1, 1, 1), f"the timestep must lie between 0.1 ms and 100 ms, got {timestep_s * 1e3:g} ms "
+                                   "(from the command line)")
+        else:
+            dt = timestep_s
     record_hz = DEFAULT_RECORD_HZ
     if seq.record_rate is not None and c.dim(seq.record_rate, "frequency", "the recording rate"):
         if not 0.0 < seq.record_rate.value <= 1.0 / dt + 1e-9:
@@ -121,7 +130,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         c.error(Span(1, 1, 1), "the sequence names no vehicle",
                 'add a line such as: vehicle "../vehicles/sedan_1600.toml", or pass --vehicle FILE')
     if vehicle_path is not None:
-        if not Path(vehicle_path).is_file() and vehicle_override is None and seq.vehicle is not None:
+        if not _is_file(vehicle_path) and vehicle_override is None and seq.vehicle is not None:
             c.error(seq.vehicle.span, f"vehicle file not found: {vehicle_path}",
                     "paths are relative to the sequence file's folder")
         else:
@@ -136,7 +145,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     bench_params: BenchParams | None = None
     try:
         bench_path = resolve_bench(bench_ref, None if bench_override else base)
-        if not bench_path.is_file():
+        if not _is_file(bench_path):
             raise PluginNotFound(f"bench file not found: {bench_path}")
         bench_params = load_bench(bench_path)
     except PluginNotFound as e:
@@ -153,12 +162,13 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         if step.name in names:
             c.error(step.span, f"a step named '{step.name}' already exists")
         names.add(step.name)
-        c.dim(step.timeout, "time", "a timeout")
-        c.positive(step.timeout, "a timeout")
+        if c.dim(step.timeout, "time", "a timeout"):
+            c.positive(step.timeout, "a timeout")
         _check_body(c, step.body, veh, bench_params, last_speed=[None])
         coastdowns = list(_coastdowns(step.body))
+        kinds = {type(n) for n in _actions(step.body)}
         for chk in step.checks:
-            _check_criterion(c, chk, coastdowns)
+            _check_criterion(c, chk, coastdowns, kinds)
     for mon in seq.monitors:
         c.condition(mon.condition)
 
@@ -169,12 +179,71 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
                 seed if seed is not None else (seq.seed if seq.seed is not None else 0))
 
 
-def _coastdowns(body):
+def _a(dimension: str) -> str:
+    """'a speed', 'an acceleration', 'a rotational speed': a dimension's name in a message."""
+    words = dimension.replace("_", " ")
+    return f"an {words}" if words[:1] in "aeiou" else f"a {words}"
+
+
+def _is_file(path: str | Path) -> bool:
+    """Path.is_file, but False (not an OSError) for a name the OS refuses, e.g. one too long."""
+    try:
+        return Path(path).is_file()
+    except (OSError, ValueError):
+        return False
+
+
+def _actions(body):
     for node in body:
         if isinstance(node, m.Repeat):
-            yield from _coastdowns(node.body)
-        elif isinstance(node, m.Coastdown):
+            yield from _actions(node.body)
+        else:
             yield node
+
+
+def _coastdowns(body):
+    return (n for n in _actions(body) if isinstance(n, m.Coastdown))
+
+
+def _needs_driver(c: _Checker, node, veh: Vehicle | None, what: str) -> bool:
+    if veh is not None and not veh.drivable:
+        c.error(node.span, f"{what} needs the driver robot, but the vehicle '{veh.name}' has no "
+                           f"[powertrain] and [brakes] in its file",
+                "the driver robot drives only a car whose powertrain is described (docs/vehicles.md)")
+        return False
+    return veh is not None
+
+
+def _check_cycle(c: _Checker, node: m.DriveCycle, veh: Vehicle | None, bench: BenchParams | None,
+                 base: Path) -> float | None:
+    """-> the trace's last speed, for what follows it."""
+    _needs_driver(c, node, veh, "drive cycle")
+    if node.repeat < 1:
+        c.error(node.span, "repeat needs a count of at least 1")
+    try:
+        if node.is_file:
+            trace = cycles.load(base / node.cycle)
+        elif node.cycle not in cycles.SHIPPED:
+            close = difflib.get_close_matches(node.cycle, list(cycles.SHIPPED), n=1, cutoff=0.4)
+            c.error(node.cycle_span, f"unknown drive cycle '{node.cycle}'",
+                    f"did you mean '{close[0]}'?" if close else "shipped cycles: " + ", ".join(cycles.SHIPPED))
+            return None
+        else:
+            trace = cycles.shipped(node.cycle)
+    except SourceError as e:
+        c.errors.append(e)
+        return None
+    if node.phase is not None:
+        phases = cycles.phases_of(node.cycle) if not node.is_file else {}
+        if node.phase not in phases:
+            close = difflib.get_close_matches(node.phase, list(phases), n=1, cutoff=0.5)
+            c.error(node.span, f"the cycle '{node.cycle}' has no phase '{node.phase}'",
+                    f"did you mean '{close[0]}'?" if close else
+                    ("its phases: " + ", ".join(phases) if phases else "this cycle has no named phases"))
+            return None
+    if bench is not None and trace.max_kmh > bench.machine.speed_limit_kmh:
+        c.error(node.cycle_span, f"the trace reaches {trace.max_kmh:.1f} km/h, above the bench's speed limit")
+    return float(trace.speed_mps[-1])
 
 
 def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | None, last_speed: list) -> None:
@@ -194,10 +263,35 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
                 c.error(node.span, "repeat needs a count of at least 1")
             _check_body(c, node.body, veh, bench, last_speed)
             continue
+        if isinstance(node, m.DriveCycle):
+            end = _check_cycle(c, node, veh, bench, Path(c.seq.path).parent)
+            last_speed[0] = None if end is None else m.Quantity(end, "speed", f"{end * 3.6:g} km/h", node.span)
+            continue
+        if isinstance(node, (m.ShiftAuto, m.DecelerateWith)):
+            _needs_driver(c, node, veh, "'shift auto'" if isinstance(node, m.ShiftAuto) else "'decelerate with'")
+            continue
+        if isinstance(node, m.ShiftManoeuvre):
+            if _needs_driver(c, node, veh, "a shift manoeuvre"):
+                pt = veh.powertrain
+                if pt.type == "electric":
+                    c.error(node.span, "an electric drive with a single ratio has no gears to shift")
+                else:
+                    for g in (node.gear_from, node.gear_to):
+                        if not 1 <= g <= pt.gears:
+                            c.error(node.span, f"gear {g} does not exist: the vehicle has gears 1 to {pt.gears}")
+                    if abs(node.gear_from - node.gear_to) != 1:
+                        c.error(node.span, "a shift manoeuvre changes one gear up or down")
+            speed_ok(node.speed, "the shift speed")
+            if c.dim(node.pedal, "ratio", "the pedal") and not 0.0 < node.pedal.value <= 1.0:
+                c.error(node.pedal.span, f"the pedal lies between 0 and 100 %, got {node.pedal.text}")
+            if c.dim(node.timeout, "time", "a timeout"):
+                c.positive(node.timeout, "a timeout")
+            last_speed[0] = node.speed
+            continue
         timeout = getattr(node, "timeout", None)
         if timeout is not None:
-            c.dim(timeout, "time", "a timeout")
-            c.positive(timeout, "a timeout")
+            if c.dim(timeout, "time", "a timeout"):
+                c.positive(timeout, "a timeout")
         if isinstance(node, m.Accelerate):
             speed_ok(node.speed, "the target speed")
             if c.dim(node.rate, "acceleration", "the acceleration"):
@@ -244,7 +338,7 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             last_speed[0] = node.v_end
 
 
-def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown]) -> None:
+def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown], kinds: set) -> None:
     if isinstance(chk, m.BandTimeCheck):
         if not coastdowns:
             c.error(chk.span, "check band_time needs a coastdown in the same step")
@@ -259,6 +353,22 @@ def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown
             c.error(chk.span, f"{chk.coef} is not fitted by this step's coastdown ('fit f0 f2')")
         if c.dim(chk.tolerance, "ratio", "a coefficient tolerance"):
             c.positive(chk.tolerance, "a coefficient tolerance")
+    elif isinstance(chk, m.TraceWindowCheck):
+        if chk.kind not in ("epa", "wltp"):
+            close = difflib.get_close_matches(chk.kind, ["epa", "wltp"], n=1, cutoff=0.3)
+            c.error(chk.kind_span, f"unknown speed window '{chk.kind}'",
+                    f"did you mean '{close[0]}'?" if close else "the windows are 'epa' and 'wltp'")
+        if m.DriveCycle not in kinds:
+            c.error(chk.span, "check trace needs a drive cycle in the same step")
+    elif isinstance(chk, m.MetricCheck):
+        info = METRICS[chk.metric.name]
+        if info.source == "trace" and m.DriveCycle not in kinds:
+            c.error(chk.span, f"check {chk.metric.name} needs a drive cycle in the same step")
+        if info.source == "shift" and m.ShiftManoeuvre not in kinds:
+            c.error(chk.span, f"check {chk.metric.name} needs a shift manoeuvre in the same step")
+        if info.source == "trace" and chk.agg is not None:
+            c.error(chk.span, f"{chk.metric.name} is one figure per drive cycle; it takes no {chk.agg}")
+        _check_values(c, chk, chk.metric.name, info.dimension)
     else:
         dim = c.signal(chk.signal)
         if chk.window.duration is not None:
@@ -266,18 +376,23 @@ def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown
                 c.positive(chk.window.duration, "the window")
         if dim is None:
             return
-        c.dim(chk.value, dim, f"'{chk.signal.name}' is a {dim}; the value")
-        if chk.high is not None:
-            c.dim(chk.high, dim, f"'{chk.signal.name}' is a {dim}; the value")
-            if chk.value.dimension == chk.high.dimension and chk.value.value > chk.high.value:
-                c.error(chk.span, "between A and B needs A <= B")
-        if chk.tol is not None:
-            if chk.tol_relative:
-                c.dim(chk.tol, "ratio", "a relative tolerance ('within')")
-            else:
-                c.dim(chk.tol, dim, f"'{chk.signal.name}' is a {dim}; its tolerance")
-            if chk.tol.value < 0:
-                c.error(chk.tol.span, "a tolerance cannot be negative")
+        _check_values(c, chk, chk.signal.name, dim)
+
+
+def _check_values(c: _Checker, chk, name: str, dim: str) -> None:
+    """The value, bounds and tolerance of a signal or metric check against its dimension."""
+    c.dim(chk.value, dim, f"'{name}' is {_a(dim)}; the value")
+    if chk.high is not None:
+        c.dim(chk.high, dim, f"'{name}' is {_a(dim)}; the value")
+        if chk.value.dimension == chk.high.dimension and chk.value.value > chk.high.value:
+            c.error(chk.span, "between A and B needs A <= B")
+    if chk.tol is not None:
+        if chk.tol_relative:
+            c.dim(chk.tol, "ratio", "a relative tolerance ('within')")
+        else:
+            c.dim(chk.tol, dim, f"'{name}' is {_a(dim)}; its tolerance")
+        if chk.tol.value < 0:
+            c.error(chk.tol.span, "a tolerance cannot be negative")
 
 
 __all__ = ["Plan", "check_sequence", "check_model", "ManeuverError"]

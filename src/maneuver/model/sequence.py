@@ -115,7 +115,44 @@ class Wait:
     timeout: None = None
 
 
-Action = Accelerate | Hold | ShiftNeutral | ShiftGear | Coast | Coastdown | Wait
+@dataclass(frozen=True, slots=True)
+class ShiftAuto:
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class DriveCycle:
+    cycle: str  # a shipped cycle's name, or a file path
+    is_file: bool
+    phase: str | None
+    repeat: int
+    timeout: Quantity | None
+    span: Span
+    cycle_span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class ShiftManoeuvre:
+    """One shift under set conditions: reach `speed` in `gear_from`, apply `pedal`, shift to `gear_to`."""
+
+    gear_from: int
+    gear_to: int
+    speed: Quantity
+    pedal: Quantity
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class DecelerateWith:
+    means: str  # "dyno" | "brakes"
+    span: Span
+    timeout: None = None
+
+
+Action = (Accelerate | Hold | ShiftNeutral | ShiftGear | ShiftAuto | Coast | Coastdown | Wait | DriveCycle
+          | ShiftManoeuvre | DecelerateWith)
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,7 +203,29 @@ class SignalCheck:
     span: Span
 
 
-Criterion = BandTimeCheck | CoefCheck | SignalCheck
+@dataclass(frozen=True, slots=True)
+class TraceWindowCheck:
+    kind: str  # "epa" | "wltp"
+    span: Span
+    kind_span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class MetricCheck:
+    """A check on a figure the step computes: a trace index (rmsse, iwr, ...) or a shift metric."""
+
+    agg: str | None  # for shift metrics: every shift (None), or max/min/mean over the shifts
+    metric: SignalRef
+    kind: str  # "compare" | "between" | "equal"
+    op: str | None
+    value: Quantity
+    high: Quantity | None
+    tol: Quantity | None
+    tol_relative: bool
+    span: Span
+
+
+Criterion = BandTimeCheck | CoefCheck | SignalCheck | TraceWindowCheck | MetricCheck
 Statement = Action | Repeat | Criterion
 
 

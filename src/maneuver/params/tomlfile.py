@@ -22,26 +22,39 @@ _TOML_POS = re.compile(r"\(at line (\d+), column (\d+)\)")
 
 
 def locate(text: str, loc: tuple) -> Span:
-    """Best position of a key path like ('road_load', 'f0_N') in TOML text."""
-    lines = text.splitlines()
+    """Best position of a key path like ('road_load', 'f0_N') in TOML text: the value of the key
+    (also when written as a dotted key or inside an inline table), else the table that holds it."""
+    lines = text.split("\n")  # as tomllib counts lines
     keys = [k for k in loc if isinstance(k, str)]
     table: list[str] = []
-    best = Span(1, 1, 1)
+    best, best_len = Span(1, 1, 1), 0
     for i, raw in enumerate(lines, 1):
         line = raw.strip()
         header = re.match(r"^\[+\s*([^\]]+?)\s*\]+", line)
         if header:
             table = [p.strip().strip('"') for p in header.group(1).split(".")]
-            if table == keys[: len(table)] and len(table) == len(keys):
-                best = Span(i, raw.index("[") + 1, len(line))
+            if table == keys[: len(table)] and len(table) > best_len:
+                best, best_len = Span(i, raw.index("[") + 1, len(header.group(0))), len(table)
             continue
-        m = re.match(r"^([A-Za-z0-9_\-\"]+)\s*=", line)
-        if m and keys and table == keys[:-1] and m.group(1).strip('"') == keys[-1]:
-            j = raw.index("=") + 1
+        m = re.match(r"^([A-Za-z0-9_\-\".]+?)\s*=", line)
+        if not m:
+            continue
+        path = table + [p.strip().strip('"') for p in m.group(1).split(".")]
+        if not keys or path != keys[: len(path)]:
+            continue
+        j = raw.index("=") + 1
+        if len(path) < len(keys):  # an inline table holding the key: mass = { test_mass_kg = -5 }
+            inner = re.search(r"[{,]\s*\"?" + re.escape(keys[-1]) + r"\"?\s*=\s*", raw[j:])
+            if inner is None:
+                if len(path) > best_len:
+                    best, best_len = Span(i, raw.index(m.group(1)) + 1, len(m.group(1))), len(path)
+                continue
+            j += inner.end()
+        else:
             while j < len(raw) and raw[j] == " ":
                 j += 1
-            value_text = raw[j:].split("#")[0].rstrip()
-            return Span(i, j + 1, max(1, len(value_text)))
+        value_text = re.split(r"[#,}]" if len(path) < len(keys) else "#", raw[j:])[0].rstrip()
+        return Span(i, j + 1, max(1, len(value_text)))
     # a missing key: point at its table's header
     return best
 
@@ -65,11 +78,32 @@ def loads(text: str, path: str, model: type[M], what: str) -> M:
         pos = _TOML_POS.search(msg)
         line, col = (int(pos.group(1)), int(pos.group(2))) if pos else (1, 1)
         msg = _TOML_POS.sub("", msg).strip()
-        raise ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}", source=text) from None
+        hint = None
+        if msg.startswith("Expected newline or end of document"):
+            hint = "one 'key = value' a line; a value has no unit (the unit is in the key's name: test_mass_kg = 1600.0)"
+        elif msg.startswith("Cannot overwrite a value"):
+            hint = "this key is given twice"
+        elif msg.startswith("Cannot declare ("):  # "Cannot declare ('mass',) twice": say it in TOML's words
+            table = ".".join(re.findall(r"'([^']*)'", msg))
+            msg = f"the table [{table}] is declared twice"
+        if msg.startswith(("Cannot overwrite", "the table [")):
+            lines = text.split("\n")
+            if 1 <= line <= len(lines):  # tomllib points past the key or header; the culprit is its start
+                col = len(lines[line - 1]) - len(lines[line - 1].lstrip()) + 1
+        raise ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}", hint, source=text) from None
     try:
         return model.model_validate(data)
     except ValidationError as e:
         errors = []
+        # a misspelt key also makes the right one missing: report only the misspelling
+        misspelt = set()
+        for err in e.errors():
+            loc = tuple(err.get("loc", ()))
+            if err.get("type") == "extra_forbidden" and loc:
+                parent = _submodel(model, loc[:-1])
+                for close in difflib.get_close_matches(str(loc[-1]), list(parent.model_fields) if parent else [],
+                                                       n=1, cutoff=0.6):
+                    misspelt.add(loc[:-1] + (close,))
         for err in e.errors():
             loc = tuple(err.get("loc", ()))
             keypath = ".".join(str(k) for k in loc) or "(file)"
@@ -83,13 +117,29 @@ def loads(text: str, path: str, model: type[M], what: str) -> M:
                 msg = f"unknown {what} parameter '{keypath}'"
                 hint = f"did you mean '{close[0]}'?" if close else ("known here: " + ", ".join(known) if known else None)
             elif kind == "missing":
+                if loc in misspelt:
+                    continue
                 msg = f"missing {what} parameter '{keypath}'"
+            elif kind in _BOUNDS and isinstance(err.get("input"), (int, float)):
+                word, limit = next((w, err["ctx"][k]) for k, w in _BOUNDS[kind].items())
+                msg = f"{keypath} = {err['input']!r} is out of range: it must be {word} {limit:g}"
+            elif kind == "value_error" and "ctx" in err:
+                msg = str(err["ctx"].get("error", msg))
+                msg = msg if not loc else f"{keypath}: {msg}"
             else:
                 msg = f"{keypath}: {msg}"
             errors.append(ConfigFileError(path, locate(text, loc), msg, hint, source=text))
         if len(errors) == 1:
             raise errors[0] from None
         raise SourceErrors(errors) from None
+
+
+_BOUNDS = {
+    "greater_than": {"gt": "greater than"},
+    "greater_than_equal": {"ge": "at least"},
+    "less_than": {"lt": "less than"},
+    "less_than_equal": {"le": "at most"},
+}
 
 
 def _submodel(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:

@@ -13,6 +13,7 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from maneuver.params import tomlfile
+from maneuver.params.powertrain import Brakes, Driver, Powertrain
 from maneuver.sim.roadload import Coefficients
 
 
@@ -52,19 +53,6 @@ class Wheels(_Strict):
         ge=0.0, le=50.0, description="inertia turning with the driven wheels on the rollers in neutral")
 
 
-class Gearbox(_Strict):
-    ratios: list[float] = Field(min_length=1, max_length=12, description="gear ratios, 1st first")
-    final_drive: float = Field(gt=0.5, le=20.0)
-    engine_drag_torque_Nm: float = Field(default=0.0, ge=0.0, le=500.0,
-                                         description="engine drag at the crankshaft when in gear, fuel cut")
-
-    @model_validator(mode="after")
-    def _positive(self) -> "Gearbox":
-        if any(r <= 0.0 or r > 20.0 for r in self.ratios):
-            raise ValueError("every gear ratio must be in (0, 20]")
-        return self
-
-
 class Vehicle(_Strict):
     name: str = Field(min_length=1)
     source: str = ""
@@ -74,7 +62,9 @@ class Vehicle(_Strict):
     on_rollers: RoadLoadCoefficients = Field(
         description="the simulated car's own losses on the rollers in neutral (tyres, drive line)")
     dyno: "DynoSetting | None" = None
-    gearbox: Gearbox | None = None
+    powertrain: Powertrain | None = None
+    brakes: Brakes | None = None
+    driver: Driver = Driver()
 
     @model_validator(mode="after")
     def _road_load_positive(self) -> "Vehicle":
@@ -96,8 +86,25 @@ class Vehicle(_Strict):
         return Coefficients(self.dyno.set_f0_N, self.dyno.set_f1_N_per_kmh, self.dyno.set_f2_N_per_kmh2)
 
     @property
+    def neutral_inertia_on_rollers_kg(self) -> float:
+        """What turns with the driven wheels in neutral, as a mass at the tyre (MASS-1): the driven
+        axle, and an electric motor, which stays coupled. Data-sheet values, not hidden truth."""
+        r = self.wheels.radius_m
+        inertia = self.wheels.driven_axle_inertia_kg_m2
+        pt = self.powertrain
+        if pt is not None and pt.type == "electric":
+            n = pt.ratios[0] * pt.final_drive
+            inertia += pt.motor_inertia_kg_m2 * n * n
+        return inertia / (r * r)
+
+    @property
     def gears(self) -> int:
-        return len(self.gearbox.ratios) if self.gearbox else 0
+        return self.powertrain.gears if self.powertrain else 0
+
+    @property
+    def drivable(self) -> bool:
+        """Can the driver robot drive it (a powertrain and brakes)?"""
+        return self.powertrain is not None and self.brakes is not None
 
 
 class DynoSetting(_Strict):

@@ -29,7 +29,8 @@ class CsvRecorder:
             return
         t = sig.t_s
         f.write(f"{t:.3f},{sig.speed_mps * 3.6:.5f},{sig.set_speed_mps * 3.6:.5f},{sig.force_N:.3f},"
-                f"{sig.load_cell_N:.3f},{sig.accel_mps2:.6f},{sig.gear}\n")
+                f"{sig.load_cell_N:.3f},{sig.accel_mps2:.6f},{sig.gear},{sig.target_speed_mps * 3.6:.5f},"
+                f"{sig.pedal * 100:.3f},{sig.brake * 100:.3f},{sig.clutch * 100:.3f},{sig.engine_rpm:.1f}\n")
         self.rows += 1
         if self.rows % _FLUSH_EVERY_ROWS == 0:
             f.flush()

@@ -47,6 +47,8 @@ def result_dict(res: RunResult) -> dict:
                 "criteria": [c.as_dict() for c in s.criteria],
                 "coastdowns": s.coastdowns,
                 "statistics": s.statistics,
+                "traces": s.traces,
+                "shifts": s.shifts,
             }
             for s in res.steps
         ],

@@ -12,7 +12,11 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import TYPE_CHECKING
 
+from pathlib import Path
+
+from maneuver import cycles
 from maneuver.analysis.coastdown import band_edges
+from maneuver.driver.robot import Reference, reference_from_trace
 from maneuver.model import sequence as m
 from maneuver.scheduler.conditions import compile_condition, describe
 
@@ -22,6 +26,7 @@ if TYPE_CHECKING:
 # Default timeouts, so every statement has one (docs/language.md, "Timeouts").
 DEFAULT_MOTION_TIMEOUT_S = 1800.0
 SPEED_REACHED_MPS = 0.2 / 3.6  # accelerate/hold count a speed as reached within 0.2 km/h
+REF_STEP_S = 0.1  # the driver's references are sampled at 10 Hz
 
 
 class Status(Enum):
@@ -64,7 +69,10 @@ class Accelerate(Action):
         rate = self.rate or run.bench.info.motoring_accel_mps2
         if self.timeout_s is None:
             self.timeout_s = 60.0 + 2.0 * abs(self.target - run.sig.speed_mps) / rate
-        run.motor_to(self.target, rate)
+        if run.driver_can_drive():
+            run.drive(ramp_reference(run.sig.speed_mps, self.target, rate, 0.0))
+        else:
+            run.motor_to(self.target, rate)
 
     def update(self, run: "Runner") -> Status:
         v = run.sig.speed_mps
@@ -89,7 +97,10 @@ class Hold(Action):
         if self.timeout_s is None:
             self.timeout_s = 60.0 + self.duration + 2.0 * abs(self.target - run.sig.speed_mps) / rate
         self._since = None
-        run.motor_to(self.target, rate)
+        if run.driver_can_drive():
+            run.drive(ramp_reference(run.sig.speed_mps, self.target, rate, self.timeout_s))
+        else:
+            run.motor_to(self.target, rate)
 
     def update(self, run: "Runner") -> Status:
         sig = run.sig
@@ -111,11 +122,19 @@ class Wait(Action):
 
 
 class Shift(Action):
-    def __init__(self, gear: int, label: str):
-        self.gear, self.label = gear, label
+    def __init__(self, gear: int | None, label: str):
+        self.gear, self.label = gear, label  # None: automatic gear choice
 
     def start(self, run: "Runner") -> None:
         run.shift(self.gear)
+
+
+class DecelerateWith(Action):
+    def __init__(self, node: m.DecelerateWith, label: str):
+        self.means, self.label = node.means, label
+
+    def start(self, run: "Runner") -> None:
+        run.driver.decelerate_with = "dyno" if self.means == "dyno" else "brake"
 
 
 class Coast(Action):
@@ -128,7 +147,7 @@ class Coast(Action):
 
     def start(self, run: "Runner") -> None:
         self._until = compile_condition(self.node.until, run.sig)
-        run.simulate_road()
+        run.coast()
 
     def update(self, run: "Runner") -> Status:
         return Status.SUCCEEDED if self._until() else Status.RUNNING
@@ -171,7 +190,7 @@ class Coastdown(Action):
         if sig.speed_mps <= self.thresholds[0]:
             self.failure = (f"the coastdown must start above {self.node.v_start.text}; "
                             f"the speed is {sig.speed_mps * 3.6:.1f} km/h")
-        run.simulate_road()
+        run.coast()
 
     def update(self, run: "Runner") -> Status:
         if self.failure:
@@ -205,7 +224,171 @@ class Coastdown(Action):
         return f"timeout after {self.timeout_s:g} s before the speed fell below {self.node.v_end.text}"
 
 
-def build(node, source: str, counter: list[int]) -> Action:
+def ramp_reference(v0: float, v1: float, rate: float, hold_s: float) -> Reference:
+    """A reference from v0 to v1 at `rate`, then v1 for `hold_s` (and beyond)."""
+    n_ramp = max(1, int(abs(v1 - v0) / (rate * REF_STEP_S)) + 1)
+    ramp = [v0 + (v1 - v0) * min(1.0, i / n_ramp) for i in range(n_ramp + 1)]
+    return Reference(ramp + [v1] * (int(hold_s / REF_STEP_S) + 2), REF_STEP_S)
+
+
+@dataclass
+class TraceRecord:
+    """A driven trace at 10 Hz beside its target, for the trace checks."""
+
+    label: str
+    cycle: str
+    start_s: float
+    t: list[float] = field(default_factory=list)
+    target: list[float] = field(default_factory=list)
+    driven: list[float] = field(default_factory=list)
+    full_pedal: list[bool] = field(default_factory=list)
+    complete: bool = False
+
+
+class DriveCycle(Action):
+    """The robot drives a speed trace; the driven and target speeds are kept at 10 Hz."""
+
+    def __init__(self, node: m.DriveCycle, label: str, base: Path):
+        self.node, self.label = node, label
+        trace = load_trace(node, base)
+        self.trace = trace
+        self.duration = trace.duration_s
+        self.timeout_s = node.timeout.value if node.timeout else self.duration + 60.0
+        self.ref = reference_from_trace(trace.time_s, trace.speed_mps, trace.gear, REF_STEP_S)
+
+    def start(self, run: "Runner") -> None:
+        self.record = TraceRecord(self.label, self.trace.name, run.sig.t_s)
+        self._t0 = run.sig.t_s
+        self._every = max(1, round(REF_STEP_S / run.dt))
+        self._n = 0
+        run.drive(self.ref)
+
+    def update(self, run: "Runner") -> Status:
+        sig = run.sig
+        tr = sig.t_s - self._t0
+        if self._n % self._every == 0:
+            rec = self.record
+            rec.t.append(tr)
+            rec.target.append(self.ref.at(tr))
+            rec.driven.append(sig.speed_mps)
+            rec.full_pedal.append(sig.pedal >= 0.99)
+        self._n += 1
+        return Status.SUCCEEDED if tr >= self.duration - 1e-9 else Status.RUNNING
+
+    def end(self, run: "Runner", status: Status) -> None:
+        self.record.complete = status is Status.SUCCEEDED
+        run.step_traces.append(self.record)
+
+
+def load_trace(node: m.DriveCycle, base: Path):
+    trace = cycles.load(base / node.cycle) if node.is_file else cycles.shipped(node.cycle)
+    if node.phase is not None:
+        start, end = cycles.phases_of(node.cycle)[node.phase]
+        trace = trace.phase(start, end, f"{trace.name} {node.phase}")
+    return trace.repeated(node.repeat)
+
+
+@dataclass
+class ShiftRecord:
+    index: int
+    gear_from: int
+    gear_to: int
+    t_request_s: float = math.nan
+    shift_time_s: float = math.nan
+    speed_before_kmh: float = math.nan
+    speed_after_kmh: float = math.nan
+    engine_rpm_before: float = math.nan
+    engine_rpm_after: float = math.nan
+    peak_jerk_mps3: float = 0.0
+    complete: bool = False
+
+    def as_dict(self) -> dict:
+        return {k: (round(v, 6) if isinstance(v, float) and v == v else (None if isinstance(v, float) else v))
+                for k, v in self.__dict__.items()}
+
+
+class ShiftManoeuvre(Action):
+    """Seed 000's shift campaign, one shift: reach the speed in the start gear (decelerating with the
+    dyno), hold it, apply the pedal, shift, and measure until the clutch is locked again."""
+
+    SETTLE_S = 1.0
+    PEDAL_S = 0.5
+    AFTER_S = 0.5
+
+    def __init__(self, node: m.ShiftManoeuvre, label: str, index: int):
+        self.node, self.label, self.index = node, label, index
+        self.timeout_s = node.timeout.value if node.timeout else 120.0
+
+    def start(self, run: "Runner") -> None:
+        d = run.driver
+        self.rec = ShiftRecord(self.index, self.node.gear_from, self.node.gear_to)
+        self._stage = "approach"
+        self._since = None
+        self._prev_decel = d.decelerate_with
+        d.decelerate_with = "dyno"
+        d.set_gear_mode("fixed", self.node.gear_from)
+        run.drive(ramp_reference(run.sig.speed_mps, self.node.speed.value, 1.5, self.timeout_s))
+        self._a_hist = [0.0] * 5
+        self._a_prev = None
+
+    def _jerk(self, run: "Runner") -> float:
+        h = self._a_hist
+        h.pop(0)
+        h.append(run.sig.accel_mps2)
+        a = sum(h) / 5.0
+        j = 0.0 if self._a_prev is None else (a - self._a_prev) / run.dt
+        self._a_prev = a
+        return j
+
+    def update(self, run: "Runner") -> Status:
+        sig, d, rec = run.sig, run.driver, self.rec
+        jerk = self._jerk(run)
+        if self._stage == "approach":
+            ok = (abs(sig.speed_mps - self.node.speed.value) < 0.3 / 3.6 and sig.gear == self.node.gear_from
+                  and not d.shifting and d.phase == "drive")
+            if not ok:
+                self._since = None
+            elif self._since is None:
+                self._since = sig.t_s
+            elif sig.t_s - self._since >= self.SETTLE_S:
+                self._stage, self._t = "pedal", sig.t_s
+                d.open_loop_pedal = self.node.pedal.value
+            return Status.RUNNING
+        if self._stage == "pedal":
+            if sig.t_s - self._t >= self.PEDAL_S:
+                rec.t_request_s = sig.t_s
+                rec.speed_before_kmh = sig.speed_mps * 3.6
+                rec.engine_rpm_before = sig.engine_rpm
+                if d.kind == "automatic":
+                    d.tip(1 if self.node.gear_to > self.node.gear_from else -1)
+                else:
+                    d.set_gear_mode("fixed", self.node.gear_to)
+                self._stage = "shifting"
+            return Status.RUNNING
+        if abs(jerk) > rec.peak_jerk_mps3:
+            rec.peak_jerk_mps3 = abs(jerk)
+        if self._stage == "shifting":
+            if sig.gear == self.node.gear_to and not d.shifting and run.vehicle_locked():
+                rec.shift_time_s = sig.t_s - rec.t_request_s
+                rec.speed_after_kmh = sig.speed_mps * 3.6
+                rec.engine_rpm_after = sig.engine_rpm
+                self._stage, self._t = "after", sig.t_s
+            return Status.RUNNING
+        if sig.t_s - self._t >= self.AFTER_S:
+            rec.complete = True
+            return Status.SUCCEEDED
+        return Status.RUNNING
+
+    def end(self, run: "Runner", status: Status) -> None:
+        run.driver.open_loop_pedal = None
+        run.driver.decelerate_with = self._prev_decel
+        run.step_shifts.append(self.rec)
+
+    def timeout_message(self) -> str:
+        return f"timeout after {self.timeout_s:g} s in the shift manoeuvre (stage: {self._stage})"
+
+
+def build(node, source: str, counter: list[int], base: Path | None = None) -> Action:
     label = _text(source, node)
     if isinstance(node, m.Accelerate):
         return Accelerate(node, label)
@@ -217,6 +400,15 @@ def build(node, source: str, counter: list[int]) -> Action:
         return Shift(0, label)
     if isinstance(node, m.ShiftGear):
         return Shift(node.gear, label)
+    if isinstance(node, m.ShiftAuto):
+        return Shift(None, label)
+    if isinstance(node, m.DecelerateWith):
+        return DecelerateWith(node, label)
+    if isinstance(node, m.DriveCycle):
+        return DriveCycle(node, label, base or Path("."))
+    if isinstance(node, m.ShiftManoeuvre):
+        counter[1] += 1
+        return ShiftManoeuvre(node, label, counter[1])
     if isinstance(node, m.Coast):
         return Coast(node, label)
     if isinstance(node, m.Coastdown):

@@ -19,6 +19,8 @@ from maneuver.bench import bench_factory
 from maneuver.bench.contract import Bench
 from maneuver.criteria.signal_check import CriterionResult, WindowStats, judge_signal_check
 from maneuver.criteria.step_checks import judge_coastdowns
+from maneuver.criteria.trace_checks import judge_shifts, judge_traces
+from maneuver.driver.robot import DriverRobot
 from maneuver.errors import RunAborted
 from maneuver.model import sequence as m
 from maneuver.model.check import Plan
@@ -64,6 +66,8 @@ class StepResult:
     criteria: list[CriterionResult] = field(default_factory=list)
     coastdowns: list[dict] = field(default_factory=list)
     statistics: dict | None = None
+    traces: list[dict] = field(default_factory=list)
+    shifts: dict | None = None
     stopped: bool = False  # a statement failed (a timeout, say): the run goes no further
 
 
@@ -103,8 +107,7 @@ class Runner:
         info = bench.info
         # The bench's inertia setting: the effective mass less what turns physically on the rollers
         # (GTR 15 sets a single-axle dyno to the test mass plus the non-driven axle's share).
-        r = vehicle.wheels.radius_m
-        inertia = vehicle.effective_mass_kg - vehicle.wheels.driven_axle_inertia_kg_m2 / (r * r)
+        inertia = vehicle.effective_mass_kg - vehicle.neutral_inertia_on_rollers_kg
         self.road = RoadLoadSimulator(vehicle.dyno_set(), inertia, info.roller_mass_kg, info.calibration, self.dt)
         self.sig = Signals()
         self.k = 0
@@ -123,6 +126,13 @@ class Runner:
         self._checks: list[tuple[object, WindowStats]] = []
         self._stopping = False
         self.step_coastdowns: list[act.CoastdownRecord] = []
+        self.step_traces: list[act.TraceRecord] = []
+        self.step_shifts: list[act.ShiftRecord] = []
+        # the driver robot, where there is a car it can drive and actuators it can reach
+        car = getattr(bench, "vehicle", None)
+        self._car = car if (car is not None and car.pt is not None) else None
+        self.driver = DriverRobot(vehicle, car, self.dt) if (vehicle.drivable and self._car) else None
+        self._driver_on = False
         self.monitors = [MonitorState(mon, compile_condition(mon.condition, self.sig), describe(mon.condition))
                          for mon in plan.sequence.monitors]
         # the bench's own speed limit is a monitor the sequence cannot remove
@@ -148,10 +158,53 @@ class Runner:
             self.road.reset(self.sig.speed_mps, 0.0)
         self._road_mode = True
 
-    def shift(self, gear: int) -> None:
-        self.bench.set_gear(gear)
-        self.sig.gear = gear
-        self.events.emit(self.sig.t_s, "shift", gear=gear)
+    def driver_can_drive(self) -> bool:
+        """The robot drives when there is one and the car is not left in neutral."""
+        return self.driver is not None and self.driver.gear_mode != "neutral"
+
+    def drive(self, ref) -> None:
+        """The driver robot follows a speed reference; the bench simulates the road."""
+        self.simulate_road()
+        self.driver.follow(ref, self.sig.t_s)
+        self._driver_on = True
+
+    def coast(self) -> None:
+        """Feet off the pedals, the road simulated: the car rolls in whatever gear it is in."""
+        if self.driver is not None:
+            self.driver.release()
+            self._driver_on = False
+            car = self._car
+            car.brake = 0.0
+            car.pt.pedal = 0.0
+            self.driver.pedal.position = self.driver.brake.position = 0.0
+            self.road.extra_N = 0.0
+        self.simulate_road()
+
+    def vehicle_locked(self) -> bool:
+        """Is the drive line closed again (clutch or lock-up locked, or a direct drive)?"""
+        pt = self._car.pt if self._car else None
+        return pt is None or getattr(pt, "locked", True) or pt.kind == "automatic" and pt._shift_left <= 0.0
+
+    def shift(self, gear: int | None) -> None:
+        """Neutral (0), a fixed gear, or (None) the automatic gear choice of the robot or the TCU."""
+        d = self.driver
+        if d is None:
+            self.bench.set_gear(gear or 0)
+            self.sig.gear = gear or 0
+        elif gear == 0:
+            d.set_gear_mode("neutral")
+            d.put_in_gear_now(0)
+        else:
+            if gear is None:
+                d.set_gear_mode("auto")
+            else:
+                d.set_gear_mode("fixed", gear)
+            if not self._driver_on:
+                d.put_in_gear_now(gear if gear is not None else d._schedule_gear(self.sig.speed_mps)
+                                  if d.kind == "manual" else 1)
+        if self._car is not None:
+            self.sig.gear = self._car.gear
+        self.events.emit(self.sig.t_s, "shift", gear="auto" if gear is None else gear)
 
     # ---- the hot loop -----------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -159,6 +212,10 @@ class Runner:
         sig = self.sig
         road = self.road
         dt = self.dt
+        if self._driver_on:
+            d = self.driver
+            d.update(self.k * dt, bench.speed_mps)
+            road.extra_N = d.dyno_force_N
         if self._road_mode:
             v_set = road.update(bench.load_cell_N, bench.speed_mps)
             a_set = road.a
@@ -192,6 +249,17 @@ class Runner:
         sig.force_N = force
         sig.accel_mps2 = a_set
         sig.distance_m = bench.distance_m
+        car = self._car
+        if car is not None:
+            pt = car.pt
+            sig.pedal = pt.pedal
+            sig.brake = car.brake
+            sig.clutch = pt.clutch
+            sig.engine_rpm = pt.engine_w * 9.549296585513721
+            sig.gear = car.gear
+            if self._driver_on:
+                ref = self.driver.ref
+                sig.target_speed_mps = ref.at(t - self.driver.ref_t0) if ref is not None else speed
         if speed > self._v_limit and not self._stopping:
             raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
                              f"{self._v_limit * 3.6:.0f} km/h", t)
@@ -261,7 +329,7 @@ class Runner:
                     if status is act.Status.FAILED:
                         return status, msg
                 continue
-            action = act.build(node, source, counter)
+            action = act.build(node, source, counter, Path(self.plan.sequence.path).parent)
             self._statement = action.label
             self.events.emit(self.sig.t_s, "statement", text=action.label, line=node.span.line)
             if self._observer is not None:
@@ -277,13 +345,15 @@ class Runner:
         self._step_name = step.name
         self.events.emit(sig.t_s, "step_start", step=step.name)
         self.step_coastdowns = []
+        self.step_traces = []
+        self.step_shifts = []
         signal_checks = [c for c in step.checks if isinstance(c, m.SignalCheck)]
         self._checks = [(reader(c.signal, sig), WindowStats(c.window, self.dt)) for c in signal_checks]
         deadline = self.k + math.ceil(step.timeout.value / self.dt) if step.timeout else None
         status = act.Status.FAILED
         msg = ""
         try:
-            status, msg = self._run_body(step.body, deadline, [0], self.plan.sequence.source)
+            status, msg = self._run_body(step.body, deadline, [0, 0], self.plan.sequence.source)
         finally:
             result.end_s = sig.t_s
             windows = [w for _, w in self._checks]
@@ -293,6 +363,12 @@ class Runner:
             result.criteria.extend(crit)
             result.coastdowns = tables
             result.statistics = stats
+            crit, traces = judge_traces(step, self.step_traces, self.plan.vehicle)
+            result.criteria.extend(crit)
+            result.traces = traces
+            crit, shifts = judge_shifts(step, self.step_shifts)
+            result.criteria.extend(crit)
+            result.shifts = shifts
         failed = [c for c in result.criteria if c.verdict == "failed"]
         if status is act.Status.FAILED:
             result.verdict, result.message, result.stopped = "failed", msg, True
@@ -305,6 +381,10 @@ class Runner:
 
     def _controlled_stop(self) -> None:
         """Ramp the rollers down at the bench's stop deceleration; no sequence monitor can stop it."""
+        if self.driver is not None:
+            self.coast()
+            self.driver.set_gear_mode("neutral")
+            self.driver.put_in_gear_now(0)
         self._stopping = True
         self._checks = []
         self._step_name, self._statement = "(end)", "controlled stop"

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 class Signals:
     __slots__ = ("t_s", "step_time_s", "speed_mps", "set_speed_mps", "force_N", "load_cell_N",
-                 "accel_mps2", "gear", "distance_m")
+                 "accel_mps2", "gear", "distance_m", "target_speed_mps", "pedal", "brake", "clutch",
+                 "engine_rpm")
 
     def __init__(self) -> None:
         self.t_s = 0.0
@@ -20,3 +21,8 @@ class Signals:
         self.accel_mps2 = 0.0
         self.gear = 0
         self.distance_m = 0.0
+        self.target_speed_mps = 0.0
+        self.pedal = 0.0
+        self.brake = 0.0
+        self.clutch = 1.0
+        self.engine_rpm = 0.0

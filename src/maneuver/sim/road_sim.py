@@ -4,7 +4,7 @@ Each control step the tyre force is derived from the load cell, the road-load ve
 advanced, and its speed becomes the roller set point (docs/physics.md, eqs. XIL-1..XIL-3):
 
     F_x    = F_cell + F_p,cal(v_fbk) + m_R a_set[k-1]        (load cell -> tyre force)
-    a      = (F_x - F_M,set(V)) / m_sim                        (road equation)
+    a      = (F_x - F_M,set(V) - F_dyno) / m_sim               (road equation; F_dyno: DRV-3)
     V[k+1] = V[k] + a dt                                       (set point for the rollers)
 
 Everything here is what a real bench knows: its calibrated loss, its roller inertia, the dyno set
@@ -17,7 +17,7 @@ from maneuver.sim.roadload import Coefficients
 
 
 class RoadLoadSimulator:
-    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "p0", "p1", "p2", "V", "a", "force_N")
+    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "p0", "p1", "p2", "V", "a", "force_N", "extra_N")
 
     def __init__(self, set_coefficients: Coefficients, inertia_kg: float, roller_mass_kg: float,
                  calibration: Coefficients, dt: float):
@@ -29,6 +29,7 @@ class RoadLoadSimulator:
         self.V = 0.0
         self.a = 0.0
         self.force_N = 0.0
+        self.extra_N = 0.0  # an added resistance: the dyno braking the car for the driver (DRV-3)
 
     def set_coefficients(self, c: Coefficients) -> None:
         self.s0, self.s1, self.s2 = c.si()
@@ -42,7 +43,7 @@ class RoadLoadSimulator:
         fx = load_cell_N + self.p0 + (self.p1 + self.p2 * v_fbk) * v_fbk + self.m_roller * self.a
         V = self.V
         fm = self.s0 + (self.s1 + self.s2 * V) * V
-        a = (fx - fm) / self.m_sim
+        a = (fx - fm - self.extra_N) / self.m_sim
         V += a * self.dt
         if V <= 0.0:  # the model car stops; it does not roll backwards
             V = 0.0

@@ -1,0 +1,136 @@
+"""How well a speed trace was driven: the EPA and WLTP speed windows and the SAE J2951 indices.
+
+Inputs are the driven and the target speed sampled together at 10 Hz (docs/physics.md, TR-1..TR-3,
+docs/driver.md for the rules and their sources).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+MPH = 0.44704
+STEP_S = 0.1
+
+
+@dataclass(frozen=True)
+class Violation:
+    start_s: float
+    end_s: float
+    side: str  # "high" | "low"
+    worst_kmh: float  # furthest outside the window, km/h
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    def as_dict(self) -> dict:
+        return {"start_s": round(self.start_s, 3), "end_s": round(self.end_s, 3),
+                "duration_s": round(self.duration_s, 3), "side": self.side,
+                "worst_kmh": round(self.worst_kmh, 4)}
+
+
+def envelope(target: np.ndarray, half_width_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Max and min of the target within +-half_width_s of each sample (TR-1)."""
+    k = int(round(half_width_s / STEP_S))
+    padded = np.pad(target, k, mode="edge")
+    win = sliding_window_view(padded, 2 * k + 1)
+    return win.max(axis=1), win.min(axis=1)
+
+
+def window_violations(t: np.ndarray, target: np.ndarray, driven: np.ndarray, tol_mps: float, half_width_s: float,
+                      min_duration_s: float, excused_low: np.ndarray | None = None) -> list[Violation]:
+    """Excursions outside [min(target) - tol, max(target) + tol] over +-half_width_s.
+
+    An excursion counts only if it lasts at least ``min_duration_s`` (EPA: shorter than 2 s is
+    allowed); low samples where ``excused_low`` is true (full pedal: the car is at its power limit)
+    are not excursions (TR-2).
+    """
+    hi, lo = envelope(target, half_width_s)
+    over = driven - (hi + tol_mps)
+    under = (lo - tol_mps) - driven
+    out: list[Violation] = []
+    for side, excess in (("high", over), ("low", under)):
+        bad = excess > 1e-9
+        if side == "low" and excused_low is not None:
+            bad &= ~excused_low
+        if not bad.any():
+            continue
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], bad.astype(np.int8), [0]))))
+        for s, e in zip(edges[::2], edges[1::2]):
+            duration = (e - s) * STEP_S
+            if duration + 1e-9 >= min_duration_s:
+                out.append(Violation(float(t[s]), float(t[s]) + duration, side, float(excess[s:e].max() * 3.6)))
+    out.sort(key=lambda v: v.start_s)
+    return out
+
+
+def epa_window(t, target, driven, full_pedal=None) -> list[Violation]:
+    """40 CFR 86.115-78 / 600.109-08: 2 mph above the highest and below the lowest point within
+    +-1 s; excursions shorter than 2 s allowed; slow allowed at full power."""
+    return window_violations(t, target, driven, 2.0 * MPH, 1.0, 2.0, full_pedal)
+
+
+def wltp_window(t, target, driven, full_pedal=None) -> list[Violation]:
+    """+-2 km/h and +-1 s [U: GTR 15 Annex 6 allows some exceptions, which are not applied here]."""
+    return window_violations(t, target, driven, 2.0 / 3.6, 1.0, STEP_S, None)
+
+
+# ---- SAE J2951 ------------------------------------------------------------------------------------
+def _smooth(v: np.ndarray) -> np.ndarray:
+    """Centred 5-point moving average; the two samples at each end are set to 0 (as EPA's code)."""
+    out = np.zeros_like(v)
+    if len(v) >= 5:
+        out[2:-2] = sliding_window_view(v, 5).mean(axis=1)
+    return out
+
+
+def _prepare(v: np.ndarray) -> np.ndarray:
+    v = _smooth(_smooth(v))
+    v[v <= 0.03] = 0.0
+    return v
+
+
+@dataclass(frozen=True)
+class J2951:
+    er_pct: float
+    dr_pct: float
+    eer_pct: float
+    ascr_pct: float
+    iwr_pct: float
+    rmsse_kmh: float
+    cycle_energy_target_J: float
+    cycle_energy_driven_J: float
+
+    def as_dict(self) -> dict:
+        return {k: round(float(v), 6) for k, v in self.__dict__.items()}
+
+
+def _terms(v: np.ndarray, f: tuple[float, float, float], me: float):
+    a = np.zeros_like(v)
+    a[1:-1] = (v[2:] - v[:-2]) / (2 * STEP_S)
+    d = v * STEP_S
+    f_rl = np.where(v > 0.0, f[0] + f[1] * v + f[2] * v * v, 0.0)
+    f_i = me * a
+    ce = float(np.sum(np.maximum(0.0, f_rl + f_i) * d))
+    asc = float(STEP_S * np.sum(np.abs(a)))
+    iw = float(np.sum(np.where(f_i >= 0.0, f_i * d, 0.0)))
+    return ce, float(d.sum()), asc, iw
+
+
+def j2951(target: np.ndarray, driven: np.ndarray, roadload_si: tuple[float, float, float],
+          test_mass_kg: float) -> J2951:
+    """TR-3, as EPA computes it (REVS_SAEJ2951.m): 10 Hz, smoothed twice, Me = 1.015 ETW."""
+    vt, vd = _prepare(np.asarray(target, float)), _prepare(np.asarray(driven, float))
+    me = 1.015 * test_mass_kg
+    ce_t, d_t, asc_t, iw_t = _terms(vt, roadload_si, me)
+    ce_d, d_d, asc_d, iw_d = _terms(vd, roadload_si, me)
+    er = 100.0 * (ce_d - ce_t) / ce_t
+    dr = 100.0 * (d_d - d_t) / d_t
+    eer = 100.0 * (1.0 - (1.0 + dr / 100.0) / (1.0 + er / 100.0))
+    ascr = 100.0 * (asc_d - asc_t) / asc_t
+    iwr = 100.0 * (iw_d - iw_t) / iw_t
+    rmsse = float(np.sqrt(np.mean((vd - vt) ** 2))) * 3.6
+    return J2951(er, dr, eer, ascr, iwr, rmsse, ce_t, ce_d)

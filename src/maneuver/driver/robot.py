@@ -1,0 +1,338 @@
+"""The driver robot: follows a speed reference with pedal and brake (or the dyno), and works clutch
+and gear lever like a test driver (docs/driver.md).
+
+Longitudinal control (DRV-1): the force the car needs is predicted from the target road load and
+the inertia, from the reference's slope a little ahead (preview), and corrected by PI feedback on
+the speed error:
+
+    F_req = m_ff (a_ref(t + preview) + Kp e + Ki int(e)) + F_target(v)
+
+and turned into a pedal position through the engine's full-load and drag curves at the present
+engine speed and gear (DRV-2), or into a brake (or dyno) force when the car must slow more than
+its drag does (DRV-3). What the robot knows is the vehicle's data sheet: test mass, target road
+load, gear ratios, engine curves, brake gain. It reads the speed and the engine speed.
+"""
+
+from __future__ import annotations
+
+import math
+
+from maneuver.driver.actuators import Actuator, GearLever
+from maneuver.params.vehicle import Vehicle
+from maneuver.sim.car import CarOnRollers
+from maneuver.sim.powertrain import EngineMap
+
+_MIN_SHIFT_INTERVAL_S = 1.5
+_STOPPED_MPS = 0.05
+
+
+class Reference:
+    """A speed reference sampled on a uniform grid (the trace resampled at 10 Hz)."""
+
+    __slots__ = ("v", "step", "n", "gear")
+
+    def __init__(self, speeds: list[float], step_s: float, gears: list[int] | None = None):
+        self.v = speeds
+        self.step = step_s
+        self.n = len(speeds)
+        self.gear = gears
+
+    def at(self, t: float) -> float:
+        x = t / self.step
+        if x <= 0.0:
+            return self.v[0]
+        i = int(x)
+        if i >= self.n - 1:
+            return self.v[-1]
+        v = self.v
+        return v[i] + (x - i) * (v[i + 1] - v[i])
+
+    def gear_at(self, t: float) -> int | None:
+        if self.gear is None:
+            return None
+        i = min(self.n - 1, max(0, int(t / self.step + 0.5)))
+        return self.gear[i]
+
+
+class DriverRobot:
+    def __init__(self, vehicle: Vehicle, car: CarOnRollers, dt: float):
+        self.vehicle = vehicle
+        self.car = car
+        self.dt = dt
+        d = vehicle.driver
+        self.tuning = d
+        pt = vehicle.powertrain
+        self.pt = pt
+        self.kind = pt.type if pt else "none"
+        self.r = vehicle.wheels.radius_m
+        self.m_eff = vehicle.effective_mass_kg
+        self.roadload = vehicle.road_load.coefficients().si()
+        self.engine = EngineMap(pt.engine) if pt is not None and pt.engine is not None else None
+        self.brake_gain_N = car.brake_force_max_N
+        self.pedal = Actuator(d.pedal_rate_per_s, d.actuator_delay_s, dt)
+        self.brake = Actuator(d.brake_rate_per_s, d.actuator_delay_s, dt)
+        self.clutch = Actuator(d.clutch_rate_per_s, d.actuator_delay_s, dt, position=1.0)
+        self.lever = GearLever(d.gear_lever_time_s if self.kind == "manual" else 0.0)
+        self.decelerate_with = d.decelerate_with
+        self.dyno_force_N = 0.0  # braking requested from the dyno (decelerate with dyno)
+        # reference and gear policy
+        self.ref: Reference | None = None
+        self.ref_t0 = 0.0
+        self.gear_mode = "neutral"  # "auto" | "neutral" | "fixed" | "trace"
+        self.fixed_gear = 0
+        self.open_loop_pedal: float | None = None
+        # internal states
+        self._integ = 0.0
+        self._phase = "drive"  # drive | shift_open | shift_lever | shift_close | launch | stopped
+        self._phase_t = 0.0
+        self._next_gear = 0
+        self._last_shift_t = -1e9
+        self._t = 0.0
+        self.full_pedal = False
+
+    # ---- what sequences ask for ---------------------------------------------------------------
+    def follow(self, ref: Reference, t0: float) -> None:
+        self.ref, self.ref_t0 = ref, t0
+        self.open_loop_pedal = None
+        if self.gear_mode == "neutral" and self.kind != "none":
+            self.gear_mode = "trace" if ref.gear is not None else "auto"
+
+    def set_gear_mode(self, mode: str, gear: int = 0) -> None:
+        """auto (schedule or TCU), neutral, or a fixed gear (an automatic's manual mode)."""
+        self.gear_mode, self.fixed_gear = mode, gear
+        if self.kind == "automatic":
+            self.car.pt.manual_gear = gear if mode == "fixed" else None
+
+    def put_in_gear_now(self, gear: int) -> None:
+        """Engage a gear at once (a statement while the robot is not driving)."""
+        self.lever.engaged = self.lever.target = gear if self.kind == "manual" else (1 if gear else 0)
+        self.lever._left = 0.0
+        self.clutch.position = 1.0
+        self.clutch._ring = [1.0] * len(self.clutch._ring)
+        self._phase = "drive" if gear else "stopped"
+        if self.car.pt is not None:
+            self.car.pt.clutch = 1.0
+            self.car.set_gear(self.lever.engaged)
+
+    def tip(self, direction: int) -> None:
+        """A tip signal at the steering wheel: the automatic's TCU shifts one gear (seed 000)."""
+        self.car.pt.tip(direction)
+        self.gear_mode, self.fixed_gear = "fixed", self.car.pt.manual_gear
+
+    def release(self) -> None:
+        """Feet off: no pedal, no brake, no dyno braking (a coastdown)."""
+        self.ref = None
+        self.open_loop_pedal = None
+        self.dyno_force_N = 0.0
+
+    # ---- the control step ---------------------------------------------------------------------------
+    def update(self, t: float, v: float) -> None:
+        self._t = t
+        dt = self.dt
+        car = self.car
+        # the gear in the box: the lever's for a manual, the TCU's for an automatic (read over its bus)
+        gear_now = car.pt.selected if self.kind == "automatic" else self.lever.engaged
+        wanted = self._wanted_gear(t, v)
+        pedal_cmd, brake_cmd, clutch_cmd = 0.0, 0.0, 1.0
+        self.dyno_force_N = 0.0
+        ref = self.ref
+        if ref is not None or self.open_loop_pedal is not None:
+            f_req, v_ref = self._force_request(t, v, gear_now)
+            pedal_cmd, brake_cmd = self._pedal_and_brake(f_req, v, gear_now)
+            if self.open_loop_pedal is not None:
+                pedal_cmd, brake_cmd = self.open_loop_pedal, 0.0
+        else:
+            v_ref = v
+        # clutch and lever: the manual gearbox's choreography
+        if self.kind == "manual":
+            pedal_cmd, clutch_cmd = self._manual(t, v, v_ref, wanted, pedal_cmd)
+        else:
+            if wanted != self.lever.target:
+                self.lever.select(wanted)
+        pedal = self.pedal.follow(pedal_cmd)
+        self.full_pedal = pedal >= 0.99
+        car.brake = self.brake.follow(brake_cmd)
+        if car.pt is not None:
+            car.pt.pedal = pedal
+            car.pt.clutch = self.clutch.follow(clutch_cmd)
+            car.set_gear(self.lever.step(dt))
+
+    # ---- longitudinal control -----------------------------------------------------------------------
+    def _force_request(self, t: float, v: float, gear: int) -> tuple[float, float]:
+        d = self.tuning
+        ref = self.ref
+        if ref is None:
+            return 0.0, v
+        tr = t - self.ref_t0
+        v_ref = ref.at(tr)
+        tp = tr + d.preview_s
+        a_ref = (ref.at(tp + 0.25) - ref.at(tp - 0.25)) / 0.5
+        e = v_ref - v
+        m_ff = self.m_eff + self._coupled_mass(gear)
+        a0, a1, a2 = self.roadload
+        f_rl = a0 + (a1 + a2 * v) * v if v > _STOPPED_MPS else 0.0
+        a_cmd = a_ref + d.kp_per_s * e + d.ki_per_s2 * self._integ
+        # anti-windup: integrate only while neither pedal nor brake is at its stop, and not shifting
+        saturated = (self.pedal.position >= 0.99 and e > 0) or (self.brake.position >= 0.99 and e < 0)
+        if not saturated and self._phase == "drive" and not (v_ref <= 0.0 and v < 0.3):
+            self._integ += e * self.dt
+        if v_ref <= 0.0 and v < 0.3:
+            self._integ = 0.0
+        return m_ff * a_cmd + f_rl, v_ref
+
+    def _coupled_mass(self, gear: int) -> float:
+        if gear == 0 or self.pt is None or self.kind == "electric":
+            return 0.0
+        n = self.pt.ratios[gear - 1] * self.pt.final_drive
+        i = self.pt.gearbox_inertia_kg_m2 + (self.pt.engine.inertia_kg_m2 if self.engine else 0.0)
+        return i * n * n / (self.r * self.r)
+
+    def _pedal_and_brake(self, f_req: float, v: float, gear: int) -> tuple[float, float]:
+        """DRV-2/3: the pedal that gives F_req in this gear; the brake for what drag cannot do."""
+        f_full, f_zero = self._force_range(v, gear)
+        if f_req >= f_zero:
+            span = f_full - f_zero
+            pedal = (f_req - f_zero) / span if span > 1e-6 else 0.0
+            return min(1.0, max(0.0, pedal)), 0.0
+        need = f_zero - f_req
+        if self.decelerate_with == "dyno" and v > _STOPPED_MPS:
+            self.dyno_force_N = need
+            return 0.0, 0.0
+        brake = need / self.brake_gain_N if self.brake_gain_N > 0.0 else 0.0
+        return 0.0, min(1.0, brake)
+
+    def _force_range(self, v: float, gear: int) -> tuple[float, float]:
+        """Tyre force at full and at zero pedal, as the data sheet predicts it."""
+        pt = self.pt
+        if pt is None or gear == 0:
+            return 0.0, 0.0
+        eta = pt.efficiency
+        if self.kind == "electric":
+            n = pt.ratios[0] * pt.final_drive
+            w = v / self.r * n
+            t_avail = min(pt.motor_torque_Nm, pt.motor_power_kW * 1000.0 / w) if w > 1.0 else pt.motor_torque_Nm
+            return t_avail * n / self.r * eta, 0.0
+        n = pt.ratios[gear - 1] * pt.final_drive
+        w = max(v / self.r * n, self.engine.idle_w)
+        full, drag = self.engine.curves(w)
+        k = n / self.r
+        if self.kind == "automatic" and not self.car.pt.locked:
+            # through the open converter: the engine runs above the turbine, the drag hardly passes
+            w_e = max(self.car.pt.engine_w, self.engine.idle_w)
+            full, drag = self.engine.curves(w_e)
+            return full * k * eta, -0.2 * drag * k / eta
+        return full * k * eta, -drag * k / eta
+
+    # ---- gears ------------------------------------------------------------------------------------
+    def _wanted_gear(self, t: float, v: float) -> int:
+        mode = self.gear_mode
+        if mode == "neutral" or self.pt is None:
+            return 0
+        if mode == "fixed":
+            return self.fixed_gear
+        if self.kind == "electric":
+            return 1
+        if self.kind == "automatic":
+            return 1  # D: the TCU chooses
+        if mode == "trace" and self.ref is not None:
+            g = self.ref.gear_at(t - self.ref_t0)
+            if g is not None:
+                return g
+        return self._schedule_gear(v)
+
+    def _schedule_gear(self, v: float) -> int:
+        s = self.pt.shift_schedule
+        g = max(1, self.lever.target)
+        kmh = v * 3.6
+        p = self.pedal.position
+        up, dn = s.upshift_kmh, s.downshift_kmh
+        upf = s.upshift_full_pedal_kmh or up
+        dnf = s.downshift_full_pedal_kmh or dn
+        while g < len(self.pt.ratios) and kmh > up[g - 1] + p * (upf[g - 1] - up[g - 1]):
+            g += 1
+        while g > 1 and kmh < dn[g - 2] + p * (dnf[g - 2] - dn[g - 2]):
+            g -= 1
+        return g
+
+    def _manual(self, t: float, v: float, v_ref: float, wanted: int, pedal: float) -> tuple[float, float]:
+        """Clutch and lever for a manual gearbox: move off, shift, and stop (a state machine)."""
+        d = self.tuning
+        lever = self.lever
+        phase = self._phase
+        engine = self.engine
+        idle = engine.idle_w
+        moving_off = v_ref > 0.1 or (self.open_loop_pedal or 0.0) > 0.0
+        # stopping: below the speed where first gear would stall the engine, open the clutch
+        if lever.target > 0 and phase in ("drive", "launch"):
+            n = self.pt.ratios[lever.target - 1] * self.pt.final_drive
+            if v / self.r * n < 1.05 * idle and (not moving_off or v_ref < v) and phase == "drive":
+                if lever.target == 1 or v < 1.0:
+                    self._phase = "stopped"
+                    phase = "stopped"
+        if phase == "stopped":
+            if moving_off and wanted > 0:
+                lever.select(1 if self.gear_mode != "fixed" else wanted)
+                if not lever.moving:
+                    self._phase, self._phase_t = "launch", t
+                return 0.0, 0.0
+            if v < _STOPPED_MPS and not moving_off:
+                lever.select(0)
+                return 0.0, 1.0 if lever.engaged == 0 else 0.0
+            return 0.0, 0.0
+        if phase == "launch":
+            frac = (t - self._phase_t) / d.launch_time_s
+            if frac >= 1.0 or self.car.pt.locked:
+                self._phase = "drive"
+                return pedal, 1.0
+            # hold the engine a little above idle while the clutch bites
+            return max(pedal, 0.18), min(1.0, 0.25 + 0.75 * frac)
+        if phase == "drive":
+            if wanted == 0:
+                lever.select(0)
+                return pedal, 1.0
+            if lever.target == 0:
+                self._phase = "stopped"
+                return 0.0, 0.0
+            if wanted != lever.target and t - self._last_shift_t >= _MIN_SHIFT_INTERVAL_S:
+                self._next_gear = wanted
+                self._phase, self._phase_t = "shift_open", t
+                self._last_shift_t = t
+                phase = "shift_open"
+            else:
+                return pedal, 1.0
+        if phase == "shift_open":
+            # clutch down and pedal up, then move the lever
+            if self.clutch.position <= 0.02:
+                lever.select(self._next_gear)
+                self._phase = "shift_lever"
+            return 0.0, 0.0
+        if phase == "shift_lever":
+            if not lever.moving:
+                self._phase, self._phase_t = "shift_close", t
+            return 0.0, 0.0
+        # shift_close: let the clutch in while the pedal comes back
+        if self.clutch.position >= 0.98:
+            self._phase = "drive"
+        return pedal, 1.0
+
+    @property
+    def shifting(self) -> bool:
+        return self._phase in ("shift_open", "shift_lever", "shift_close")
+
+    @property
+    def phase(self) -> str:
+        return self._phase
+
+
+def reference_from_trace(time_s, speed_mps, gear=None, step_s: float = 0.1) -> Reference:
+    """Resample a trace on a uniform grid once, so the hot loop looks it up by index."""
+    import numpy as np
+
+    n = int(math.floor(float(time_s[-1]) / step_s + 1e-9)) + 1
+    grid = np.arange(n) * step_s
+    v = np.interp(grid, time_s, speed_mps).tolist()
+    g = None
+    if gear is not None:
+        idx = np.clip(np.searchsorted(time_s, grid, side="right") - 1, 0, len(gear) - 1)
+        g = [int(x) for x in np.asarray(gear)[idx]]
+    return Reference(v, step_s, g)

@@ -1,0 +1,271 @@
+"""Powertrains of the simulated car: engine + clutch + manual gearbox, engine + torque converter +
+automatic gearbox, and a single-ratio electric drive. Pure physics (docs/physics.md, PT-1..PT-8).
+
+Each powertrain turns the actuator positions (pedal, clutch, gear or selector) and the wheel speed
+into a drive force at the tyre and the inertia that is rigidly coupled to the wheels, advancing its
+own states (engine speed, lock-up, shift progress) by one step. Everything is plain floats: this is
+the hot loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+from maneuver.params.powertrain import Engine, Powertrain
+
+RPM_PER_RAD_S = 30.0 / math.pi
+_TABLE_STEP_RPM = 25.0
+
+
+class EngineMap:
+    """Full-load and drag torque against speed, tabulated on a uniform grid for O(1) look-up."""
+
+    __slots__ = ("idle_w", "max_w", "inertia", "_full", "_drag", "_n", "_k_gov")
+
+    def __init__(self, e: Engine):
+        self.idle_w = e.idle_rpm / RPM_PER_RAD_S
+        self.max_w = e.max_rpm / RPM_PER_RAD_S
+        self.inertia = e.inertia_kg_m2
+        n = int(e.max_rpm / _TABLE_STEP_RPM) + 2
+        self._n = n
+        self._full = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.full_load_Nm) for i in range(n)]
+        self._drag = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.drag_Nm) for i in range(n)]
+        # idle governor: corrects a speed error in about 50 ms
+        self._k_gov = self.inertia * 20.0
+
+    def curves(self, w: float) -> tuple[float, float]:
+        x = w * RPM_PER_RAD_S / _TABLE_STEP_RPM
+        if x <= 0.0:
+            return self._full[0], self._drag[0]
+        i = int(x)
+        if i >= self._n - 1:
+            return self._full[-1], self._drag[-1]
+        f = x - i
+        full, drag = self._full, self._drag
+        return full[i] + f * (full[i + 1] - full[i]), drag[i] + f * (drag[i + 1] - drag[i])
+
+    def torque(self, w: float, pedal: float) -> float:
+        """PT-1: T = p T_full - (1 - p) T_drag, the idle governor below idle, fuel cut above max."""
+        full, drag = self.curves(w)
+        t = pedal * full - (1.0 - pedal) * drag
+        if w < self.idle_w:
+            gov = self._k_gov * (self.idle_w - w)
+            if gov > full:
+                gov = full
+            if gov > t:
+                t = gov
+        elif w > self.max_w:
+            t = -drag
+        return t
+
+
+def _interp(x: float, xs: list[float], ys: list[float]) -> float:
+    if x <= xs[0]:
+        return ys[0]
+    for (x0, y0), (x1, y1) in zip(zip(xs, ys), zip(xs[1:], ys[1:])):
+        if x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    return ys[-1]
+
+
+class _Base:
+    """Actuator inputs shared by every powertrain; set by the driver robot's actuators."""
+
+    kind = ""
+
+    def __init__(self, pt: Powertrain, wheel_radius_m: float):
+        self.pt = pt
+        self.r = wheel_radius_m
+        self.eta = pt.efficiency
+        self.pedal = 0.0
+        self.clutch = 1.0  # engagement: 1 = pedal released (engaged), 0 = pressed (open)
+        self.gear = 0
+        self.engine_w = 0.0
+        self.drive_torque_Nm = 0.0  # at the gearbox input (or motor shaft)
+
+    def ratio(self, gear: int) -> float:
+        return self.pt.ratios[gear - 1] * self.pt.final_drive if gear > 0 else 0.0
+
+    def _force(self, torque: float, n: float) -> float:
+        """PT-3: torque at the gearbox input -> force at the tyre, losses against the power flow."""
+        f = torque * n / self.r
+        return f * self.eta if f >= 0.0 else f / self.eta
+
+    @property
+    def engine_rpm(self) -> float:
+        return self.engine_w * RPM_PER_RAD_S
+
+
+class ManualPowertrain(_Base):
+    kind = "manual"
+
+    def __init__(self, pt: Powertrain, wheel_radius_m: float):
+        super().__init__(pt, wheel_radius_m)
+        self.engine = EngineMap(pt.engine)
+        self.engine_w = self.engine.idle_w
+        self.locked = False
+        self._it = pt.gearbox_inertia_kg_m2
+
+    def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
+        """-> (drive force at the tyre N, inertia rigidly coupled to the wheels as a mass kg)."""
+        eng = self.engine
+        ie = eng.inertia
+        w_e = self.engine_w
+        t_e = eng.torque(w_e, self.pedal)
+        gear = self.gear
+        cap = self.pt.clutch_capacity_Nm * self.clutch
+        if gear == 0 or cap <= 0.0:
+            self.locked = False
+            self.engine_w = max(0.0, w_e + t_e / ie * dt)
+            self.drive_torque_Nm = 0.0
+            return 0.0, 0.0
+        n = self.ratio(gear)
+        r2 = self.r * self.r
+        w_in = v / self.r * n
+        if self.locked:
+            # PT-2 locked: the engine turns with the wheels; its inertia joins theirs
+            t_c = t_e - ie * a_prev * n / self.r
+            if abs(t_c) > cap:
+                self.locked = False
+            else:
+                self.engine_w = w_in
+                self.drive_torque_Nm = t_e
+                return self._force(t_e, n), (ie + self._it) * n * n / r2
+        # PT-2 slipping: the clutch passes its capacity, against the slip
+        dw = w_e - w_in
+        t_c = cap if dw > 0.0 else -cap
+        w_new = w_e + (t_e - t_c) / ie * dt
+        if (w_new - w_in) * dw <= 0.0 and abs(t_e) <= cap:
+            self.locked = True
+            w_new = w_in
+        self.engine_w = max(0.0, w_new)
+        self.drive_torque_Nm = t_c
+        return self._force(t_c, n), self._it * n * n / r2
+
+
+class AutomaticPowertrain(_Base):
+    """Engine, torque converter with lock-up, and a planetary gearbox shifted by its own TCU.
+
+    The robot sets the selector (gear 0 = N, any other value = D) and the pedal; ``tip`` requests
+    a manual up- or downshift, as a tip signal at the steering wheel does (seed 000).
+    """
+
+    kind = "automatic"
+
+    def __init__(self, pt: Powertrain, wheel_radius_m: float):
+        super().__init__(pt, wheel_radius_m)
+        self.engine = EngineMap(pt.engine)
+        self.engine_w = self.engine.idle_w
+        self.tc = pt.torque_converter
+        self.selected = 0  # the gear the TCU has engaged
+        self.locked = False
+        self.manual_gear: int | None = None  # set by tip signals
+        self._shift_left = 0.0
+        self._it = pt.gearbox_inertia_kg_m2
+        self._sched = pt.shift_schedule
+
+    def tip(self, direction: int) -> None:
+        base = self.manual_gear or max(1, self.selected)
+        self.manual_gear = min(len(self.pt.ratios), max(1, base + direction))
+
+    def _tcu(self, v_kmh: float) -> int:
+        """PT-6: up- and downshift lines in vehicle speed, interpolated between light and full pedal."""
+        if self.manual_gear is not None:
+            return self.manual_gear
+        g = max(1, self.selected)
+        s = self._sched
+        p = self.pedal
+        up = s.upshift_kmh
+        dn = s.downshift_kmh
+        upf = s.upshift_full_pedal_kmh or up
+        dnf = s.downshift_full_pedal_kmh or dn
+        while g < len(self.pt.ratios) and v_kmh > up[g - 1] + p * (upf[g - 1] - up[g - 1]):
+            g += 1
+        while g > 1 and v_kmh < dn[g - 2] + p * (dnf[g - 2] - dn[g - 2]):
+            g -= 1
+        return g
+
+    def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
+        eng = self.engine
+        ie = eng.inertia
+        w_e = self.engine_w
+        t_e = eng.torque(w_e, self.pedal)
+        if self.gear == 0:  # selector in N
+            self.selected = 0
+            self.locked = False
+            self.manual_gear = None
+            self.engine_w = max(0.0, w_e + t_e / ie * dt)
+            self.drive_torque_Nm = 0.0
+            return 0.0, 0.0
+        g = self._tcu(v * 3.6)
+        if g != self.selected:
+            if self.selected != 0:
+                self._shift_left = self.pt.shift_time_s
+            self.selected = g
+            self.locked = False
+        n = self.ratio(self.selected)
+        r2 = self.r * self.r
+        w_t = v / self.r * n
+        tc = self.tc
+        if self._shift_left > 0.0:
+            self._shift_left -= dt
+        lock = (self.selected >= tc.lockup_min_gear and v * 3.6 >= tc.lockup_kmh and self._shift_left <= 0.0)
+        if lock:
+            self.locked = True
+            self.engine_w = w_t
+            self.drive_torque_Nm = t_e
+            return self._force(t_e, n), (ie + self._it) * n * n / r2
+        self.locked = False
+        # PT-5 torque converter: T_p = K_c w_e (w_e - w_t), torque ratio falling to 1 at coupling
+        t_p = tc.capacity_Nm_per_rad2_s2 * w_e * (w_e - w_t)
+        sr = w_t / w_e if w_e > 1e-6 else 0.0
+        c = tc.coupling_speed_ratio
+        tr = tc.stall_torque_ratio - (tc.stall_torque_ratio - 1.0) * sr / c if sr < c else 1.0
+        t_t = tr * t_p if t_p > 0.0 else t_p
+        if self._shift_left > 0.0:  # PT-7: torque phase of a shift, the output dips
+            t_t *= 0.5
+        self.engine_w = max(0.0, w_e + (t_e - t_p) / ie * dt)
+        self.drive_torque_Nm = t_t
+        return self._force(t_t, n), self._it * n * n / r2
+
+
+class ElectricPowertrain(_Base):
+    """PT-8: a motor on a single ratio; torque limited by T_max and by P_max / w, regeneration."""
+
+    kind = "electric"
+
+    def __init__(self, pt: Powertrain, wheel_radius_m: float):
+        super().__init__(pt, wheel_radius_m)
+        self.n = pt.ratios[0] * pt.final_drive
+        self.t_max = pt.motor_torque_Nm
+        self.p_max = pt.motor_power_kW * 1000.0
+        self.w_max = pt.motor_max_rpm / RPM_PER_RAD_S
+        self.t_regen = pt.regen_torque_Nm
+        self.p_regen = pt.regen_power_kW * 1000.0
+        self.regen_force_N = 0.0
+
+    def regen_available_N(self, v: float) -> float:
+        w = v / self.r * self.n
+        if w < 1.0:
+            return 0.0
+        t = min(self.t_regen, self.p_regen / w)
+        return t * self.n / self.r * self.eta
+
+    def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
+        w = v / self.r * self.n
+        self.engine_w = w
+        if w >= self.w_max:
+            t_avail = 0.0
+        elif w > 1.0:
+            t_avail = min(self.t_max, self.p_max / w)
+        else:
+            t_avail = self.t_max
+        t = self.pedal * t_avail if self.gear != 0 else 0.0
+        self.drive_torque_Nm = t
+        # the motor's inertia is always coupled: it is part of the car's neutral inertia (MASS-1)
+        return self._force(t, self.n), 0.0
+
+
+def build(pt: Powertrain, wheel_radius_m: float):
+    return {"manual": ManualPowertrain, "automatic": AutomaticPowertrain,
+            "electric": ElectricPowertrain}[pt.type](pt, wheel_radius_m)
