@@ -24,6 +24,9 @@ from maneuver.sim.powertrain import EngineMap
 
 _MIN_SHIFT_INTERVAL_S = 1.5
 _STOPPED_MPS = 0.05
+_SYNC_RAD_S = 150.0 / 9.549  # engine and gearbox within 150 rpm: close the clutch
+_BITE = 0.35  # clutch position that passes about a third of its capacity
+_BLIP = 0.35  # pedal that lifts the engine to the lower gear's speed on a downshift
 
 
 class Reference:
@@ -78,7 +81,7 @@ class DriverRobot:
         # reference and gear policy
         self.ref: Reference | None = None
         self.ref_t0 = 0.0
-        self.gear_mode = "neutral"  # "auto" | "neutral" | "fixed" | "trace"
+        self.gear_mode = "neutral"  # "auto" | "neutral" | "fixed"
         self.fixed_gear = 0
         self.open_loop_pedal: float | None = None
         # internal states
@@ -95,7 +98,7 @@ class DriverRobot:
         self.ref, self.ref_t0 = ref, t0
         self.open_loop_pedal = None
         if self.gear_mode == "neutral" and self.kind != "none":
-            self.gear_mode = "trace" if ref.gear is not None else "auto"
+            self.gear_mode = "auto"
 
     def set_gear_mode(self, mode: str, gear: int = 0) -> None:
         """auto (schedule or TCU), neutral, or a fixed gear (an automatic's manual mode)."""
@@ -234,10 +237,8 @@ class DriverRobot:
             return 1
         if self.kind == "automatic":
             return 1  # D: the TCU chooses
-        if mode == "trace" and self.ref is not None:
-            g = self.ref.gear_at(t - self.ref_t0)
-            if g is not None:
-                return g
+        if self.ref is not None and self.ref.gear is not None:  # the trace's own gear table
+            return self.ref.gear_at(t - self.ref_t0)
         return self._schedule_gear(v)
 
     def _schedule_gear(self, v: float) -> int:
@@ -266,11 +267,11 @@ class DriverRobot:
         if lever.target > 0 and phase in ("drive", "launch"):
             n = self.pt.ratios[lever.target - 1] * self.pt.final_drive
             if v / self.r * n < 1.05 * idle and (not moving_off or v_ref < v) and phase == "drive":
-                if lever.target == 1 or v < 1.0:
-                    self._phase = "stopped"
-                    phase = "stopped"
+                self._phase = "stopped"  # clutch in and roll to the stop, in whatever gear
+                phase = "stopped"
         if phase == "stopped":
-            if moving_off and wanted > 0:
+            # move off only when the reference pulls ahead of the car, not while it slows to a stop
+            if moving_off and wanted > 0 and (v_ref >= v or self.open_loop_pedal):
                 lever.select(1 if self.gear_mode != "fixed" else wanted)
                 if not lever.moving:
                     self._phase, self._phase_t = "launch", t
@@ -293,7 +294,8 @@ class DriverRobot:
             if lever.target == 0:
                 self._phase = "stopped"
                 return 0.0, 0.0
-            if wanted != lever.target and t - self._last_shift_t >= _MIN_SHIFT_INTERVAL_S:
+            slowing_to_stop = wanted == 1 and lever.target > 1 and v_ref < v and self.gear_mode != "fixed"
+            if wanted != lever.target and not slowing_to_stop and t - self._last_shift_t >= _MIN_SHIFT_INTERVAL_S:
                 self._next_gear = wanted
                 self._phase, self._phase_t = "shift_open", t
                 self._last_shift_t = t
@@ -310,7 +312,12 @@ class DriverRobot:
             if not lever.moving:
                 self._phase, self._phase_t = "shift_close", t
             return 0.0, 0.0
-        # shift_close: let the clutch in while the pedal comes back
+        # shift_close: bring the engine to the new gear's speed on the clutch's bite point (a blip of
+        # the pedal on a downshift), then let the clutch in while the pedal comes back
+        n = self.pt.ratios[lever.engaged - 1] * self.pt.final_drive
+        dw = self.car.pt.engine_w - v / self.r * n
+        if abs(dw) > _SYNC_RAD_S and self.clutch.position < 0.9:
+            return (_BLIP if dw < 0.0 else 0.0), _BITE
         if self.clutch.position >= 0.98:
             self._phase = "drive"
         return pedal, 1.0

@@ -110,18 +110,19 @@ class ManualPowertrain(_Base):
         """-> (drive force at the tyre N, inertia rigidly coupled to the wheels as a mass kg)."""
         eng = self.engine
         ie = eng.inertia
-        w_e = self.engine_w
-        t_e = eng.torque(w_e, self.pedal)
         gear = self.gear
         cap = self.pt.clutch_capacity_Nm * self.clutch
         if gear == 0 or cap <= 0.0:
             self.locked = False
-            self.engine_w = max(0.0, w_e + t_e / ie * dt)
+            w_e = self.engine_w
+            self.engine_w = max(0.0, w_e + eng.torque(w_e, self.pedal) / ie * dt)
             self.drive_torque_Nm = 0.0
             return 0.0, 0.0
         n = self.ratio(gear)
         r2 = self.r * self.r
         w_in = v / self.r * n
+        w_e = w_in if self.locked else self.engine_w
+        t_e = eng.torque(w_e, self.pedal)
         if self.locked:
             # PT-2 locked: the engine turns with the wheels; its inertia joins theirs
             t_c = t_e - ie * a_prev * n / self.r
@@ -189,12 +190,11 @@ class AutomaticPowertrain(_Base):
         eng = self.engine
         ie = eng.inertia
         w_e = self.engine_w
-        t_e = eng.torque(w_e, self.pedal)
         if self.gear == 0:  # selector in N
             self.selected = 0
             self.locked = False
             self.manual_gear = None
-            self.engine_w = max(0.0, w_e + t_e / ie * dt)
+            self.engine_w = max(0.0, w_e + eng.torque(w_e, self.pedal) / ie * dt)
             self.drive_torque_Nm = 0.0
             return 0.0, 0.0
         g = self._tcu(v * 3.6)
@@ -213,8 +213,10 @@ class AutomaticPowertrain(_Base):
         if lock:
             self.locked = True
             self.engine_w = w_t
+            t_e = eng.torque(w_t, self.pedal)
             self.drive_torque_Nm = t_e
             return self._force(t_e, n), (ie + self._it) * n * n / r2
+        t_e = eng.torque(w_e, self.pedal)
         self.locked = False
         # PT-5 torque converter: T_p = K_c w_e (w_e - w_t), torque ratio falling to 1 at coupling
         t_p = tc.capacity_Nm_per_rad2_s2 * w_e * (w_e - w_t)
