@@ -67,6 +67,8 @@ def test_drive_cycle_with_its_own_gear_table(tmp_path):
                                          for t in range(0, 40)]
     trace.write_text("\n".join(rows) + "\n")
     res = drive(tmp_path, ROOT / "vehicles" / "compact_1l0_mt.toml",
-                f'    shift auto\n    drive cycle "{trace}"\n', out=tmp_path / "o")
+                f'    shift auto\n    drive cycle "{trace}"\n    check max gear <= 3\n    check max gear >= 3\n',
+                out=tmp_path / "o")
+    assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]
     gears = {int(r.split(",")[6]) for r in (tmp_path / "o" / "recording.csv").read_text().splitlines()[1:]}
     assert gears <= {0, 1, 2, 3} and 3 in gears

@@ -15,6 +15,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
+from rich.text import Text
 
 from maneuver import __version__
 from maneuver.errors import ManeuverError, SourceError, SourceErrors
@@ -49,7 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("file", type=Path)
     r.add_argument("--vehicle", type=Path, help="vehicle file instead of the one the sequence names")
     r.add_argument("--bench", help="bench name or file instead of the one the sequence names")
-    r.add_argument("--out", type=Path, help="output folder (default: runs/<sequence name>)")
+    r.add_argument("--out", type=Path, help="output folder (default: runs/<sequence file name without .mnv>)")
     r.add_argument("--step", type=_parse_duration, help="control and physics step, e.g. 1ms (default 10 ms)")
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
@@ -122,7 +123,12 @@ def cmd_run(args, err: Console, out: Console) -> int:
     return EXIT_CODES[result.verdict]
 
 
-_STYLE = {"passed": "green", "failed": "red", "aborted": "bold red", "skipped": "dim", "not evaluated": "yellow"}
+_STYLE = {"passed": "green", "failed": "red", "aborted": "bold red", "skipped": "dim", "not evaluated": "yellow",
+          "not judged": "dim", "missing": "red"}
+
+
+def _verdict(v: str) -> Text:
+    return Text(v, style=_STYLE.get(v, ""))
 
 
 def _print_summary(result, out: Console, out_dir: Path, wall_s: float) -> None:
@@ -132,12 +138,12 @@ def _print_summary(result, out: Console, out_dir: Path, wall_s: float) -> None:
     for col in ("step", "criterion", "expected", "actual", "verdict"):
         t.add_column(col)
     for s in result.steps:
-        t.add_row(f"[bold]{s.name}[/]", s.message[:80] if s.verdict != "passed" else "", "",
-                  "", f"[{_STYLE.get(s.verdict, '')}]{s.verdict}[/]")
+        t.add_row(Text(s.name, style="bold"), Text(s.message[:80]) if s.verdict != "passed" else "", "",
+                  "", _verdict(s.verdict))
         for c in s.criteria:
             actual = "" if c.actual is None else f"{c.actual:.4g} {c.unit}".strip()
             t.add_row("", c.name.removeprefix("check "), c.expected, actual,
-                      f"[{_STYLE.get(c.verdict, '')}]{c.verdict}[/]")
+                      _verdict(c.verdict))
     out.print(t)
     for s in result.steps:
         for cdn in s.coastdowns:
@@ -149,7 +155,7 @@ def _print_summary(result, out: Console, out_dir: Path, wall_s: float) -> None:
                 errp = "-" if b["error_pct"] is None else f"{b['error_pct']:+.2f}"
                 tol = "-" if b["tolerance_pct"] is None else f"{b['tolerance_pct']:g}"
                 bt.add_row(f"{b['v_high_kmh']:.0f}-{b['v_low_kmh']:.0f}", f"{b['t_target_s']:.3f}", meas, errp, tol,
-                           f"[{_STYLE.get(b['verdict'], '')}]{b['verdict']}[/]")
+                           _verdict(b['verdict']))
             fit = cdn["fit"]
             if fit:
                 bt.caption = (f"fit: f0 {fit['f0_N']:.2f} N, f1 {fit['f1_N_per_kmh']:.4f} N/(km/h), "

@@ -55,9 +55,11 @@ class SourceError(ManeuverError):
                 text = Path(self.path).read_text(encoding="utf-8", errors="replace")
             except OSError:
                 return None
-        lines = text.splitlines()
+        if not text:
+            return None
+        lines = text.split("\n")  # lines as lark and tomllib count them: at \n only
         if 1 <= self.span.line <= len(lines):
-            return lines[self.span.line - 1]
+            return lines[self.span.line - 1].rstrip("\r")
         return None
 
     def render(self) -> str:

@@ -20,6 +20,8 @@ _NOISE_BLOCK = 4096
 
 
 class VirtualBench(Bench):
+    LAYOUTS = frozenset({"2wd_single_axle"})
+
     def __init__(self, params: BenchParams, car: CarOnRollers, dt: float, seed: int = 0,
                  noise: bool = True):
         if params.layout != "2wd_single_axle":

@@ -71,6 +71,11 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
                 details=tuple(b.as_dict() for b in failing) if failing else (),
             ))
         for c in step.checks:
+            if isinstance(c, m.CoefCheck) and fit is None:
+                criteria.append(CriterionResult(
+                    name=f"check {c.coef} within {c.tolerance.text} of target", kind="coefficient", expected="",
+                    expected_value=None, actual=None, unit=_UNITS[c.coef][1], time_s=rec.end_s,
+                    verdict="failed", message=f"{tag}: too few bands were measured to fit {c.coef}", step=step.name))
             if isinstance(c, m.CoefCheck) and fit is not None:
                 key, unit = _UNITS[c.coef]
                 want = getattr(target, key)

@@ -273,6 +273,9 @@ class _ToModel(Transformer):
                             f"did you mean '{close}'?" if close else "known units: " + ", ".join(units.UNITS))
         return m.Quantity(u.to_si(float(number)), u.dimension, f"{number} {unit}", _span(meta))
 
+    def plain_number(self, meta, number: Token) -> m.Quantity:
+        return m.Quantity(float(number), "count", str(number), _token_span(number))
+
     # ---- header
     def h_sequence(self, meta, s):
         return ("name", m.Setting(str(s)[1:-1], _token_span(s)))

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from maneuver import cycles, units
 from maneuver.dsl.parser import parse_file
+from maneuver.bench import bench_factory
 from maneuver.errors import ManeuverError, PluginNotFound, SequenceSemanticError, SourceError, SourceErrors, Span
 from maneuver.model import sequence as m
 from maneuver.model.signals import METRICS, SIGNALS
@@ -148,6 +149,10 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         if not _is_file(bench_path):
             raise PluginNotFound(f"bench file not found: {bench_path}")
         bench_params = load_bench(bench_path)
+        layouts = getattr(bench_factory(bench_params.kind), "LAYOUTS", None)
+        if layouts is not None and bench_params.layout not in layouts:
+            raise PluginNotFound(f"the {bench_params.kind} bench has no layout '{bench_params.layout}'; "
+                                 f"it offers: {', '.join(sorted(layouts))}")
     except PluginNotFound as e:
         span = seq.bench.span if (seq.bench is not None and not bench_override) else Span(1, 1, 1)
         c.error(span, str(e))
@@ -169,6 +174,10 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         kinds = {type(n) for n in _actions(step.body)}
         for chk in step.checks:
             _check_criterion(c, chk, coastdowns, kinds)
+            if isinstance(chk, m.CoefCheck) and veh is not None:
+                target = getattr(veh.road_load, {"f0": "f0_N", "f1": "f1_N_per_kmh", "f2": "f2_N_per_kmh2"}[chk.coef])
+                if target == 0.0:
+                    c.error(chk.span, f"the target's {chk.coef} is 0: a tolerance in % of it means nothing")
     for mon in seq.monitors:
         c.condition(mon.condition)
 
@@ -312,6 +321,7 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
                 c.error(node.span, f"gear {node.gear} does not exist: the vehicle has gears 1 to {veh.gears}")
         elif isinstance(node, m.Coast):
             c.condition(node.until)
+            last_speed[0] = None  # where a coast ends is known only at run time
         elif isinstance(node, m.Coastdown):
             ok1 = c.dim(node.v_start, "speed", "the coastdown start speed V1")
             ok2 = c.dim(node.v_end, "speed", "the coastdown end speed V2")

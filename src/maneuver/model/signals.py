@@ -25,7 +25,7 @@ SIGNALS: dict[str, SignalInfo] = {
         SignalInfo("set_speed", "set_speed_mps", "speed", "roller speed set point sent to the bench"),
         SignalInfo("force", "force_N", "force", "tyre force derived from the load cell"),
         SignalInfo("load_cell", "load_cell_N", "force", "raw load-cell reading (machine braking force)"),
-        SignalInfo("accel", "accel_mps2", "acceleration", "acceleration of the simulated road vehicle"),
+        SignalInfo("accel", "accel_mps2", "acceleration", "set-point acceleration: the road model's, or the motoring ramp's"),
         SignalInfo("gear", "gear", "count", "selected gear, 0 = neutral"),
         SignalInfo("time", "step_time_s", "time", "time since the current statement started"),
         SignalInfo("distance", "distance_m", "length", "distance driven since the run started"),

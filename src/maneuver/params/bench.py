@@ -19,7 +19,7 @@ from maneuver.params.vehicle import RoadLoadCoefficients
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Roller(_Strict):

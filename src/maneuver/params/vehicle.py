@@ -18,7 +18,7 @@ from maneuver.sim.roadload import Coefficients
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Mass(_Strict):
@@ -46,6 +46,15 @@ class TargetRoadLoad(RoadLoadCoefficients):
     f0_N: float = Field(gt=0.0, le=5000.0, description="road-load constant term F0")
     f2_N_per_kmh2: float = Field(ge=0.0, le=2.0, description="road-load quadratic term F2")
 
+    @model_validator(mode="after")
+    def _positive(self) -> "TargetRoadLoad":
+        # A target that reaches zero force would never end a coastdown: reject it here.
+        c = self.coefficients()
+        for v_kmh in range(0, 251, 5):
+            if c.force_at_kmh(float(v_kmh)) <= 0.0:
+                raise ValueError(f"the target road load is not positive at {v_kmh} km/h")
+        return self
+
 
 class Wheels(_Strict):
     radius_m: float = Field(gt=0.15, le=0.8, description="dynamic rolling radius of the driven wheels")
@@ -65,15 +74,6 @@ class Vehicle(_Strict):
     powertrain: Powertrain | None = None
     brakes: Brakes | None = None
     driver: Driver = Driver()
-
-    @model_validator(mode="after")
-    def _road_load_positive(self) -> "Vehicle":
-        # A target that reaches zero force would never end a coastdown: reject it here.
-        c = self.road_load.coefficients()
-        for v_kmh in range(0, 251, 5):
-            if c.force_at_kmh(float(v_kmh)) <= 0.0:
-                raise ValueError(f"the target road load is not positive at {v_kmh} km/h")
-        return self
 
     @property
     def effective_mass_kg(self) -> float:

@@ -1,7 +1,7 @@
 """Recorded channels, written as the run goes (memory does not grow with run length).
 
 CSV with a header of channel names carrying their units. Rows are formatted with a fixed number of
-significant digits, so the same run gives the same bytes.
+decimals per channel, so the same run gives the same bytes.
 """
 
 from __future__ import annotations

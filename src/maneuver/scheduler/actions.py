@@ -36,8 +36,19 @@ class Status(Enum):
 
 
 def _text(span_source: str, node) -> str:
-    line = span_source.splitlines()[node.span.line - 1] if span_source else ""
-    return line.strip().split("#")[0].strip()
+    """The statement as written, comments dropped and continuation lines joined."""
+    lines = span_source.splitlines() if span_source else []
+    i = node.span.line - 1
+    parts = []
+    while 0 <= i < len(lines):
+        part = lines[i].split("#")[0].strip()
+        if part.endswith("\\"):
+            parts.append(part[:-1].strip())
+            i += 1
+            continue
+        parts.append(part)
+        break
+    return " ".join(p for p in parts if p)
 
 
 class Action:

@@ -122,6 +122,7 @@ class Runner:
         self._rate = info.motoring_accel_mps2
         self._a_cmd = 0.0
         self._action_t0 = 0.0
+        self._step_t0 = 0.0
         self._decim = max(1, round(1.0 / (plan.record_hz * self.dt)))
         self._checks: list[tuple[object, WindowStats]] = []
         self._stopping = False
@@ -268,8 +269,9 @@ class Runner:
                 self._monitor_violated(mon, t)
             elif mon.violating:
                 mon.violating = False
+        step_t0 = self._step_t0
         for read, w in self._checks:
-            w.observe(sig.step_time_s, t, read())
+            w.observe(t - step_t0, t, read())
         if k % self._decim == 0:
             self.recorder.write(sig)
             if self._observer is not None and k % self._publish_k == 0:
@@ -288,7 +290,7 @@ class Runner:
         mon.violating = True
         mon.triggered += 1
         if mon.first_time_s is None:
-            mon.first_time_s = t
+            mon.first_time_s = round(t, 6)
         self.events.emit(t, "monitor", condition=mon.text, reaction=mon.monitor.reaction)
         if mon.monitor.reaction == "stop" and not self._stopping:
             raise RunAborted(f"monitor: {mon.text} no longer holds at t = {t:.2f} s", t)
@@ -342,6 +344,7 @@ class Runner:
     def _run_step(self, step: m.Step, result: StepResult) -> None:
         sig = self.sig
         result.start_s = sig.t_s
+        self._step_t0 = sig.t_s
         self._step_name = step.name
         self.events.emit(sig.t_s, "step_start", step=step.name)
         self.step_coastdowns = []
@@ -410,6 +413,10 @@ class Runner:
                     if res.stopped:
                         reason = f"step {res.name}: {res.message}"
                         break
+                    if reason is None:
+                        n = sum(c.verdict == "failed" for c in res.criteria)
+                        reason = f"step {res.name}: {n} criterion failed" if n == 1 else \
+                            f"step {res.name}: {n} criteria failed"
         except RunAborted as e:
             verdict, reason = "aborted", e.reason
             self.events.emit(self.sig.t_s, "abort", reason=e.reason)
@@ -423,6 +430,7 @@ class Runner:
             if current is not None and verdict == "aborted":
                 current.verdict = "aborted"
                 current.message = reason or ""
+                self.events.emit(self.sig.t_s, "step_end", step=current.name, verdict="aborted")
             try:
                 self._controlled_stop()
             except RunAborted as e:  # only the bench's own limit can end up here
