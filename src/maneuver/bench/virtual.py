@@ -106,7 +106,10 @@ class VirtualBench(Bench):
         # physics of roller + car (same surface speed: no slip on a 2WD single roller)
         p0, p1, p2 = self._p
         car = self.car
-        f_drive, m_coupled = car.drive(v, self._a, self.dt)
+        if car.pt is not None or car.brake > 0.0:
+            f_drive, m_coupled = car.drive(v, self._a, self.dt)
+        else:
+            f_drive = m_coupled = 0.0
         if v > 0.0:
             f0 = p0 + car.c0 if v >= STANDSTILL_MPS else (p0 + car.c0) * v / STANDSTILL_MPS
             f_loss = f0 + (p1 + car.c1 + (p2 + car.c2) * v) * v

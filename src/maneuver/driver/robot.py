@@ -91,6 +91,7 @@ class DriverRobot:
         self._next_gear = 0
         self._last_shift_t = -1e9
         self._t = 0.0
+        self.v_ref = 0.0
         self.full_pedal = False
 
     # ---- what sequences ask for ---------------------------------------------------------------
@@ -146,6 +147,7 @@ class DriverRobot:
                 pedal_cmd, brake_cmd = self.open_loop_pedal, 0.0
         else:
             v_ref = v
+        self.v_ref = v_ref
         # clutch and lever: the manual gearbox's choreography
         if self.kind == "manual":
             pedal_cmd, clutch_cmd = self._manual(t, v, v_ref, wanted, pedal_cmd)

@@ -132,7 +132,10 @@ class Runner:
         # the driver robot, where there is a car it can drive and actuators it can reach
         car = getattr(bench, "vehicle", None)
         self._car = car if (car is not None and car.pt is not None) else None
-        self.driver = DriverRobot(vehicle, car, self.dt) if (vehicle.drivable and self._car) else None
+        # the robot's controller runs at its own period (a whole number of control steps)
+        self._drv_every = max(1, round(vehicle.driver.control_period_s / self.dt))
+        self.driver = (DriverRobot(vehicle, car, self._drv_every * self.dt)
+                       if (vehicle.drivable and self._car) else None)
         self._driver_on = False
         self.monitors = [MonitorState(mon, compile_condition(mon.condition, self.sig), describe(mon.condition))
                          for mon in plan.sequence.monitors]
@@ -213,7 +216,7 @@ class Runner:
         sig = self.sig
         road = self.road
         dt = self.dt
-        if self._driver_on:
+        if self._driver_on and self.k % self._drv_every == 0:
             d = self.driver
             d.update(self.k * dt, bench.speed_mps)
             road.extra_N = d.dyno_force_N
@@ -259,8 +262,7 @@ class Runner:
             sig.engine_rpm = pt.engine_w * 9.549296585513721
             sig.gear = car.gear
             if self._driver_on:
-                ref = self.driver.ref
-                sig.target_speed_mps = ref.at(t - self.driver.ref_t0) if ref is not None else speed
+                sig.target_speed_mps = self.driver.v_ref
         if speed > self._v_limit and not self._stopping:
             raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
                              f"{self._v_limit * 3.6:.0f} km/h", t)

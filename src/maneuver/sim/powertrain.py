@@ -82,9 +82,10 @@ class _Base:
         self.gear = 0
         self.engine_w = 0.0
         self.drive_torque_Nm = 0.0  # at the gearbox input (or motor shaft)
+        self._n = [0.0] + [g * pt.final_drive for g in pt.ratios]  # overall ratio by gear, 0 = neutral
 
     def ratio(self, gear: int) -> float:
-        return self.pt.ratios[gear - 1] * self.pt.final_drive if gear > 0 else 0.0
+        return self._n[gear]
 
     def _force(self, torque: float, n: float) -> float:
         """PT-3: torque at the gearbox input -> force at the tyre, losses against the power flow."""
