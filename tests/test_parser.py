@@ -38,9 +38,9 @@ seed 42
 # between blocks
 step one timeout 20 min:
     # comment in a block
+    shift to gear 3
     shift neutral
     shift to neutral
-    shift to gear 3
     accelerate to 130 km/h
     accelerate to 60 mph at 1.5 m/s^2 timeout 2 min
     hold 130 km/h for 30 s timeout 1 min

@@ -6,6 +6,7 @@ docs/driver.md for the rules and their sources).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,8 +46,8 @@ def window_violations(t: np.ndarray, target: np.ndarray, driven: np.ndarray, tol
     """Excursions outside [min(target) - tol, max(target) + tol] over +-half_width_s.
 
     An excursion counts only if it lasts at least ``min_duration_s`` (EPA: shorter than 2 s is
-    allowed); low samples where ``excused_low`` is true (full pedal: the car is at its power limit)
-    are not excursions (TR-2).
+    allowed); a low excursion with ``excused_low`` true on every sample (full pedal all along: the
+    car is at its power limit) is excused (TR-2).
     """
     hi, lo = envelope(target, half_width_s)
     over = driven - (hi + tol_mps)
@@ -54,15 +55,16 @@ def window_violations(t: np.ndarray, target: np.ndarray, driven: np.ndarray, tol
     out: list[Violation] = []
     for side, excess in (("high", over), ("low", under)):
         bad = excess > 1e-9
-        if side == "low" and excused_low is not None:
-            bad &= ~excused_low
         if not bad.any():
             continue
         edges = np.flatnonzero(np.diff(np.concatenate(([0], bad.astype(np.int8), [0]))))
         for s, e in zip(edges[::2], edges[1::2]):
-            duration = (e - s) * STEP_S
-            if duration + 1e-9 >= min_duration_s:
-                out.append(Violation(float(t[s]), float(t[s]) + duration, side, float(excess[s:e].max() * 3.6)))
+            duration = (e - s) * STEP_S  # n samples at 10 Hz: n x 0.1 s
+            if duration + 1e-9 < min_duration_s:
+                continue
+            if side == "low" and excused_low is not None and excused_low[s:e].all():
+                continue  # slow all along at full power: the car is at its limit, not the driver
+            out.append(Violation(float(t[s]), float(t[s]) + duration, side, float(excess[s:e].max() * 3.6)))
     out.sort(key=lambda v: v.start_s)
     return out
 
@@ -105,7 +107,7 @@ class J2951:
     cycle_energy_driven_J: float
 
     def as_dict(self) -> dict:
-        return {k: round(float(v), 6) for k, v in self.__dict__.items()}
+        return {k: (round(float(v), 6) if v == v else None) for k, v in self.__dict__.items()}
 
 
 def _terms(v: np.ndarray, f: tuple[float, float, float], me: float):
@@ -120,6 +122,11 @@ def _terms(v: np.ndarray, f: tuple[float, float, float], me: float):
     return ce, float(d.sum()), asc, iw
 
 
+def _rating(driven: float, target: float) -> float:
+    """100 (driven - target) / target; undefined (nan) for a target that never moves."""
+    return 100.0 * (driven - target) / target if target > 0.0 else math.nan
+
+
 def j2951(target: np.ndarray, driven: np.ndarray, roadload_si: tuple[float, float, float],
           test_mass_kg: float) -> J2951:
     """TR-3, as EPA computes it (REVS_SAEJ2951.m): 10 Hz, smoothed twice, Me = 1.015 ETW."""
@@ -127,10 +134,10 @@ def j2951(target: np.ndarray, driven: np.ndarray, roadload_si: tuple[float, floa
     me = 1.015 * test_mass_kg
     ce_t, d_t, asc_t, iw_t = _terms(vt, roadload_si, me)
     ce_d, d_d, asc_d, iw_d = _terms(vd, roadload_si, me)
-    er = 100.0 * (ce_d - ce_t) / ce_t
-    dr = 100.0 * (d_d - d_t) / d_t
-    eer = 100.0 * (1.0 - (1.0 + dr / 100.0) / (1.0 + er / 100.0))
-    ascr = 100.0 * (asc_d - asc_t) / asc_t
-    iwr = 100.0 * (iw_d - iw_t) / iw_t
+    er = _rating(ce_d, ce_t)
+    dr = _rating(d_d, d_t)
+    eer = 100.0 * (1.0 - (1.0 + dr / 100.0) / (1.0 + er / 100.0)) if er == er and dr == dr else math.nan
+    ascr = _rating(asc_d, asc_t)
+    iwr = _rating(iw_d, iw_t)
     rmsse = float(np.sqrt(np.mean((vd - vt) ** 2))) * 3.6
     return J2951(er, dr, eer, ascr, iwr, rmsse, ce_t, ce_d)

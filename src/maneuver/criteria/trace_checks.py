@@ -33,8 +33,15 @@ def analyse_trace(rec: TraceRecord, vehicle: Vehicle) -> dict:
         v = fn(t, target, driven, full)
         windows[kind] = {"violations": len(v), "list": [x.as_dict() for x in v[:_MAX_LISTED]],
                          "listed": min(len(v), _MAX_LISTED)}
+    segments = []
+    for name, a, b in rec.segments:  # EPA computes the indices per phase: report them so too
+        keep = (t >= a - 1e-9) & (t <= b + 1e-9)
+        if keep.sum() >= 10:
+            js = tr.j2951(target[keep], driven[keep], vehicle.road_load.coefficients().si(), vehicle.mass.test_mass_kg)
+            segments.append({"name": name, "start_s": a, "end_s": b, "j2951": js.as_dict()})
     return {"statement": rec.label, "cycle": rec.cycle, "start_s": round(rec.start_s, 6), "complete": rec.complete,
-            "duration_s": round(float(t[-1]) if len(t) else 0.0, 3), "j2951": j.as_dict(), "windows": windows}
+            "duration_s": round(float(t[-1]) if len(t) else 0.0, 3), "j2951": j.as_dict(), "windows": windows,
+            "segments": segments}
 
 
 def judge_traces(step: m.Step, records: list[TraceRecord], vehicle: Vehicle):
@@ -64,6 +71,11 @@ def judge_traces(step: m.Step, records: list[TraceRecord], vehicle: Vehicle):
                     value = float(table["windows"]["epa"]["violations"])
                 else:
                     value = table["j2951"][_J2951_KEYS[c.metric.name]]
+                    if value is None:  # a target that never moves has no J2951 rating
+                        criteria.append(CriterionResult(check_text(c), "metric", "", None, None, "", end,
+                                                        "not evaluated", f"{tag}: the trace never moves",
+                                                        step.name))
+                        continue
                     value = value / 3.6 if c.metric.name == "rmsse" else value / 100.0  # back to SI
                 criteria.append(_judge_value(c, value, end, step.name, tag))
     return criteria, tables

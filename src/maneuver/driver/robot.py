@@ -27,6 +27,7 @@ _STOPPED_MPS = 0.05
 _SYNC_RAD_S = 150.0 / 9.549  # engine and gearbox within 150 rpm: close the clutch
 _BITE = 0.35  # clutch position that passes about a third of its capacity
 _BLIP = 0.35  # pedal that lifts the engine to the lower gear's speed on a downshift
+_HOLD_BRAKE = 0.3  # brake pedal that holds a standing car (against an automatic's creep)
 
 
 class Reference:
@@ -107,16 +108,24 @@ class DriverRobot:
         if self.kind == "automatic":
             self.car.pt.manual_gear = gear if mode == "fixed" else None
 
-    def put_in_gear_now(self, gear: int) -> None:
-        """Engage a gear at once (a statement while the robot is not driving)."""
+    def put_in_gear_now(self, gear: int, v: float) -> None:
+        """Engage a gear at once (a statement while the robot is not driving). At a standstill a
+        manual waits in gear with the clutch pressed, as a driver does."""
         self.lever.engaged = self.lever.target = gear if self.kind == "manual" else (1 if gear else 0)
         self.lever._left = 0.0
-        self.clutch.position = 1.0
-        self.clutch._ring = [1.0] * len(self.clutch._ring)
-        self._phase = "drive" if gear else "stopped"
+        waiting = self.kind == "manual" and gear > 0 and v < 1.0
+        clutch = 0.0 if waiting else 1.0
+        self.clutch.position = clutch
+        self.clutch._ring = [clutch] * len(self.clutch._ring)
+        self._phase = "drive" if gear and not waiting else "stopped"
         if self.car.pt is not None:
-            self.car.pt.clutch = 1.0
+            self.car.pt.clutch = clutch
             self.car.set_gear(self.lever.engaged)
+        if self.kind in ("automatic", "electric") and gear > 0 and v < 1.0:
+            # foot on the brake before selecting D, as a driver does (an automatic creeps)
+            self.brake.position = _HOLD_BRAKE
+            self.brake._ring = [_HOLD_BRAKE] * len(self.brake._ring)
+            self.car.brake = _HOLD_BRAKE
 
     def tip(self, direction: int) -> None:
         """A tip signal at the steering wheel: the automatic's TCU shifts one gear (seed 000)."""
@@ -145,8 +154,15 @@ class DriverRobot:
             pedal_cmd, brake_cmd = self._pedal_and_brake(f_req, v, gear_now)
             if self.open_loop_pedal is not None:
                 pedal_cmd, brake_cmd = self.open_loop_pedal, 0.0
+                self.dyno_force_N = 0.0
         else:
             v_ref = v
+        if ref is not None and v < 0.3 and self._standing(t):
+            pedal_cmd = 0.0  # standing: hold the car (against an automatic's creep)
+            if self.decelerate_with == "dyno":
+                self.dyno_force_N = max(self.dyno_force_N, 0.5 * self.m_eff)
+            else:
+                brake_cmd = max(brake_cmd, _HOLD_BRAKE)
         self.v_ref = v_ref
         # clutch and lever: the manual gearbox's choreography
         if self.kind == "manual":
@@ -161,6 +177,12 @@ class DriverRobot:
             car.pt.pedal = pedal
             car.pt.clutch = self.clutch.follow(clutch_cmd)
             car.set_gear(self.lever.step(dt))
+
+    def _standing(self, t: float) -> bool:
+        """The reference stands now and for the look-ahead plus the brake's release time."""
+        tr = t - self.ref_t0
+        ref = self.ref
+        return ref.at(tr) <= 0.0 and ref.at(tr + self.tuning.preview_s + 0.3) <= 0.0
 
     # ---- longitudinal control -----------------------------------------------------------------------
     def _force_request(self, t: float, v: float, gear: int) -> tuple[float, float]:
@@ -200,7 +222,7 @@ class DriverRobot:
             pedal = (f_req - f_zero) / span if span > 1e-6 else 0.0
             return min(1.0, max(0.0, pedal)), 0.0
         need = f_zero - f_req
-        if self.decelerate_with == "dyno" and v > _STOPPED_MPS:
+        if self.decelerate_with == "dyno":
             self.dyno_force_N = need
             return 0.0, 0.0
         brake = need / self.brake_gain_N if self.brake_gain_N > 0.0 else 0.0
@@ -222,10 +244,18 @@ class DriverRobot:
         full, drag = self.engine.curves(w)
         k = n / self.r
         if self.kind == "automatic" and not self.car.pt.locked:
-            # through the open converter: the engine runs above the turbine, the drag hardly passes
-            w_e = max(self.car.pt.engine_w, self.engine.idle_w)
-            full, drag = self.engine.curves(w_e)
-            return full * k * eta, -0.2 * drag * k / eta
+            # through the open converter (PT-5): at zero pedal the idling engine makes the car creep
+            # (or drags it a little when coasting); at full pedal the engine torque at its present
+            # speed is multiplied by the torque ratio
+            pt = self.car.pt
+            w_t = v / self.r * n
+            w_e = max(pt.engine_w, self.engine.idle_w)
+            full, _ = self.engine.curves(w_e)
+            t_zero = pt.converter_output_Nm(self.engine.idle_w, w_t)
+            sr = min(1.0, w_t / w_e)
+            tc = pt.tc
+            tr = max(1.0, tc.stall_torque_ratio - (tc.stall_torque_ratio - 1.0) * sr / tc.coupling_speed_ratio)
+            return full * tr * k * eta, (t_zero * k * eta if t_zero > 0 else t_zero * k / eta)
         return full * k * eta, -drag * k / eta
 
     # ---- gears ------------------------------------------------------------------------------------
@@ -268,13 +298,16 @@ class DriverRobot:
         # stopping: below the speed where first gear would stall the engine, open the clutch
         if lever.target > 0 and phase in ("drive", "launch"):
             n = self.pt.ratios[lever.target - 1] * self.pt.final_drive
-            if v / self.r * n < 1.05 * idle and (not moving_off or v_ref < v) and phase == "drive":
-                self._phase = "stopped"  # clutch in and roll to the stop, in whatever gear
+            w_in = v / self.r * n
+            slowing = not moving_off or v_ref < v
+            if phase == "drive" and ((w_in < 1.05 * idle and slowing) or w_in < 0.6 * idle):
+                self._phase = "stopped"  # clutch in before the engine stalls; roll to a stop or move off
                 phase = "stopped"
         if phase == "stopped":
             # move off only when the reference pulls ahead of the car, not while it slows to a stop
             if moving_off and wanted > 0 and (v_ref >= v or self.open_loop_pedal):
-                lever.select(1 if self.gear_mode != "fixed" else wanted)
+                # move off in first whatever gear comes next; if still rolling, in the gear that fits
+                lever.select(1 if v < 2.0 else self._schedule_gear(v))
                 if not lever.moving:
                     self._phase, self._phase_t = "launch", t
                 return 0.0, 0.0
@@ -319,7 +352,9 @@ class DriverRobot:
         n = self.pt.ratios[lever.engaged - 1] * self.pt.final_drive
         dw = self.car.pt.engine_w - v / self.r * n
         if abs(dw) > _SYNC_RAD_S and self.clutch.position < 0.9:
-            return (_BLIP if dw < 0.0 else 0.0), _BITE
+            if dw < 0.0:  # downshift: clutch open, blip the engine up to the new gear's speed
+                return (1.0 if dw < -3.0 * _SYNC_RAD_S else _BLIP), 0.0
+            return 0.0, _BITE  # upshift: the slipping clutch pulls the engine down
         if self.clutch.position >= 0.98:
             self._phase = "drive"
         return pedal, 1.0

@@ -64,6 +64,7 @@ def _parser() -> Lark:
 # Human names for the grammar's terminals, used in "expected ..." messages.
 _TERMINAL_NAMES = {
     "NUMBER": "a number",
+    "DECEL": "'dyno' or 'brakes'",
     "INT": "a whole number",
     "UNIT": "a unit",
     "NAME": "a name",

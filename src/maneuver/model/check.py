@@ -161,15 +161,26 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     except SourceError as e:
         c.errors.append(e)
 
+    # ---- the bench's speed controller must be stable at this step: with the encoder one step late,
+    # a discrete PI on the roller's inertia needs Kp dt / m < 1 (docs/physics.md BENCH-2); keep 20 %
+    if bench_params is not None:
+        m_roll = bench_params.roller_mass_kg + (veh.neutral_inertia_on_rollers_kg if veh is not None else 0.0)
+        dt_max = 0.8 * m_roll / bench_params.speed_controller.kp_N_per_mps
+        if dt > dt_max:
+            span = seq.timestep.span if (seq.timestep is not None and timestep_s is None) else Span(1, 1, 1)
+            c.error(span, f"a timestep of {dt * 1e3:g} ms is too long for the bench's speed controller: "
+                          f"it is stable up to {dt_max * 1e3:.0f} ms", "use a shorter timestep, e.g. 10 ms")
+
     # ---- steps
     names: set[str] = set()
+    gear_state = ["neutral"]  # the car starts in neutral; the robot's gear choice carries across steps
     for step in seq.steps:
         if step.name in names:
             c.error(step.span, f"a step named '{step.name}' already exists")
         names.add(step.name)
         if c.dim(step.timeout, "time", "a timeout"):
             c.positive(step.timeout, "a timeout")
-        _check_body(c, step.body, veh, bench_params, last_speed=[None])
+        _check_body(c, step.body, veh, bench_params, last_speed=[None], gear=gear_state)
         coastdowns = list(_coastdowns(step.body))
         kinds = {type(n) for n in _actions(step.body)}
         for chk in step.checks:
@@ -231,7 +242,12 @@ def _check_cycle(c: _Checker, node: m.DriveCycle, veh: Vehicle | None, bench: Be
         c.error(node.span, "repeat needs a count of at least 1")
     try:
         if node.is_file:
-            trace = cycles.load(base / node.cycle)
+            path = base / node.cycle
+            if not _is_file(path):
+                c.error(node.cycle_span, f"trace file not found: {path}",
+                        "paths are relative to the sequence file's folder")
+                return None
+            trace = cycles.load(path)
         elif node.cycle not in cycles.SHIPPED:
             close = difflib.get_close_matches(node.cycle, list(cycles.SHIPPED), n=1, cutoff=0.4)
             c.error(node.cycle_span, f"unknown drive cycle '{node.cycle}'",
@@ -250,12 +266,18 @@ def _check_cycle(c: _Checker, node: m.DriveCycle, veh: Vehicle | None, bench: Be
                     f"did you mean '{close[0]}'?" if close else
                     ("its phases: " + ", ".join(phases) if phases else "this cycle has no named phases"))
             return None
+    if trace.gear is not None and veh is not None and veh.powertrain is not None:
+        bad = sorted({int(g) for g in trace.gear if not 0 <= g <= veh.gears})
+        if bad:
+            c.error(node.cycle_span, f"the trace's gear column uses gear(s) {', '.join(map(str, bad))}, "
+                                     f"but the vehicle has gears 1 to {veh.gears} (0 is neutral)")
     if bench is not None and trace.max_kmh > bench.machine.speed_limit_kmh:
         c.error(node.cycle_span, f"the trace reaches {trace.max_kmh:.1f} km/h, above the bench's speed limit")
     return float(trace.speed_mps[-1])
 
 
-def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | None, last_speed: list) -> None:
+def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | None, last_speed: list,
+                gear: list) -> None:
     v_max = bench.machine.speed_limit_kmh / 3.6 if bench else None
 
     def speed_ok(q: m.Quantity, role: str) -> None:
@@ -270,15 +292,23 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
         if isinstance(node, m.Repeat):
             if node.count < 1:
                 c.error(node.span, "repeat needs a count of at least 1")
-            _check_body(c, node.body, veh, bench, last_speed)
+            _check_body(c, node.body, veh, bench, last_speed, gear)
             continue
         if isinstance(node, m.DriveCycle):
             end = _check_cycle(c, node, veh, bench, Path(c.seq.path).parent)
             last_speed[0] = None if end is None else m.Quantity(end, "speed", f"{end * 3.6:g} km/h", node.span)
+            gear[0] = "in gear"  # the robot puts the car in gear to drive a trace
             continue
         if isinstance(node, (m.ShiftAuto, m.DecelerateWith)):
             _needs_driver(c, node, veh, "'shift auto'" if isinstance(node, m.ShiftAuto) else "'decelerate with'")
+            if isinstance(node, m.ShiftAuto):
+                gear[0] = "in gear"
             continue
+        if isinstance(node, m.ShiftNeutral):
+            gear[0] = "neutral"
+        elif isinstance(node, m.ShiftGear):
+            gear[0] = "in gear"
+
         if isinstance(node, m.ShiftManoeuvre):
             if _needs_driver(c, node, veh, "a shift manoeuvre"):
                 pt = veh.powertrain
@@ -290,12 +320,19 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
                             c.error(node.span, f"gear {g} does not exist: the vehicle has gears 1 to {pt.gears}")
                     if abs(node.gear_from - node.gear_to) != 1:
                         c.error(node.span, "a shift manoeuvre changes one gear up or down")
+                    elif node.speed.dimension == "speed" and pt.engine is not None:
+                        for g in (node.gear_from, node.gear_to):
+                            rpm = node.speed.value / veh.wheels.radius_m * pt.ratios[g - 1] * pt.final_drive * 9.5493
+                            if not pt.engine.idle_rpm <= rpm <= pt.engine.max_rpm:
+                                c.error(node.speed.span, f"at {node.speed.text} in gear {g} the engine would turn at "
+                                        f"{rpm:.0f} rpm, outside {pt.engine.idle_rpm:g}..{pt.engine.max_rpm:g} rpm")
             speed_ok(node.speed, "the shift speed")
             if c.dim(node.pedal, "ratio", "the pedal") and not 0.0 < node.pedal.value <= 1.0:
                 c.error(node.pedal.span, f"the pedal lies between 0 and 100 %, got {node.pedal.text}")
             if c.dim(node.timeout, "time", "a timeout"):
                 c.positive(node.timeout, "a timeout")
             last_speed[0] = node.speed
+            gear[0] = "in gear"
             continue
         timeout = getattr(node, "timeout", None)
         if timeout is not None:
@@ -316,13 +353,18 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
                 c.positive(node.duration, "the wait")
         elif isinstance(node, m.ShiftGear):
             if veh is not None and veh.gears == 0:
-                c.error(node.span, f"the vehicle '{veh.name}' has no gearbox in its file; only 'shift neutral' is possible")
+                what = ("has a single-ratio electric drive: use 'shift auto' to drive, 'shift neutral' to coast"
+                        if veh.powertrain is not None else "has no gearbox in its file; only 'shift neutral' is possible")
+                c.error(node.span, f"the vehicle '{veh.name}' {what}")
             elif veh is not None and not 1 <= node.gear <= veh.gears:
                 c.error(node.span, f"gear {node.gear} does not exist: the vehicle has gears 1 to {veh.gears}")
         elif isinstance(node, m.Coast):
             c.condition(node.until)
             last_speed[0] = None  # where a coast ends is known only at run time
         elif isinstance(node, m.Coastdown):
+            if veh is not None and veh.powertrain is not None and gear[0] != "neutral":
+                c.error(node.span, "a coastdown is made in neutral, but the car is in gear here",
+                        "put 'shift neutral' before the coastdown")
             ok1 = c.dim(node.v_start, "speed", "the coastdown start speed V1")
             ok2 = c.dim(node.v_end, "speed", "the coastdown end speed V2")
             if ok1:

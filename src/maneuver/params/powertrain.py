@@ -123,6 +123,6 @@ class Driver(_Strict):
     actuator_delay_s: float = Field(default=0.05, ge=0.0, le=1.0)
     gear_lever_time_s: float = Field(default=0.25, ge=0.0, le=3.0, description="lever travel between gears")
     launch_time_s: float = Field(default=1.0, gt=0.0, le=10.0, description="clutch engagement when moving off")
-    decelerate_with: Literal["brake", "dyno"] = "brake"
+    decelerate_with: Literal["brakes", "dyno"] = "brakes"
     control_period_s: float = Field(default=0.01, ge=0.001, le=0.1,
                                     description="the robot's controller runs at this period (100 Hz)")

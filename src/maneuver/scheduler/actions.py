@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 DEFAULT_MOTION_TIMEOUT_S = 1800.0
 SPEED_REACHED_MPS = 0.2 / 3.6  # accelerate/hold count a speed as reached within 0.2 km/h
 REF_STEP_S = 0.1  # the driver's references are sampled at 10 Hz
+JERK_STEP_S = 0.01  # jerk is differentiated on a 100 Hz grid
 
 
 class Status(Enum):
@@ -145,7 +146,7 @@ class DecelerateWith(Action):
         self.means, self.label = node.means, label
 
     def start(self, run: "Runner") -> None:
-        run.driver.decelerate_with = "dyno" if self.means == "dyno" else "brake"
+        run.driver.decelerate_with = self.means
 
 
 class Coast(Action):
@@ -254,6 +255,7 @@ class TraceRecord:
     driven: list[float] = field(default_factory=list)
     full_pedal: list[bool] = field(default_factory=list)
     complete: bool = False
+    segments: list[tuple[str, float, float]] = field(default_factory=list)  # phases or repetitions
 
 
 class DriveCycle(Action):
@@ -268,23 +270,38 @@ class DriveCycle(Action):
         self.ref = reference_from_trace(trace.time_s, trace.speed_mps, trace.gear, REF_STEP_S)
 
     def start(self, run: "Runner") -> None:
-        self.record = TraceRecord(self.label, self.trace.name, run.sig.t_s)
+        self.record = TraceRecord(self.label, self.trace.name, run.sig.t_s, segments=self.segments())
         self._t0 = run.sig.t_s
-        self._every = max(1, round(REF_STEP_S / run.dt))
-        self._n = 0
+        self._next = 0  # index of the next 10 Hz grid point
+        self._prev = (0.0, run.sig.speed_mps)
         run.drive(self.ref)
 
     def update(self, run: "Runner") -> Status:
+        """Sample the driven speed on the trace's exact 10 Hz grid, interpolating between steps."""
         sig = run.sig
         tr = sig.t_s - self._t0
-        if self._n % self._every == 0:
-            rec = self.record
-            rec.t.append(tr)
-            rec.target.append(self.ref.at(tr))
-            rec.driven.append(sig.speed_mps)
+        t_prev, v_prev = self._prev
+        rec = self.record
+        while self._next * REF_STEP_S <= tr + 1e-9:
+            tg = self._next * REF_STEP_S
+            f = (tg - t_prev) / (tr - t_prev) if tr > t_prev else 1.0
+            rec.t.append(tg)
+            rec.target.append(self.ref.at(tg))
+            rec.driven.append(v_prev + f * (sig.speed_mps - v_prev))
             rec.full_pedal.append(sig.pedal >= 0.99)
-        self._n += 1
+            self._next += 1
+        self._prev = (tr, sig.speed_mps)
         return Status.SUCCEEDED if tr >= self.duration - 1e-9 else Status.RUNNING
+
+    def segments(self) -> list[tuple[str, float, float]]:
+        """The parts J2951 is also reported for: each repetition, or each phase of a whole cycle."""
+        node = self.node
+        if node.repeat > 1:
+            one = self.duration / node.repeat
+            return [(f"repetition {i + 1}", i * one, (i + 1) * one) for i in range(node.repeat)]
+        if node.phase is None and not node.is_file:
+            return [(name, a, b) for name, (a, b) in cycles.phases_of(node.cycle).items()]
+        return []
 
     def end(self, run: "Runner", status: Status) -> None:
         self.record.complete = status is Status.SUCCEEDED
@@ -336,18 +353,26 @@ class ShiftManoeuvre(Action):
         self._stage = "approach"
         self._since = None
         self._prev_decel = d.decelerate_with
+        self._prev_mode = (d.gear_mode, d.fixed_gear)
         d.decelerate_with = "dyno"
         d.set_gear_mode("fixed", self.node.gear_from)
         run.drive(ramp_reference(run.sig.speed_mps, self.node.speed.value, 1.5, self.timeout_s))
         self._a_hist = [0.0] * 5
         self._a_prev = None
+        self._next_jerk_t = run.sig.t_s
 
-    def _jerk(self, run: "Runner") -> float:
+    def _jerk(self, run: "Runner") -> float | None:
+        """da/dt on a fixed 100 Hz grid, after a 50 ms moving average, so it does not depend on the
+        control step. None between grid points."""
+        t = run.sig.t_s
+        if t + 1e-9 < self._next_jerk_t:
+            return None
+        self._next_jerk_t = t + JERK_STEP_S
         h = self._a_hist
         h.pop(0)
         h.append(run.sig.accel_mps2)
-        a = sum(h) / 5.0
-        j = 0.0 if self._a_prev is None else (a - self._a_prev) / run.dt
+        a = sum(h) / len(h)
+        j = None if self._a_prev is None else (a - self._a_prev) / JERK_STEP_S
         self._a_prev = a
         return j
 
@@ -376,7 +401,7 @@ class ShiftManoeuvre(Action):
                     d.set_gear_mode("fixed", self.node.gear_to)
                 self._stage = "shifting"
             return Status.RUNNING
-        if abs(jerk) > rec.peak_jerk_mps3:
+        if jerk is not None and abs(jerk) > rec.peak_jerk_mps3:
             rec.peak_jerk_mps3 = abs(jerk)
         if self._stage == "shifting":
             if sig.gear == self.node.gear_to and not d.shifting and run.vehicle_locked():
@@ -391,8 +416,12 @@ class ShiftManoeuvre(Action):
         return Status.RUNNING
 
     def end(self, run: "Runner", status: Status) -> None:
-        run.driver.open_loop_pedal = None
-        run.driver.decelerate_with = self._prev_decel
+        d = run.driver
+        d.open_loop_pedal = None
+        d.decelerate_with = self._prev_decel
+        # the campaign leaves the robot's gear choice as it found it
+        mode, gear = self._prev_mode
+        d.set_gear_mode(mode, gear)
         run.step_shifts.append(self.rec)
 
     def timeout_message(self) -> str:

@@ -137,6 +137,7 @@ class Runner:
         self.driver = (DriverRobot(vehicle, car, self._drv_every * self.dt)
                        if (vehicle.drivable and self._car) else None)
         self._driver_on = False
+        self._automatic = self._car is not None and self._car.pt.kind == "automatic"
         self.monitors = [MonitorState(mon, compile_condition(mon.condition, self.sig), describe(mon.condition))
                          for mon in plan.sequence.monitors]
         # the bench's own speed limit is a monitor the sequence cannot remove
@@ -150,6 +151,7 @@ class Runner:
     # ---- control API used by actions ------------------------------------------------------------
     def motor_to(self, v_target: float, rate: float) -> None:
         """The bench drives the rollers (and the car on them) to a speed along a ramp."""
+        self._feet_off()
         if self._road_mode:
             self._v_cmd = self.road.V
         self._road_mode = False
@@ -174,15 +176,20 @@ class Runner:
 
     def coast(self) -> None:
         """Feet off the pedals, the road simulated: the car rolls in whatever gear it is in."""
-        if self.driver is not None:
-            self.driver.release()
-            self._driver_on = False
-            car = self._car
-            car.brake = 0.0
-            car.pt.pedal = 0.0
-            self.driver.pedal.position = self.driver.brake.position = 0.0
-            self.road.extra_N = 0.0
+        self._feet_off()
         self.simulate_road()
+
+    def _feet_off(self) -> None:
+        """The robot stops driving: pedal and brake released, no dyno braking."""
+        if self.driver is None:
+            return
+        self.driver.release()
+        self._driver_on = False
+        car = self._car
+        car.brake = 0.0
+        car.pt.pedal = 0.0
+        self.driver.pedal.position = self.driver.brake.position = 0.0
+        self.road.extra_N = 0.0
 
     def vehicle_locked(self) -> bool:
         """Is the drive line closed again (clutch or lock-up locked, or a direct drive)?"""
@@ -197,15 +204,15 @@ class Runner:
             self.sig.gear = gear or 0
         elif gear == 0:
             d.set_gear_mode("neutral")
-            d.put_in_gear_now(0)
+            d.put_in_gear_now(0, self.sig.speed_mps)
         else:
             if gear is None:
                 d.set_gear_mode("auto")
             else:
                 d.set_gear_mode("fixed", gear)
             if not self._driver_on:
-                d.put_in_gear_now(gear if gear is not None else d._schedule_gear(self.sig.speed_mps)
-                                  if d.kind == "manual" else 1)
+                v = self.sig.speed_mps
+                d.put_in_gear_now(gear if gear is not None else (d._schedule_gear(v) if d.kind == "manual" else 1), v)
         if self._car is not None:
             self.sig.gear = self._car.gear
         self.events.emit(self.sig.t_s, "shift", gear="auto" if gear is None else gear)
@@ -260,7 +267,7 @@ class Runner:
             sig.brake = car.brake
             sig.clutch = pt.clutch
             sig.engine_rpm = pt.engine_w * 9.549296585513721
-            sig.gear = car.gear
+            sig.gear = pt.selected if self._automatic else car.gear  # an automatic: the TCU's gear
             if self._driver_on:
                 sig.target_speed_mps = self.driver.v_ref
         if speed > self._v_limit and not self._stopping:
@@ -389,7 +396,7 @@ class Runner:
         if self.driver is not None:
             self.coast()
             self.driver.set_gear_mode("neutral")
-            self.driver.put_in_gear_now(0)
+            self.driver.put_in_gear_now(0, self.sig.speed_mps)
         self._stopping = True
         self._checks = []
         self._step_name, self._statement = "(end)", "controlled stop"

@@ -10,8 +10,8 @@ from __future__ import annotations
 from maneuver.params.vehicle import Vehicle
 from maneuver.sim import powertrain as ptm
 
-# Below this speed the car's constant loss and its brakes fade linearly to zero, so a car at rest
-# feels no force (static friction is not modelled; coastdowns end far above it).
+# Below this speed the car's constant loss fades linearly to zero, so a car at rest feels no force,
+# and a brake holds the car statically: it takes up the drive force up to its own (CAR-3).
 STANDSTILL_MPS = 0.1
 
 
@@ -57,10 +57,10 @@ class CarOnRollers:
         else:
             f, m = 0.0, 0.0
         b = self.brake
-        if b > 0.0 and v > 0.0:
+        if b > 0.0 and (v > 0.0 or f > 0.0):
             fb = b * self.brake_force_max_N
-            if v < STANDSTILL_MPS:
-                fb *= v / STANDSTILL_MPS
+            if v < STANDSTILL_MPS:  # at a standstill the brake holds: static, up to its force
+                fb = min(fb, max(0.0, f))
             if self._electric:  # CAR-4: regeneration takes what it can of the driven axle's share
                 regen = min(fb, self.pt.regen_available_N(v))
                 self.pt.regen_force_N = regen

@@ -14,6 +14,7 @@ import math
 from maneuver.params.powertrain import Engine, Powertrain
 
 RPM_PER_RAD_S = 30.0 / math.pi
+LOCKUP_RAMP_S = 0.5
 _TABLE_STEP_RPM = 25.0
 
 
@@ -45,8 +46,12 @@ class EngineMap:
         return full[i] + f * (full[i + 1] - full[i]), drag[i] + f * (drag[i + 1] - drag[i])
 
     def torque(self, w: float, pedal: float) -> float:
-        """PT-1: T = p T_full - (1 - p) T_drag, the idle governor below idle, fuel cut above max."""
+        """PT-1: T = p T_full - (1 - p) T_drag, the idle governor below idle, fuel cut above max;
+        below half the idle speed the engine can no longer give torque (it is stalling)."""
         full, drag = self.curves(w)
+        stall = 0.5 * self.idle_w
+        if w < stall:
+            full *= w / stall
         t = pedal * full - (1.0 - pedal) * drag
         if w < self.idle_w:
             gov = self._k_gov * (self.idle_w - w)
@@ -135,7 +140,9 @@ class ManualPowertrain(_Base):
                 return self._force(t_e, n), (ie + self._it) * n * n / r2
         # PT-2 slipping: the clutch passes its capacity, against the slip
         dw = w_e - w_in
-        t_c = cap if dw > 0.0 else -cap
+        # slipping passes the capacity against the slip; breaking away from lock (no slip yet),
+        # in the direction of the torque the clutch was carrying
+        t_c = cap if (dw > 0.0 or (dw == 0.0 and t_e >= 0.0)) else -cap
         w_new = w_e + (t_e - t_c) / ie * dt
         if (w_new - w_in) * dw <= 0.0 and abs(t_e) <= cap:
             self.locked = True
@@ -165,6 +172,8 @@ class AutomaticPowertrain(_Base):
         self._shift_left = 0.0
         self._it = pt.gearbox_inertia_kg_m2
         self._sched = pt.shift_schedule
+        self._lu_cap = 0.0
+        self._lu_max = 2.0 * max(pt.engine.full_load_Nm)
 
     def tip(self, direction: int) -> None:
         base = self.manual_gear or max(1, self.selected)
@@ -210,26 +219,50 @@ class AutomaticPowertrain(_Base):
         tc = self.tc
         if self._shift_left > 0.0:
             self._shift_left -= dt
-        lock = (self.selected >= tc.lockup_min_gear and v * 3.6 >= tc.lockup_kmh and self._shift_left <= 0.0)
-        if lock:
-            self.locked = True
-            self.engine_w = w_t
+        # PT-5 lock-up clutch: its capacity ramps up over LOCKUP_RAMP_S once the TCU wants it (with
+        # 5 km/h of hysteresis), it slips until the engine meets the turbine, then holds
+        v_kmh = v * 3.6
+        on_speed = tc.lockup_kmh - (5.0 if self._lu_cap > 0.0 else 0.0)
+        if self.selected >= tc.lockup_min_gear and v_kmh >= on_speed and self._shift_left <= 0.0:
+            self._lu_cap = min(self._lu_max, self._lu_cap + self._lu_max * dt / LOCKUP_RAMP_S)
+        else:
+            self._lu_cap = 0.0
+            self.locked = False
+        cap = self._lu_cap
+        if self.locked:
             t_e = eng.torque(w_t, self.pedal)
-            self.drive_torque_Nm = t_e
-            return self._force(t_e, n), (ie + self._it) * n * n / r2
+            if abs(t_e - ie * a_prev * n / self.r) <= cap:
+                self.engine_w = w_t
+                self.drive_torque_Nm = t_e
+                return self._force(t_e, n), (ie + self._it) * n * n / r2
+            self.locked = False
         t_e = eng.torque(w_e, self.pedal)
-        self.locked = False
-        # PT-5 torque converter: T_p = K_c w_e (w_e - w_t), torque ratio falling to 1 at coupling
+        t_t = self.converter_output_Nm(w_e, w_t)
         t_p = tc.capacity_Nm_per_rad2_s2 * w_e * (w_e - w_t)
+        dw = w_e - w_t
+        t_lu = 0.0
+        if cap > 0.0:
+            t_lu = cap if dw > 0.0 or (dw == 0.0 and t_e >= 0.0) else -cap
+        if self._shift_left > 0.0:  # PT-7: torque phase of a shift, the output dips
+            t_t *= 0.5
+        w_new = w_e + (t_e - t_p - t_lu) / ie * dt
+        if cap > 0.0 and (w_new - w_t) * dw <= 0.0 and abs(t_e) <= cap:
+            self.locked = True
+            w_new = w_t
+        self.engine_w = max(0.0, w_new)
+        self.drive_torque_Nm = t_t + t_lu
+        return self._force(t_t + t_lu, n), self._it * n * n / r2
+
+    def converter_output_Nm(self, w_e: float, w_t: float) -> float:
+        """PT-5: T_p = K_c w_e (w_e - w_t); the turbine gets TR(SR) T_p, TR falling to 1 at coupling."""
+        tc = self.tc
+        t_p = tc.capacity_Nm_per_rad2_s2 * w_e * (w_e - w_t)
+        if t_p <= 0.0:
+            return t_p
         sr = w_t / w_e if w_e > 1e-6 else 0.0
         c = tc.coupling_speed_ratio
         tr = tc.stall_torque_ratio - (tc.stall_torque_ratio - 1.0) * sr / c if sr < c else 1.0
-        t_t = tr * t_p if t_p > 0.0 else t_p
-        if self._shift_left > 0.0:  # PT-7: torque phase of a shift, the output dips
-            t_t *= 0.5
-        self.engine_w = max(0.0, w_e + (t_e - t_p) / ie * dt)
-        self.drive_torque_Nm = t_t
-        return self._force(t_t, n), self._it * n * n / r2
+        return tr * t_p
 
 
 class ElectricPowertrain(_Base):
@@ -252,7 +285,7 @@ class ElectricPowertrain(_Base):
         if w < 1.0:
             return 0.0
         t = min(self.t_regen, self.p_regen / w)
-        return t * self.n / self.r * self.eta
+        return t * self.n / self.r / self.eta  # power flows back through the drive line (PT-3)
 
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
         w = v / self.r * self.n
