@@ -2,8 +2,11 @@
 
     python bench/realtime.py [SEQUENCE] [--repeat N]
 
-Each configuration runs in a fresh process, so the peak resident memory (ru_maxrss) is that run's
-alone. The real-time factor is simulated seconds per wall second of Runner.run() (parse, check and
+Three configurations: the default (10 ms control step, physics integrated at the same step), a
+1 ms physics step under the default 10 ms control step (the bench's drive loop and the plant at
+1 kHz, the road model, monitors and checks at 100 Hz), and everything at 1 ms. Each runs in a fresh
+process, so the peak resident memory (ru_maxrss) is that run's alone. A bare Python loop of a 1-D
+vehicle is timed first, as a reference for how fast this machine is at the moment (it varies). The real-time factor is simulated seconds per wall second of Runner.run() (parse, check and
 imports excluded; the recording and event log are written to a temporary folder, as in a real run).
 A second sequence that holds a speed for 2 h shows whether memory grows with run length.
 """
@@ -25,10 +28,10 @@ _CHILD = textwrap.dedent("""
     from pathlib import Path
     from maneuver.model.check import check_sequence
     from maneuver.scheduler.runner import RunOptions, Runner
-    seq, step, repeat = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
+    seq, step, phys, repeat = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
     best = 0.0
     for _ in range(repeat):
-        plan = check_sequence(seq, timestep_s=step)
+        plan = check_sequence(seq, timestep_s=step, physics_step_s=phys)
         with tempfile.TemporaryDirectory() as out:
             runner = Runner(plan, RunOptions(out_dir=Path(out), noise=True))
             t0 = time.perf_counter()
@@ -40,8 +43,19 @@ _CHILD = textwrap.dedent("""
 """)
 
 
-def measure(seq: Path, step: float, repeat: int) -> dict:
-    out = subprocess.run([sys.executable, "-c", _CHILD, str(seq), str(step), str(repeat)],
+def bare_loop_steps_per_s(n: int = 2_000_000) -> float:
+    """A 1-D vehicle in plain Python floats: v += (F - F0 - F2 v^2) / m dt."""
+    import time
+
+    v, dt, m = 30.0, 0.001, 1600.0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        v += (-142.0 - 0.37 * v * v) / m * dt
+    return n / (time.perf_counter() - t0)
+
+
+def measure(seq: Path, step: float, phys: float, repeat: int) -> dict:
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(seq), str(step), str(phys), str(repeat)],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -53,19 +67,21 @@ def main() -> None:
     args = ap.parse_args()
     seq = Path(args.sequence)
     print(f"sequence: {seq.relative_to(ROOT) if seq.is_relative_to(ROOT) else seq}")
-    print(f"{'step':>8} {'sim s':>8} {'steps':>9} {'x real time':>12} {'us/step':>8} {'peak MiB':>9} verdict")
-    for step in (0.01, 0.001):
-        r = measure(seq, step, args.repeat)
-        us = 1e6 * step / r["rtf"]
-        print(f"{step * 1000:>6g}ms {r['sim_s']:>8.1f} {r['steps']:>9d} {r['rtf']:>12.0f} {us:>8.2f} "
-              f"{r['peak_rss_MiB']:>9.1f} {r['verdict']}")
+    print(f"reference: a bare Python 1-D vehicle loop does {bare_loop_steps_per_s() / 1e6:.1f} M steps/s")
+    print(f"{'control':>8} {'physics':>8} {'sim s':>8} {'ctl steps':>10} {'x real time':>12} {'us/phys step':>13} "
+          f"{'peak MiB':>9} verdict")
+    for step, phys in ((0.01, 0.01), (0.01, 0.001), (0.001, 0.001)):
+        r = measure(seq, step, phys, args.repeat)
+        us = 1e6 * phys / r["rtf"]
+        print(f"{step * 1000:>6g}ms {phys * 1000:>6g}ms {r['sim_s']:>8.1f} {r['steps']:>10d} {r['rtf']:>12.0f} "
+              f"{us:>13.2f} {r['peak_rss_MiB']:>9.1f} {r['verdict']}")
     with tempfile.TemporaryDirectory() as d:
-        print("memory against run length (1 ms step, hold 80 km/h):")
+        print("memory against run length (1 ms physics step, hold 80 km/h):")
         for minutes in (5, 120):
             p = Path(d) / f"hold_{minutes}.mnv"
             p.write_text(f'vehicle "{ROOT}/vehicles/sedan_1600.toml"\nstep hold:\n'
                          f"    hold 80 km/h for {minutes} min\n")
-            r = measure(p, 0.001, 1)
+            r = measure(p, 0.01, 0.001, 1)
             print(f"  {minutes:>4} min: {r['steps']:>9d} steps, peak {r['peak_rss_MiB']:.1f} MiB, "
                   f"{r['rtf']:.0f}x real time")
 

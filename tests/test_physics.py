@@ -65,3 +65,14 @@ def test_coastdown_at_1ms_step_agrees_with_10ms(tmp_path):
     t_fine = np.array([b["t_measured_s"] for b in fine.steps[0].coastdowns[0]["bands"]])
     t_coarse = np.array([b["t_measured_s"] for b in coarse.steps[0].coastdowns[0]["bands"]])
     assert np.max(np.abs(t_fine - t_coarse) / t_fine) < 0.002
+
+
+def test_physics_substeps_agree_with_the_plain_step(tmp_path):
+    """A 1 ms physics step under the 10 ms control step gives the same coastdown as 10 ms physics."""
+    sub = run(plan_from_text(COASTDOWN_ONLY, tmp_path, physics_step_s=0.001))
+    assert sub.plan.physics_step_s == 0.001
+    plain = run(plan_from_text(COASTDOWN_ONLY, tmp_path))
+    t_sub = np.array([b["t_measured_s"] for b in sub.steps[0].coastdowns[0]["bands"]])
+    t_plain = np.array([b["t_measured_s"] for b in plain.steps[0].coastdowns[0]["bands"]])
+    assert np.max(np.abs(t_sub - t_plain) / t_plain) < 0.002
+    assert not np.array_equal(t_sub, t_plain), "the substeps really integrate something"

@@ -68,7 +68,7 @@ def _check_error(tmp_path, text, vehicle=MT, **kw) -> str:
 
 def test_checker_rejects_a_step_too_long_for_the_speed_controller(tmp_path):
     msg = _check_error(tmp_path, "timestep 50 ms\nstep s:\n    hold 50 km/h for 10 s\n")
-    assert "seq.mnv:1:10: error: a timestep of 50 ms is too long for the bench's speed controller" in msg
+    assert "seq.mnv:1:10: error: a physics step of 50 ms is too long for the bench's speed controller" in msg
 
 
 def test_checker_rejects_a_coastdown_in_gear(tmp_path):
@@ -101,3 +101,8 @@ def test_bench_motoring_after_driving_releases_the_robot(tmp_path):
                              "    hold 80 km/h for 10 s\n    check max brake < 0.1 %\n    check max abs(force) < 1 kN during last 5 s\n",
                    MT)
     assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]
+
+
+def test_checker_wants_a_physics_step_that_divides_the_timestep(tmp_path):
+    msg = _check_error(tmp_path, "timestep 10 ms\nphysics step 3 ms\nstep s:\n    hold 50 km/h for 1 s\n")
+    assert "seq.mnv:2:14: error: the physics step (3 ms) must divide the timestep (10 ms)" in msg

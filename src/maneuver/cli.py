@@ -51,7 +51,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--vehicle", type=Path, help="vehicle file instead of the one the sequence names")
     r.add_argument("--bench", help="bench name or file instead of the one the sequence names")
     r.add_argument("--out", type=Path, help="output folder (default: runs/<sequence file name without .mnv>)")
-    r.add_argument("--step", type=_parse_duration, help="control and physics step, e.g. 1ms (default 10 ms)")
+    r.add_argument("--step", type=_parse_duration, help="control step, e.g. 1ms (default 10 ms)")
+    r.add_argument("--physics-step", type=_parse_duration,
+                   help="integration step of the virtual plant, dividing the control step (default: the same)")
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
     r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
@@ -86,7 +88,7 @@ def cmd_run(args, err: Console, out: Console) -> int:
     from maneuver.scheduler.runner import RunOptions, Runner
 
     try:
-        plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed)
+        plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed, args.physics_step)
     except ManeuverError as e:
         _print_errors(e, err)
         return EXIT_BAD

@@ -23,12 +23,16 @@ class VirtualBench(Bench):
     LAYOUTS = frozenset({"2wd_single_axle"})
 
     def __init__(self, params: BenchParams, car: CarOnRollers, dt: float, seed: int = 0,
-                 noise: bool = True):
+                 noise: bool = True, physics_dt: float | None = None):
         if params.layout != "2wd_single_axle":
             raise BenchInitError(f"the virtual bench has no layout '{params.layout}' yet")
         self.params = params
         self.car = car
         self.dt = dt
+        # the plant and the drive's speed loop are integrated at the physics step, a whole fraction
+        # of the control period
+        self.substeps = max(1, round(dt / physics_dt)) if physics_dt else 1
+        self.physics_dt = dt / self.substeps
         self.info = BenchInfo(
             name=params.name,
             layout=params.layout,
@@ -58,6 +62,8 @@ class VirtualBench(Bench):
 
     def _reset_state(self) -> None:
         self._v = 0.0
+        self._v_prev = 0.0
+        self._sp_prev = 0.0
         self._a = 0.0
         self._integ = 0.0
         self._history = [0.0] * (self._delay + 1)
@@ -86,52 +92,68 @@ class VirtualBench(Bench):
         return self.car
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
+        """One control period: ``substeps`` physics steps of the drive's speed loop and the plant
+        (the set point ramps linearly across them), then one encoder and one load-cell reading."""
+        n = self.substeps
+        h = self.dt / n
         v = self._v
-        v_fbk = self.speed_mps
-        # drive controller: feed-forward of the bench's own inertia and calibrated loss, PI on error
+        v_prev = self._v_prev
+        sp0 = self._sp_prev
+        dsp = (set_speed_mps - sp0) / n
         c0, c1, c2 = self._cal
-        e = set_speed_mps - v_fbk
-        f_m = self._m_roller * set_accel_mps2 + c0 + (c1 + c2 * set_speed_mps) * set_speed_mps
-        f_m += self._kp * e + self._ki * self._integ
-        f_max = self._f_max
-        if f_m > f_max:
-            f_m = f_max
-            self.force_saturated = True
-        elif f_m < -f_max:
-            f_m = -f_max
-            self.force_saturated = True
-        else:
-            self._integ += e * self.dt  # anti-windup: integrate only while unsaturated
-            self.force_saturated = False
-        # physics of roller + car (same surface speed: no slip on a 2WD single roller)
         p0, p1, p2 = self._p
+        kp, ki, f_max = self._kp, self._ki, self._f_max
+        m_roller = self._m_roller
         car = self.car
-        if car.pt is not None or car.brake > 0.0:
-            f_drive, m_coupled = car.drive(v, self._a, self.dt)
-        else:
-            f_drive = m_coupled = 0.0
-        if v > 0.0:
-            f0 = p0 + car.c0 if v >= STANDSTILL_MPS else (p0 + car.c0) * v / STANDSTILL_MPS
-            f_loss = f0 + (p1 + car.c1 + (p2 + car.c2) * v) * v
-        else:
-            f_loss = 0.0
-        a = (f_m + f_drive - f_loss) / (self._m_roller + car.mass_on_rollers_kg + m_coupled)
-        self._a = a
-        v_new = v + a * self.dt
-        if v_new < 0.0:
-            v_new = 0.0
-        self._v = v_new
-        self.distance_m += v_new * self.dt
-        # encoder: report the speed `delay` steps back
+        drives = car.pt is not None or car.brake > 0.0
+        l0, l1, l2 = p0 + car.c0, p1 + car.c1, p2 + car.c2
+        m_static = m_roller + car.mass_on_rollers_kg
+        integ = self._integ
+        a = self._a
+        saturated = False
+        f_m = 0.0
+        dist = 0.0
+        for j in range(1, n + 1):
+            sp = sp0 + dsp * j
+            # drive controller: feed-forward of the bench's own inertia and calibrated loss, PI on the
+            # error against its encoder (one physics step late)
+            e = sp - v_prev
+            f_m = m_roller * set_accel_mps2 + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
+            if f_m > f_max:
+                f_m, saturated = f_max, True
+            elif f_m < -f_max:
+                f_m, saturated = -f_max, True
+            else:
+                integ += e * h  # anti-windup: integrate only while unsaturated
+            # physics of roller + car (same surface speed: no slip on a 2WD single roller)
+            if drives:
+                f_drive, m_coupled = car.drive(v, a, h)
+            else:
+                f_drive = m_coupled = 0.0
+            if v > 0.0:
+                f0 = l0 if v >= STANDSTILL_MPS else l0 * v / STANDSTILL_MPS
+                f_loss = f0 + (l1 + l2 * v) * v
+            else:
+                f_loss = 0.0
+            a = (f_m + f_drive - f_loss) / (m_static + m_coupled)
+            v_prev = v
+            v = v + a * h
+            if v < 0.0:
+                v = 0.0
+            dist += v * h
+        self._v, self._v_prev, self._a, self._integ, self._sp_prev = v, v_prev, a, integ, set_speed_mps
+        self.force_saturated = saturated
+        self.distance_m += dist
+        # encoder: report the speed `delay` control steps back
         hist = self._history
         hi = self._hi
-        hist[hi] = v_new
+        hist[hi] = v
         hi += 1
         if hi == self._hn:
             hi = 0
         self._hi = hi
         self.speed_mps = hist[hi]  # the oldest entry
-        # load cell: machine force, braking positive, with noise and resolution
+        # load cell: machine force at the end of the period, braking positive, noise and resolution
         ni = self._ni
         if ni == _NOISE_BLOCK:
             self._noise = self._draw()
@@ -146,7 +168,7 @@ class VirtualBench(Bench):
         """Rollers to rest. The virtual rig simply stops; a second call does nothing more."""
         if self._opened:
             self._opened = False
-        self._v = 0.0
+        self._v = self._v_prev = self._sp_prev = 0.0
         self.speed_mps = 0.0
         self._history = [0.0] * (self._delay + 1)
 

@@ -291,6 +291,9 @@ class _ToModel(Transformer):
     def h_timestep(self, meta, q):
         return ("timestep", q)
 
+    def h_physics_step(self, meta, q):
+        return ("physics_step", q)
+
     def h_record(self, meta, q):
         return ("record_rate", q)
 
@@ -505,6 +508,7 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
         vehicle=fields.get("vehicle"),
         bench=fields.get("bench"),
         timestep=fields.get("timestep"),
+        physics_step=fields.get("physics_step"),
         record_rate=fields.get("record_rate"),
         seed=seed.value if seed else None,
         steps=tuple(steps),

@@ -35,6 +35,7 @@ class Plan:
     timestep_s: float
     record_hz: float
     seed: int
+    physics_step_s: float
 
 
 class _Checker:
@@ -88,30 +89,44 @@ class _Checker:
 
 
 def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: str | None = None,
-                   timestep_s: float | None = None, seed: int | None = None) -> Plan:
+                   timestep_s: float | None = None, seed: int | None = None,
+                   physics_step_s: float | None = None) -> Plan:
     """Parse and check a sequence file; overrides come from the command line."""
     seq = parse_file(path)
-    return check_model(seq, vehicle, bench, timestep_s, seed)
+    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s)
+
+
+def _step_setting(c: "_Checker", q: m.Quantity | None, override: float | None, default: float, what: str) -> float:
+    """A step from the file or the command line (which wins), between 0.1 ms and 100 ms."""
+    value = default
+    if q is not None and c.dim(q, "time", f"the {what}"):
+        if not 1e-4 <= q.value <= 0.1:
+            c.error(q.span, f"the {what} must lie between 0.1 ms and 100 ms, got {q.text}")
+        else:
+            value = q.value
+    if override is not None:
+        if not 1e-4 <= override <= 0.1:
+            c.error(Span(1, 1, 1), f"the {what} must lie between 0.1 ms and 100 ms, got {override * 1e3:g} ms "
+                                   "(from the command line)")
+        else:
+            value = override
+    return value
 
 
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
-                timestep_s: float | None = None, seed: int | None = None) -> Plan:
+                timestep_s: float | None = None, seed: int | None = None,
+                physics_step_s: float | None = None) -> Plan:
     c = _Checker(seq)
     base = Path(seq.path).parent
 
-    # ---- settings
-    dt = DEFAULT_TIMESTEP_S
-    if seq.timestep is not None and c.dim(seq.timestep, "time", "the timestep"):
-        if not 1e-4 <= seq.timestep.value <= 0.1:
-            c.error(seq.timestep.span, f"the timestep must lie between 0.1 ms and 100 ms, got {seq.timestep.text}")
-        else:
-            dt = seq.timestep.value
-    if timestep_s is not None:
-        if not 1e-4 <= timestep_s <= 0.1:
-            c.error(Span(1, 1, 1), f"the timestep must lie between 0.1 ms and 100 ms, got {timestep_s * 1e3:g} ms "
-                                   "(from the command line)")
-        else:
-            dt = timestep_s
+    # ---- settings: the control step, and the physics step of the plant (a whole fraction of it)
+    dt = _step_setting(c, seq.timestep, timestep_s, DEFAULT_TIMESTEP_S, "timestep")
+    h = _step_setting(c, seq.physics_step, physics_step_s, dt, "physics step")
+    if h > dt + 1e-12 or abs(dt / h - round(dt / h)) > 1e-6:
+        span = seq.physics_step.span if (seq.physics_step is not None and physics_step_s is None) else Span(1, 1, 1)
+        c.error(span, f"the physics step ({h * 1e3:g} ms) must divide the timestep ({dt * 1e3:g} ms) a whole "
+                      "number of times")
+        h = dt
     record_hz = DEFAULT_RECORD_HZ
     if seq.record_rate is not None and c.dim(seq.record_rate, "frequency", "the recording rate"):
         if not 0.0 < seq.record_rate.value <= 1.0 / dt + 1e-9:
@@ -166,10 +181,13 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     if bench_params is not None:
         m_roll = bench_params.roller_mass_kg + (veh.neutral_inertia_on_rollers_kg if veh is not None else 0.0)
         dt_max = 0.8 * m_roll / bench_params.speed_controller.kp_N_per_mps
-        if dt > dt_max:
-            span = seq.timestep.span if (seq.timestep is not None and timestep_s is None) else Span(1, 1, 1)
-            c.error(span, f"a timestep of {dt * 1e3:g} ms is too long for the bench's speed controller: "
-                          f"it is stable up to {dt_max * 1e3:.0f} ms", "use a shorter timestep, e.g. 10 ms")
+        if h > dt_max:
+            which = seq.physics_step if seq.physics_step is not None else seq.timestep
+            span = which.span if (which is not None and timestep_s is None and physics_step_s is None) \
+                else Span(1, 1, 1)
+            c.error(span, f"a physics step of {h * 1e3:g} ms is too long for the bench's speed controller: "
+                          f"it is stable up to {dt_max * 1e3:.0f} ms",
+                    "use a shorter timestep, or a 'physics step' that divides it")
 
     # ---- steps
     names: set[str] = set()
@@ -196,7 +214,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         raise SourceErrors(c.errors)
     assert veh is not None and bench_params is not None and vehicle_path is not None
     return Plan(seq, veh, vehicle_path, bench_params, bench_ref, dt, record_hz,
-                seed if seed is not None else (seq.seed if seq.seed is not None else 0))
+                seed if seed is not None else (seq.seed if seq.seed is not None else 0), h)
 
 
 def _a(dimension: str) -> str:

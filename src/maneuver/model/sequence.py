@@ -263,3 +263,4 @@ class Sequence:
     steps: tuple[Step, ...]
     monitors: tuple[Monitor, ...]
     source: str = field(repr=False, default="")
+    physics_step: Quantity | None = None

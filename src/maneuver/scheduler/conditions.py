@@ -34,8 +34,23 @@ def compile_condition(cond: m.Condition, sig: Signals) -> Callable[[], bool]:
         return lambda: lo <= read() <= hi
     parts = [compile_condition(t, sig) for t in cond.terms]
     if isinstance(cond, m.AllOf):
-        return lambda: all(p() for p in parts)
-    return lambda: any(p() for p in parts)
+        return conjunction(parts)
+    return disjunction(parts)
+
+
+def conjunction(parts: list[Callable[[], bool]]) -> Callable[[], bool]:
+    """f1() and f2() and ..., as nested closures: one call per term, no generator (hot loop)."""
+    f = parts[0]
+    for g in parts[1:]:
+        f = (lambda a, b: lambda: a() and b())(f, g)
+    return f
+
+
+def disjunction(parts: list[Callable[[], bool]]) -> Callable[[], bool]:
+    f = parts[0]
+    for g in parts[1:]:
+        f = (lambda a, b: lambda: a() or b())(f, g)
+    return f
 
 
 def describe(cond: m.Condition) -> str:

@@ -28,7 +28,7 @@ from maneuver.report.events import EventLog
 from maneuver.report.recording import CsvRecorder, NullRecorder
 from maneuver.scheduler import actions as act
 from maneuver.scheduler.clock import Pacer
-from maneuver.scheduler.conditions import compile_condition, describe, reader
+from maneuver.scheduler.conditions import compile_condition, conjunction, describe, reader
 from maneuver.scheduler.signals import Signals
 from maneuver.sim.car import CarOnRollers
 from maneuver.sim.road_sim import RoadLoadSimulator
@@ -102,7 +102,7 @@ class Runner:
         if bench is None:
             car = CarOnRollers(vehicle)
             bench = bench_factory(plan.bench.kind)(plan.bench, car, self.dt, seed=plan.seed,
-                                                   noise=self.options.noise)
+                                                   noise=self.options.noise, physics_dt=plan.physics_step_s)
         self.bench = bench
         info = bench.info
         # The bench's inertia setting: the effective mass less what turns physically on the rollers
@@ -142,6 +142,8 @@ class Runner:
                          for mon in plan.sequence.monitors]
         # the bench's own speed limit is a monitor the sequence cannot remove
         self._v_limit = info.speed_limit_mps
+        self._all_ok = conjunction([_speed_below(self.sig, self._v_limit)] + [mon.ok for mon in self.monitors])
+        self._violating = False
         out = self.options.out_dir
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
@@ -270,14 +272,13 @@ class Runner:
             sig.gear = pt.selected if self._automatic else car.gear  # an automatic: the TCU's gear
             if self._driver_on:
                 sig.target_speed_mps = self.driver.v_ref
-        if speed > self._v_limit and not self._stopping:
-            raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
-                             f"{self._v_limit * 3.6:.0f} km/h", t)
-        for mon in self.monitors:
-            if not mon.ok():
-                self._monitor_violated(mon, t)
-            elif mon.violating:
+        # one call decides whether everything is fine; only then does each monitor get looked at
+        if not self._all_ok():
+            self._find_violations(t, speed)
+        elif self._violating:
+            for mon in self.monitors:
                 mon.violating = False
+            self._violating = False
         step_t0 = self._step_t0
         for read, w in self._checks:
             w.observe(t - step_t0, t, read())
@@ -293,7 +294,18 @@ class Runner:
         self._observer(Snapshot(s.t_s, self._step_name, self._statement, s.speed_mps * 3.6,
                                 s.set_speed_mps * 3.6, s.force_N, s.gear))
 
+    def _find_violations(self, t: float, speed: float) -> None:
+        if speed > self._v_limit and not self._stopping:
+            raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
+                             f"{self._v_limit * 3.6:.0f} km/h", t)
+        for mon in self.monitors:
+            if not mon.ok():
+                self._monitor_violated(mon, t)
+            elif mon.violating:
+                mon.violating = False
+
     def _monitor_violated(self, mon: MonitorState, t: float) -> None:
+        self._violating = True
         if mon.violating:
             return
         mon.violating = True
@@ -451,6 +463,10 @@ class Runner:
                 self.events.close()
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors,
                          self.recorder.rows, self.options.noise)
+
+
+def _speed_below(sig: Signals, limit: float):
+    return lambda: sig.speed_mps <= limit
 
 
 def run_plan(plan: Plan, options: RunOptions | None = None) -> RunResult:
