@@ -68,12 +68,15 @@ class WindowStats:
         self.last, self.tlast = value, t_abs
         if self.kind == "first" and t_rel > self.duration:
             return
+        self._add(value, t_abs)
+
+    def _add(self, value: float, t: float) -> None:
         self.n += 1
         self.total += value
         if value < self.vmin:
-            self.vmin, self.tmin = value, t_abs
+            self.vmin, self.tmin = value, t
         if value > self.vmax:
-            self.vmax, self.tmax = value, t_abs
+            self.vmax, self.tmax = value, t
 
     def finish(self) -> None:
         """Fold the ring of a 'last T' window into the statistics."""
@@ -88,14 +91,8 @@ class WindowStats:
         t_end = self.ring[-1][0]
         self.tlast, self.last = t_end, self.ring[-1][1]
         for t, v in self.ring:
-            if t < t_end - self.duration - 1e-9:
-                continue
-            self.n += 1
-            self.total += v
-            if v < self.vmin:
-                self.vmin, self.tmin = v, t
-            if v > self.vmax:
-                self.vmax, self.tmax = v, t
+            if t >= t_end - self.duration - 1e-9:
+                self._add(v, t)
         self.ring = None
 
 

@@ -20,7 +20,7 @@ import math
 from maneuver.driver.actuators import Actuator, GearLever
 from maneuver.params.vehicle import Vehicle
 from maneuver.sim.car import CarOnRollers
-from maneuver.sim.powertrain import EngineMap
+from maneuver.sim.powertrain import EngineMap, schedule_gear
 
 _MIN_SHIFT_INTERVAL_S = 1.5
 _STOPPED_MPS = 0.05
@@ -274,18 +274,8 @@ class DriverRobot:
         return self._schedule_gear(v)
 
     def _schedule_gear(self, v: float) -> int:
-        s = self.pt.shift_schedule
-        g = max(1, self.lever.target)
-        kmh = v * 3.6
-        p = self.pedal.position
-        up, dn = s.upshift_kmh, s.downshift_kmh
-        upf = s.upshift_full_pedal_kmh or up
-        dnf = s.downshift_full_pedal_kmh or dn
-        while g < len(self.pt.ratios) and kmh > up[g - 1] + p * (upf[g - 1] - up[g - 1]):
-            g += 1
-        while g > 1 and kmh < dn[g - 2] + p * (dnf[g - 2] - dn[g - 2]):
-            g -= 1
-        return g
+        return schedule_gear(self.pt.shift_schedule, len(self.pt.ratios), self.lever.target, v * 3.6,
+                             self.pedal.position)
 
     def _manual(self, t: float, v: float, v_ref: float, wanted: int, pedal: float) -> tuple[float, float]:
         """Clutch and lever for a manual gearbox: move off, shift, and stop (a state machine)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from maneuver.params.powertrain import Engine, Powertrain
+from maneuver.params.powertrain import Engine, Powertrain, ShiftSchedule
 
 RPM_PER_RAD_S = 30.0 / math.pi
 LOCKUP_RAMP_S = 0.5
@@ -62,6 +62,19 @@ class EngineMap:
         elif w > self.max_w:
             t = -drag
         return t
+
+
+def schedule_gear(s: ShiftSchedule, gears: int, gear: int, v_kmh: float, pedal: float) -> int:
+    """PT-6: the gear the shift lines want, from the present gear (hysteresis between the lines)."""
+    g = max(1, gear)
+    up, dn = s.upshift_kmh, s.downshift_kmh
+    upf = s.upshift_full_pedal_kmh or up
+    dnf = s.downshift_full_pedal_kmh or dn
+    while g < gears and v_kmh > up[g - 1] + pedal * (upf[g - 1] - up[g - 1]):
+        g += 1
+    while g > 1 and v_kmh < dn[g - 2] + pedal * (dnf[g - 2] - dn[g - 2]):
+        g -= 1
+    return g
 
 
 def _interp(x: float, xs: list[float], ys: list[float]) -> float:
@@ -183,18 +196,7 @@ class AutomaticPowertrain(_Base):
         """PT-6: up- and downshift lines in vehicle speed, interpolated between light and full pedal."""
         if self.manual_gear is not None:
             return self.manual_gear
-        g = max(1, self.selected)
-        s = self._sched
-        p = self.pedal
-        up = s.upshift_kmh
-        dn = s.downshift_kmh
-        upf = s.upshift_full_pedal_kmh or up
-        dnf = s.downshift_full_pedal_kmh or dn
-        while g < len(self.pt.ratios) and v_kmh > up[g - 1] + p * (upf[g - 1] - up[g - 1]):
-            g += 1
-        while g > 1 and v_kmh < dn[g - 2] + p * (dnf[g - 2] - dn[g - 2]):
-            g -= 1
-        return g
+        return schedule_gear(self._sched, len(self.pt.ratios), self.selected, v_kmh, self.pedal)
 
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
         eng = self.engine
