@@ -487,6 +487,7 @@ UNIT_CASES = [
     ("hPa", 1013.25, 101325.0, "pressure"),
     ("bar", 2.0, 2e5, "pressure"),
     ("m", 100.0, 100.0, "length"),
+    ("m^2", 2.05, 2.05, "area"),
     ("km", 1.5, 1500.0, "length"),
 ]
 

@@ -55,6 +55,7 @@ _UNITS = [
     Unit("hPa", "pressure", 100.0),
     Unit("bar", "pressure", 1e5),
     Unit("m", "length", 1.0),
+    Unit("m^2", "area", 1.0),
     Unit("km", "length", 1000.0),
 ]
 
@@ -75,6 +76,7 @@ DISPLAY: dict[str, str] = {
     "temperature": "degC",
     "pressure": "kPa",
     "length": "m",
+    "area": "m^2",
     "count": "",
 }
 
@@ -93,6 +95,7 @@ DIMENSION_EXAMPLES: dict[str, str] = {
     "temperature": "degC",
     "pressure": "kPa",
     "length": "m",
+    "area": "m^2",
 }
 
 

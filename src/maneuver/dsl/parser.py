@@ -65,6 +65,7 @@ def _parser() -> Lark:
 _TERMINAL_NAMES = {
     "NUMBER": "a number",
     "DECEL": "'dyno' or 'brakes'",
+    "ROADLOAD": "'physical' or 'coefficients'",
     "INT": "a whole number",
     "UNIT": "a unit",
     "NAME": "a name",
@@ -356,6 +357,59 @@ class _ToModel(Transformer):
     def wait(self, meta, duration):
         return m.Wait(duration, _span(meta))
 
+    def set_env(self, meta, setting):
+        what, values = setting
+        return m.SetEnv(what, values, _span(meta))
+
+    def when_set(self, meta, cond, setting):
+        what, values = setting
+        return m.WhenSet(cond, m.SetEnv(what, values, _span(meta)), _span(meta))
+
+    def set_wind(self, meta, speed, direction):
+        return ("wind", (speed, direction))
+
+    def set_grade(self, meta, q):
+        return ("grade", (q,))
+
+    def set_bend(self, meta, radius, side):
+        return ("bend", (radius, side))
+
+    def side(self, meta, tok):
+        return str(tok)
+
+    def set_straight(self, meta):
+        return ("straight", ())
+
+    def set_temperature(self, meta, q):
+        return ("temperature", (q,))
+
+    def set_pressure(self, meta, q):
+        return ("pressure", (q,))
+
+    def set_surface(self, meta, *specs):
+        return ("surface", tuple(specs))
+
+    def surface_spec(self, meta, wheels, name):
+        return (wheels or "all", str(name), _token_span(name))
+
+    def wheels(self, meta, tok):
+        return str(tok)
+
+    def set_cd(self, meta, q):
+        return ("cd", (q,))
+
+    def set_area(self, meta, q):
+        return ("frontal_area", (q,))
+
+    def set_mass(self, meta, q):
+        return ("mass", (q,))
+
+    def set_trailer(self, meta, q):
+        return ("trailer", (q,))
+
+    def h_road_load(self, meta, tok):
+        return ("road_load", m.Setting(str(tok), _token_span(tok)))
+
     def shift_auto(self, meta):
         return m.ShiftAuto(_span(meta))
 
@@ -509,6 +563,7 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
         bench=fields.get("bench"),
         timestep=fields.get("timestep"),
         physics_step=fields.get("physics_step"),
+        road_load=fields.get("road_load"),
         record_rate=fields.get("record_rate"),
         seed=seed.value if seed else None,
         steps=tuple(steps),

@@ -17,6 +17,7 @@ from maneuver.model.signals import METRICS, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.vehicle import Vehicle, load_vehicle
+from maneuver.sim.tyre import SURFACES
 
 DEFAULT_BENCH = "single_roller_2wd"
 DEFAULT_TIMESTEP_S = 0.01
@@ -36,12 +37,16 @@ class Plan:
     record_hz: float
     seed: int
     physics_step_s: float
+    road_load: str = "coefficients"  # or "physical" (docs/physics.md PHY)
 
 
 class _Checker:
     def __init__(self, seq: m.Sequence):
         self.seq = seq
         self.errors: list[SourceError] = []
+        self.physical = False
+        self.layout: str | None = None
+        self.bench_name = ""
 
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
         self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
@@ -189,6 +194,14 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
                           f"it is stable up to {dt_max * 1e3:.0f} ms",
                     "use a shorter timestep, or a 'physics step' that divides it")
 
+    physical = seq.road_load is not None and seq.road_load.value == "physical"
+    if physical and veh is not None and veh.physical is None:
+        c.error(seq.road_load.span, f"the vehicle '{veh.name}' has no [physical] table for a physical road load",
+                "give cd, frontal_area_m2 and the rolling resistance in the vehicle file (docs/vehicles.md)")
+    c.physical = physical
+    c.layout = bench_params.layout if bench_params is not None else None
+    c.bench_name = bench_params.name if bench_params is not None else ""
+
     # ---- steps
     names: set[str] = set()
     gear_state = ["neutral"]  # the car starts in neutral; the robot's gear choice carries across steps
@@ -214,7 +227,8 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         raise SourceErrors(c.errors)
     assert veh is not None and bench_params is not None and vehicle_path is not None
     return Plan(seq, veh, vehicle_path, bench_params, bench_ref, dt, record_hz,
-                seed if seed is not None else (seq.seed if seq.seed is not None else 0), h)
+                seed if seed is not None else (seq.seed if seq.seed is not None else 0), h,
+                seq.road_load.value if seq.road_load is not None else "coefficients")
 
 
 def _a(dimension: str) -> str:
@@ -322,6 +336,11 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             if isinstance(node, m.ShiftAuto):
                 gear[0] = "in gear"
             continue
+        if isinstance(node, (m.SetEnv, m.WhenSet)):
+            if isinstance(node, m.WhenSet):
+                c.condition(node.condition)
+            _check_setting(c, node.setting if isinstance(node, m.WhenSet) else node, veh)
+            continue
         if isinstance(node, m.ShiftNeutral):
             gear[0] = "neutral"
         elif isinstance(node, m.ShiftGear):
@@ -406,6 +425,38 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             if "f0" not in node.fit_terms or "f2" not in node.fit_terms or len(set(node.fit_terms)) != len(node.fit_terms):
                 c.error(node.span, "the fit takes 'fit f0 f1 f2' or 'fit f0 f2'")
             last_speed[0] = node.v_end
+
+
+_SETTING_DIMS = {"wind": ("speed", "angle"), "grade": ("ratio",), "bend": ("length",), "temperature": ("temperature",),
+                 "pressure": ("pressure",), "cd": ("count",), "frontal_area": ("area",), "mass": ("mass",),
+                 "trailer": ("mass",)}
+_PHYSICAL_ONLY = {"wind", "grade", "bend", "temperature", "pressure", "cd", "frontal_area"}
+_PER_WHEEL = {"bend", "surface"}
+_RANGES = {"temperature": (223.15, 333.15), "pressure": (50e3, 120e3), "cd": (0.05, 2.0), "frontal_area": (0.5, 15.0),
+           "mass": (100.0, 60000.0), "trailer": (0.0, 20000.0), "grade": (-0.3, 0.3), "wind": (0.0, 60.0),
+           "bend": (5.0, 100000.0)}
+
+
+def _check_setting(c: _Checker, node: m.SetEnv, veh: Vehicle | None) -> None:
+    """Units and ranges of a `set` statement, and whether the road load and the bench can do it."""
+    what = node.what
+    for q, dim in zip(node.values, _SETTING_DIMS.get(what, ())):
+        if isinstance(q, m.Quantity) and c.dim(q, dim, f"the {what.replace('_', ' ')}"):
+            lo, hi = _RANGES[what] if dim != "angle" else (-7.0, 7.0)
+            if not lo <= q.value <= hi:
+                c.error(q.span, f"the {what.replace('_', ' ')} {q.text} lies outside its physical range")
+    if what in _PHYSICAL_ONLY and not c.physical:
+        c.error(node.span, f"'set {what}' changes the physical road load: the sequence needs 'road load physical'",
+                "add the header line: road load physical")
+    if what in _PER_WHEEL and c.layout is not None and c.layout != "4x4":
+        c.error(node.span, f"'set {what}' needs a bench with independent left and right rollers (a 4x4 bench); "
+                           f"'{c.bench_name}' is a {c.layout} bench")
+    if what == "surface":
+        for wheels, name, span in node.values:
+            if name not in SURFACES:
+                close = difflib.get_close_matches(name, list(SURFACES), n=1, cutoff=0.5)
+                c.error(span, f"unknown road surface '{name}'",
+                        f"did you mean '{close[0]}'?" if close else "surfaces: " + ", ".join(SURFACES))
 
 
 def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown], kinds: set) -> None:

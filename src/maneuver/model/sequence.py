@@ -151,8 +151,28 @@ class DecelerateWith:
     timeout: None = None
 
 
+@dataclass(frozen=True, slots=True)
+class SetEnv:
+    """Set part of the environment or a vehicle parameter: what, and its value(s)."""
+
+    what: str  # wind | grade | bend | straight | temperature | pressure | surface | cd | frontal_area | mass | trailer
+    values: tuple  # Quantities, and for surface ((wheels, name, span), ...), for bend the side
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class WhenSet:
+    """From here to the end of the step: the first time the condition holds, apply the setting."""
+
+    condition: "Condition"
+    setting: SetEnv
+    span: Span
+    timeout: None = None
+
+
 Action = (Accelerate | Hold | ShiftNeutral | ShiftGear | ShiftAuto | Coast | Coastdown | Wait | DriveCycle
-          | ShiftManoeuvre | DecelerateWith)
+          | ShiftManoeuvre | DecelerateWith | SetEnv | WhenSet)
 
 
 @dataclass(frozen=True, slots=True)
@@ -264,3 +284,4 @@ class Sequence:
     monitors: tuple[Monitor, ...]
     source: str = field(repr=False, default="")
     physics_step: Quantity | None = None
+    road_load: Setting | None = None  # "physical" | "coefficients"

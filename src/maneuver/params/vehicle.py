@@ -9,6 +9,7 @@ A vehicle file holds two kinds of numbers, and docs/vehicles.md says which is wh
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -62,6 +63,31 @@ class Wheels(_Strict):
         ge=0.0, le=50.0, description="inertia turning with the driven wheels on the rollers in neutral")
 
 
+class Physical(_Strict):
+    """The road load in physical form (docs/physics.md PHY-1..6), beside or instead of coefficients."""
+
+    cd: float = Field(gt=0.05, le=2.0, description="aerodynamic drag coefficient")
+    frontal_area_m2: float = Field(gt=0.5, le=15.0)
+    rolling_resistance: str = Field(default="constant", description="'constant' or a seed 002 model name")
+    rolling_coefficient: float = Field(default=0.01, gt=0.0, le=0.1, description="f_r for 'constant'")
+    front_axle_load_share: float = Field(default=0.6, gt=0.2, lt=0.8, description="static weight on the front axle")
+    driven_axle: Literal["front", "rear", "both"] = "front"
+    wheelbase_m: float = Field(default=2.7, gt=1.5, le=6.0)
+    cog_height_m: float = Field(default=0.55, gt=0.2, le=2.0)
+    track_width_m: float = Field(default=1.55, gt=1.0, le=2.5)
+    cornering_stiffness_N_per_rad: float = Field(default=80000.0, gt=5000.0, le=500000.0, description="per axle")
+    drive_line_drag_N: float = Field(default=0.0, ge=0.0, le=500.0, description="neutral drive-line drag at the tyre")
+
+    @model_validator(mode="after")
+    def _model_known(self) -> "Physical":
+        from maneuver.sim.environment import ROLLING_MODELS
+
+        if self.rolling_resistance != "constant" and self.rolling_resistance not in ROLLING_MODELS:
+            raise ValueError(f"unknown rolling-resistance model '{self.rolling_resistance}'; known: constant, "
+                             + ", ".join(ROLLING_MODELS))
+        return self
+
+
 class Vehicle(_Strict):
     name: str = Field(min_length=1)
     source: str = ""
@@ -73,6 +99,7 @@ class Vehicle(_Strict):
     dyno: "DynoSetting | None" = None
     powertrain: Powertrain | None = None
     brakes: Brakes | None = None
+    physical: Physical | None = None
     driver: Driver = Driver()
 
     @property

@@ -33,6 +33,7 @@ def result_dict(res: RunResult) -> dict:
         "bench": {"ref": plan.bench_ref, "name": plan.bench.name, "kind": plan.bench.kind,
                   "layout": plan.bench.layout},
         "settings": {"timestep_s": plan.timestep_s, "physics_step_s": plan.physics_step_s,
+                     "road_load": plan.road_load,
                      "record_hz": plan.record_hz,
                      "record_hz_actual": round(1.0 / (max(1, round(1.0 / (plan.record_hz * plan.timestep_s)))
                                                       * plan.timestep_s), 6),

@@ -141,6 +141,26 @@ class Shift(Action):
         run.shift(self.gear)
 
 
+class SetEnv(Action):
+    """Change the environment or a vehicle parameter at once (zero time)."""
+
+    def __init__(self, node: m.SetEnv, label: str):
+        self.node, self.label = node, label
+
+    def start(self, run: "Runner") -> None:
+        run.apply_setting(self.node)
+
+
+class WhenSet(Action):
+    """Watch a condition for the rest of the step; the first time it holds, apply the setting."""
+
+    def __init__(self, node: m.WhenSet, label: str):
+        self.node, self.label = node, label
+
+    def start(self, run: "Runner") -> None:
+        run.watch(compile_condition(self.node.condition, run.sig), self.node.setting, describe(self.node.condition))
+
+
 class DecelerateWith(Action):
     def __init__(self, node: m.DecelerateWith, label: str):
         self.means, self.label = node.means, label
@@ -444,6 +464,10 @@ def build(node, source: str, counter: list[int], base: Path | None = None) -> Ac
         return Shift(None, label)
     if isinstance(node, m.DecelerateWith):
         return DecelerateWith(node, label)
+    if isinstance(node, m.SetEnv):
+        return SetEnv(node, label)
+    if isinstance(node, m.WhenSet):
+        return WhenSet(node, label)
     if isinstance(node, m.DriveCycle):
         return DriveCycle(node, label, base or Path("."))
     if isinstance(node, m.ShiftManoeuvre):

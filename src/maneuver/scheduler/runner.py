@@ -31,6 +31,8 @@ from maneuver.scheduler.clock import Pacer
 from maneuver.scheduler.conditions import compile_condition, conjunction, describe, reader
 from maneuver.scheduler.signals import Signals
 from maneuver.sim.car import CarOnRollers
+from maneuver.sim.environment import Environment
+from maneuver.sim.physical_load import PhysicalRoadLoad
 from maneuver.sim.road_sim import RoadLoadSimulator
 
 
@@ -109,6 +111,10 @@ class Runner:
         # (GTR 15 sets a single-axle dyno to the test mass plus the non-driven axle's share).
         inertia = vehicle.effective_mass_kg - vehicle.neutral_inertia_on_rollers_kg
         self.road = RoadLoadSimulator(vehicle.dyno_set(), inertia, info.roller_mass_kg, info.calibration, self.dt)
+        self.env = Environment()
+        if plan.road_load == "physical":
+            self.road.force_fn = PhysicalRoadLoad(vehicle, self.env, plan.bench.roller.radius_m)
+        self._watchers: list[list] = []
         self.sig = Signals()
         self.k = 0
         self._pace = self.options.pacer.wait_until if self.options.pacer else None
@@ -192,6 +198,39 @@ class Runner:
         car.pt.pedal = 0.0
         self.driver.pedal.position = self.driver.brake.position = 0.0
         self.road.extra_N = 0.0
+
+    def apply_setting(self, node) -> None:
+        """A `set` statement: the environment or a vehicle parameter, from now on."""
+        env, what, vals = self.env, node.what, node.values
+        if what == "wind":
+            env.wind_mps = vals[0].value
+            env.wind_from_rad = vals[1].value if vals[1] is not None else 0.0
+        elif what == "bend":
+            env.bend_radius_m, env.bend_left = vals[0].value, vals[1] == "left"
+        elif what == "straight":
+            env.bend_radius_m = 0.0
+        elif what == "surface":
+            for wheels, name, _ in vals:
+                for i in _WHEELS[wheels]:
+                    env.surface[i] = name
+        elif what in ("grade", "temperature", "pressure", "cd", "frontal_area", "mass", "trailer"):
+            attr = {"temperature": "temperature_K", "pressure": "pressure_Pa", "trailer": "trailer_kg",
+                    "mass": "mass_kg"}.get(what, what)
+            setattr(env, attr, vals[0].value)
+        if what in ("mass", "trailer"):  # more (or less) mass for the road equation to move
+            m0 = self.plan.vehicle.mass.test_mass_kg
+            self.road.set_added_mass((env.mass_kg if env.mass_kg is not None else m0) - m0 + env.trailer_kg)
+        self.events.emit(self.sig.t_s, "set", what=what, text=node_text(node))
+
+    def watch(self, condition, setting, text: str) -> None:
+        self._watchers.append([condition, setting, text])
+
+    def _fire_watchers(self) -> None:
+        for w in list(self._watchers):
+            if w[0]():
+                self._watchers.remove(w)
+                self.events.emit(self.sig.t_s, "when", condition=w[2])
+                self.apply_setting(w[1])
 
     def vehicle_locked(self) -> bool:
         """Is the drive line closed again (clutch or lock-up locked, or a direct drive)?"""
@@ -282,6 +321,8 @@ class Runner:
         step_t0 = self._step_t0
         for read, w in self._checks:
             w.observe(t - step_t0, t, read())
+        if self._watchers:
+            self._fire_watchers()
         if k % self._decim == 0:
             self.recorder.write(sig)
             if self._observer is not None and k % self._publish_k == 0:
@@ -382,6 +423,7 @@ class Runner:
             result.end_s = sig.t_s
             windows = [w for _, w in self._checks]
             self._checks = []
+            self._watchers = []  # a `when` holds until the end of its step
             result.criteria.extend(judge_signal_check(c, w, step.name) for c, w in zip(signal_checks, windows))
             crit, tables, stats = judge_coastdowns(step, self.step_coastdowns, self.plan.vehicle)
             result.criteria.extend(crit)
@@ -463,6 +505,20 @@ class Runner:
                 self.events.close()
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors,
                          self.recorder.rows, self.options.noise)
+
+
+_WHEELS = {"all": (0, 1, 2, 3), "left": (0, 2), "right": (1, 3), "front": (0, 1), "rear": (2, 3),
+           "front_left": (0,), "front_right": (1,), "rear_left": (2,), "rear_right": (3,)}
+
+
+def node_text(node) -> str:
+    vals = []
+    for v in node.values:
+        if isinstance(v, tuple):
+            vals.append(f"{v[0]} {v[1]}")
+        elif v is not None:
+            vals.append(getattr(v, "text", str(v)))
+    return " ".join([node.what] + vals)
 
 
 def _speed_below(sig: Signals, limit: float):

@@ -17,12 +17,13 @@ from maneuver.sim.roadload import Coefficients
 
 
 class RoadLoadSimulator:
-    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "p0", "p1", "p2", "V", "a", "force_N", "extra_N")
+    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "p0", "p1", "p2", "V", "a", "force_N", "extra_N", "force_fn", "m_base")
 
     def __init__(self, set_coefficients: Coefficients, inertia_kg: float, roller_mass_kg: float,
                  calibration: Coefficients, dt: float):
         self.dt = dt
-        self.m_sim = inertia_kg
+        self.m_sim = self.m_base = inertia_kg
+        self.force_fn = None  # physical form: F_M,set(V) from the environment (sim/physical_load.py)
         self.m_roller = roller_mass_kg
         self.s0, self.s1, self.s2 = set_coefficients.si()
         self.p0, self.p1, self.p2 = calibration.si()
@@ -34,6 +35,10 @@ class RoadLoadSimulator:
     def set_coefficients(self, c: Coefficients) -> None:
         self.s0, self.s1, self.s2 = c.si()
 
+    def set_added_mass(self, kg: float) -> None:
+        """A heavier car (a trailer, a changed test mass): more mass for the road equation to move."""
+        self.m_sim = self.m_base + kg
+
     def reset(self, v_mps: float, a_mps2: float = 0.0) -> None:
         self.V = v_mps
         self.a = a_mps2
@@ -42,7 +47,8 @@ class RoadLoadSimulator:
         """One control step; returns the new speed set point (m/s). ``self.a`` is its acceleration."""
         fx = load_cell_N + self.p0 + (self.p1 + self.p2 * v_fbk) * v_fbk + self.m_roller * self.a
         V = self.V
-        fm = self.s0 + (self.s1 + self.s2 * V) * V
+        fn = self.force_fn
+        fm = self.s0 + (self.s1 + self.s2 * V) * V if fn is None else fn(V)
         a = (fx - fm - self.extra_N) / self.m_sim
         V += a * self.dt
         if V <= 0.0:  # the model car stops; it does not roll backwards

@@ -1,0 +1,90 @@
+"""The road and the air around the simulated car, and the road load they cause in physical form.
+
+Pure physics (docs/physics.md, PHY-1..PHY-6): air density from temperature and pressure,
+aerodynamic drag with the wind's component along the driving direction, rolling resistance with
+the models of seed 002 (eqs. 8-14) or a constant, grade, curve resistance in a bend, and the
+roller-curvature correction of rolling resistance on the bench (seed 000 eq. 1).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+G = 9.80665  # m/s^2
+R_AIR = 287.058  # J/(kg K), specific gas constant of dry air
+
+#: f_r(V), V in m/s, seed 002 eqs. 8-14 as printed there (eq. 10's constant term reads 0.09e-2)
+ROLLING_MODELS: dict[str, Callable[[float], float]] = {
+    "seed002_eq8": lambda v: 0.013 + 6.5e-6 / 3.6 * v,
+    "seed002_eq9": lambda v: 0.011 + 0.01944 * (0.0223694 * v) ** 2.5,
+    "seed002_eq10": lambda v: 0.09e-2 + 2e-5 * v / 3.6 + 4e-12 * (v / 3.6) ** 4,
+    "seed002_eq11": lambda v: 0.01 + 2.24e-4 * v,
+    "seed002_eq12": lambda v: 0.0136 + 1.44e-7 * v * v,
+    "seed002_eq13": lambda v: 0.015 + 7e-6 * v * v,
+    "seed002_eq14": lambda v: 0.01 * (1.0 + v / 576.0),
+}
+
+
+def air_density(temperature_K: float, pressure_Pa: float) -> float:
+    """PHY-1: rho = p / (R T); 1.225 kg/m^3 at 15 degC and 101.325 kPa."""
+    return pressure_Pa / (R_AIR * temperature_K)
+
+
+def wind_along(wind_mps: float, wind_from_rad: float) -> float:
+    """PHY-2: the wind's component against the driving direction (0 rad: straight head wind)."""
+    return wind_mps * math.cos(wind_from_rad)
+
+
+def aero_force(rho: float, cd_area_m2: float, v: float, head_wind_mps: float) -> float:
+    """PHY-2: 1/2 rho Cd A v_rel |v_rel|, v_rel = v + the head-wind component."""
+    v_rel = v + head_wind_mps
+    return 0.5 * rho * cd_area_m2 * v_rel * abs(v_rel)
+
+
+def grade_angle(grade: float) -> float:
+    """A grade as rise over run (2 % = 0.02) -> its angle."""
+    return math.atan(grade)
+
+
+def roller_curvature_factor(wheel_radius_m: float, roller_radius_m: float) -> float:
+    """PHY-5, seed 000 eq. 1: rolling resistance on a drum is (1 + r / R)^(1/2) times the flat road's."""
+    return math.sqrt(1.0 + wheel_radius_m / roller_radius_m)
+
+
+def curve_resistance(mass_kg: float, v: float, radius_m: float, cornering_stiffness_N_per_rad: float) -> float:
+    """PHY-6: in a steady bend the axles run at slip angles alpha = F_y / C (F_y = m v^2 / R shared by
+    the two axles); the tyres' lateral forces then have a component F_y sin(alpha) against the travel,
+    summed over both axles: F_curve = sum F_y,i^2 / C_i  [S: Mitschke/Wallentowitz, cornering resistance]."""
+    if radius_m <= 0.0:
+        return 0.0
+    f_y = mass_kg * v * v / radius_m
+    per_axle = 0.5 * f_y
+    return 2.0 * per_axle * math.sin(per_axle / cornering_stiffness_N_per_rad)
+
+
+class Environment:
+    """What the sequence sets: wind, grade, bend, air, surfaces, and changes to the vehicle."""
+
+    __slots__ = ("wind_mps", "wind_from_rad", "grade", "bend_radius_m", "bend_left", "temperature_K",
+                 "pressure_Pa", "surface", "cd", "frontal_area_m2", "mass_kg", "trailer_kg")
+
+    def __init__(self) -> None:
+        self.wind_mps = 0.0
+        self.wind_from_rad = 0.0
+        self.grade = 0.0
+        self.bend_radius_m = 0.0  # 0: straight
+        self.bend_left = True
+        self.temperature_K = 293.15
+        self.pressure_Pa = 101325.0
+        self.surface = ["dry_asphalt"] * 4  # front left, front right, rear left, rear right
+        self.cd: float | None = None  # None: the vehicle file's value
+        self.frontal_area_m2: float | None = None
+        self.mass_kg: float | None = None
+        self.trailer_kg = 0.0
+
+    def head_wind_mps(self) -> float:
+        return wind_along(self.wind_mps, self.wind_from_rad)
+
+    def rho(self) -> float:
+        return air_density(self.temperature_K, self.pressure_Pa)

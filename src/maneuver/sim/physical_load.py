@@ -1,0 +1,54 @@
+"""The road-load simulation's resistance in physical form, for the environment of the moment.
+
+F_M,set(V) = F_road(V, environment) - F_car,est(V): the road's resistance from physics (PHY-2..6)
+less what the car is estimated to lose by itself on the rollers, from the same physics (its
+driven axle's rolling resistance on the drum, PHY-5, and its drive-line drag). Built from the
+vehicle file's [physical] table, which is data-sheet knowledge, never the hidden [on_rollers].
+"""
+
+from __future__ import annotations
+
+import math
+
+from maneuver.params.vehicle import Vehicle
+from maneuver.sim import environment as envm
+
+
+class PhysicalRoadLoad:
+    def __init__(self, vehicle: Vehicle, env: envm.Environment, roller_radius_m: float, driven_wheels: int = 2):
+        ph = vehicle.physical
+        self.ph = ph
+        self.vehicle = vehicle
+        self.env = env
+        self.f_r = (lambda v, c=ph.rolling_coefficient: c) if ph.rolling_resistance == "constant" \
+            else envm.ROLLING_MODELS[ph.rolling_resistance]
+        self.k_roller = envm.roller_curvature_factor(vehicle.wheels.radius_m, roller_radius_m)
+        share = {"front": ph.front_axle_load_share, "rear": 1.0 - ph.front_axle_load_share, "both": 1.0}
+        self.driven_share = share[ph.driven_axle]
+
+    def mass_kg(self) -> float:
+        env = self.env
+        return (env.mass_kg if env.mass_kg is not None else self.vehicle.mass.test_mass_kg) + env.trailer_kg
+
+    def road_force(self, v: float) -> float:
+        """PHY-2..4, 6: aero with wind + rolling (cos theta) + grade (sin theta) + curve + drive line."""
+        env, ph = self.env, self.ph
+        m = self.mass_kg()
+        theta = math.atan(env.grade)
+        cd = env.cd if env.cd is not None else ph.cd
+        area = env.frontal_area_m2 if env.frontal_area_m2 is not None else ph.frontal_area_m2
+        f = envm.aero_force(env.rho(), cd * area, v, env.head_wind_mps())
+        if v > 0.0:
+            f += self.f_r(v) * m * envm.G * math.cos(theta) + ph.drive_line_drag_N
+            f += envm.curve_resistance(m, v, env.bend_radius_m, ph.cornering_stiffness_N_per_rad)
+        return f + m * envm.G * math.sin(theta)
+
+    def car_on_rollers_estimate(self, v: float) -> float:
+        """PHY-5: the driven axle's rolling resistance on the drum, and the drive-line drag."""
+        if v <= 0.0:
+            return 0.0
+        fz = self.driven_share * self.vehicle.mass.test_mass_kg * envm.G
+        return self.f_r(v) * fz * self.k_roller + self.ph.drive_line_drag_N
+
+    def __call__(self, v: float) -> float:
+        return self.road_force(v) - self.car_on_rollers_estimate(v)

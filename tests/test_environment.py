@@ -1,0 +1,185 @@
+"""Road load in physical form: each term against its formula, and coastdowns that answer to wind,
+grade, mass and a spoiler as the road would."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from maneuver.errors import SourceErrors
+from maneuver.params.vehicle import load_vehicle
+from maneuver.sim import environment as envm
+from maneuver.sim.physical_load import PhysicalRoadLoad
+from maneuver.sim.tyre import SURFACES
+
+from conftest import ROOT, plan_from_text, run
+
+SEDAN = ROOT / "vehicles" / "sedan_1600.toml"
+ROLLER_R = 0.6096
+
+
+def test_air_density_at_15_degC_and_101_325_kPa():
+    assert envm.air_density(288.15, 101325.0) == pytest.approx(1.225, abs=0.0005)
+    assert envm.air_density(303.15, 95000.0) == pytest.approx(95000 / (287.058 * 303.15))
+
+
+@pytest.mark.parametrize("v, wind, from_deg", [(10.0, 0.0, 0.0), (30.0, 3.0, 0.0), (30.0, 3.0, 180.0),
+                                              (25.0, 5.0, 60.0)])
+def test_aero_force_with_the_wind_component(v, wind, from_deg):
+    rho, cda = 1.2, 0.615
+    head = envm.wind_along(wind, math.radians(from_deg))
+    assert head == pytest.approx(wind * math.cos(math.radians(from_deg)))
+    assert envm.aero_force(rho, cda, v, head) == pytest.approx(0.5 * rho * cda * (v + head) ** 2)
+
+
+@pytest.mark.parametrize("name, v, expected", [
+    ("seed002_eq8", 20.0, 0.013 + 6.5 / 3.6 * 1e-6 * 20),
+    ("seed002_eq9", 20.0, 0.011 + 0.01944 * (0.0223694 * 20) ** 2.5),
+    ("seed002_eq10", 20.0, 0.09e-2 + 2e-5 * 20 / 3.6 + 4e-12 * (20 / 3.6) ** 4),
+    ("seed002_eq11", 20.0, 0.01 + 2.24e-4 * 20),
+    ("seed002_eq12", 20.0, 0.0136 + 1.44e-7 * 400),
+    ("seed002_eq13", 20.0, 0.015 + 7e-6 * 400),
+    ("seed002_eq14", 20.0, 0.01 * (1 + 20 / 576)),
+])
+def test_rolling_resistance_models_of_seed_002(name, v, expected):
+    assert envm.ROLLING_MODELS[name](v) == pytest.approx(expected, rel=1e-12)
+
+
+def test_grade_roller_curvature_and_curve_terms():
+    veh = load_vehicle(SEDAN)
+    env = envm.Environment()
+    load = PhysicalRoadLoad(veh, env, ROLLER_R)
+    base = load.road_force(20.0)
+    env.grade = 0.02
+    theta = math.atan(0.02)
+    m, g, f_r = 1600.0, envm.G, veh.physical.rolling_coefficient
+    assert load.road_force(20.0) - base == pytest.approx(m * g * math.sin(theta) + f_r * m * g * (math.cos(theta) - 1))
+    assert envm.roller_curvature_factor(0.31, ROLLER_R) == pytest.approx(math.sqrt(1 + 0.31 / ROLLER_R))
+    est = load.car_on_rollers_estimate(20.0)
+    assert est == pytest.approx(f_r * 0.58 * m * g * math.sqrt(1 + 0.31 / ROLLER_R) + 10.0)
+    f_y = m * 20.0**2 / 50.0
+    assert envm.curve_resistance(m, 20.0, 50.0, 90000.0) == pytest.approx(f_y * math.sin(f_y / 2 / 90000.0))
+
+
+def _bands(res, step=0):
+    return res.steps[step].coastdowns[0]["bands"]
+
+
+def _predicted_band_times(bands, force):
+    veh = load_vehicle(SEDAN)
+    return [integrate.quad(lambda v: veh.effective_mass_kg / force(v), b["v_low_kmh"] / 3.6,
+                           b["v_high_kmh"] / 3.6)[0] for b in bands]
+
+
+def _physical_truth(env):
+    """What the virtual bench reproduces: the physical road, less the estimate, plus the car's truth."""
+    veh = load_vehicle(SEDAN)
+    load = PhysicalRoadLoad(veh, env, ROLLER_R)
+    truth = veh.on_rollers.coefficients()
+    return lambda v: load(v) + truth.force(v)
+
+
+CD = """road load physical
+step cd:
+    shift neutral
+    {setup}
+    accelerate to 130 km/h
+    coastdown from 125 km/h to 15 km/h in bands of 10 km/h
+"""
+
+
+def test_physical_coastdown_fits_the_seed_000_f2(tmp_path):
+    res = run(plan_from_text(CD.format(setup="wait 1 s"), tmp_path, vehicle=SEDAN))
+    fit = res.steps[0].coastdowns[0]["fit"]
+    assert fit["f2_N_per_kmh2"] == pytest.approx(0.0289, rel=0.03)
+    measured = [b["t_measured_s"] for b in _bands(res)]
+    assert np.allclose(measured, _predicted_band_times(_bands(res), _physical_truth(envm.Environment())), rtol=0.003)
+
+
+@pytest.mark.parametrize("setup, env_change", [
+    ("set wind 3 m/s from 0 deg", {"wind_mps": 3.0}),
+    ("set wind 3 m/s from 180 deg", {"wind_mps": 3.0, "wind_from_rad": math.pi}),
+    ("set grade 2 %", {"grade": 0.02}),
+    ("set temperature 35 degC", {"temperature_K": 308.15}),
+    ("set cd 0.25", {"cd": 0.25}),
+])
+def test_coastdown_answers_as_the_formula_predicts(tmp_path, setup, env_change):
+    res = run(plan_from_text(CD.format(setup=setup), tmp_path, vehicle=SEDAN))
+    env = envm.Environment()
+    for k, v in env_change.items():
+        setattr(env, k, v)
+    measured = [b["t_measured_s"] for b in _bands(res)]
+    assert np.allclose(measured, _predicted_band_times(_bands(res), _physical_truth(env)), rtol=0.003)
+
+
+def test_head_wind_raises_and_tail_wind_lowers_every_band_resistance(tmp_path):
+    still = run(plan_from_text(CD.format(setup="wait 1 s"), tmp_path, vehicle=SEDAN))
+    head = run(plan_from_text(CD.format(setup="set wind 3 m/s from 0 deg"), tmp_path, vehicle=SEDAN))
+    tail = run(plan_from_text(CD.format(setup="set wind 3 m/s from 180 deg"), tmp_path, vehicle=SEDAN))
+    veh = load_vehicle(SEDAN)
+    rho_cda = envm.air_density(293.15, 101325.0) * 0.3 * 2.05
+    for bs, bh, bt in zip(_bands(still), _bands(head), _bands(tail)):
+        dv = (bs["v_high_kmh"] - bs["v_low_kmh"]) / 3.6
+        force = [veh.effective_mass_kg * dv / b["t_measured_s"] for b in (bs, bh, bt)]
+        assert force[1] > force[0] > force[2]
+        # the formula: 1/2 rho Cd A ((v + w)^2 - v^2) = 1/2 rho Cd A (2 v w + w^2), at the band's speeds
+        v_mid = (bs["v_high_kmh"] + bs["v_low_kmh"]) / 2 / 3.6
+        assert force[1] - force[0] == pytest.approx(0.5 * rho_cda * (2 * v_mid * 3 + 9), rel=0.03)
+        assert force[0] - force[2] == pytest.approx(0.5 * rho_cda * (2 * v_mid * 3 - 9), rel=0.03)
+
+
+def test_mass_and_trailer_change_the_inertia(tmp_path):
+    base = run(plan_from_text(CD.format(setup="wait 1 s"), tmp_path, vehicle=SEDAN))
+    heavy = run(plan_from_text(CD.format(setup="set trailer 400 kg"), tmp_path, vehicle=SEDAN))
+    # more mass: more rolling resistance too, but the inertia dominates: every band is longer
+    assert all(h["t_measured_s"] > b["t_measured_s"] for b, h in zip(_bands(base), _bands(heavy)))
+
+
+def test_when_deploys_a_spoiler_below_80_kmh(tmp_path):
+    base = run(plan_from_text(CD.format(setup="wait 1 s"), tmp_path, vehicle=SEDAN))
+    text = CD.replace("    coastdown", "    when speed < 80 km/h then set cd 0.5\n    coastdown").format(setup="wait 1 s")
+    spoiler = run(plan_from_text(text, tmp_path, vehicle=SEDAN))
+    for b, s in zip(_bands(base), _bands(spoiler)):
+        if b["v_low_kmh"] >= 80:
+            assert s["t_measured_s"] == pytest.approx(b["t_measured_s"], rel=1e-9)
+        elif b["v_high_kmh"] <= 80:
+            assert s["t_measured_s"] < b["t_measured_s"] * 0.97
+
+
+@pytest.mark.parametrize("text, message", [
+    ("step s:\n    set wind 3 m/s\n", "'set wind' changes the physical road load: the sequence needs 'road load physical'"),
+    ("road load physical\nstep s:\n    set surface left ice, right dry_asphalt\n",
+     "'set surface' needs a bench with independent left and right rollers (a 4x4 bench)"),
+    ("road load physical\nstep s:\n    set grade 50 %\n", "the grade 50 % lies outside its physical range"),
+    ("road load physical\nstep s:\n    set wind 3 kg\n", "the wind must be a speed"),
+])
+def test_settings_are_checked(tmp_path, text, message):
+    with pytest.raises(SourceErrors) as e:
+        plan_from_text(text, tmp_path, vehicle=SEDAN)
+    assert message in e.value.render()
+
+
+def test_physical_road_load_needs_the_physical_table(tmp_path):
+    with pytest.raises(SourceErrors) as e:
+        plan_from_text("road load physical\nstep s:\n    wait 1 s\n", tmp_path, vehicle=ROOT / "vehicles" / "van_3300.toml")
+    assert "has no [physical] table" in e.value.render()
+
+
+# ---- the tyre law of seed 001 -----------------------------------------------------------------------
+@pytest.mark.parametrize("name", [n for n, s in SURFACES.items() if s.c3 > 0])
+def test_friction_peak_lies_where_the_law_predicts(name):
+    surf = SURFACES[name]
+    slips = np.linspace(0.001, 1.0, 200001)
+    mu = np.array([surf.c1 * (1 - math.exp(-surf.c2 * s)) - surf.c3 * s for s in slips])
+    assert slips[mu.argmax()] == pytest.approx(surf.peak_slip(), abs=1e-4)
+    assert surf.peak_slip() == pytest.approx(math.log(surf.c1 * surf.c2 / surf.c3) / surf.c2)
+    if name in ("dry_asphalt", "wet_asphalt"):
+        assert 0.1 <= surf.peak_slip() <= 0.3
+
+
+def test_ice_never_exceeds_0_1():
+    ice = SURFACES["ice"]
+    assert max(ice.mu(s, v, 4000.0) for s in np.linspace(0, 1, 1001) for v in (1.0, 10.0, 30.0)) <= 0.1
