@@ -39,7 +39,8 @@ def main() -> None:
     ap.add_argument("--step", type=float, default=0.01)
     ap.add_argument("--noise", action="store_true")
     args = ap.parse_args()
-    vehicles = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if load_vehicle(p).drivable]
+    vehicles = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if load_vehicle(p).drivable
+                and (load_vehicle(p).physical is None or load_vehicle(p).physical.driven_axle != "both")]
     print(f"step {args.step * 1000:g} ms, load-cell noise {'on' if args.noise else 'off'}")
     print(f"| vehicle | cycle | RMSSE km/h | IWR % | ER % | DR % | ASCR % | EPA viol. | WLTP viol. | x real time |")
     print("|---|---|---|---|---|---|---|---|---|---|")

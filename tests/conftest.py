@@ -11,7 +11,8 @@ from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
 
 ROOT = Path(__file__).resolve().parent.parent
-VEHICLES = sorted((ROOT / "vehicles").glob("*.toml"))
+# the vehicles that stand on the single-axle bench (all-wheel drive needs a 4x4: test_four_wheels)
+VEHICLES = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if 'driven_axle = "both"' not in p.read_text()]
 
 
 def plan_from_text(text: str, tmp_path: Path, vehicle: Path | None = None, **kw) -> Plan:

@@ -9,7 +9,13 @@ from maneuver.scheduler.runner import RunOptions, Runner
 
 from conftest import ROOT, plan_from_text
 
-DRIVABLE = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if load_vehicle(p).drivable]
+def _single_axle(v) -> bool:
+    return v.physical is None or v.physical.driven_axle != "both"
+
+
+# vehicles the robot can drive on the single-axle bench (all-wheel drive needs a 4x4: test_four_wheels)
+DRIVABLE = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if load_vehicle(p).drivable
+            and _single_axle(load_vehicle(p))]
 
 
 def drive(tmp_path, vehicle, body, noise=True, out=None):

@@ -365,7 +365,9 @@ def mutated_toml(draw, seeds: list[str]) -> str:
     return text
 
 
-VEHICLE_TEXTS = [p.read_text(encoding="utf-8") for p in sorted(VEHICLES.glob("*.toml"))]
+# the seeds run on the single-axle bench: all-wheel-drive vehicles (which need a 4x4) are left out
+VEHICLE_TEXTS = [t for t in (p.read_text(encoding="utf-8") for p in sorted(VEHICLES.glob("*.toml")))
+                 if 'driven_axle = "both"' not in t]
 BENCH_TEXT = BENCH.read_text(encoding="utf-8")
 
 

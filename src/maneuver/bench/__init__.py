@@ -10,6 +10,7 @@ from maneuver.errors import PluginNotFound
 #: adapter kind -> "module:factory"
 BENCH_KINDS = {
     "virtual": "maneuver.bench.virtual:VirtualBench",
+    "virtual_multi": "maneuver.bench.virtual4:VirtualMultiRollerBench",
 }
 
 

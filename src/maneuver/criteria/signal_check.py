@@ -154,7 +154,7 @@ def decide(c: m.SignalCheck | m.MetricCheck, lo: float, hi: float, t_lo: float, 
 
 def judge_signal_check(c: m.SignalCheck, w: WindowStats, step: str) -> CriterionResult:
     w.finish()
-    unit_name, show = display(SIGNALS[c.signal.name].dimension)
+    unit_name, show = display("count" if c.signal.op == "/" else SIGNALS[c.signal.name].dimension)
     name = check_text(c)
     if w.n == 0:
         return CriterionResult(name, "signal", "", None, None, unit_name, None, "not evaluated",

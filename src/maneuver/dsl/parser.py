@@ -254,6 +254,11 @@ def _span(meta) -> Span:
 _CRITERIA = (m.BandTimeCheck, m.CoefCheck, m.SignalCheck, m.TraceWindowCheck, m.MetricCheck)
 
 
+def _zero(meta) -> m.Quantity:
+    """The 0 of `A - B > 0`, in A's dimension (set by the checker, which knows the signals)."""
+    return m.Quantity(0.0, "same", "0", _span(meta))
+
+
 class _Semantic(Exception):
     def __init__(self, span: Span, message: str, hint: str | None = None):
         self.span, self.message, self.hint = span, message, hint
@@ -407,6 +412,9 @@ class _ToModel(Transformer):
     def set_trailer(self, meta, q):
         return ("trailer", (q,))
 
+    def set_brake(self, meta, wheels, q):
+        return ("brake", (q, wheels))
+
     def h_road_load(self, meta, tok):
         return ("road_load", m.Setting(str(tok), _token_span(tok)))
 
@@ -442,7 +450,16 @@ class _ToModel(Transformer):
     def all_of(self, meta, *terms):
         return terms[0] if len(terms) == 1 else m.AllOf(tuple(terms), _span(meta))
 
+    def _against(self, meta, sig: m.SignalRef, q):
+        """`A > B` is `A - B > 0`: a signal on the right becomes a difference on the left."""
+        if not isinstance(q, m.SignalRef):
+            return sig, q
+        if sig.op is not None:
+            raise _Semantic(_span(meta), "compare a signal with one other signal at a time")
+        return m.SignalRef(sig.name, sig.absolute, _span(meta), "-", q), _zero(meta)
+
     def compare(self, meta, sig, op, q):
+        sig, q = self._against(meta, sig, q)
         return m.Compare(sig, str(op), q, _span(meta))
 
     def between(self, meta, sig, lo, hi):
@@ -453,6 +470,15 @@ class _ToModel(Transformer):
 
     def sig_abs(self, meta, name):
         return m.SignalRef(str(name), True, _span(meta))
+
+    def sig_wheel(self, meta, name, wheel):
+        return m.SignalRef(f"{name}.{wheel}", False, _span(meta))
+
+    def sig_diff(self, meta, a, b):
+        return m.SignalRef(a.name, a.absolute, _span(meta), "-", b)
+
+    def sig_ratio(self, meta, a, b):
+        return m.SignalRef(a.name, a.absolute, _span(meta), "/", b)
 
     # ---- criteria
     def agg(self, meta, tok):
@@ -471,13 +497,14 @@ class _ToModel(Transformer):
         return m.TraceWindowCheck(str(kind), _span(meta), _token_span(kind))
 
     def _signal_or_metric(self, meta, agg, sig, kind, op, value, high, tol, relative, window):
-        if sig.name in METRICS and not sig.absolute:
+        if sig.name in METRICS and not sig.absolute and sig.op is None:
             if window is not None:
                 raise _Semantic(_span(meta), f"'{sig.name}' is a figure of the whole step; it takes no window")
             return m.MetricCheck(agg, sig, kind, op, value, high, tol, relative, _span(meta))
         return m.SignalCheck(agg, sig, kind, op, value, high, tol, relative, window or m.Window("step"), _span(meta))
 
     def check_compare(self, meta, agg, sig, op, q, window):
+        sig, q = self._against(meta, sig, q)
         return self._signal_or_metric(meta, agg, sig, "compare", str(op), q, None, None, False, window)
 
     def check_between(self, meta, agg, sig, lo, hi, window):

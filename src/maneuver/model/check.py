@@ -13,7 +13,7 @@ from maneuver.dsl.parser import parse_file
 from maneuver.bench import bench_factory
 from maneuver.errors import ManeuverError, PluginNotFound, SequenceSemanticError, SourceError, SourceErrors, Span
 from maneuver.model import sequence as m
-from maneuver.model.signals import METRICS, SIGNALS
+from maneuver.model.signals import METRICS, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.vehicle import Vehicle, load_vehicle
@@ -52,7 +52,7 @@ class _Checker:
         self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
 
     def dim(self, q: m.Quantity | None, dimension: str, role: str) -> bool:
-        if q is None:
+        if q is None or q.dimension == "same":  # the 0 of a comparison of two signals
             return True
         if q.dimension != dimension:
             examples = units.DIMENSION_EXAMPLES.get(dimension)
@@ -70,6 +70,20 @@ class _Checker:
             self.error(q.span, f"{role} must be greater than zero, got {q.text}")
 
     def signal(self, ref: m.SignalRef) -> str | None:
+        """The dimension of a signal (a difference keeps it, a ratio has none), or None after an error."""
+        if ref.op is not None:
+            own = self.signal(m.SignalRef(ref.name, ref.absolute, ref.span))
+            other = self.signal(ref.other)
+            if own is None or other is None:
+                return None
+            if ref.op == "-" and own != other:
+                self.error(ref.span, f"'{ref.label()}' subtracts {_a(other)} from {_a(own)}")
+                return None
+            return own if ref.op == "-" else "count"
+        if "." in ref.name and ref.name.split(".")[0] in PER_WHEEL and self.layout not in ("4x4", "4x2"):
+            self.error(ref.span, f"'{ref.name}' is a per-wheel signal: it needs a 4x4 or 4x2 bench; "
+                                 f"'{self.bench_name}' is a {self.layout} bench")
+            return None
         info = SIGNALS.get(ref.name)
         if info is None:
             close = difflib.get_close_matches(ref.name, list(SIGNALS), n=1, cutoff=0.5)
@@ -195,6 +209,14 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
                     "use a shorter timestep, or a 'physics step' that divides it")
 
     physical = seq.road_load is not None and seq.road_load.value == "physical"
+    if bench_params is not None and bench_params.layout in ("4x4", "4x2") and not physical:
+        c.error(seq.bench.span if seq.bench is not None else Span(1, 1, 1),
+                f"the {bench_params.layout} bench simulates the road per wheel, in physical form",
+                "add the header line: road load physical")
+    if (bench_params is not None and bench_params.layout == "2wd_single_axle" and veh is not None
+            and veh.physical is not None and veh.physical.driven_axle == "both"):
+        c.error(seq.bench.span if seq.bench is not None else Span(1, 1, 1),
+                f"the vehicle '{veh.name}' drives both axles: it needs a 4x2 or a 4x4 bench, not a single axle")
     if physical and veh is not None and veh.physical is None:
         c.error(seq.road_load.span, f"the vehicle '{veh.name}' has no [physical] table for a physical road load",
                 "give cd, frontal_area_m2 and the rolling resistance in the vehicle file (docs/vehicles.md)")
@@ -427,12 +449,12 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             last_speed[0] = node.v_end
 
 
-_SETTING_DIMS = {"wind": ("speed", "angle"), "grade": ("ratio",), "bend": ("length",), "temperature": ("temperature",),
+_SETTING_DIMS = {"brake": ("ratio",), "wind": ("speed", "angle"), "grade": ("ratio",), "bend": ("length",), "temperature": ("temperature",),
                  "pressure": ("pressure",), "cd": ("count",), "frontal_area": ("area",), "mass": ("mass",),
                  "trailer": ("mass",)}
 _PHYSICAL_ONLY = {"wind", "grade", "bend", "temperature", "pressure", "cd", "frontal_area"}
-_PER_WHEEL = {"bend", "surface"}
-_RANGES = {"temperature": (223.15, 333.15), "pressure": (50e3, 120e3), "cd": (0.05, 2.0), "frontal_area": (0.5, 15.0),
+_PER_WHEEL = {"bend", "surface", "brake"}
+_RANGES = {"brake": (0.0, 1.0), "temperature": (223.15, 333.15), "pressure": (50e3, 120e3), "cd": (0.05, 2.0), "frontal_area": (0.5, 15.0),
            "mass": (100.0, 60000.0), "trailer": (0.0, 20000.0), "grade": (-0.3, 0.3), "wind": (0.0, 60.0),
            "bend": (5.0, 100000.0)}
 
@@ -448,9 +470,16 @@ def _check_setting(c: _Checker, node: m.SetEnv, veh: Vehicle | None) -> None:
     if what in _PHYSICAL_ONLY and not c.physical:
         c.error(node.span, f"'set {what}' changes the physical road load: the sequence needs 'road load physical'",
                 "add the header line: road load physical")
-    if what in _PER_WHEEL and c.layout is not None and c.layout != "4x4":
-        c.error(node.span, f"'set {what}' needs a bench with independent left and right rollers (a 4x4 bench); "
-                           f"'{c.bench_name}' is a {c.layout} bench")
+    if what in _PER_WHEEL and c.layout is not None:
+        if what == "surface":
+            axles_only = all(w in ("all", "front", "rear") for w, _, _ in node.values)
+        elif what == "brake":
+            axles_only = node.values[1] in ("all", "front", "rear")
+        else:
+            axles_only = False
+        if c.layout == "2wd_single_axle" or (c.layout == "4x2" and not axles_only):
+            need = "independent left and right rollers (a 4x4 bench)" if not axles_only else "a roller per axle"
+            c.error(node.span, f"'set {what}' needs a bench with {need}; '{c.bench_name}' is a {c.layout} bench")
     if what == "surface":
         for wheels, name, span in node.values:
             if name not in SURFACES:

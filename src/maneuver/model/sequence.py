@@ -22,12 +22,17 @@ class Quantity:
 # ---- conditions ---------------------------------------------------------------------------------
 @dataclass(frozen=True, slots=True)
 class SignalRef:
+    """A signal, its absolute value, or the difference or ratio of two signals."""
+
     name: str
     absolute: bool
     span: Span
+    op: str | None = None  # "-" | "/"
+    other: "SignalRef | None" = None
 
     def label(self) -> str:
-        return f"abs({self.name})" if self.absolute else self.name
+        own = f"abs({self.name})" if self.absolute else self.name
+        return f"{own} {self.op} {self.other.label()}" if self.op else own
 
 
 @dataclass(frozen=True, slots=True)

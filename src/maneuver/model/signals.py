@@ -38,6 +38,21 @@ SIGNALS: dict[str, SignalInfo] = {
 }
 
 
+WHEEL_NAMES = ("front_left", "front_right", "rear_left", "rear_right")
+_SHORT = ("fl", "fr", "rl", "rr")
+PER_WHEEL = {  # family -> (slot prefix, dimension, description)
+    "roller_speed": ("roller_speed", "speed", "surface speed of the roller under this wheel (encoder)"),
+    "wheel_speed": ("wheel_speed", "speed", "surface speed of this virtual wheel"),
+    "slip": ("slip", "count", "slip of this wheel on the virtual road, (w r - v) / v"),
+    "tyre_force": ("tyre_force", "force", "longitudinal tyre force on the virtual road"),
+    "normal_load": ("normal_load", "force", "normal load of this wheel"),
+}
+for _fam, (_prefix, _dim, _desc) in PER_WHEEL.items():
+    for _w, _s in zip(WHEEL_NAMES, _SHORT):
+        SIGNALS[f"{_fam}.{_w}"] = SignalInfo(f"{_fam}.{_w}", f"{_prefix}_{_s}", _dim, _desc)
+PER_WHEEL_SLOTS = tuple(f"{p}_{s}" for p, _, _ in PER_WHEEL.values() for s in _SHORT)
+
+
 @dataclass(frozen=True, slots=True)
 class MetricInfo:
     name: str
@@ -77,3 +92,10 @@ RECORDED: tuple[tuple[str, str, str], ...] = (
     ("clutch_pct", "clutch", "%"),
     ("engine_rpm", "engine_rpm", "rpm"),
 )
+
+
+#: the per-wheel channels a 4x4 or 4x2 bench records besides RECORDED
+RECORDED_PER_WHEEL: tuple[tuple[str, str, str], ...] = tuple(
+    (f"{fam}_{w}_{'kmh' if dim == 'speed' else ('N' if dim == 'force' else '1')}", f"{prefix}_{s}",
+     "km/h" if dim == "speed" else ("N" if dim == "force" else ""))
+    for fam, (prefix, dim, _) in PER_WHEEL.items() for w, s in zip(WHEEL_NAMES, _SHORT))

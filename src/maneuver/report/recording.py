@@ -16,10 +16,12 @@ _FLUSH_EVERY_ROWS = 10  # at the default 10 Hz: at most a second of samples is e
 
 
 class CsvRecorder:
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, extra: tuple[tuple[str, str, str], ...] = ()):
+        """`extra`: more channels (column, slot, unit), e.g. the per-wheel ones of a 4x4 bench."""
         self.path = path
         self._f: io.TextIOWrapper | None = open(path, "w", encoding="utf-8", newline="\n")
-        self._f.write(",".join(col for col, _, _ in RECORDED) + "\n")
+        self._f.write(",".join(col for col, _, _ in RECORDED + extra) + "\n")
+        self._extra = [(attr, 3.6 if unit == "km/h" else 1.0) for _, attr, unit in extra]
         self.rows = 0
 
     def write(self, sig: Signals) -> None:
@@ -30,7 +32,10 @@ class CsvRecorder:
         t = sig.t_s
         f.write(f"{t:.3f},{sig.speed_mps * 3.6:.5f},{sig.set_speed_mps * 3.6:.5f},{sig.force_N:.3f},"
                 f"{sig.load_cell_N:.3f},{sig.accel_mps2:.6f},{sig.gear},{sig.target_speed_mps * 3.6:.5f},"
-                f"{sig.pedal * 100:.3f},{sig.brake * 100:.3f},{sig.clutch * 100:.3f},{sig.engine_rpm:.1f}\n")
+                f"{sig.pedal * 100:.3f},{sig.brake * 100:.3f},{sig.clutch * 100:.3f},{sig.engine_rpm:.1f}")
+        for attr, k in self._extra:
+            f.write(f",{getattr(sig, attr) * k:.5f}")
+        f.write("\n")
         self.rows += 1
         if self.rows % _FLUSH_EVERY_ROWS == 0:
             f.flush()

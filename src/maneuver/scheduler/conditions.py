@@ -11,6 +11,12 @@ from maneuver.scheduler.signals import Signals
 
 def reader(ref: m.SignalRef, sig: Signals) -> Callable[[], float]:
     get = operator.attrgetter(SIGNALS[ref.name].attr)
+    if ref.op is not None:  # a difference or a ratio of two signals
+        own = reader(m.SignalRef(ref.name, ref.absolute, ref.span), sig)
+        other = reader(ref.other, sig)
+        if ref.op == "-":
+            return lambda: own() - other()
+        return lambda: own() / o if (o := other()) != 0.0 else float("inf")
     if ref.absolute:
         return lambda: abs(get(sig))
     return lambda: get(sig)
@@ -18,6 +24,10 @@ def reader(ref: m.SignalRef, sig: Signals) -> Callable[[], float]:
 
 def compile_condition(cond: m.Condition, sig: Signals) -> Callable[[], bool]:
     """A closure per condition; comparisons are specialised so a check costs one call (hot loop)."""
+    if isinstance(cond, m.Compare) and cond.signal.op is not None:
+        read, op, limit = reader(cond.signal, sig), cond.op, cond.value.value
+        return {"<": lambda: read() < limit, "<=": lambda: read() <= limit,
+                ">": lambda: read() > limit, ">=": lambda: read() >= limit}[op]
     if isinstance(cond, m.Compare):
         get, limit = operator.attrgetter(SIGNALS[cond.signal.name].attr), cond.value.value
         if cond.signal.absolute:

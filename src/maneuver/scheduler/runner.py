@@ -30,7 +30,9 @@ from maneuver.scheduler import actions as act
 from maneuver.scheduler.clock import Pacer
 from maneuver.scheduler.conditions import compile_condition, conjunction, describe, reader
 from maneuver.scheduler.signals import Signals
-from maneuver.sim.car import CarOnRollers
+from maneuver.model.signals import RECORDED_PER_WHEEL
+from maneuver.sim.car import CarOnRollers, FourWheelCar
+from maneuver.sim.road4 import FourWheelRoadModel
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
 from maneuver.sim.road_sim import RoadLoadSimulator
@@ -101,8 +103,9 @@ class Runner:
         self.options = options or RunOptions()
         self.dt = plan.timestep_s
         vehicle = plan.vehicle
+        multi = plan.bench.layout in ("4x4", "4x2")
         if bench is None:
-            car = CarOnRollers(vehicle)
+            car = FourWheelCar(vehicle) if multi else CarOnRollers(vehicle)
             bench = bench_factory(plan.bench.kind)(plan.bench, car, self.dt, seed=plan.seed,
                                                    noise=self.options.noise, physics_dt=plan.physics_step_s)
         self.bench = bench
@@ -114,6 +117,11 @@ class Runner:
         self.env = Environment()
         if plan.road_load == "physical":
             self.road.force_fn = PhysicalRoadLoad(vehicle, self.env, plan.bench.roller.radius_m)
+        # on a 4x4 or 4x2 bench the road is simulated per wheel (sim/road4.py)
+        self.road4 = FourWheelRoadModel(
+            vehicle, self.env, bench.groups, info.roller_mass_kg, info.calibration, plan.bench.roller.radius_m,
+            bench.car.wheel_mass_kg, inertia, self.dt,
+            locked_axles=tuple(a in vehicle.physical.locked_differentials for a in ("front", "rear"))) if multi else None
         self._watchers: list[list] = []
         self.sig = Signals()
         self.k = 0
@@ -154,7 +162,8 @@ class Runner:
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
         self.events = EventLog(out / "events.jsonl" if out else None)
-        self.recorder = CsvRecorder(out / "recording.csv") if out else NullRecorder()
+        extra = RECORDED_PER_WHEEL if plan.bench.layout in ("4x4", "4x2") else ()
+        self.recorder = CsvRecorder(out / "recording.csv", extra) if out else NullRecorder()
 
     # ---- control API used by actions ------------------------------------------------------------
     def motor_to(self, v_target: float, rate: float) -> None:
@@ -170,6 +179,8 @@ class Runner:
         """Speed control from the road-load model: the car rolls as it would on the road."""
         if not self._road_mode:
             self.road.reset(self.sig.speed_mps, 0.0)
+            if self.road4 is not None:
+                self.road4.reset(self.sig.speed_mps)
         self._road_mode = True
 
     def driver_can_drive(self) -> bool:
@@ -213,6 +224,9 @@ class Runner:
             for wheels, name, _ in vals:
                 for i in _WHEELS[wheels]:
                     env.surface[i] = name
+        elif what == "brake":  # a pressure held on some wheels' brakes (a blocked wheel)
+            for i in _WHEELS[vals[1]]:
+                self._car.extra_brake[i] = vals[0].value
         elif what in ("grade", "temperature", "pressure", "cd", "frontal_area", "mass", "trailer"):
             attr = {"temperature": "temperature_K", "pressure": "pressure_Pa", "trailer": "trailer_kg",
                     "mass": "mass_kg"}.get(what, what)
@@ -266,9 +280,16 @@ class Runner:
         dt = self.dt
         if self._driver_on and self.k % self._drv_every == 0:
             d = self.driver
-            d.update(self.k * dt, bench.speed_mps)
+            d.update(self.k * dt, sig.speed_mps)
             road.extra_N = d.dyno_force_N
-        if self._road_mode:
+        if self._road_mode and self.road4 is not None:
+            r4 = self.road4
+            r4.extra_N = road.extra_N
+            set_points = r4.update(bench.cells, bench.speeds)
+            v_set = r4.V
+            a_set = r4.a
+            force = r4.force_N
+        elif self._road_mode:
             v_set = road.update(bench.load_cell_N, bench.speed_mps)
             a_set = road.a
             force = road.force_N
@@ -289,13 +310,19 @@ class Runner:
                 + road.m_roller * self._a_cmd
             self._v_cmd = v_set = v
         self._a_cmd = a_set
-        bench.step(v_set, a_set)
+        if self._road_mode and self.road4 is not None:
+            bench.step_each(set_points, self.road4.a_roll)
+            self._wheel_signals()
+        else:
+            bench.step(v_set, a_set)
         k = self.k + 1
         self.k = k
         t = k * dt
         sig.t_s = t
         sig.step_time_s = t - self._action_t0
-        sig.speed_mps = speed = bench.speed_mps
+        # speed: the roller's; on a per-wheel bench in road simulation, the vehicle's (the rollers
+        # under spinning wheels run faster than the car)
+        sig.speed_mps = speed = self.road4.V if (self.road4 is not None and self._road_mode) else bench.speed_mps
         sig.set_speed_mps = v_set
         sig.load_cell_N = bench.load_cell_N
         sig.force_N = force
@@ -329,6 +356,17 @@ class Runner:
                 self._publish()
         if self._pace is not None:
             self._pace(t)
+
+    def _wheel_signals(self) -> None:
+        sig, r4, bench = self.sig, self.road4, self.bench
+        rollers = bench.speeds
+        for i, short in enumerate(("fl", "fr", "rl", "rr")):
+            j = next(k for k, g in enumerate(bench.groups) if i in g)
+            setattr(sig, f"roller_speed_{short}", rollers[j])
+            setattr(sig, f"wheel_speed_{short}", r4.w[i])
+            setattr(sig, f"slip_{short}", r4.slip[i])
+            setattr(sig, f"tyre_force_{short}", r4.f_tyre[i])
+            setattr(sig, f"normal_load_{short}", r4.fz[i])
 
     def _publish(self) -> None:
         s = self.sig
@@ -512,6 +550,8 @@ _WHEELS = {"all": (0, 1, 2, 3), "left": (0, 2), "right": (1, 3), "front": (0, 1)
 
 
 def node_text(node) -> str:
+    if node.what == "wind" and node.values[1] is not None:
+        return f"wind {node.values[0].text} from {node.values[1].text}"
     vals = []
     for v in node.values:
         if isinstance(v, tuple):

@@ -6,8 +6,11 @@ Slots, not a dict, so conditions and monitors read a value with one attribute ac
 from __future__ import annotations
 
 
+from maneuver.model.signals import PER_WHEEL_SLOTS
+
+
 class Signals:
-    __slots__ = ("t_s", "step_time_s", "speed_mps", "set_speed_mps", "force_N", "load_cell_N",
+    __slots__ = PER_WHEEL_SLOTS + ("t_s", "step_time_s", "speed_mps", "set_speed_mps", "force_N", "load_cell_N",
                  "accel_mps2", "gear", "distance_m", "target_speed_mps", "pedal", "brake", "clutch",
                  "engine_rpm")
 
@@ -26,3 +29,5 @@ class Signals:
         self.brake = 0.0
         self.clutch = 1.0
         self.engine_rpm = 0.0
+        for name in PER_WHEEL_SLOTS:
+            setattr(self, name, 0.0)

@@ -71,3 +71,88 @@ class CarOnRollers:
             if self._electric:
                 self.pt.regen_force_N = 0.0
         return f, m
+
+
+class FourWheelCar:
+    """The simulated car with its four wheels each on its own roller (a 4x4 bench) or in pairs (4x2).
+
+    The powertrain's drive force is shared by the driven axles (equally when both are driven) and,
+    through each axle's differential, equally between its two wheels (an open differential passes the
+    same torque to both sides, whatever their speeds). The service brake acts per wheel, front and
+    rear in the ratio of the static axle loads; `extra_brake` holds a pressure per wheel set by the
+    sequence (a blocked wheel). CAR-5.
+    """
+
+    def __init__(self, vehicle: Vehicle):
+        self.inner = CarOnRollers(vehicle)
+        ph = vehicle.physical
+        self.driven = [ph.driven_axle in ("front", "both")] * 2 + [ph.driven_axle in ("rear", "both")] * 2
+        n = sum(self.driven)
+        r = vehicle.wheels.radius_m
+        # each driven wheel's own rotating inertia, as a mass at the tyre (an electric motor's inertia
+        # stays with the powertrain: it turns with the mean of the driven wheels)
+        self.wheel_mass_kg = vehicle.wheels.driven_axle_inertia_kg_m2 / (r * r) / n
+        b = vehicle.brakes
+        self.brake_max_N = b.max_force_N if b else 0.0
+        share = ph.front_axle_load_share
+        self.brake_share = [share / 2, share / 2, (1 - share) / 2, (1 - share) / 2]
+        self.extra_brake = [0.0, 0.0, 0.0, 0.0]
+        c0, c1, c2 = vehicle.on_rollers.coefficients().si()
+        self.loss = (c0 / 4, c1 / 4, c2 / 4)  # the car's own losses on the rollers, per wheel
+        self.n_driven = n
+
+    # the driver robot's view is the single-body car's: same powertrain, same pedals
+    @property
+    def pt(self):
+        return self.inner.pt
+
+    @property
+    def gear(self) -> int:
+        return self.inner.gear
+
+    def set_gear(self, gear: int) -> None:
+        self.inner.set_gear(gear)
+
+    @property
+    def brake(self) -> float:
+        return self.inner.brake
+
+    @brake.setter
+    def brake(self, value: float) -> None:
+        self.inner.brake = value
+
+    @property
+    def brake_force_max_N(self) -> float:
+        return self.brake_max_N
+
+    @property
+    def engine_rpm(self) -> float:
+        return self.inner.engine_rpm
+
+    def wheel_forces(self, speeds: list[float], a: float, dt: float) -> tuple[list[float], list[float]]:
+        """CAR-5: drive minus brake minus own loss at each tyre (N), for the wheel speeds given, and
+        for a standing wheel the braking force that holds it (static friction: the bench decides)."""
+        inner = self.inner
+        driven = [v for v, d in zip(speeds, self.driven) if d]
+        v_carrier = sum(driven) / len(driven)
+        if inner.pt is not None:
+            f_drive, _ = inner.pt.drive(v_carrier, a, dt)
+        else:
+            f_drive = 0.0
+        per = f_drive / self.n_driven
+        out, hold = [], []
+        l0, l1, l2 = self.loss
+        for i, v in enumerate(speeds):
+            f = per if self.driven[i] else 0.0
+            b = inner.brake * self.brake_share[i] + self.extra_brake[i] * 0.5
+            fb = b * self.brake_max_N if b > 0.0 else 0.0
+            if v < STANDSTILL_MPS:  # a standing wheel: the brake holds it, up to its force
+                hold.append(fb)
+            else:
+                hold.append(0.0)
+                f -= fb
+            if v > 0.0:
+                c0 = l0 if v >= STANDSTILL_MPS else l0 * v / STANDSTILL_MPS
+                f -= c0 + (l1 + l2 * v) * v
+            out.append(f)
+        return out, hold

@@ -1,0 +1,49 @@
+"""Four wheels on the road: normal loads, wheel paths in a bend, slip and tyre force per wheel, and
+the rotation of each virtual wheel (docs/physics.md, WH-1..WH-5). Pure physics.
+
+Wheel order everywhere: front left, front right, rear left, rear right.
+"""
+
+from __future__ import annotations
+
+from maneuver.sim.environment import G
+from maneuver.sim.tyre import SURFACES
+
+WHEELS = ("front_left", "front_right", "rear_left", "rear_right")
+LEFT = (True, False, True, False)
+FRONT = (True, True, False, False)
+V_MIN_SLIP = 1.0  # m/s: slip is taken against at least this speed, so it stays finite when moving off
+
+
+def normal_loads(m: float, share_front: float, a_x: float, a_y_left: float, h: float, wheelbase: float,
+                 track: float) -> list[float]:
+    """WH-1: static split, longitudinal transfer m a_x h / L off the front axle (seed 001 §3.1.1),
+    lateral transfer m a_y h / t onto the outer side, shared equally between the axles."""
+    fz_front = m * G * share_front - m * a_x * h / wheelbase
+    fz_rear = m * G * (1.0 - share_front) + m * a_x * h / wheelbase
+    lat = 0.5 * m * a_y_left * h / track  # a bend to the left loads the right wheels
+    out = [0.5 * fz_front - lat, 0.5 * fz_front + lat, 0.5 * fz_rear - lat, 0.5 * fz_rear + lat]
+    return [max(0.0, f) for f in out]
+
+
+def path_speeds(v: float, radius: float, left: bool, track: float) -> list[float]:
+    """WH-2: in a bend of radius R (at the car's centre) the inner wheels run on R - t/2 and the
+    outer on R + t/2, so their speeds are v (R -+ t/2) / R; straight ahead all run at v."""
+    if radius <= 0.0:
+        return [v, v, v, v]
+    inner, outer = v * (radius - 0.5 * track) / radius, v * (radius + 0.5 * track) / radius
+    return [inner if LEFT[i] == left else outer for i in range(4)]
+
+
+def slip(wheel_speed: float, path_speed: float) -> float:
+    """WH-3: s = (w r - v) / v, positive when the wheel drives, taken against at least V_MIN_SLIP."""
+    return (wheel_speed - path_speed) / max(abs(path_speed), V_MIN_SLIP)
+
+
+def tyre_force(surface: str, s: float, v: float, fz: float) -> tuple[float, float]:
+    """WH-4: F = mu(s) Fz, and dF/d(w r) for the implicit wheel update."""
+    surf = SURFACES[surface]
+    f = surf.mu(s, v, fz) * fz
+    eps = 1e-4
+    df_ds = (surf.mu(s + eps, v, fz) - surf.mu(s - eps, v, fz)) / (2 * eps) * fz
+    return f, df_ds / max(abs(v), V_MIN_SLIP)

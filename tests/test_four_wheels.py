@@ -1,0 +1,121 @@
+"""Four wheels on a 4x4 (and 4x2) bench: load transfer, bends, mu-split, blocked wheels, differentials."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from maneuver.errors import SourceErrors
+from maneuver.model.check import check_sequence
+from maneuver.params.vehicle import load_vehicle
+from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.sim import wheels as wh
+from maneuver.sim.environment import G
+
+from conftest import ROOT, plan_from_text, with_vehicle
+
+SUV = ROOT / "vehicles" / "awd_suv_ev.toml"
+
+
+def test_longitudinal_and_lateral_load_transfer():
+    m, share, h, L, t = 2000.0, 0.5, 0.6, 2.8, 1.6
+    fz = wh.normal_loads(m, share, 2.0, 0.0, h, L, t)
+    assert sum(fz) == pytest.approx(m * G)
+    assert fz[0] + fz[1] == pytest.approx(m * G * share - m * 2.0 * h / L)  # seed 001 §3.1.1
+    fz = wh.normal_loads(m, share, 0.0, 3.0, h, L, t)  # a left bend loads the right wheels
+    assert fz[1] - fz[0] == pytest.approx(m * 3.0 * h / t)  # per axle: half of the total 2 m a_y h / t
+
+
+def test_wheel_paths_and_slip():
+    v, r, t = 10.0, 50.0, 1.6
+    inner, outer, *_ = wh.path_speeds(v, r, True, t)
+    assert outer / inner == pytest.approx((r + t / 2) / (r - t / 2))
+    assert wh.slip(11.0, 10.0) == pytest.approx(0.1)
+    assert wh.slip(0.5, 0.0) == pytest.approx(0.5 / wh.V_MIN_SLIP)
+
+
+def _run(seq):
+    return Runner(check_sequence(ROOT / "sequences" / seq), RunOptions(noise=True)).run()
+
+
+@pytest.mark.parametrize("step, radius", [(0, 50.0), (1, 20.0)])
+def test_cornering_outer_over_inner_is_the_kinematic_ratio(step, radius):
+    res = _run("cornering.mnv")
+    t = load_vehicle(SUV).physical.track_width_m
+    kinematic = (radius + t / 2) / (radius - t / 2)
+    ratios = [c.actual for c in res.steps[step].criteria if c.name.startswith("check roller_speed")]
+    assert len(ratios) == 2
+    for r in ratios:
+        assert r == pytest.approx(kinematic, rel=0.005)
+
+
+def test_mu_split_left_slip_exceeds_right():
+    res = _run("mu_split.mnv")
+    assert res.verdict == "passed"
+    crit = {c.name: c for c in res.steps[1].criteria}
+    assert crit["check max slip.front_left - slip.front_right > 0.15 during step"].actual > 0.15
+    assert crit["check max slip.front_right < 0.1 during step"].actual < 0.1
+
+
+BLOCK = """road load physical
+bench awd_4x4
+step s:
+    shift auto
+    accelerate to 40 km/h
+    shift neutral
+    set brake rear_left 100 %
+    coast until speed < 20 km/h timeout 60 s
+    check max roller_speed.rear_left < 0.5 km/h during last 1 s
+    check min roller_speed.rear_right > 15 km/h during last 1 s
+    check min roller_speed.front_left > 15 km/h during last 1 s
+"""
+
+
+def test_blocked_wheel_stops_its_roller_only(tmp_path):
+    res = Runner(plan_from_text(BLOCK, tmp_path, vehicle=SUV), RunOptions(noise=False)).run()
+    assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]
+
+
+BEND_LOCKED = """road load physical
+bench awd_4x4
+step s:
+    shift auto
+    accelerate to 40 km/h
+    set bend 20 m left
+    hold 40 km/h for 10 s
+    check roller_speed.rear_right / roller_speed.rear_left = 1 within 0.2 % during last 3 s
+    check roller_speed.front_right / roller_speed.front_left > 1.05 during last 3 s
+"""
+
+
+def test_locked_differential_makes_an_axle_one(tmp_path):
+    suv = load_vehicle(SUV)
+    locked = suv.model_copy(update={"physical": suv.physical.model_copy(update={"locked_differentials": ["rear"]})})
+    plan = with_vehicle(plan_from_text(BEND_LOCKED, tmp_path, vehicle=SUV), locked)
+    res = Runner(plan, RunOptions(noise=False)).run()
+    assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]
+
+
+def test_a_4x2_bench_refuses_mu_split(tmp_path):
+    seq = tmp_path / "mu.mnv"
+    seq.write_text((ROOT / "sequences" / "mu_split.mnv").read_text()
+                   .replace('"../vehicles/', f'"{ROOT}/vehicles/').replace("bench awd_4x4", "bench awd_4x2"))
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "check", str(seq)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "'set surface' needs a bench with independent left and right rollers (a 4x4 bench)" in proc.stderr
+    assert "is a 4x2 bench" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_per_wheel_signals_need_a_per_wheel_bench(tmp_path):
+    with pytest.raises(SourceErrors) as e:
+        plan_from_text("step s:\n    wait 1 s\n    check max slip.front_left < 0.1\n", tmp_path, vehicle=SUV)
+    assert "'slip.front_left' is a per-wheel signal: it needs a 4x4 or 4x2 bench" in e.value.render()
+
+
+def test_4x2_runs_a_coastdown_per_axle(tmp_path):
+    text = ("road load physical\nbench awd_4x2\nstep s:\n    shift neutral\n    accelerate to 100 km/h\n"
+            "    coastdown from 90 km/h to 20 km/h\n    check band_time within 8 %\n")
+    res = Runner(plan_from_text(text, tmp_path, vehicle=SUV), RunOptions(noise=False)).run()
+    assert res.steps[0].coastdowns[0]["complete"]
