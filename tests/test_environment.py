@@ -183,3 +183,35 @@ def test_friction_peak_lies_where_the_law_predicts(name):
 def test_ice_never_exceeds_0_1():
     ice = SURFACES["ice"]
     assert max(ice.mu(s, v, 4000.0) for s in np.linspace(0, 1, 1001) for v in (1.0, 10.0, 30.0)) <= 0.1
+
+
+def test_road_profile_changes_the_grade_with_the_distance(tmp_path):
+    prof = tmp_path / "hill.csv"
+    prof.write_text("distance_m,grade_pct\n0,0\n400,4\n800,1\n")
+    text = (f'road load physical\nstep s:\n    shift neutral\n    accelerate to 100 km/h\n    set road profile "{prof}"\n'
+            "    coast until speed < 30 km/h timeout 5 min\n")
+    res = run(plan_from_text(text, tmp_path, vehicle=SEDAN), out=tmp_path / "o")
+    assert res.verdict == "passed"
+    import json
+    events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
+    rows = [e for e in events if e["event"] == "road_profile"]
+    assert [e["row"] for e in rows] == [0, 1, 2]
+    data = np.array([[float(v) for v in r.split(",")[:6]] for r in
+                     (tmp_path / "o" / "recording.csv").read_text().splitlines()[1:]])
+    t_hill = rows[1]["t_s"]
+    t_down = rows[2]["t_s"]
+    accel = data[:, 5]
+    # just before and just after the foot of the hill (the speed has hardly changed)
+    before = accel[(data[:, 0] > t_hill - 1.0) & (data[:, 0] < t_hill - 0.2)].mean()
+    on_hill = accel[(data[:, 0] > t_hill + 0.2) & (data[:, 0] < t_hill + 1.0)].mean()
+    assert t_down > t_hill + 2
+    # 4 % uphill adds about g sin(atan 0.04) = 0.39 m/s^2 of deceleration
+    assert before - on_hill == pytest.approx(envm.G * math.sin(math.atan(0.04)), rel=0.15)
+
+
+def test_road_profile_with_bends_needs_a_4x4_bench(tmp_path):
+    prof = tmp_path / "bends.csv"
+    prof.write_text("distance_m,bend_radius_m\n0,0\n100,50\n")
+    with pytest.raises(SourceErrors) as e:
+        plan_from_text(f'road load physical\nstep s:\n    set road profile "{prof}"\n', tmp_path, vehicle=SEDAN)
+    assert "a road profile with bends needs a 4x4 bench" in e.value.render()

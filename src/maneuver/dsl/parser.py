@@ -412,6 +412,9 @@ class _ToModel(Transformer):
     def set_trailer(self, meta, q):
         return ("trailer", (q,))
 
+    def set_profile(self, meta, tok):
+        return ("road_profile", (str(tok)[1:-1], _token_span(tok)))
+
     def set_brake(self, meta, wheels, q):
         return ("brake", (q, wheels))
 

@@ -17,6 +17,7 @@ from maneuver.model.signals import METRICS, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.vehicle import Vehicle, load_vehicle
+from maneuver.sim import road_profile
 from maneuver.sim.tyre import SURFACES
 
 DEFAULT_BENCH = "single_roller_2wd"
@@ -480,6 +481,22 @@ def _check_setting(c: _Checker, node: m.SetEnv, veh: Vehicle | None) -> None:
         if c.layout == "2wd_single_axle" or (c.layout == "4x2" and not axles_only):
             need = "independent left and right rollers (a 4x4 bench)" if not axles_only else "a roller per axle"
             c.error(node.span, f"'set {what}' needs a bench with {need}; '{c.bench_name}' is a {c.layout} bench")
+    if what == "road_profile":
+        path = Path(c.seq.path).parent / node.values[0]
+        if not _is_file(path):
+            c.error(node.values[1], f"road profile not found: {path}", "paths are relative to the sequence file's folder")
+            return
+        try:
+            prof = road_profile.load(path)
+        except SourceError as e:
+            c.errors.append(e)
+            return
+        if prof.grade is not None and not c.physical:
+            c.error(node.span, "a road profile with grades needs 'road load physical'", "add: road load physical")
+        if prof.bend_radius_m is not None and any(prof.bend_radius_m) and c.layout != "4x4":
+            c.error(node.span, f"a road profile with bends needs a 4x4 bench; '{c.bench_name}' is a {c.layout} bench")
+        if prof.surface is not None and c.layout == "2wd_single_axle":
+            c.error(node.span, "a road profile with surfaces needs a 4x2 or 4x4 bench")
     if what == "surface":
         for wheels, name, span in node.values:
             if name not in SURFACES:

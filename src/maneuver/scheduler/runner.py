@@ -32,6 +32,7 @@ from maneuver.scheduler.conditions import compile_condition, conjunction, descri
 from maneuver.scheduler.signals import Signals
 from maneuver.model.signals import RECORDED_PER_WHEEL
 from maneuver.sim.car import CarOnRollers, FourWheelCar
+from maneuver.sim import road_profile
 from maneuver.sim.road4 import FourWheelRoadModel
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
@@ -123,6 +124,7 @@ class Runner:
             bench.car.wheel_mass_kg, inertia, self.dt,
             locked_axles=tuple(a in vehicle.physical.locked_differentials for a in ("front", "rear"))) if multi else None
         self._watchers: list[list] = []
+        self._profile = None  # a road profile being followed (sim/road_profile.py)
         self.sig = Signals()
         self.k = 0
         self._pace = self.options.pacer.wait_until if self.options.pacer else None
@@ -224,6 +226,10 @@ class Runner:
             for wheels, name, _ in vals:
                 for i in _WHEELS[wheels]:
                     env.surface[i] = name
+        elif what == "road_profile":  # from here on, the road changes with the distance driven
+            self._profile = road_profile.load(Path(self.plan.sequence.path).parent / vals[0])
+            self._profile_d0 = self.sig.distance_m
+            self._profile_i = -1
         elif what == "brake":  # a pressure held on some wheels' brakes (a blocked wheel)
             for i in _WHEELS[vals[1]]:
                 self._car.extra_brake[i] = vals[0].value
@@ -235,6 +241,22 @@ class Runner:
             m0 = self.plan.vehicle.mass.test_mass_kg
             self.road.set_added_mass((env.mass_kg if env.mass_kg is not None else m0) - m0 + env.trailer_kg)
         self.events.emit(self.sig.t_s, "set", what=what, text=node_text(node))
+
+    def _follow_profile(self) -> None:
+        prof = self._profile
+        i = prof.index_at(self.sig.distance_m - self._profile_d0)
+        if i == self._profile_i:
+            return
+        self._profile_i = i
+        env = self.env
+        if prof.grade is not None:
+            env.grade = prof.grade[i]
+        if prof.bend_radius_m is not None:
+            r = prof.bend_radius_m[i]
+            env.bend_radius_m, env.bend_left = abs(r), r > 0.0
+        if prof.surface is not None:
+            env.surface = [prof.surface[i]] * 4
+        self.events.emit(self.sig.t_s, "road_profile", row=i, distance_m=round(prof.distance_m[i], 3))
 
     def watch(self, condition, setting, text: str) -> None:
         self._watchers.append([condition, setting, text])
@@ -350,6 +372,8 @@ class Runner:
             w.observe(t - step_t0, t, read())
         if self._watchers:
             self._fire_watchers()
+        if self._profile is not None:
+            self._follow_profile()
         if k % self._decim == 0:
             self.recorder.write(sig)
             if self._observer is not None and k % self._publish_k == 0:

@@ -1,0 +1,75 @@
+"""A road profile from a file: along the distance driven, the grade, the bend and the surface.
+
+CSV with a header: ``distance_m`` and any of ``grade_pct``, ``bend_radius_m`` (positive: a left bend,
+negative: a right bend, 0: straight) and ``surface`` (a name from sim/tyre.py, for all four wheels).
+Each row holds from its distance to the next row's (piecewise constant), the last to the end.
+"""
+
+from __future__ import annotations
+
+import csv
+from bisect import bisect_right
+from dataclasses import dataclass
+from pathlib import Path
+
+from maneuver.errors import ConfigFileError, Span
+from maneuver.sim.tyre import SURFACES
+
+COLUMNS = ("distance_m", "grade_pct", "bend_radius_m", "surface")
+
+
+@dataclass(frozen=True)
+class RoadProfile:
+    path: str
+    distance_m: tuple[float, ...]
+    grade: tuple[float, ...] | None
+    bend_radius_m: tuple[float, ...] | None
+    surface: tuple[str, ...] | None
+
+    def index_at(self, d: float) -> int:
+        return max(0, bisect_right(self.distance_m, d) - 1)
+
+
+def load(path: str | Path) -> RoadProfile:
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigFileError(str(p), Span(1, 1, 1), f"cannot read the road profile: {e}", source="") from None
+    rows = list(csv.reader(text.splitlines()))
+    header = [h.strip() for h in rows[0]] if rows else []
+    if "distance_m" not in header or not set(header) & set(COLUMNS[1:]):
+        raise ConfigFileError(str(p), Span(1, 1, 1), "a road profile needs a header with distance_m and any of "
+                              "grade_pct, bend_radius_m, surface", source=text)
+    unknown = [h for h in header if h not in COLUMNS]
+    if unknown:
+        raise ConfigFileError(str(p), Span(1, 1, 1), f"unknown column '{unknown[0]}'",
+                              "columns: " + ", ".join(COLUMNS), source=text)
+    col = {h: i for i, h in enumerate(header)}
+    d, g, b, s = [], [], [], []
+    for ln, row in enumerate(rows[1:], start=2):
+        if not "".join(row).strip():
+            continue
+        try:
+            d.append(float(row[col["distance_m"]]))
+            if "grade_pct" in col:
+                g.append(float(row[col["grade_pct"]]) / 100.0)
+            if "bend_radius_m" in col:
+                b.append(float(row[col["bend_radius_m"]]))
+            if "surface" in col:
+                s.append(row[col["surface"]].strip())
+        except (ValueError, IndexError):
+            raise ConfigFileError(str(p), Span(ln, 1, max(1, len(",".join(row)))), "not a number in this row",
+                                  source=text) from None
+        if len(d) > 1 and d[-1] <= d[-2]:
+            raise ConfigFileError(str(p), Span(ln, 1, 1), "distance must increase from row to row", source=text)
+        if g and not -0.3 <= g[-1] <= 0.3:
+            raise ConfigFileError(str(p), Span(ln, 1, 1), "a grade lies within -30 % .. 30 %", source=text)
+        if b and b[-1] != 0.0 and abs(b[-1]) < 5.0:
+            raise ConfigFileError(str(p), Span(ln, 1, 1), "a bend radius is 0 (straight) or at least 5 m", source=text)
+        if s and s[-1] not in SURFACES:
+            raise ConfigFileError(str(p), Span(ln, 1, 1), f"unknown road surface '{s[-1]}'",
+                                  "surfaces: " + ", ".join(SURFACES), source=text)
+    if not d:
+        raise ConfigFileError(str(p), Span(1, 1, 1), "the road profile has no rows", source=text)
+    return RoadProfile(str(p), tuple(d), tuple(g) if g else None, tuple(b) if b else None, tuple(s) if s else None)
