@@ -215,3 +215,24 @@ def test_road_profile_with_bends_needs_a_4x4_bench(tmp_path):
     with pytest.raises(SourceErrors) as e:
         plan_from_text(f'road load physical\nstep s:\n    set road profile "{prof}"\n', tmp_path, vehicle=SEDAN)
     assert "a road profile with bends needs a 4x4 bench" in e.value.render()
+
+
+def test_tyre_model_and_raw_surface_coefficients(tmp_path):
+    base = run(plan_from_text(CD.format(setup="wait 1 s"), tmp_path, vehicle=SEDAN))
+    softer = run(plan_from_text(CD.format(setup="set rolling_resistance 0.012"), tmp_path, vehicle=SEDAN))
+    env = envm.Environment()
+    env.rolling = 0.012
+    measured = [b["t_measured_s"] for b in _bands(softer)]
+    assert np.allclose(measured, _predicted_band_times(_bands(softer), _physical_truth(env)), rtol=0.003)
+    assert all(s["t_measured_s"] < b["t_measured_s"] for b, s in zip(_bands(base), _bands(softer)))
+    model = run(plan_from_text(CD.format(setup="set rolling_resistance seed002_eq13"), tmp_path, vehicle=SEDAN))
+    env.rolling = "seed002_eq13"
+    measured = [b["t_measured_s"] for b in _bands(model)]
+    assert np.allclose(measured, _predicted_band_times(_bands(model), _physical_truth(env)), rtol=0.003)
+
+
+def test_raw_tyre_coefficients_on_a_4x4(tmp_path):
+    text = ("road load physical\nbench awd_4x4\nstep s:\n    set surface left c1 0.1 c2 100 c3 0.0, right dry_asphalt\n"
+            "    shift auto\n    accelerate to 20 km/h at 3 m/s^2 timeout 30 s\n    check max slip.front_left > 0.2\n")
+    res = run(plan_from_text(text, tmp_path, vehicle=ROOT / "vehicles" / "awd_suv_ev.toml"))
+    assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]

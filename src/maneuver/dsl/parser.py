@@ -397,6 +397,13 @@ class _ToModel(Transformer):
     def surface_spec(self, meta, wheels, name):
         return (wheels or "all", str(name), _token_span(name))
 
+    def surface_raw(self, meta, wheels, c1, c2, c3, c4, c5):
+        """Raw coefficients of the tyre law; c4 in s/m, c5 in kN^-2 (plain numbers)."""
+        return (wheels or "all", ("raw", c1, c2, c3, c4, c5), _span(meta))
+
+    def set_rolling(self, meta, x):
+        return ("rolling_resistance", (x if isinstance(x, m.Quantity) else str(x), _span(meta)))
+
     def wheels(self, meta, tok):
         return str(tok)
 

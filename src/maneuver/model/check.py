@@ -18,6 +18,7 @@ from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.sim import road_profile
+from maneuver.sim.environment import ROLLING_MODELS
 from maneuver.sim.tyre import SURFACES
 
 DEFAULT_BENCH = "single_roller_2wd"
@@ -497,8 +498,27 @@ def _check_setting(c: _Checker, node: m.SetEnv, veh: Vehicle | None) -> None:
             c.error(node.span, f"a road profile with bends needs a 4x4 bench; '{c.bench_name}' is a {c.layout} bench")
         if prof.surface is not None and c.layout == "2wd_single_axle":
             c.error(node.span, "a road profile with surfaces needs a 4x2 or 4x4 bench")
+    if what == "rolling_resistance":
+        x = node.values[0]
+        if isinstance(x, m.Quantity):
+            if c.dim(x, "count", "a rolling-resistance coefficient") and not 0.0 < x.value <= 0.1:
+                c.error(x.span, f"a rolling-resistance coefficient lies in (0, 0.1], got {x.text}")
+        elif x not in ROLLING_MODELS:
+            close = difflib.get_close_matches(x, list(ROLLING_MODELS), n=1, cutoff=0.5)
+            c.error(node.values[1], f"unknown rolling-resistance model '{x}'",
+                    f"did you mean '{close[0]}'?" if close else "models: " + ", ".join(ROLLING_MODELS))
+        if not c.physical:
+            c.error(node.span, "'set rolling_resistance' changes the physical road load: the sequence needs "
+                               "'road load physical'", "add the header line: road load physical")
     if what == "surface":
         for wheels, name, span in node.values:
+            if isinstance(name, tuple):  # raw c1..c5
+                for q in name[1:]:
+                    if q is not None:
+                        c.dim(q, "count", "a tyre-law coefficient")
+                if name[1].value <= 0.0 or name[2].value <= 0.0 or name[3].value < 0.0:
+                    c.error(span, "the tyre law needs c1 > 0, c2 > 0 and c3 >= 0")
+                continue
             if name not in SURFACES:
                 close = difflib.get_close_matches(name, list(SURFACES), n=1, cutoff=0.5)
                 c.error(span, f"unknown road surface '{name}'",

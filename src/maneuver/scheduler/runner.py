@@ -33,6 +33,7 @@ from maneuver.scheduler.signals import Signals
 from maneuver.model.signals import RECORDED_PER_WHEEL
 from maneuver.sim.car import CarOnRollers, FourWheelCar
 from maneuver.sim import road_profile
+from maneuver.sim.tyre import Surface
 from maneuver.sim.road4 import FourWheelRoadModel
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
@@ -224,8 +225,14 @@ class Runner:
             env.bend_radius_m = 0.0
         elif what == "surface":
             for wheels, name, _ in vals:
+                if isinstance(name, tuple):  # raw coefficients of the tyre law
+                    q = [x.value if x is not None else None for x in name[1:]]
+                    name = Surface(q[0], q[1], q[2], *(x for x in q[3:] if x is not None))
                 for i in _WHEELS[wheels]:
                     env.surface[i] = name
+        elif what == "rolling_resistance":
+            x = vals[0]
+            self.env.rolling = x.value if hasattr(x, "value") else x
         elif what == "road_profile":  # from here on, the road changes with the distance driven
             self._profile = road_profile.load(Path(self.plan.sequence.path).parent / vals[0])
             self._profile_d0 = self.sig.distance_m

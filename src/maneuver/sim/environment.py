@@ -67,7 +67,7 @@ class Environment:
     """What the sequence sets: wind, grade, bend, air, surfaces, and changes to the vehicle."""
 
     __slots__ = ("wind_mps", "wind_from_rad", "grade", "bend_radius_m", "bend_left", "temperature_K",
-                 "pressure_Pa", "surface", "cd", "frontal_area_m2", "mass_kg", "trailer_kg")
+                 "pressure_Pa", "surface", "cd", "frontal_area_m2", "mass_kg", "trailer_kg", "rolling")
 
     def __init__(self) -> None:
         self.wind_mps = 0.0
@@ -82,6 +82,7 @@ class Environment:
         self.frontal_area_m2: float | None = None
         self.mass_kg: float | None = None
         self.trailer_kg = 0.0
+        self.rolling: str | float | None = None  # None: the vehicle file's model (a name, or f_r)
 
     def head_wind_mps(self) -> float:
         return wind_along(self.wind_mps, self.wind_from_rad)

@@ -20,11 +20,18 @@ class PhysicalRoadLoad:
         self.ph = ph
         self.vehicle = vehicle
         self.env = env
-        self.f_r = (lambda v, c=ph.rolling_coefficient: c) if ph.rolling_resistance == "constant" \
+        self._file_f_r = (lambda v, c=ph.rolling_coefficient: c) if ph.rolling_resistance == "constant" \
             else envm.ROLLING_MODELS[ph.rolling_resistance]
         self.k_roller = envm.roller_curvature_factor(vehicle.wheels.radius_m, roller_radius_m)
         share = {"front": ph.front_axle_load_share, "rear": 1.0 - ph.front_axle_load_share, "both": 1.0}
         self.driven_share = share[ph.driven_axle]
+
+    def f_r(self, v: float) -> float:
+        """The tyres' rolling-resistance coefficient: the file's model, or the one the sequence set."""
+        x = self.env.rolling
+        if x is None:
+            return self._file_f_r(v)
+        return x if isinstance(x, float) else envm.ROLLING_MODELS[x](v)
 
     def mass_kg(self) -> float:
         env = self.env

@@ -40,9 +40,10 @@ def slip(wheel_speed: float, path_speed: float) -> float:
     return (wheel_speed - path_speed) / max(abs(path_speed), V_MIN_SLIP)
 
 
-def tyre_force(surface: str, s: float, v: float, fz: float) -> tuple[float, float]:
-    """WH-4: F = mu(s) Fz, and dF/d(w r) for the implicit wheel update."""
-    surf = SURFACES[surface]
+def tyre_force(surface, s: float, v: float, fz: float) -> tuple[float, float]:
+    """WH-4: F = mu(s) Fz, and dF/d(w r) for the implicit wheel update. `surface`: a preset's name
+    or a Surface with raw coefficients."""
+    surf = SURFACES[surface] if isinstance(surface, str) else surface
     f = surf.mu(s, v, fz) * fz
     eps = 1e-4
     df_ds = (surf.mu(s + eps, v, fz) - surf.mu(s - eps, v, fz)) / (2 * eps) * fz
