@@ -159,7 +159,9 @@ class Runner:
                          for mon in plan.sequence.monitors]
         # the bench's own speed limit is a monitor the sequence cannot remove
         self._v_limit = info.speed_limit_mps
-        self._all_ok = conjunction([_speed_below(self.sig, self._v_limit)] + [mon.ok for mon in self.monitors])
+        limit = [_speed_below(self.sig, self._v_limit)] if self.road4 is None else \
+            [_rollers_below(self.bench, self._v_limit)]
+        self._all_ok = conjunction(limit + [mon.ok for mon in self.monitors])
         self._violating = False
         out = self.options.out_dir
         if out is not None:
@@ -173,7 +175,7 @@ class Runner:
         """The bench drives the rollers (and the car on them) to a speed along a ramp."""
         self._feet_off()
         if self._road_mode:
-            self._v_cmd = self.road.V
+            self._v_cmd = self.road4.V if self.road4 is not None else self.road.V
         self._road_mode = False
         self._v_target = v_target
         self._rate = rate
@@ -405,6 +407,8 @@ class Runner:
                                 s.set_speed_mps * 3.6, s.force_N, s.gear))
 
     def _find_violations(self, t: float, speed: float) -> None:
+        if self.road4 is not None:  # on a per-wheel bench the fastest roller counts, not the car
+            speed = max(speed, *self.bench.speeds)
         if speed > self._v_limit and not self._stopping:
             raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
                              f"{self._v_limit * 3.6:.0f} km/h", t)
@@ -590,6 +594,10 @@ def node_text(node) -> str:
         elif v is not None:
             vals.append(getattr(v, "text", str(v)))
     return " ".join([node.what] + vals)
+
+
+def _rollers_below(bench, limit: float):
+    return lambda: max(bench.speeds) <= limit
 
 
 def _speed_below(sig: Signals, limit: float):
