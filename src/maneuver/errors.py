@@ -127,3 +127,14 @@ class RunAborted(ManeuverError):
         self.reason = reason
         self.time_s = time_s
         super().__init__(reason)
+
+
+def read_user_file(path, what: str) -> str:
+    """A file a user names (vehicle, bench, trace, road profile), or a located ConfigFileError."""
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigFileError(str(path), Span(1, 1, 1), f"{what} file not found", source="") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigFileError(str(path), Span(1, 1, 1), f"cannot read the {what} file: {e}", source="") from None

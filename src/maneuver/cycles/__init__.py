@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from maneuver.errors import ConfigFileError, Span
+from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.units import KMH, MPH
 
 #: shipped cycle name (as written in a sequence) -> file
@@ -87,12 +87,7 @@ def shipped(name: str) -> Trace:
 
 
 def load(path: str | Path) -> Trace:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigFileError(str(p), Span(1, 1, 1), f"cannot read the trace: {e}", source="") from None
-    return parse_csv(text, str(p), p.stem)
+    return parse_csv(read_user_file(path, "trace"), str(path), Path(path).stem)
 
 
 def parse_csv(text: str, path: str, name: str) -> Trace:

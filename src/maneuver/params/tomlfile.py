@@ -14,7 +14,7 @@ from typing import TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from maneuver.errors import ConfigFileError, SourceErrors, Span
+from maneuver.errors import ConfigFileError, SourceErrors, Span, read_user_file
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -60,14 +60,7 @@ def locate(text: str, loc: tuple) -> Span:
 
 
 def load(path: str | Path, model: type[M], what: str) -> M:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigFileError(str(path), Span(1, 1, 1), f"{what} file not found", source="") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigFileError(str(path), Span(1, 1, 1), f"cannot read {what} file: {e}", source="") from None
-    return loads(text, str(path), model, what)
+    return loads(read_user_file(path, what), str(path), model, what)
 
 
 def loads(text: str, path: str, model: type[M], what: str) -> M:

@@ -12,7 +12,7 @@ from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 
-from maneuver.errors import ConfigFileError, Span
+from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.sim.tyre import SURFACES
 
 COLUMNS = ("distance_m", "grade_pct", "bend_radius_m", "surface")
@@ -32,10 +32,7 @@ class RoadProfile:
 
 def load(path: str | Path) -> RoadProfile:
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigFileError(str(p), Span(1, 1, 1), f"cannot read the road profile: {e}", source="") from None
+    text = read_user_file(p, "road profile")
     rows = list(csv.reader(text.splitlines()))
     header = [h.strip() for h in rows[0]] if rows else []
     if "distance_m" not in header or not set(header) & set(COLUMNS[1:]):
