@@ -114,8 +114,22 @@ def test_per_wheel_signals_need_a_per_wheel_bench(tmp_path):
     assert "'slip.front_left' is a per-wheel signal: it needs a 4x4 or 4x2 bench" in e.value.render()
 
 
-def test_4x2_runs_a_coastdown_per_axle(tmp_path):
-    text = ("road load physical\nbench awd_4x2\nstep s:\n    shift neutral\n    accelerate to 100 km/h\n"
-            "    coastdown from 90 km/h to 20 km/h\n    check band_time within 8 %\n")
-    res = Runner(plan_from_text(text, tmp_path, vehicle=SUV), RunOptions(noise=False)).run()
-    assert res.steps[0].coastdowns[0]["complete"]
+@pytest.mark.parametrize("bench", ["awd_4x4", "awd_4x2"])
+def test_coastdown_on_a_per_wheel_bench_is_the_physical_road(tmp_path, bench):
+    """The car coasts on the 4x4 (and 4x2) as the physical road load says, to 0.5 %."""
+    from scipy import integrate
+
+    from maneuver.sim.environment import Environment
+    from maneuver.sim.physical_load import PhysicalRoadLoad
+
+    text = (f"road load physical\nbench {bench}\nstep s:\n    shift neutral\n    accelerate to 110 km/h\n"
+            "    coastdown from 100 km/h to 20 km/h\n    check band_time within 20 %\n")
+    res = Runner(plan_from_text(text, tmp_path, vehicle=SUV), RunOptions(noise=True)).run()
+    veh = load_vehicle(SUV)
+    roller_r = 0.6096
+    load = PhysicalRoadLoad(veh, Environment(), roller_r)
+    truth = veh.on_rollers.coefficients()
+    for b in res.steps[0].coastdowns[0]["bands"]:
+        predicted = integrate.quad(lambda v: veh.effective_mass_kg / (load(v) + truth.force(v)),
+                                   b["v_low_kmh"] / 3.6, b["v_high_kmh"] / 3.6)[0]
+        assert b["t_measured_s"] == pytest.approx(predicted, rel=0.005), b

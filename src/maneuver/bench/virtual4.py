@@ -118,7 +118,8 @@ class VirtualMultiRollerBench(Bench):
                 else:
                     if held > 0.0:
                         net -= held if net > 0.0 else -held
-                    a = net / (self._m + m_w * len(g))
+                    m_turning = m_w * len(g) + car.coupled_now_kg * sum(car.driven[i] for i in g)
+                    a = net / (self._m + m_turning)
                     v_new = max(0.0, v + a * h)
                 self.a[j] = a
                 self.v_prev[j] = v

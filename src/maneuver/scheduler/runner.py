@@ -123,7 +123,8 @@ class Runner:
         self.road4 = FourWheelRoadModel(
             vehicle, self.env, bench.groups, info.roller_mass_kg, info.calibration, plan.bench.roller.radius_m,
             bench.car.wheel_mass_kg, inertia, self.dt,
-            locked_axles=tuple(a in vehicle.physical.locked_differentials for a in ("front", "rear"))) if multi else None
+            locked_axles=tuple(a in vehicle.physical.locked_differentials for a in ("front", "rear")),
+            a_max=info.force_limit_N / (info.roller_mass_kg + bench.car.wheel_mass_kg)) if multi else None
         self._watchers: list[list] = []
         self._profile = None  # a road profile being followed (sim/road_profile.py)
         self.sig = Signals()
@@ -346,6 +347,8 @@ class Runner:
             self._wheel_signals()
         else:
             bench.step(v_set, a_set)
+            if self.road4 is not None:  # motoring: the rollers are measured, the wheels roll with them
+                self._roller_signals()
         k = self.k + 1
         self.k = k
         t = k * dt
@@ -358,7 +361,7 @@ class Runner:
         sig.load_cell_N = bench.load_cell_N
         sig.force_N = force
         sig.accel_mps2 = a_set
-        sig.distance_m = bench.distance_m
+        sig.distance_m += speed * dt  # the car's distance: on a per-wheel bench wheel spin does not count
         car = self._car
         if car is not None:
             pt = car.pt
@@ -389,6 +392,15 @@ class Runner:
                 self._publish()
         if self._pace is not None:
             self._pace(t)
+
+    def _roller_signals(self) -> None:
+        sig, bench = self.sig, self.bench
+        for i, short in enumerate(("fl", "fr", "rl", "rr")):
+            j = next(k for k, g in enumerate(bench.groups) if i in g)
+            v = bench.speeds[j]
+            setattr(sig, f"roller_speed_{short}", v)
+            setattr(sig, f"wheel_speed_{short}", v)
+            setattr(sig, f"slip_{short}", 0.0)
 
     def _wheel_signals(self) -> None:
         sig, r4, bench = self.sig, self.road4, self.bench

@@ -92,6 +92,8 @@ class FourWheelCar:
         # each driven wheel's own rotating inertia, as a mass at the tyre (an electric motor's inertia
         # stays with the powertrain: it turns with the mean of the driven wheels)
         self.wheel_mass_kg = vehicle.wheels.driven_axle_inertia_kg_m2 / (r * r) / n
+        # what else turns with the driven wheels in neutral (an electric motor), per driven wheel
+        self.coupled_mass_kg = (vehicle.neutral_inertia_on_rollers_kg - n * self.wheel_mass_kg) / n
         b = vehicle.brakes
         self.brake_max_N = b.max_force_N if b else 0.0
         share = ph.front_axle_load_share
@@ -100,6 +102,7 @@ class FourWheelCar:
         c0, c1, c2 = vehicle.on_rollers.coefficients().si()
         self.loss = (c0 / 4, c1 / 4, c2 / 4)  # the car's own losses on the rollers, per wheel
         self.n_driven = n
+        self.coupled_now_kg = self.coupled_mass_kg
 
     # the driver robot's view is the single-body car's: same powertrain, same pedals
     @property
@@ -136,9 +139,10 @@ class FourWheelCar:
         driven = [v for v, d in zip(speeds, self.driven) if d]
         v_carrier = sum(driven) / len(driven)
         if inner.pt is not None:
-            f_drive, _ = inner.pt.drive(v_carrier, a, dt)
+            f_drive, m_gear = inner.pt.drive(v_carrier, a, dt)
         else:
-            f_drive = 0.0
+            f_drive = m_gear = 0.0
+        self.coupled_now_kg = self.coupled_mass_kg + m_gear / self.n_driven  # per driven wheel
         per = f_drive / self.n_driven
         out, hold = [], []
         l0, l1, l2 = self.loss

@@ -28,7 +28,7 @@ from maneuver.sim.roadload import Coefficients
 class FourWheelRoadModel:
     def __init__(self, vehicle: Vehicle, env: Environment, groups, roller_mass_kg: float,
                  calibration: Coefficients, roller_radius_m: float, wheel_mass_kg: float, inertia_kg: float,
-                 dt: float, locked_axles: tuple[bool, bool] = (False, False)):
+                 dt: float, locked_axles: tuple[bool, bool] = (False, False), a_max: float = 20.0):
         self.vehicle, self.env, self.groups, self.dt = vehicle, env, groups, dt
         self.load = PhysicalRoadLoad(vehicle, env, roller_radius_m)
         ph = vehicle.physical
@@ -38,9 +38,11 @@ class FourWheelRoadModel:
         # the virtual wheel turns with its own inertia and its roller's: the bench cannot hide the
         # roller from the tyre faster than its drive can follow (seed 000: the free-spinning roller
         # accelerates at about 10 m/s^2 on ice)
-        self.m_w = wheel_mass_kg + roller_mass_kg / max(len(g) for g in groups)
+        self._extra = roller_mass_kg / max(len(g) for g in groups)
+        self.m_w = wheel_mass_kg + self._extra
         self.m_body = inertia_kg
         self.m_tyre = wheel_mass_kg
+        self.a_max = a_max
         self.locked = locked_axles
         self.V = 0.0
         self.a = 0.0
@@ -75,7 +77,9 @@ class FourWheelRoadModel:
             total_fx += fx
             for i in g:
                 est = self.load.car_on_rollers_estimate(max(self.w[i], 0.0)) / 4.0
-                drive[i] = fx / len(g) + self.m_tyre * self.a_w[i] + est
+                # the roller's share of the virtual wheel's inertia is fed by its own inertial force:
+                # at a steady acceleration the tyre then passes what the wheel alone would pass
+                drive[i] = fx / len(g) + (self.m_tyre + self._extra) * self.a_w[i] + est
         self.force_N = total_fx
         # 2. loads, paths, slip, tyre forces
         a_y = self.V * self.V / env.bend_radius_m if env.bend_radius_m > 0.0 else 0.0
@@ -98,7 +102,14 @@ class FourWheelRoadModel:
             else:
                 for i in (a, b):
                     new_w[i] += h * (drive[i] - forces[i]) / (self.m_w + h * max(0.0, slopes[i]))
-        new_w = [max(0.0, x) for x in new_w]
+        # a roller cannot spin faster than its machine can accelerate it (seed 000: a free-spinning
+        # roller on ice accelerates at about 10 m/s^2): the virtual wheel is held to that
+        lim = self.a_max * h
+        new_w = [max(0.0, o + max(-lim, min(lim, n - o))) for n, o in zip(new_w, self.w)]
+        # the tyre forces at the new wheel speeds (the implicit step's linearisation): the body gets
+        # exactly what the wheels gave up, so the step adds no inertia of its own
+        forces = [f + max(0.0, k) * (n - o) for f, k, n, o in zip(forces, slopes, new_w, self.w)]
+        self.f_tyre = forces
         self.a_w = [(n - o) / h for n, o in zip(new_w, self.w)]
         self.w = new_w
         # 4. the body: tyre forces less the road load (the drum estimate was added to the wheels)
