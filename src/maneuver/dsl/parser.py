@@ -555,7 +555,7 @@ class _ToModel(Transformer):
         return m.Window("first", q)
 
 
-_HEADER_WORDS = {"name": "sequence", "record_rate": "record at"}
+_HEADER_WORDS = {"name": "sequence", "record_rate": "record at", "physics_step": "physics step", "road_load": "road load"}
 
 
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
