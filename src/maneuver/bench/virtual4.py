@@ -28,6 +28,7 @@ class VirtualMultiRollerBench(Bench):
         self.dt = dt
         self.substeps = max(1, round(dt / physics_dt)) if physics_dt else 1
         self.groups = _GROUPS[params.layout]
+        self.roller_of = [next(j for j, g in enumerate(self.groups) if i in g) for i in range(4)]
         n = len(self.groups)
         self.info = BenchInfo(
             name=params.name, layout=params.layout, rollers=n, roller_mass_kg=params.roller_mass_kg,
@@ -70,11 +71,7 @@ class VirtualMultiRollerBench(Bench):
 
     def wheel_speeds(self) -> list[float]:
         """The true surface speed under each wheel."""
-        out = [0.0] * 4
-        for j, g in enumerate(self.groups):
-            for i in g:
-                out[i] = self.v[j]
-        return out
+        return [self.v[j] for j in self.roller_of]
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """The contract's single set point: every roller at the same speed (motoring)."""

@@ -91,7 +91,6 @@ class DriverRobot:
         self._phase_t = 0.0
         self._next_gear = 0
         self._last_shift_t = -1e9
-        self._t = 0.0
         self.v_ref = 0.0
         self.full_pedal = False
 
@@ -140,7 +139,6 @@ class DriverRobot:
 
     # ---- the control step ---------------------------------------------------------------------------
     def update(self, t: float, v: float) -> None:
-        self._t = t
         dt = self.dt
         car = self.car
         # the gear in the box: the lever's for a manual, the TCU's for an automatic (read over its bus)

@@ -70,6 +70,14 @@ class Action:
         return f"timeout after {self.timeout_s:g} s"
 
 
+def go_to_speed(run: "Runner", target: float, rate: float, hold_s: float) -> None:
+    """The robot drives there when it can (in gear); in neutral the bench motors the car there."""
+    if run.driver_can_drive():
+        run.drive(ramp_reference(run.sig.speed_mps, target, rate, hold_s))
+    else:
+        run.motor_to(target, rate)
+
+
 class Accelerate(Action):
     def __init__(self, node: m.Accelerate, label: str):
         self.node, self.label = node, label
@@ -81,10 +89,7 @@ class Accelerate(Action):
         rate = self.rate or run.bench.info.motoring_accel_mps2
         if self.timeout_s is None:
             self.timeout_s = 60.0 + 2.0 * abs(self.target - run.sig.speed_mps) / rate
-        if run.driver_can_drive():
-            run.drive(ramp_reference(run.sig.speed_mps, self.target, rate, 0.0))
-        else:
-            run.motor_to(self.target, rate)
+        go_to_speed(run, self.target, rate, 0.0)
 
     def update(self, run: "Runner") -> Status:
         v = run.sig.speed_mps
@@ -109,10 +114,7 @@ class Hold(Action):
         if self.timeout_s is None:
             self.timeout_s = 60.0 + self.duration + 2.0 * abs(self.target - run.sig.speed_mps) / rate
         self._since = None
-        if run.driver_can_drive():
-            run.drive(ramp_reference(run.sig.speed_mps, self.target, rate, self.timeout_s))
-        else:
-            run.motor_to(self.target, rate)
+        go_to_speed(run, self.target, rate, self.timeout_s)
 
     def update(self, run: "Runner") -> Status:
         sig = run.sig

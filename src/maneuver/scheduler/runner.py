@@ -37,7 +37,7 @@ from maneuver.sim.tyre import Surface
 from maneuver.sim.road4 import FourWheelRoadModel
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
-from maneuver.sim.road_sim import RoadLoadSimulator
+from maneuver.sim.road_sim import RoadLoadSimulator, tyre_force
 
 
 @dataclass
@@ -338,8 +338,7 @@ class Runner:
             else:
                 a_set = 0.0
             # the tyre force from the load cell, as the road model would derive it
-            force = bench.load_cell_N + road.p0 + (road.p1 + road.p2 * bench.speed_mps) * bench.speed_mps \
-                + road.m_roller * self._a_cmd
+            force = tyre_force(road.cal, road.m_roller, bench.load_cell_N, bench.speed_mps, self._a_cmd)
             self._v_cmd = v_set = v
         self._a_cmd = a_set
         if self._road_mode and self.road4 is not None:
@@ -347,8 +346,8 @@ class Runner:
             self._wheel_signals()
         else:
             bench.step(v_set, a_set)
-            if self.road4 is not None:  # motoring: the rollers are measured, the wheels roll with them
-                self._roller_signals()
+            if self.road4 is not None:
+                self._wheel_signals(road=False)
         k = self.k + 1
         self.k = k
         t = k * dt
@@ -393,25 +392,18 @@ class Runner:
         if self._pace is not None:
             self._pace(t)
 
-    def _roller_signals(self) -> None:
-        sig, bench = self.sig, self.bench
-        for i, short in enumerate(("fl", "fr", "rl", "rr")):
-            j = next(k for k, g in enumerate(bench.groups) if i in g)
-            v = bench.speeds[j]
-            setattr(sig, f"roller_speed_{short}", v)
-            setattr(sig, f"wheel_speed_{short}", v)
-            setattr(sig, f"slip_{short}", 0.0)
-
-    def _wheel_signals(self) -> None:
-        sig, r4, bench = self.sig, self.road4, self.bench
-        rollers = bench.speeds
-        for i, short in enumerate(("fl", "fr", "rl", "rr")):
-            j = next(k for k, g in enumerate(bench.groups) if i in g)
-            setattr(sig, f"roller_speed_{short}", rollers[j])
-            setattr(sig, f"wheel_speed_{short}", r4.w[i])
-            setattr(sig, f"slip_{short}", r4.slip[i])
-            setattr(sig, f"tyre_force_{short}", r4.f_tyre[i])
-            setattr(sig, f"normal_load_{short}", r4.fz[i])
+    def _wheel_signals(self, road: bool = True) -> None:
+        """Per-wheel signals: measured rollers, and the virtual wheels (while motoring they roll with
+        the rollers, without slip)."""
+        sig, r4, rollers = self.sig, self.road4, self.bench.speeds
+        for i, j in enumerate(self.bench.roller_of):
+            roller, wheel, slip, force, load = _WHEEL_SLOTS[i]
+            setattr(sig, roller, rollers[j])
+            setattr(sig, wheel, r4.w[i] if road else rollers[j])
+            setattr(sig, slip, r4.slip[i] if road else 0.0)
+            if road:
+                setattr(sig, force, r4.f_tyre[i])
+                setattr(sig, load, r4.fz[i])
 
     def _publish(self) -> None:
         s = self.sig
@@ -592,6 +584,8 @@ class Runner:
                          self.recorder.rows, self.options.noise)
 
 
+_WHEEL_SLOTS = tuple(tuple(f"{name}_{w}" for name in ("roller_speed", "wheel_speed", "slip", "tyre_force",
+                                                       "normal_load")) for w in ("fl", "fr", "rl", "rr"))
 _WHEELS = {"all": (0, 1, 2, 3), "left": (0, 2), "right": (1, 3), "front": (0, 1), "rear": (2, 3),
            "front_left": (0,), "front_right": (1,), "rear_left": (2,), "rear_right": (3,)}
 
@@ -616,8 +610,4 @@ def _speed_below(sig: Signals, limit: float):
     return lambda: sig.speed_mps <= limit
 
 
-def run_plan(plan: Plan, options: RunOptions | None = None) -> RunResult:
-    return Runner(plan, options).run()
-
-
-__all__ = ["Runner", "RunOptions", "RunResult", "run_plan"]
+__all__ = ["Runner", "RunOptions", "RunResult"]

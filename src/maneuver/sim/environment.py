@@ -42,11 +42,6 @@ def aero_force(rho: float, cd_area_m2: float, v: float, head_wind_mps: float) ->
     return 0.5 * rho * cd_area_m2 * v_rel * abs(v_rel)
 
 
-def grade_angle(grade: float) -> float:
-    """A grade as rise over run (2 % = 0.02) -> its angle."""
-    return math.atan(grade)
-
-
 def roller_curvature_factor(wheel_radius_m: float, roller_radius_m: float) -> float:
     """PHY-5, seed 000 eq. 1: rolling resistance on a drum is (1 + r / R)^(1/2) times the flat road's."""
     return math.sqrt(1.0 + wheel_radius_m / roller_radius_m)

@@ -22,6 +22,7 @@ from maneuver.params.vehicle import Vehicle
 from maneuver.sim import wheels as wh
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
+from maneuver.sim.road_sim import tyre_force
 from maneuver.sim.roadload import Coefficients
 
 
@@ -66,14 +67,13 @@ class FourWheelRoadModel:
     def update(self, cells: list[float], speeds: list[float]) -> list[float]:
         """One control step: load cells and encoders of each roller -> set points of each roller."""
         ph, env, h = self.ph, self.env, self.dt
-        p0, p1, p2 = self.cal
         m = self.load.mass_kg()
         # 1. drive force of each wheel
         drive = [0.0] * 4
         total_fx = 0.0
         for j, g in enumerate(self.groups):
             v = speeds[j]
-            fx = cells[j] + p0 + (p1 + p2 * v) * v + self.m_roller * self.a_roll[j]
+            fx = tyre_force(self.cal, self.m_roller, cells[j], v, self.a_roll[j])
             total_fx += fx
             for i in g:
                 est = self.load.car_on_rollers_estimate(max(self.w[i], 0.0)) / 4.0

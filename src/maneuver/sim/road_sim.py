@@ -16,8 +16,14 @@ from __future__ import annotations
 from maneuver.sim.roadload import Coefficients
 
 
+def tyre_force(cal: tuple[float, float, float], m_roller: float, cell_N: float, v_fbk: float,
+                a_prev: float) -> float:
+    """XIL-1: the tyre force from a roller's load cell, its calibrated loss and its inertia."""
+    return cell_N + cal[0] + (cal[1] + cal[2] * v_fbk) * v_fbk + m_roller * a_prev
+
+
 class RoadLoadSimulator:
-    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "p0", "p1", "p2", "V", "a", "force_N", "extra_N", "force_fn", "m_base")
+    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "cal", "V", "a", "force_N", "extra_N", "force_fn", "m_base")
 
     def __init__(self, set_coefficients: Coefficients, inertia_kg: float, roller_mass_kg: float,
                  calibration: Coefficients, dt: float):
@@ -26,14 +32,11 @@ class RoadLoadSimulator:
         self.force_fn = None  # physical form: F_M,set(V) from the environment (sim/physical_load.py)
         self.m_roller = roller_mass_kg
         self.s0, self.s1, self.s2 = set_coefficients.si()
-        self.p0, self.p1, self.p2 = calibration.si()
+        self.cal = calibration.si()
         self.V = 0.0
         self.a = 0.0
         self.force_N = 0.0
         self.extra_N = 0.0  # an added resistance: the dyno braking the car for the driver (DRV-3)
-
-    def set_coefficients(self, c: Coefficients) -> None:
-        self.s0, self.s1, self.s2 = c.si()
 
     def set_added_mass(self, kg: float) -> None:
         """A heavier car (a trailer, a changed test mass): more mass for the road equation to move."""
@@ -45,7 +48,7 @@ class RoadLoadSimulator:
 
     def update(self, load_cell_N: float, v_fbk: float) -> float:
         """One control step; returns the new speed set point (m/s). ``self.a`` is its acceleration."""
-        fx = load_cell_N + self.p0 + (self.p1 + self.p2 * v_fbk) * v_fbk + self.m_roller * self.a
+        fx = tyre_force(self.cal, self.m_roller, load_cell_N, v_fbk, self.a)
         V = self.V
         fn = self.force_fn
         fm = self.s0 + (self.s1 + self.s2 * V) * V if fn is None else fn(V)

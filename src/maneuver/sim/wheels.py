@@ -9,9 +9,7 @@ from __future__ import annotations
 from maneuver.sim.environment import G
 from maneuver.sim.tyre import SURFACES
 
-WHEELS = ("front_left", "front_right", "rear_left", "rear_right")
 LEFT = (True, False, True, False)
-FRONT = (True, True, False, False)
 V_MIN_SLIP = 1.0  # m/s: slip is taken against at least this speed, so it stays finite when moving off
 
 
