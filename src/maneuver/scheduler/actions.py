@@ -450,33 +450,28 @@ class ShiftManoeuvre(Action):
         return f"timeout after {self.timeout_s:g} s in the shift manoeuvre (stage: {self._stage})"
 
 
+# statements whose action is made from the node and its text alone
+_SIMPLE = {m.Accelerate: Accelerate, m.Hold: Hold, m.Wait: Wait, m.Coast: Coast, m.DecelerateWith: DecelerateWith,
+           m.SetEnv: SetEnv, m.WhenSet: WhenSet}
+
+
 def build(node, source: str, counter: list[int], base: Path | None = None) -> Action:
+    """The action for a statement; `counter` numbers the step's coastdowns and shift manoeuvres."""
     label = _text(source, node)
-    if isinstance(node, m.Accelerate):
-        return Accelerate(node, label)
-    if isinstance(node, m.Hold):
-        return Hold(node, label)
-    if isinstance(node, m.Wait):
-        return Wait(node, label)
+    simple = _SIMPLE.get(type(node))
+    if simple is not None:
+        return simple(node, label)
     if isinstance(node, m.ShiftNeutral):
         return Shift(0, label)
+    if isinstance(node, m.ShiftAuto):
+        return Shift(None, label)  # the robot's or the TCU's own gear choice
     if isinstance(node, m.ShiftGear):
         return Shift(node.gear, label)
-    if isinstance(node, m.ShiftAuto):
-        return Shift(None, label)
-    if isinstance(node, m.DecelerateWith):
-        return DecelerateWith(node, label)
-    if isinstance(node, m.SetEnv):
-        return SetEnv(node, label)
-    if isinstance(node, m.WhenSet):
-        return WhenSet(node, label)
     if isinstance(node, m.DriveCycle):
         return DriveCycle(node, label, base or Path("."))
     if isinstance(node, m.ShiftManoeuvre):
         counter[1] += 1
         return ShiftManoeuvre(node, label, counter[1])
-    if isinstance(node, m.Coast):
-        return Coast(node, label)
     if isinstance(node, m.Coastdown):
         counter[0] += 1
         return Coastdown(node, label, counter[0])
