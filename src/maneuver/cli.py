@@ -75,7 +75,7 @@ def cmd_check(args, err: Console, out: Console) -> int:
     for f in args.files:
         try:
             check_sequence(f, args.vehicle, args.bench)
-            out.print(f"{f}: ok", markup=False, highlight=False)
+            out.print(f"{f}: ok", markup=False, highlight=False, soft_wrap=True)  # one line per file, however long
         except ManeuverError as e:
             _print_errors(e, err)
             worst = EXIT_BAD
