@@ -489,6 +489,10 @@ UNIT_CASES = [
     ("m", 100.0, 100.0, "length"),
     ("m^2", 2.05, 2.05, "area"),
     ("km", 1.5, 1500.0, "length"),
+    ("N/kmh", -0.407, -0.407 * 3.6, "force_per_speed"),
+    ("N/kph", 1.0, 3.6, "force_per_speed"),
+    ("N/kmh^2", 0.0289, 0.0289 * 12.96, "force_per_speed2"),
+    ("N/kph^2", 1.0, 12.96, "force_per_speed2"),
 ]
 
 
@@ -559,7 +563,8 @@ def test_error_unknown_statement():
                         "        foo 80 km/h",
                         "        ^~~"]
     # the hint lists the statements (the language grows, so only the ones every version has)
-    assert text[3].startswith("    hint: expected 'accelerate', 'check', 'coast', 'coastdown', ")
+    assert text[3].startswith("    hint: expected 'accelerate', ")
+    assert all(f"'{w}'" in text[3] for w in ("check", "coast", "coastdown"))
     for word in ("hold", "repeat", "shift", "wait"):
         assert f"'{word}'" in text[3]
     assert len(text) == 4

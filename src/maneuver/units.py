@@ -57,6 +57,11 @@ _UNITS = [
     Unit("m", "length", 1.0),
     Unit("m^2", "area", 1.0),
     Unit("km", "length", 1000.0),
+    # road-load coefficients in the lab's units (F1 in N/(km/h), F2 in N/(km/h)^2)
+    Unit("N/kmh", "force_per_speed", 3.6),
+    Unit("N/kph", "force_per_speed", 3.6),
+    Unit("N/kmh^2", "force_per_speed2", 12.96),
+    Unit("N/kph^2", "force_per_speed2", 12.96),
 ]
 
 UNITS: dict[str, Unit] = {u.name: u for u in _UNITS}
@@ -77,6 +82,8 @@ DISPLAY: dict[str, str] = {
     "pressure": "kPa",
     "length": "m",
     "area": "m^2",
+    "force_per_speed": "N/kmh",
+    "force_per_speed2": "N/kmh^2",
     "count": "",
 }
 
@@ -96,6 +103,8 @@ DIMENSION_EXAMPLES: dict[str, str] = {
     "pressure": "kPa",
     "length": "m",
     "area": "m^2",
+    "force_per_speed": "N/kmh",
+    "force_per_speed2": "N/kmh^2",
 }
 
 

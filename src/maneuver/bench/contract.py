@@ -9,7 +9,7 @@ the rollers at rest.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from maneuver.sim.roadload import Coefficients
 
@@ -43,6 +43,15 @@ class Bench(ABC):
     @abstractmethod
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """Advance one control period with this set point."""
+
+    def step_force(self, brake_force_N: float) -> None:
+        """Advance one control period in force control: the machine brakes the roller with this force
+        (negative drives it). Benches with the 'force_control' capability implement it."""
+        raise NotImplementedError(f"the bench '{self.info.name}' has no force control")
+
+    def set_calibration(self, calibration: Coefficients) -> None:
+        """A new parasitic-loss calibration F_p,cal(v), from a calibration run."""
+        self.info = replace(self.info, calibration=calibration)
 
     @abstractmethod
     def set_gear(self, gear: int) -> None:

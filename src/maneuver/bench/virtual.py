@@ -12,17 +12,18 @@ from __future__ import annotations
 import numpy as np
 
 from maneuver.bench.contract import Bench, BenchInfo
+from maneuver.bench.load_cell import LoadCell
 from maneuver.errors import BenchInitError
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, CarOnRollers
 
-_NOISE_BLOCK = 4096
 
 
 class VirtualBench(Bench):
     LAYOUTS = frozenset({"2wd_single_axle"})
+    CAPABILITIES = frozenset({"speed_control", "force_control"})
 
-    def __init__(self, params: BenchParams, car: CarOnRollers, dt: float, seed: int = 0,
+    def __init__(self, params: BenchParams, car: CarOnRollers | None, dt: float, seed: int = 0,
                  noise: bool = True, physics_dt: float | None = None):
         if params.layout != "2wd_single_axle":
             raise BenchInitError(f"the virtual bench has no layout '{params.layout}' yet")
@@ -43,7 +44,7 @@ class VirtualBench(Bench):
             speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
             motoring_accel_mps2=params.machine.motoring_accel_mps2,
             stop_decel_mps2=params.machine.stop_decel_mps2,
-            capabilities=frozenset({"speed_control"}),
+            capabilities=self.CAPABILITIES,
         )
         self._m_roller = params.roller_mass_kg
         self._p = params.parasitic_loss.coefficients().si()  # the truth, hidden from the procedures
@@ -51,11 +52,7 @@ class VirtualBench(Bench):
         self._kp = params.speed_controller.kp_N_per_mps
         self._ki = params.speed_controller.ki_N_per_m
         self._f_max = params.machine.force_limit_N
-        self._sigma = params.load_cell.noise_N if noise else 0.0
-        self._res = params.load_cell.resolution_N
-        self._rng = np.random.Generator(np.random.PCG64(seed))
-        self._noise = self._draw()
-        self._ni = 0
+        self.cell = LoadCell(params.load_cell, np.random.Generator(np.random.PCG64(seed)), noise)
         self._delay = params.encoder_delay_steps
         self._opened = False
         self._reset_state()
@@ -73,27 +70,40 @@ class VirtualBench(Bench):
         self.load_cell_N = 0.0
         self.distance_m = 0.0
         self.force_saturated = False
-
-    def _draw(self) -> list[float]:
-        if self._sigma == 0.0:
-            return [0.0] * _NOISE_BLOCK
-        return (self._rng.standard_normal(_NOISE_BLOCK) * self._sigma).tolist()
+        self.saturated_steps = 0  # control periods at the force limit, since the bench was opened
 
     # ---- contract
     def open(self) -> None:
         self._opened = True
 
     def set_gear(self, gear: int) -> None:
-        self.car.set_gear(gear)
+        if self.car is not None:
+            self.car.set_gear(gear)
+
+    def set_calibration(self, c) -> None:
+        super().set_calibration(c)
+        self._cal = c.si()  # the drive's feed-forward uses the bench's calibration
+
+    def mount(self, car: CarOnRollers | None) -> None:
+        """Another car on the rollers (at rest), or none."""
+        self.car = car
 
     @property
-    def vehicle(self) -> CarOnRollers:
+    def vehicle(self) -> CarOnRollers | None:
         """The car's actuators and its own readings (engine speed), as the driver robot reaches them."""
         return self.car
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """One control period: ``substeps`` physics steps of the drive's speed loop and the plant
         (the set point ramps linearly across them), then one encoder and one load-cell reading."""
+        self._advance(set_speed_mps, set_accel_mps2, None)
+
+    def step_force(self, brake_force_N: float) -> None:
+        """One control period in force control (BENCH-6): the machine brakes the roller with this
+        tangential force (negative: drives it), held over the period, within its limit."""
+        self._advance(self._sp_prev, 0.0, -brake_force_N)
+
+    def _advance(self, set_speed_mps: float, set_accel_mps2: float, force_cmd: float | None) -> None:
         n = self.substeps
         h = self.dt / n
         v = self._v
@@ -105,9 +115,14 @@ class VirtualBench(Bench):
         kp, ki, f_max = self._kp, self._ki, self._f_max
         m_roller = self._m_roller
         car = self.car
-        drives = car.pt is not None or car.brake > 0.0
-        l0, l1, l2 = p0 + car.c0, p1 + car.c1, p2 + car.c2
-        m_static = m_roller + car.mass_on_rollers_kg
+        if car is None:  # unloaded rollers: the bench alone
+            drives = False
+            l0, l1, l2 = p0, p1, p2
+            m_static = m_roller
+        else:
+            drives = car.pt is not None or car.brake > 0.0
+            l0, l1, l2 = p0 + car.c0, p1 + car.c1, p2 + car.c2
+            m_static = m_roller + car.mass_on_rollers_kg
         integ = self._integ
         a = self._a
         saturated = False
@@ -117,8 +132,12 @@ class VirtualBench(Bench):
             sp = sp0 + dsp * j
             # drive controller: feed-forward of the bench's own inertia and calibrated loss, PI on the
             # error against its encoder (one physics step late)
-            e = sp - v_prev
-            f_m = m_roller * set_accel_mps2 + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
+            if force_cmd is None:
+                e = sp - v_prev
+                f_m = m_roller * set_accel_mps2 + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
+            else:
+                e = 0.0
+                f_m = force_cmd
             if f_m > f_max:
                 f_m, saturated = f_max, True
             elif f_m < -f_max:
@@ -141,8 +160,11 @@ class VirtualBench(Bench):
             if v < 0.0:
                 v = 0.0
             dist += v * h
-        self._v, self._v_prev, self._a, self._integ, self._sp_prev = v, v_prev, a, integ, set_speed_mps
+        self._v, self._v_prev, self._a, self._integ = v, v_prev, a, integ
+        self._sp_prev = set_speed_mps if force_cmd is None else v  # speed control takes over from here
         self.force_saturated = saturated
+        if saturated:
+            self.saturated_steps += 1
         self.distance_m += dist
         # encoder: report the speed `delay` control steps back
         hist = self._history
@@ -154,15 +176,7 @@ class VirtualBench(Bench):
         self._hi = hi
         self.speed_mps = hist[hi]  # the oldest entry
         # load cell: machine force at the end of the period, braking positive, noise and resolution
-        ni = self._ni
-        if ni == _NOISE_BLOCK:
-            self._noise = self._draw()
-            ni = 0
-        cell = -f_m + self._noise[ni]
-        self._ni = ni + 1
-        if self._res > 0.0:
-            cell = round(cell / self._res) * self._res
-        self.load_cell_N = cell
+        self.load_cell_N = self.cell.read(-f_m)
 
     def close(self) -> None:
         """Rollers to rest. The virtual rig simply stops; a second call does nothing more."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from maneuver.bench.contract import Bench, BenchInfo
+from maneuver.bench.load_cell import LoadCell
 from maneuver.errors import BenchInitError
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, FourWheelCar
@@ -18,6 +19,7 @@ _GROUPS = {"4x4": ((0,), (1,), (2,), (3,)), "4x2": ((0, 1), (2, 3))}
 
 class VirtualMultiRollerBench(Bench):
     LAYOUTS = frozenset(_GROUPS)
+    CAPABILITIES = frozenset({"speed_control", "per_axle", "per_wheel"})
 
     def __init__(self, params: BenchParams, car: FourWheelCar, dt: float, seed: int = 0, noise: bool = True,
                  physics_dt: float | None = None):
@@ -41,8 +43,8 @@ class VirtualMultiRollerBench(Bench):
         self._cal = self.info.calibration.si()
         self._kp, self._ki = params.speed_controller.kp_N_per_mps, params.speed_controller.ki_N_per_m
         self._f_max = params.machine.force_limit_N
-        self._sigma = params.load_cell.noise_N if noise else 0.0
-        self._rng = np.random.Generator(np.random.PCG64(seed))
+        rng = np.random.Generator(np.random.PCG64(seed))
+        self._cells = [LoadCell(params.load_cell, rng, noise) for _ in self.groups]
         self._reset()
 
     def _reset(self) -> None:
@@ -125,10 +127,9 @@ class VirtualMultiRollerBench(Bench):
             dist += sum(self.v) / len(self.v) * h
         self.sp_prev = list(set_speeds)
         self.distance_m += dist
-        noise = self._rng.standard_normal(len(self.groups)) * self._sigma if self._sigma else [0.0] * len(self.groups)
         self.speeds = self._last_v  # the encoder: the speed at the end of the previous control step
         self._last_v = list(self.v)
-        self.cells = [-f + float(z) for f, z in zip(f_m, noise)]
+        self.cells = [cell.read(-f) for cell, f in zip(self._cells, f_m)]
         self.speed_mps = sum(self.speeds) / len(self.speeds)
         self.load_cell_N = sum(self.cells)
 

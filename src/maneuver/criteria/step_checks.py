@@ -11,7 +11,10 @@ from maneuver.criteria.signal_check import CriterionResult
 from maneuver.model import sequence as m
 from maneuver.params.vehicle import Vehicle
 from maneuver.scheduler.actions import CoastdownRecord
-from maneuver.sim.roadload import KMH_PER_MPS
+from maneuver.procedures.corrections import K0_GTR15_PER_K, REFERENCES, absorb_f1, to_reference
+from maneuver.procedures.statistics import monte_carlo, precision_pct, student_t
+from maneuver.procedures.variant import predict
+from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
 _UNITS = {"f0": ("f0_N", "N"), "f1": ("f1_N_per_kmh", "N/(km/h)"), "f2": ("f2_N_per_kmh2", "N/(km/h)^2")}
 
@@ -29,24 +32,38 @@ def rule_of(step: m.Step) -> cd.ToleranceRule:
     return cd.ToleranceRule(tuple(clauses))
 
 
-def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehicle):
+def correction_of(step: m.Step):
+    """The step's `correct to reference` line as (reference, k0), or None."""
+    c = next((x for x in step.checks if isinstance(x, m.CorrectToReference)), None)
+    if c is None:
+        return None
+    return REFERENCES[c.reference], (c.k0_per_K if c.k0_per_K is not None else K0_GTR15_PER_K)
+
+
+def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehicle | None, seed: int = 0):
     """-> (criteria, per-coastdown tables for result.json, statistics over the step's coastdowns)."""
-    if not records:
+    if not records or vehicle is None:
         return [], [], None
     rule = rule_of(step)
+    correction = correction_of(step)
     mass = vehicle.effective_mass_kg
     target = vehicle.road_load.coefficients()
     criteria: list[CriterionResult] = []
     tables: list[dict] = []
     fits: list[cd.Fit] = []
+    corrected_fits: list[Coefficients] = []
     for rec in records:
         tt = cd.target_band_times(target, mass, rec.edges)
         bands = cd.judge_bands(rec.edges, rec.band_times_s, tt, rule)
         fit = None
+        corrected = None
         measured = [(e, t) for e, t in zip(rec.edges, rec.band_times_s) if t is not None]
         if len(measured) >= len(rec.fit_terms):
             fit = cd.fit_coefficients([e for e, _ in measured], [t for _, t in measured], mass, rec.fit_terms)
             fits.append(fit)
+            if correction is not None:
+                corrected = to_reference(fit.coefficients, rec.temperature_K, rec.pressure_Pa, *correction)
+                corrected_fits.append(corrected)
         tag = f"coastdown {rec.index}"
         for op, speed, tol, label in rule.clauses:
             covered = [b for b in bands if b.rule == label]
@@ -79,14 +96,15 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
             if isinstance(c, m.CoefCheck) and fit is not None:
                 key, unit = _UNITS[c.coef]
                 want = getattr(target, key)
-                got = getattr(fit.coefficients, key)
+                got = getattr(corrected if corrected is not None else fit.coefficients, key)
                 err = abs(got - want) / abs(want) if want != 0 else abs(got)
                 ok = err <= c.tolerance.value + 1e-12
                 criteria.append(CriterionResult(
                     name=f"check {c.coef} within {c.tolerance.text} of target", kind="coefficient",
                     expected=f"{want:.6g} {unit} +- {c.tolerance.text}", expected_value=want, actual=got,
                     unit=unit, time_s=rec.end_s, verdict="passed" if ok else "failed",
-                    message=f"{tag}: fitted {c.coef} = {got:.6g} {unit}, target {want:.6g} {unit} "
+                    message=f"{tag}: fitted {c.coef}{' corrected to ' + correction[0].name if correction else ''} = "
+                            f"{got:.6g} {unit}, target {want:.6g} {unit} "
                             f"({(got - want) / want * 100 if want else 0:+.2f} %)",
                     step=step.name))
         tables.append({
@@ -96,37 +114,124 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
             "end_s": round(rec.end_s, 6),
             "complete": rec.complete,
             "bands": [b.as_dict() for b in bands],
-            "fit": _fit_dict(fit),
+            "fit": _fit_dict(fit, rec),
+            "ambient": {"temperature_degC": round(rec.temperature_K - 273.15, 6),
+                        "pressure_kPa": round(rec.pressure_Pa / 1000.0, 6)},
+            **({"fit_corrected": {"reference": correction[0].name, "k0_per_K": correction[1],
+                                  **_coef_dict(corrected)}} if corrected is not None else {}),
         })
-    return criteria, tables, _statistics(records, fits)
+    return criteria, tables, _statistics(records, fits, corrected_fits, mass, seed)
 
 
-def _fit_dict(fit: cd.Fit | None) -> dict | None:
+def _coef_dict(c: Coefficients) -> dict:
+    return {k: round(v, 6) for k, v in c.as_dict().items()}
+
+
+def speed_range_kmh(edges: list[tuple[float, float]]) -> tuple[float, float]:
+    return min(lo for _, lo in edges) * KMH_PER_MPS, max(hi for hi, _ in edges) * KMH_PER_MPS
+
+
+def _fit_dict(fit: cd.Fit | None, rec: CoastdownRecord) -> dict | None:
     if fit is None:
         return None
-    out = {k: round(v, 6) for k, v in fit.coefficients.as_dict().items()}
+    out = _coef_dict(fit.coefficients)
     out["terms"] = list(fit.terms)
     out["rms_band_time_residual_pct"] = round(fit.rms_residual_pct, 6)
+    if "f1" in fit.terms:  # seed 002's two-term form, f1 absorbed over the coastdown's range (COR-3)
+        eq = absorb_f1(fit.coefficients, *speed_range_kmh(rec.edges))
+        out["f0_f2_equivalent"] = {"f0_N": round(eq.f0_N, 6), "f2_N_per_kmh2": round(eq.f2_N_per_kmh2, 6)}
     return out
 
 
-def _statistics(records: list[CoastdownRecord], fits: list[cd.Fit]) -> dict | None:
+MONTE_CARLO_SAMPLES = 10000
+
+
+def _statistics(records: list[CoastdownRecord], fits: list[cd.Fit], corrected: list[Coefficients],
+                mass_kg: float, seed: int) -> dict | None:
     if len(records) < 2:
         return None
     n_bands = min(len(r.edges) for r in records)
     bands = []
+    means, stds = [], []
     for j in range(n_bands):
         times = [r.band_times_s[j] for r in records if r.band_times_s[j] is not None]
         mean, std = cd.mean_std(times)
+        means.append(mean)
+        stds.append(std)
         hi, lo = records[0].edges[j]
+        p = precision_pct(times)
         bands.append({"v_high_kmh": round(hi * KMH_PER_MPS, 6), "v_low_kmh": round(lo * KMH_PER_MPS, 6),
-                      "n": len(times), "mean_s": _r(mean), "stdev_s": _r(std)})
-    coef = {}
+                      "n": len(times), "mean_s": _r(mean), "stdev_s": _r(std),
+                      "precision_pct": None if p is None else round(p, 6)})
+    out = {"coastdowns": len(records), "band_times": bands, "fit": _mean_std_of([f.coefficients for f in fits])}
+    precisions = [b["precision_pct"] for b in bands]
+    out["precision_pct"] = None if any(p is None for p in precisions) or not precisions else max(precisions)
+    out["student_t"] = student_t(len(records))
+    if corrected:
+        out["fit_corrected"] = _mean_std_of(corrected)
+    complete = all(t is not None for r in records for t in r.band_times_s[:n_bands])
+    if len(records) >= 3 and complete and fits:
+        out["monte_carlo"] = monte_carlo(records[0].edges[:n_bands], means, stds, mass_kg, fits[0].terms,
+                                         MONTE_CARLO_SAMPLES, seed)
+    return out
+
+
+def _mean_std_of(coefs: list[Coefficients]) -> dict:
+    out = {}
     for key in ("f0_N", "f1_N_per_kmh", "f2_N_per_kmh2"):
-        vals = [getattr(f.coefficients, key) for f in fits]
+        vals = [getattr(c, key) for c in coefs]
         mean, std = cd.mean_std(vals)
-        coef[key] = {"n": len(vals), "mean": _r(mean), "stdev": _r(std)}
-    return {"coastdowns": len(records), "band_times": bands, "fit": coef}
+        out[key] = {"n": len(vals), "mean": _r(mean), "stdev": _r(std)}
+    return out
+
+
+def mean_fit(tables: list[dict]) -> Coefficients | None:
+    """The mean of a step's fitted coefficients, from its coastdown tables."""
+    fits = [t["fit"] for t in tables if t.get("fit")]
+    if not fits:
+        return None
+    return Coefficients(*(sum(f[k] for f in fits) / len(fits) for k in ("f0_N", "f1_N_per_kmh", "f2_N_per_kmh2")))
+
+
+def judge_prediction(step: m.Step, results: dict, car_of_step: dict, vehicle: Vehicle | None):
+    """Seed 002's variant prediction from two earlier steps -> (criteria, the prediction table)."""
+    pred = next((c for c in step.checks if isinstance(c, m.Predict)), None)
+    if pred is None:
+        return [], None
+    ref, var = results[pred.reference_step], results[pred.variant_step]
+    ref_fit, var_fit = mean_fit(ref.coastdowns), mean_fit(var.coastdowns)
+    check = next((c for c in step.checks if isinstance(c, m.PredictionCheck)), None)
+    if ref_fit is None or var_fit is None:
+        crit = [] if check is None else [CriterionResult(
+            name="check prediction", kind="prediction", expected="", expected_value=None, actual=None, unit="%",
+            time_s=None, verdict="failed", message="a step to predict from has no fitted coastdown",
+            step=step.name)]
+        return crit, None
+    v_lo, v_hi = _first_range(ref.coastdowns)
+    lo, hi = (check.v_low.value * KMH_PER_MPS, check.v_high.value * KMH_PER_MPS) if check else (30.0, 100.0)
+    speeds = [lo + 10.0 * i for i in range(int((hi - lo) / 10.0 + 1e-9) + 1)]
+    if speeds[-1] < hi - 1e-9:
+        speeds.append(hi)
+    table = predict(ref_fit, var_fit, car_of_step[pred.reference_step].road_load.coefficients(),
+                    car_of_step[pred.variant_step].road_load.coefficients(), v_lo, v_hi, speeds)
+    table["reference_step"], table["variant_step"] = pred.reference_step, pred.variant_step
+    table["variant"] = car_of_step[pred.variant_step].name
+    if check is None:
+        return [], table
+    worst = max(table["speeds"], key=lambda r: abs(r["difference_pct"]))
+    ok = abs(worst["difference_pct"]) <= check.tolerance.value * 100.0 + 1e-12
+    return [CriterionResult(
+        name=f"check prediction within {check.tolerance.text} from {check.v_low.text} to {check.v_high.text}",
+        kind="prediction", expected=f"|difference| <= {check.tolerance.value * 100:g} %",
+        expected_value=check.tolerance.value * 100.0, actual=abs(worst["difference_pct"]), unit="%", time_s=None,
+        verdict="passed" if ok else "failed",
+        message=f"predicted road load of '{table['variant']}' differs from its road truth by at most "
+                f"{abs(worst['difference_pct']):.2f} % (at {worst['speed_kmh']:g} km/h)", step=step.name)], table
+
+
+def _first_range(tables: list[dict]) -> tuple[float, float]:
+    bands = tables[0]["bands"]
+    return min(b["v_low_kmh"] for b in bands), max(b["v_high_kmh"] for b in bands)
 
 
 def _r(x: float) -> float | None:

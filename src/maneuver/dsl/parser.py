@@ -102,8 +102,8 @@ def _describe(expected: set[str], parser: Lark) -> str:
         else:
             words.append(_TERMINAL_NAMES.get(name, name))
     words = sorted(set(words))
-    if len(words) > 12:
-        words = words[:12] + ["..."]
+    if len(words) > 24:  # every statement keyword fits; long lists of anything else are cut
+        words = words[:24] + ["..."]
     return ", ".join(words)
 
 
@@ -251,7 +251,8 @@ def _span(meta) -> Span:
     return Span(meta.line, meta.column, max(1, length))
 
 
-_CRITERIA = (m.BandTimeCheck, m.CoefCheck, m.SignalCheck, m.TraceWindowCheck, m.MetricCheck)
+_CRITERIA = (m.BandTimeCheck, m.CoefCheck, m.SignalCheck, m.TraceWindowCheck, m.MetricCheck, m.CorrectToReference,
+             m.Predict, m.PredictionCheck)
 
 
 def _zero(meta) -> m.Quantity:
@@ -294,6 +295,15 @@ class _ToModel(Transformer):
         v = str(s)
         return ("bench", m.Setting(v[1:-1] if v.startswith('"') else v, _token_span(s)))
 
+    def h_no_vehicle(self, meta):
+        return ("vehicle", m.Setting(None, _span(meta)))  # unloaded rollers: no car on the bench
+
+    def h_control(self, meta, tok):
+        return ("control", m.Setting(str(tok), _token_span(tok)))
+
+    def h_calibration(self, meta, s):
+        return ("calibration", m.Setting(str(s)[1:-1], _token_span(s)))
+
     def h_timestep(self, meta, q):
         return ("timestep", q)
 
@@ -318,6 +328,12 @@ class _ToModel(Transformer):
                 raise _Semantic(s.span, "checks belong to the step, not inside a repeat",
                                 "move the check out of the repeat block; it is judged for every repetition")
         return m.Repeat(int(count), tuple(stmts), _span(meta))
+
+    def repeat_until(self, meta, cond, count, *stmts):
+        self.repeat(meta, count, *stmts)  # the same rule on checks
+        if int(count) < 1:
+            raise _Semantic(_span(meta), "a repeat until needs at least one pass ('at most 1' or more)")
+        return m.RepeatUntil(cond, int(count), tuple(stmts), _span(meta))
 
     def monitors(self, meta, *mons):
         return ("monitors", tuple(mons))
@@ -453,6 +469,58 @@ class _ToModel(Transformer):
     def decelerate_with(self, meta, tok):
         return m.DecelerateWith(str(tok), _span(meta))
 
+    # ---- bench procedures
+    def dwell(self, meta, q):
+        return q
+
+    def calibrate_coastdown(self, meta, v1, v2, force, bands, timeout):
+        return m.CalibrateCoastdown(v1, v2, force, bands, timeout, _span(meta))
+
+    def calibrate_speeds(self, meta, v1, v2, step, dwell, timeout):
+        return m.CalibrateSpeeds(v1, v2, step, dwell, timeout, _span(meta))
+
+    def dyno_coefs(self, meta, f0, f1, f2):
+        return (f0, f1, f2)
+
+    def dyno_target(self, meta):
+        return ("target", (None, None, None))
+
+    def dyno_minus_measured(self, meta):
+        return ("target minus measured", (None, None, None))
+
+    def dyno_minus(self, meta, coefs):
+        return ("target minus", coefs)
+
+    def dyno_given(self, meta, coefs):
+        return ("given", coefs)
+
+    def dyno_zero(self, meta):
+        return ("zero", (None, None, None))
+
+    def set_dyno(self, meta, setting):
+        return m.SetDyno(setting[0], setting[1], _span(meta))
+
+    def adjust_dyno(self, meta):
+        return m.AdjustDyno(_span(meta))
+
+    def change_car(self, meta, s, timeout):
+        return m.ChangeCar(str(s)[1:-1], _span(meta), _token_span(s), timeout)
+
+    def set_control(self, meta, tok):
+        return ("control", (str(tok),))
+
+    def in_tolerance(self, meta):
+        return m.InTolerance(_span(meta))
+
+    def check_prediction(self, meta, tol, v1, v2):
+        return m.PredictionCheck(tol, v1, v2, _span(meta))
+
+    def correct_reference(self, meta, name, k0):
+        return m.CorrectToReference(str(name), float(k0) if k0 is not None else None, _span(meta), _token_span(name))
+
+    def predict(self, meta, ref, var):
+        return m.Predict(str(ref), str(var), _span(meta), _token_span(ref), _token_span(var))
+
     # ---- conditions
     def any_of(self, meta, *terms):
         return terms[0] if len(terms) == 1 else m.AnyOf(tuple(terms), _span(meta))
@@ -555,7 +623,7 @@ class _ToModel(Transformer):
         return m.Window("first", q)
 
 
-_HEADER_WORDS = {"name": "sequence", "record_rate": "record at", "physics_step": "physics step", "road_load": "road load"}
+_HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calibration", "record_rate": "record at", "physics_step": "physics step", "road_load": "road load"}
 
 
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
@@ -601,6 +669,8 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
         timestep=fields.get("timestep"),
         physics_step=fields.get("physics_step"),
         road_load=fields.get("road_load"),
+        control=fields.get("control"),
+        calibration=fields.get("calibration"),
         record_rate=fields.get("record_rate"),
         seed=seed.value if seed else None,
         steps=tuple(steps),

@@ -5,7 +5,7 @@ statement's units, ranges and meaning. Returns a Plan, or raises every error fou
 from __future__ import annotations
 
 import difflib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from maneuver import cycles, units
@@ -13,13 +13,17 @@ from maneuver.dsl.parser import parse_file
 from maneuver.bench import bench_factory
 from maneuver.errors import ManeuverError, PluginNotFound, SequenceSemanticError, SourceError, SourceErrors, Span
 from maneuver.model import sequence as m
-from maneuver.model.signals import METRICS, PER_WHEEL, SIGNALS
+from maneuver.model.signals import FIGURES, METRICS, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.sim import road_profile
 from maneuver.sim.environment import ROLLING_MODELS
 from maneuver.sim.tyre import SURFACES
+from maneuver.sim.rls import RLS_MAX_INERTIA_RATIO
+from maneuver.sim.roadload import Coefficients
+from maneuver.procedures import calibration as calibration_file
+from maneuver.procedures.corrections import REFERENCES
 
 DEFAULT_BENCH = "single_roller_2wd"
 DEFAULT_TIMESTEP_S = 0.01
@@ -31,7 +35,7 @@ class Plan:
     """A checked sequence with everything it names resolved; what the runner executes."""
 
     sequence: m.Sequence
-    vehicle: Vehicle
+    vehicle: Vehicle | None  # None: unloaded rollers ('vehicle none')
     vehicle_path: str
     bench: BenchParams
     bench_ref: str
@@ -40,6 +44,9 @@ class Plan:
     seed: int
     physics_step_s: float
     road_load: str = "coefficients"  # or "physical" (docs/physics.md PHY)
+    control: str = "speed"  # or "force": classic road-load simulation (docs/physics.md RLS-1)
+    calibration: Coefficients | None = None  # a saved parasitic-loss calibration, replacing the bench file's
+    cars: dict = field(default_factory=dict)  # 'change car' paths (as written) -> Vehicle
 
 
 class _Checker:
@@ -49,6 +56,14 @@ class _Checker:
         self.physical = False
         self.layout: str | None = None
         self.bench_name = ""
+        self.unloaded = False  # 'vehicle none': the rollers turn without a car
+        self.car: Vehicle | None = None  # the car on the rollers at this point of the sequence
+        self.cars: dict[str, Vehicle] = {}
+        self.capabilities: frozenset[str] = frozenset()
+        self.bench: BenchParams | None = None
+        self.step_car: dict[str, Vehicle | None] = {}
+        self.step_coastdowns: dict[str, int] = {}
+        self.coastdown_seen = False
 
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
         self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
@@ -94,12 +109,28 @@ class _Checker:
             return None
         return info.dimension
 
-    def condition(self, cond: m.Condition) -> None:
+    def figure(self, ref: m.SignalRef) -> str | None:
+        info = FIGURES.get(ref.name)
+        if info is None or ref.op is not None or ref.absolute:
+            close = difflib.get_close_matches(ref.name, list(FIGURES), n=1, cutoff=0.5)
+            self.error(ref.span, f"a 'repeat until' judges the step's figures; '{ref.label()}' is not one",
+                       f"did you mean '{close[0]}'?" if close else
+                       "figures: " + ", ".join(FIGURES) + ", and 'band_time within tolerance'")
+            return None
+        return info.dimension
+
+    def condition(self, cond: m.Condition, figures: bool = False) -> None:
+        """A condition on live signals, or (figures=True, a `repeat until`) on the step's figures."""
         if isinstance(cond, (m.AllOf, m.AnyOf)):
             for t in cond.terms:
-                self.condition(t)
+                self.condition(t, figures)
             return
-        dim = self.signal(cond.signal)
+        if isinstance(cond, m.InTolerance):
+            if not figures:
+                self.error(cond.span, "'band_time within tolerance' is judged on coastdowns: it ends a "
+                                      "'repeat until', not a statement")
+            return
+        dim = self.figure(cond.signal) if figures else self.signal(cond.signal)
         if dim is None:
             return
         qs = [cond.value] if isinstance(cond, m.Compare) else [cond.low, cond.high]
@@ -161,6 +192,8 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     vehicle_path = None
     if vehicle_override is not None:
         vehicle_path = str(vehicle_override)
+    elif seq.vehicle is not None and seq.vehicle.value is None:
+        c.unloaded = True  # 'vehicle none'
     elif seq.vehicle is not None:
         vehicle_path = str(base / seq.vehicle.value) if not Path(seq.vehicle.value).is_absolute() else seq.vehicle.value
     else:
@@ -225,6 +258,29 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     c.physical = physical
     c.layout = bench_params.layout if bench_params is not None else None
     c.bench_name = bench_params.name if bench_params is not None else ""
+    c.bench = bench_params
+    c.car = veh
+    if bench_params is not None:
+        c.capabilities = getattr(bench_factory(bench_params.kind), "CAPABILITIES", frozenset())
+    if c.unloaded and (physical or (bench_params is not None and bench_params.layout != "2wd_single_axle")):
+        c.error(seq.vehicle.span, "unloaded rollers ('vehicle none') are calibrated on a single-axle bench with "
+                                  "the road load in coefficients")
+    control = seq.control.value if seq.control is not None else "speed"
+    if seq.control is not None and control == "force":
+        _check_force_control(c, seq.control.span)
+    cal = None
+    if seq.calibration is not None and bench_params is not None:
+        cal_path = base / seq.calibration.value
+        if not _is_file(cal_path):
+            c.error(seq.calibration.span, f"calibration file not found: {cal_path}",
+                    "paths are relative to the sequence file's folder; a calibration run writes calibration.toml")
+        else:
+            try:
+                cal = calibration_file.load(cal_path, bench_params.name)
+            except SourceErrors as e:
+                c.errors.extend(e.errors)
+            except SourceError as e:
+                c.errors.append(e)
 
     # ---- steps
     names: set[str] = set()
@@ -235,24 +291,49 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         names.add(step.name)
         if c.dim(step.timeout, "time", "a timeout"):
             c.positive(step.timeout, "a timeout")
+        c.coastdown_seen = False
         _check_body(c, step.body, veh, bench_params, last_speed=[None], gear=gear_state)
         coastdowns = list(_coastdowns(step.body))
         kinds = {type(n) for n in _actions(step.body)}
         for chk in step.checks:
-            _check_criterion(c, chk, coastdowns, kinds)
+            _check_criterion(c, chk, coastdowns, kinds, step)
             if isinstance(chk, m.CoefCheck) and veh is not None:
                 target = getattr(veh.road_load, {"f0": "f0_N", "f1": "f1_N_per_kmh", "f2": "f2_N_per_kmh2"}[chk.coef])
                 if target == 0.0:
                     c.error(chk.span, f"the target's {chk.coef} is 0: a tolerance in % of it means nothing")
+        c.step_car[step.name] = c.car
+        c.step_coastdowns[step.name] = len(coastdowns)
     for mon in seq.monitors:
         c.condition(mon.condition)
 
     if c.errors:
         raise SourceErrors(c.errors)
-    assert veh is not None and bench_params is not None and vehicle_path is not None
-    return Plan(seq, veh, vehicle_path, bench_params, bench_ref, dt, record_hz,
+    assert (veh is not None or c.unloaded) and bench_params is not None
+    return Plan(seq, veh, vehicle_path or "none", bench_params, bench_ref, dt, record_hz,
                 seed if seed is not None else (seq.seed if seq.seed is not None else 0), h,
-                seq.road_load.value if seq.road_load is not None else "coefficients")
+                seq.road_load.value if seq.road_load is not None else "coefficients",
+                control, cal, dict(c.cars))
+
+
+def _check_force_control(c: _Checker, span: Span) -> None:
+    """Force control needs a bench that offers it, a single axle, and an inertia it can simulate."""
+    if "force_control" not in c.capabilities:
+        c.error(span, f"the bench '{c.bench_name}' has no force control")
+        return
+    if c.layout != "2wd_single_axle":
+        c.error(span, f"force control is built for a single-axle bench; '{c.bench_name}' is a {c.layout} bench")
+        return
+    veh = c.car
+    if veh is None or c.bench is None:
+        return
+    m_roll = c.bench.roller_mass_kg
+    m_sim = veh.effective_mass_kg - veh.neutral_inertia_on_rollers_kg
+    ratio = (m_sim - m_roll) / (m_roll + veh.neutral_inertia_on_rollers_kg)
+    if ratio > RLS_MAX_INERTIA_RATIO:
+        c.error(span, f"force control cannot simulate the inertia of '{veh.name}': {m_sim - m_roll:.0f} kg "
+                      f"electrically on {m_roll:.0f} kg of rollers is {ratio:.2f} times their mass, above the "
+                      f"stable limit of {RLS_MAX_INERTIA_RATIO:g} (docs/physics.md RLS-1)",
+                "use speed control (the vehicle-in-the-loop simulation) for this car")
 
 
 def _a(dimension: str) -> str:
@@ -271,7 +352,7 @@ def _is_file(path: str | Path) -> bool:
 
 def _actions(body):
     for node in body:
-        if isinstance(node, m.Repeat):
+        if isinstance(node, (m.Repeat, m.RepeatUntil)):
             yield from _actions(node.body)
         else:
             yield node
@@ -345,10 +426,44 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             c.error(q.span, f"{role} {q.text} exceeds the bench's speed limit of {bench.machine.speed_limit_kmh:g} km/h")
 
     for node in body:
+        veh = c.car  # a 'change car' puts another car on the rollers for what follows
+        if c.unloaded and not isinstance(node, _UNLOADED_OK):
+            c.error(node.span, "with unloaded rollers ('vehicle none') the bench can motor its rollers and "
+                               "calibrate their losses, nothing else",
+                    "name a vehicle to drive, coast or set the road load")
+            continue
         if isinstance(node, m.Repeat):
             if node.count < 1:
                 c.error(node.span, "repeat needs a count of at least 1")
             _check_body(c, node.body, veh, bench, last_speed, gear)
+            continue
+        if isinstance(node, m.RepeatUntil):
+            c.condition(node.condition, figures=True)
+            if not any(isinstance(n, m.Coastdown) for n in _actions(node.body)):
+                c.error(node.span, "a 'repeat until' judges coastdowns: its body needs a coastdown")
+            _check_body(c, node.body, veh, bench, last_speed, gear)
+            continue
+        if isinstance(node, (m.CalibrateCoastdown, m.CalibrateSpeeds)):
+            _check_calibration(c, node, speed_ok)
+            last_speed[0] = None
+            continue
+        if isinstance(node, m.SetDyno):
+            for q, dim, name in zip(node.coefficients, ("force", "force_per_speed", "force_per_speed2"),
+                                    ("f0", "f1", "f2")):
+                if q is not None:
+                    c.dim(q, dim, f"the dyno's {name}")
+            if node.base == "target minus measured" and not c.coastdown_seen:
+                c.error(node.span, "'set dyno target minus measured' takes the car's losses from a coastdown "
+                                   "before it in the step", "coast down with 'set dyno zero' first")
+            continue
+        if isinstance(node, m.AdjustDyno):
+            if not c.coastdown_seen:
+                c.error(node.span, "'adjust dyno' corrects the setting from a coastdown before it in the step")
+            continue
+        if isinstance(node, m.ChangeCar):
+            _check_change_car(c, node)
+            last_speed[0] = m.Quantity(0.0, "speed", "0 km/h", node.span)
+            gear[0] = "neutral"
             continue
         if isinstance(node, m.DriveCycle):
             end = _check_cycle(c, node, veh, bench, Path(c.seq.path).parent)
@@ -423,6 +538,7 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             c.condition(node.until)
             last_speed[0] = None  # where a coast ends is known only at run time
         elif isinstance(node, m.Coastdown):
+            c.coastdown_seen = True
             if veh is not None and veh.powertrain is not None and gear[0] != "neutral":
                 c.error(node.span, "a coastdown is made in neutral, but the car is in gear here",
                         "put 'shift neutral' before the coastdown")
@@ -451,6 +567,64 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             last_speed[0] = node.v_end
 
 
+_UNLOADED_OK = (m.Accelerate, m.Hold, m.Wait, m.Repeat, m.CalibrateCoastdown, m.CalibrateSpeeds)
+
+
+def _check_calibration(c: _Checker, node, speed_ok) -> None:
+    if not c.unloaded:
+        c.error(node.span, "a loss calibration runs on unloaded rollers: the sequence needs 'vehicle none'",
+                "calibrate in a sequence of its own, then name its calibration.toml with 'calibration \"FILE\"'")
+    if isinstance(node, m.CalibrateCoastdown):
+        hi, lo = node.v_start, node.v_end
+        if "force_control" not in c.capabilities:
+            c.error(node.span, f"mode 1 imposes a force: the bench '{c.bench_name}' has no force control",
+                    "use 'calibrate losses at speeds ...' (mode 2)")
+        if c.dim(node.brake_force, "force", "the imposed force"):
+            c.positive(node.brake_force, "the imposed force")
+            if c.bench is not None and node.brake_force.value > c.bench.machine.force_limit_N:
+                c.error(node.brake_force.span, f"{node.brake_force.text} is above the machine's force limit")
+        if node.band_width is not None and c.dim(node.band_width, "speed", "the band width"):
+            c.positive(node.band_width, "the band width")
+    else:
+        hi, lo = node.v_high, node.v_low
+        if c.dim(node.step, "speed", "the speed step"):
+            c.positive(node.step, "the speed step")
+        if node.dwell is not None and c.dim(node.dwell, "time", "the hold time"):
+            c.positive(node.dwell, "the hold time")
+    ok = c.dim(hi, "speed", "the highest speed") & c.dim(lo, "speed", "the lowest speed")
+    if ok:
+        speed_ok(hi, "the highest speed")
+        if lo.value <= 0.0 or lo.value >= hi.value:
+            c.error(lo.span, f"the calibration runs between two speeds above zero: {lo.text} must be below {hi.text}")
+        elif isinstance(node, m.CalibrateSpeeds) and node.step.dimension == "speed" and node.step.value > 0 \
+                and (hi.value - lo.value) / node.step.value < 2.0 - 1e-9:
+            c.error(node.step.span, "a quadratic loss curve needs at least three speeds")
+    if node.timeout is not None and c.dim(node.timeout, "time", "a timeout"):
+        c.positive(node.timeout, "a timeout")
+
+
+def _check_change_car(c: _Checker, node: m.ChangeCar) -> None:
+    path = Path(c.seq.path).parent / node.path
+    if not _is_file(path):
+        c.error(node.path_span, f"vehicle file not found: {path}", "paths are relative to the sequence file's folder")
+        return
+    if c.layout != "2wd_single_axle":
+        c.error(node.span, "'change car' is built for a single-axle bench")
+        return
+    try:
+        car = load_vehicle(path)
+    except SourceErrors as e:
+        c.errors.extend(e.errors)
+        return
+    except SourceError as e:
+        c.errors.append(e)
+        return
+    if car.physical is not None and car.physical.driven_axle == "both":
+        c.error(node.path_span, f"the vehicle '{car.name}' drives both axles: not on a single-axle bench")
+    c.cars[node.path] = car
+    c.car = car
+
+
 _SETTING_DIMS = {"brake": ("ratio",), "wind": ("speed", "angle"), "grade": ("ratio",), "bend": ("length",), "temperature": ("temperature",),
                  "pressure": ("pressure",), "cd": ("count",), "frontal_area": ("area",), "mass": ("mass",),
                  "trailer": ("mass",)}
@@ -464,6 +638,10 @@ _RANGES = {"brake": (0.0, 1.0), "temperature": (223.15, 333.15), "pressure": (50
 def _check_setting(c: _Checker, node: m.SetEnv, veh: Vehicle | None) -> None:
     """Units and ranges of a `set` statement, and whether the road load and the bench can do it."""
     what = node.what
+    if what == "control":
+        if node.values[0] == "force":
+            _check_force_control(c, node.span)
+        return
     for q, dim in zip(node.values, _SETTING_DIMS.get(what, ())):
         if isinstance(q, m.Quantity) and c.dim(q, dim, f"the {what.replace('_', ' ')}"):
             lo, hi = _RANGES[what] if dim != "angle" else (-7.0, 7.0)
@@ -525,7 +703,39 @@ def _check_setting(c: _Checker, node: m.SetEnv, veh: Vehicle | None) -> None:
                         f"did you mean '{close[0]}'?" if close else "surfaces: " + ", ".join(SURFACES))
 
 
-def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown], kinds: set) -> None:
+def _check_criterion(c: _Checker, chk: m.Criterion, coastdowns: list[m.Coastdown], kinds: set,
+                     step: m.Step | None = None) -> None:
+    if isinstance(chk, m.CorrectToReference):
+        if chk.reference not in REFERENCES:
+            close = difflib.get_close_matches(chk.reference, list(REFERENCES), n=1, cutoff=0.4)
+            c.error(chk.ref_span, f"unknown reference conditions '{chk.reference}'",
+                    f"did you mean '{close[0]}'?" if close else "references: " + ", ".join(REFERENCES))
+        if not coastdowns:
+            c.error(chk.span, "'correct to reference' corrects coastdown results: the step needs a coastdown")
+        if chk.k0_per_K is not None and not 0.0 <= chk.k0_per_K <= 0.05:
+            c.error(chk.span, f"k0 is a rolling-resistance change per kelvin, between 0 and 0.05; got {chk.k0_per_K:g}")
+        return
+    if isinstance(chk, m.Predict):
+        for name, span in ((chk.reference_step, chk.reference_span), (chk.variant_step, chk.variant_span)):
+            if name not in c.step_car:
+                c.error(span, f"no step '{name}' before this one",
+                        "a prediction names two earlier steps with coastdowns: the reference and the variant")
+            elif not c.step_coastdowns.get(name):
+                c.error(span, f"the step '{name}' has no coastdown to predict from")
+        if chk.reference_step in c.step_car and chk.variant_step in c.step_car and \
+                c.step_car[chk.reference_step] is c.step_car[chk.variant_step]:
+            c.error(chk.variant_span, f"the steps '{chk.reference_step}' and '{chk.variant_step}' measure the same car",
+                    "put the variant on the rollers with 'change car \"FILE\"' in the variant step")
+        return
+    if isinstance(chk, m.PredictionCheck):
+        if step is None or not any(isinstance(x, m.Predict) for x in step.checks):
+            c.error(chk.span, "check prediction needs a 'predict variant from ...' line in the same step")
+        if c.dim(chk.tolerance, "ratio", "a prediction tolerance"):
+            c.positive(chk.tolerance, "a prediction tolerance")
+        if c.dim(chk.v_low, "speed", "the lowest speed") and c.dim(chk.v_high, "speed", "the highest speed") \
+                and not 0.0 < chk.v_low.value < chk.v_high.value:
+            c.error(chk.span, "the prediction is judged from a lower to a higher speed, both above zero")
+        return
     if isinstance(chk, m.BandTimeCheck):
         if not coastdowns:
             c.error(chk.span, "check band_time needs a coastdown in the same step")

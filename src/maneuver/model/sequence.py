@@ -63,7 +63,14 @@ class AnyOf:
     span: Span
 
 
-Condition = Compare | Between | AllOf | AnyOf
+@dataclass(frozen=True, slots=True)
+class InTolerance:
+    """`band_time within tolerance`: every band of the last coastdown inside the step's band rule."""
+
+    span: Span
+
+
+Condition = Compare | Between | AllOf | AnyOf | InTolerance
 
 
 # ---- actions ------------------------------------------------------------------------------------
@@ -176,13 +183,79 @@ class WhenSet:
     timeout: None = None
 
 
+# ---- bench procedures (docs/procedures.md) ------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class CalibrateCoastdown:
+    """Parasitic-loss calibration, mode 1: the unloaded rollers coast down against a constant force."""
+
+    v_start: Quantity
+    v_end: Quantity
+    brake_force: Quantity
+    band_width: Quantity | None
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class CalibrateSpeeds:
+    """Parasitic-loss calibration, mode 2: the unloaded rollers held at a series of speeds."""
+
+    v_low: Quantity
+    v_high: Quantity
+    step: Quantity
+    dwell: Quantity | None
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class SetDyno:
+    """The dyno set coefficients: the target, explicit ones, or the target less the car's losses
+    (given, or the last coastdown's fit: a vehicle-loss coastdown)."""
+
+    base: str  # "target" | "given" | "target minus" | "target minus measured" | "zero"
+    coefficients: tuple  # (f0, f1, f2) Quantities or None, for "given" and "target minus"
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class AdjustDyno:
+    """Road-load setting: set <- set - (measured - target), from the step's last coastdown."""
+
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class ChangeCar:
+    """Another car on the rollers (the bench keeps its setting): a variant measured as the reference."""
+
+    path: str
+    span: Span
+    path_span: Span
+    timeout: Quantity | None = None
+
+
 Action = (Accelerate | Hold | ShiftNeutral | ShiftGear | ShiftAuto | Coast | Coastdown | Wait | DriveCycle
-          | ShiftManoeuvre | DecelerateWith | SetEnv | WhenSet)
+          | ShiftManoeuvre | DecelerateWith | SetEnv | WhenSet | CalibrateCoastdown | CalibrateSpeeds | SetDyno
+          | AdjustDyno | ChangeCar)
 
 
 @dataclass(frozen=True, slots=True)
 class Repeat:
     count: int
+    body: tuple["Statement", ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class RepeatUntil:
+    """Repeat the body until the condition on the step's results holds, at most `max_passes` times.
+    The condition is judged whenever a coastdown in the body completes, and after each pass."""
+
+    condition: Condition
+    max_passes: int
     body: tuple["Statement", ...]
     span: Span
 
@@ -250,8 +323,38 @@ class MetricCheck:
     span: Span
 
 
-Criterion = BandTimeCheck | CoefCheck | SignalCheck | TraceWindowCheck | MetricCheck
-Statement = Action | Repeat | Criterion
+@dataclass(frozen=True, slots=True)
+class CorrectToReference:
+    """The step's coastdown results corrected to a reference set of ambient conditions (GTR 15 form)."""
+
+    reference: str  # gtr15 | nbr10312 | j2263
+    k0_per_K: float | None  # None: the regulation's 8.6e-3
+    span: Span
+    ref_span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Predict:
+    """Seed 002's variant prediction from a reference step and a variant step."""
+
+    reference_step: str
+    variant_step: str
+    span: Span
+    reference_span: Span
+    variant_span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class PredictionCheck:
+    tolerance: Quantity  # ratio
+    v_low: Quantity
+    v_high: Quantity
+    span: Span
+
+
+Criterion = (BandTimeCheck | CoefCheck | SignalCheck | TraceWindowCheck | MetricCheck | CorrectToReference
+             | Predict | PredictionCheck)
+Statement = Action | Repeat | RepeatUntil | Criterion
 
 
 @dataclass(frozen=True, slots=True)
@@ -290,3 +393,5 @@ class Sequence:
     source: str = field(repr=False, default="")
     physics_step: Quantity | None = None
     road_load: Setting | None = None  # "physical" | "coefficients"
+    control: Setting | None = None  # "speed" | "force": how the bench simulates the road
+    calibration: Setting | None = None  # a saved parasitic-loss calibration (file path)

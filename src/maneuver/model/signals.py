@@ -99,3 +99,25 @@ RECORDED_PER_WHEEL: tuple[tuple[str, str, str], ...] = tuple(
     (f"{fam}_{w}_{'kmh' if dim == 'speed' else ('N' if dim == 'force' else '1')}", f"{prefix}_{s}",
      "km/h" if dim == "speed" else ("N" if dim == "force" else ""))
     for fam, (prefix, dim, _) in PER_WHEEL.items() for w, s in zip(WHEEL_NAMES, _SHORT))
+
+
+@dataclass(frozen=True, slots=True)
+class FigureInfo:
+    name: str
+    attr: str
+    dimension: str
+    description: str
+
+
+#: what a `repeat until` judges: figures of the step's coastdowns so far (scheduler/figures.py)
+FIGURES: dict[str, FigureInfo] = {
+    f.name: f
+    for f in [
+        FigureInfo("precision", "precision", "ratio",
+                   "worst band's statistical precision over the step's coastdowns (70/220/EEC; from 4 runs)"),
+        FigureInfo("force_error", "force_error_N", "force",
+                   "largest |measured - target| band force of the last coastdown (GTR 15's 10 N criterion)"),
+        FigureInfo("band_error", "band_error", "ratio", "largest |band time error| of the last coastdown"),
+        FigureInfo("coastdowns", "coastdowns", "count", "coastdowns completed in the step so far"),
+    ]
+}

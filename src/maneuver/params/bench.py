@@ -11,7 +11,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from maneuver.errors import PluginNotFound
 from maneuver.params import tomlfile
@@ -41,9 +41,34 @@ class SpeedController(_Strict):
     ki_N_per_m: float = Field(ge=0.0, le=1e8)
 
 
+class HighRangeCell(_Strict):
+    """The second, larger cell of a dual load cell (seed 001 section 3.2.3), with the hand-over band."""
+
+    range_N: float = Field(default=25000.0, gt=0.0, le=200000.0)
+    noise_N: float = Field(default=0.0, ge=0.0, le=1000.0)
+    resolution_N: float = Field(default=0.0, ge=0.0, le=100.0)
+    blend_from_N: float = Field(default=3500.0, gt=0.0, description="below: the small cell alone")
+    blend_to_N: float = Field(default=5000.0, gt=0.0, description="above: the large cell alone")
+
+
 class LoadCell(_Strict):
+    range_N: float = Field(default=1e6, gt=0.0, le=1e6, description="full scale; a reading saturates there")
     noise_N: float = Field(default=0.0, ge=0.0, le=1000.0, description="standard deviation of the reading")
     resolution_N: float = Field(default=0.0, ge=0.0, le=100.0)
+    high: HighRangeCell | None = Field(default=None, description="a second cell in series (dual load cell)")
+
+    @model_validator(mode="after")
+    def _hand_over(self) -> "LoadCell":
+        h = self.high
+        if h is not None:
+            if h.blend_to_N <= h.blend_from_N:
+                raise ValueError("high.blend_to_N must be above high.blend_from_N")
+            if h.blend_to_N > self.range_N:
+                raise ValueError(f"the hand-over must end ({h.blend_to_N:g} N) within the small cell's "
+                                 f"range ({self.range_N:g} N)")
+            if h.range_N <= self.range_N:
+                raise ValueError("the high-range cell's range must be above the small cell's")
+        return self
 
 
 class Bench(_Strict):

@@ -22,7 +22,7 @@ def result_dict(res: RunResult) -> dict:
         "schema": SCHEMA,
         "maneuver_version": __version__,
         "sequence": {"path": seq.path, "name": seq.name},
-        "vehicle": {
+        "vehicle": None if veh is None else {  # None: unloaded rollers ('vehicle none')
             "path": plan.vehicle_path,
             "name": veh.name,
             "test_mass_kg": veh.mass.test_mass_kg,
@@ -34,6 +34,8 @@ def result_dict(res: RunResult) -> dict:
                   "layout": plan.bench.layout},
         "settings": {"timestep_s": plan.timestep_s, "physics_step_s": plan.physics_step_s,
                      "road_load": plan.road_load,
+                     "control": plan.control,
+                     "calibration": None if plan.calibration is None else plan.sequence.calibration.value,
                      "record_hz": plan.record_hz,
                      "record_hz_actual": round(1.0 / (max(1, round(1.0 / (plan.record_hz * plan.timestep_s)))
                                                       * plan.timestep_s), 6),
@@ -41,6 +43,10 @@ def result_dict(res: RunResult) -> dict:
                      "load_cell_noise": res.noise},
         "verdict": res.verdict,
         "reason": res.reason,
+        "bench_state": {  # what the bench is left with: the dyno setting and the loss calibration
+            "dyno_set": None if res.dyno_set is None else _coefs(res.dyno_set),
+            "calibration": None if res.calibration is None else _coefs(res.calibration),
+        },
         "duration_s": round(res.duration_s, 6),
         "steps": [
             {
@@ -54,6 +60,7 @@ def result_dict(res: RunResult) -> dict:
                 "statistics": s.statistics,
                 "traces": s.traces,
                 "shifts": s.shifts,
+                "procedures": s.procedures,
             }
             for s in res.steps
         ],
@@ -64,6 +71,10 @@ def result_dict(res: RunResult) -> dict:
         ],
         "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows},
     }
+
+
+def _coefs(c) -> dict:
+    return {k: round(v, 6) for k, v in c.as_dict().items()}
 
 
 def write_result(res: RunResult, out_dir: Path) -> Path:

@@ -34,6 +34,7 @@ class Status(Enum):
     RUNNING = "running"
     SUCCEEDED = "succeeded"
     FAILED = "failed"
+    MET = "met"  # a body ended early: its `repeat until` condition holds
 
 
 def _text(span_source: str, node) -> str:
@@ -203,6 +204,41 @@ class CoastdownRecord:
     end_s: float = math.nan
     complete: bool = False
     band_times_s: list[float | None] = field(default_factory=list)
+    temperature_K: float = 293.15  # the simulated ambient during the coastdown (for corrections)
+    pressure_Pa: float = 101325.0
+
+
+class BandTimer:
+    """When the falling speed crosses each band edge, interpolated linearly between control steps."""
+
+    def __init__(self, edges: list[tuple[float, float]]):
+        self.edges = edges
+        self.thresholds = [edges[0][0]] + [lo for _, lo in edges]
+        self.crossings: list[float | None] = [None] * len(self.thresholds)
+        self.i = 0
+
+    def start(self, v: float, t: float) -> None:
+        self.crossings = [None] * len(self.thresholds)
+        self.i = 0
+        self._v_prev, self._t_prev = v, t
+
+    def observe(self, v: float, t: float) -> bool:
+        """-> True once the last edge is crossed."""
+        thr = self.thresholds
+        i = self.i
+        while i < len(thr) and v <= thr[i]:
+            vp = self._v_prev
+            frac = (vp - thr[i]) / (vp - v) if vp > v else 1.0
+            self.crossings[i] = self._t_prev + frac * (t - self._t_prev)
+            i += 1
+        self.i = i
+        self._v_prev, self._t_prev = v, t
+        return i == len(thr)
+
+    def band_times(self) -> list[float | None]:
+        c = self.crossings
+        return [(c[j + 1] - c[j]) if c[j] is not None and c[j + 1] is not None else None
+                for j in range(len(self.edges))]
 
 
 class Coastdown(Action):
@@ -210,18 +246,16 @@ class Coastdown(Action):
         self.node, self.label, self.index = node, label, index
         self.timeout_s = node.timeout.value if node.timeout else DEFAULT_MOTION_TIMEOUT_S
         width = node.band_width.value if node.band_width else 10.0 / 3.6
-        self.edges = band_edges(node.v_start.value, node.v_end.value, width)
-        self.thresholds = [self.edges[0][0]] + [lo for _, lo in self.edges]
+        self.timer = BandTimer(band_edges(node.v_start.value, node.v_end.value, width))
         self.record: CoastdownRecord | None = None
 
     def start(self, run: "Runner") -> None:
         sig = run.sig
-        self.record = CoastdownRecord(self.label, self.index, sig.t_s, self.edges,
-                                      [None] * len(self.thresholds), self.node.fit_terms)
-        self._i = 0
-        self._v_prev = sig.speed_mps
-        self._t_prev = sig.t_s
-        if sig.speed_mps <= self.thresholds[0]:
+        self.timer.start(sig.speed_mps, sig.t_s)
+        self.record = CoastdownRecord(self.label, self.index, sig.t_s, self.timer.edges, self.timer.crossings,
+                                      self.node.fit_terms, temperature_K=run.env.temperature_K,
+                                      pressure_Pa=run.env.pressure_Pa)
+        if sig.speed_mps <= self.timer.thresholds[0]:
             self.failure = (f"the coastdown must start above {self.node.v_start.text}; "
                             f"the speed is {sig.speed_mps * 3.6:.1f} km/h")
         run.coast()
@@ -230,18 +264,7 @@ class Coastdown(Action):
         if self.failure:
             return Status.FAILED
         sig = run.sig
-        v, t = sig.speed_mps, sig.t_s
-        thr = self.thresholds
-        i = self._i
-        while i < len(thr) and v <= thr[i]:
-            vp = self._v_prev
-            # linear interpolation of the crossing between the last two control steps
-            frac = (vp - thr[i]) / (vp - v) if vp > v else 1.0
-            self.record.crossings_s[i] = self._t_prev + frac * (t - self._t_prev)
-            i += 1
-        self._i = i
-        self._v_prev, self._t_prev = v, t
-        return Status.SUCCEEDED if i == len(thr) else Status.RUNNING
+        return Status.SUCCEEDED if self.timer.observe(sig.speed_mps, sig.t_s) else Status.RUNNING
 
     def end(self, run: "Runner", status: Status) -> None:
         rec = self.record
@@ -249,10 +272,8 @@ class Coastdown(Action):
             return
         rec.end_s = run.sig.t_s
         rec.complete = status is Status.SUCCEEDED
-        c = rec.crossings_s
-        rec.band_times_s = [(c[j + 1] - c[j]) if c[j] is not None and c[j + 1] is not None else None
-                            for j in range(len(rec.edges))]
-        run.step_coastdowns.append(rec)
+        rec.band_times_s = self.timer.band_times()
+        run.coastdown_done(rec)
 
     def timeout_message(self) -> str:
         return f"timeout after {self.timeout_s:g} s before the speed fell below {self.node.v_end.text}"
@@ -457,8 +478,10 @@ _SIMPLE = {m.Accelerate: Accelerate, m.Hold: Hold, m.Wait: Wait, m.Coast: Coast,
 
 def build(node, source: str, counter: list[int], base: Path | None = None) -> Action:
     """The action for a statement; `counter` numbers the step's coastdowns and shift manoeuvres."""
+    from maneuver.scheduler import procedure_actions
+
     label = _text(source, node)
-    simple = _SIMPLE.get(type(node))
+    simple = _SIMPLE.get(type(node)) or procedure_actions.SIMPLE.get(type(node))
     if simple is not None:
         return simple(node, label)
     if isinstance(node, m.ShiftNeutral):

@@ -9,11 +9,11 @@ from maneuver.model import sequence as m
 from maneuver.model.signals import SIGNALS
 from maneuver.scheduler.signals import Signals
 
-def reader(ref: m.SignalRef, sig: Signals) -> Callable[[], float]:
-    get = operator.attrgetter(SIGNALS[ref.name].attr)
+def reader(ref: m.SignalRef, sig: Signals, table=SIGNALS) -> Callable[[], float]:
+    get = operator.attrgetter(table[ref.name].attr)
     if ref.op is not None:  # a difference or a ratio of two signals
-        own = reader(m.SignalRef(ref.name, ref.absolute, ref.span), sig)
-        other = reader(ref.other, sig)
+        own = reader(m.SignalRef(ref.name, ref.absolute, ref.span), sig, table)
+        other = reader(ref.other, sig, table)
         if ref.op == "-":
             return lambda: own() - other()
         return lambda: own() / o if (o := other()) != 0.0 else float("inf")
@@ -22,14 +22,17 @@ def reader(ref: m.SignalRef, sig: Signals) -> Callable[[], float]:
     return lambda: get(sig)
 
 
-def compile_condition(cond: m.Condition, sig: Signals) -> Callable[[], bool]:
-    """A closure per condition; comparisons are specialised so a check costs one call (hot loop)."""
+def compile_condition(cond: m.Condition, sig: Signals, table=SIGNALS) -> Callable[[], bool]:
+    """A closure per condition; comparisons are specialised so a check costs one call (hot loop).
+    ``table`` names the attributes of ``sig``: the live signals, or a step's figures (FIGURES)."""
+    if isinstance(cond, m.InTolerance):  # judged on a step's figures only (a repeat until)
+        return lambda: sig.bands_outside == 0
     if isinstance(cond, m.Compare) and cond.signal.op is not None:
-        read, op, limit = reader(cond.signal, sig), cond.op, cond.value.value
+        read, op, limit = reader(cond.signal, sig, table), cond.op, cond.value.value
         return {"<": lambda: read() < limit, "<=": lambda: read() <= limit,
                 ">": lambda: read() > limit, ">=": lambda: read() >= limit}[op]
     if isinstance(cond, m.Compare):
-        get, limit = operator.attrgetter(SIGNALS[cond.signal.name].attr), cond.value.value
+        get, limit = operator.attrgetter(table[cond.signal.name].attr), cond.value.value
         if cond.signal.absolute:
             return {
                 "<": lambda: abs(get(sig)) < limit, "<=": lambda: abs(get(sig)) <= limit,
@@ -40,9 +43,9 @@ def compile_condition(cond: m.Condition, sig: Signals) -> Callable[[], bool]:
             ">": lambda: get(sig) > limit, ">=": lambda: get(sig) >= limit,
         }[cond.op]
     if isinstance(cond, m.Between):
-        read, lo, hi = reader(cond.signal, sig), cond.low.value, cond.high.value
+        read, lo, hi = reader(cond.signal, sig, table), cond.low.value, cond.high.value
         return lambda: lo <= read() <= hi
-    parts = [compile_condition(t, sig) for t in cond.terms]
+    parts = [compile_condition(t, sig, table) for t in cond.terms]
     if isinstance(cond, m.AllOf):
         return conjunction(parts)
     return disjunction(parts)
@@ -64,6 +67,8 @@ def disjunction(parts: list[Callable[[], bool]]) -> Callable[[], bool]:
 
 
 def describe(cond: m.Condition) -> str:
+    if isinstance(cond, m.InTolerance):
+        return "band_time within tolerance"
     if isinstance(cond, m.Compare):
         return f"{cond.signal.label()} {cond.op} {cond.value.text}"
     if isinstance(cond, m.Between):

@@ -18,7 +18,9 @@ from pathlib import Path
 from maneuver.bench import bench_factory
 from maneuver.bench.contract import Bench
 from maneuver.criteria.signal_check import CriterionResult, WindowStats, judge_signal_check
-from maneuver.criteria.step_checks import judge_coastdowns
+from maneuver.criteria.step_checks import judge_coastdowns, judge_prediction, rule_of
+from maneuver.model.signals import FIGURES
+from maneuver.procedures.calibration import to_toml as calibration_toml
 from maneuver.criteria.trace_checks import judge_shifts, judge_traces
 from maneuver.driver.robot import DriverRobot
 from maneuver.errors import RunAborted
@@ -38,6 +40,9 @@ from maneuver.sim.road4 import FourWheelRoadModel
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
 from maneuver.sim.road_sim import RoadLoadSimulator, tyre_force
+from maneuver.sim.rls import ForceControlLaw
+from maneuver.sim.roadload import Coefficients
+from maneuver.scheduler.figures import Figures
 
 
 @dataclass
@@ -74,6 +79,7 @@ class StepResult:
     statistics: dict | None = None
     traces: list[dict] = field(default_factory=list)
     shifts: dict | None = None
+    procedures: dict = field(default_factory=dict)  # calibration, iterations, corrections, prediction
     stopped: bool = False  # a statement failed (a timeout, say): the run goes no further
 
 
@@ -97,6 +103,8 @@ class RunResult:
     monitors: list[MonitorState]
     recording_rows: int
     noise: bool
+    dyno_set: object = None  # the set coefficients at the end of the run (Coefficients)
+    calibration: object = None  # the parasitic-loss calibration in use at the end (Coefficients)
 
 
 class Runner:
@@ -107,15 +115,22 @@ class Runner:
         vehicle = plan.vehicle
         multi = plan.bench.layout in ("4x4", "4x2")
         if bench is None:
-            car = FourWheelCar(vehicle) if multi else CarOnRollers(vehicle)
+            car = None if vehicle is None else (FourWheelCar(vehicle) if multi else CarOnRollers(vehicle))
             bench = bench_factory(plan.bench.kind)(plan.bench, car, self.dt, seed=plan.seed,
                                                    noise=self.options.noise, physics_dt=plan.physics_step_s)
         self.bench = bench
+        if plan.calibration is not None:  # a saved calibration replaces the bench file's
+            bench.set_calibration(plan.calibration)
         info = bench.info
         # The bench's inertia setting: the effective mass less what turns physically on the rollers
         # (GTR 15 sets a single-axle dyno to the test mass plus the non-driven axle's share).
-        inertia = vehicle.effective_mass_kg - vehicle.neutral_inertia_on_rollers_kg
-        self.road = RoadLoadSimulator(vehicle.dyno_set(), inertia, info.roller_mass_kg, info.calibration, self.dt)
+        inertia = (vehicle.effective_mass_kg - vehicle.neutral_inertia_on_rollers_kg) if vehicle is not None \
+            else info.roller_mass_kg
+        self.dyno = vehicle.dyno_set() if vehicle is not None else Coefficients(0.0, 0.0, 0.0)
+        self.road = RoadLoadSimulator(self.dyno, inertia, info.roller_mass_kg, info.calibration, self.dt)
+        self.rls = ForceControlLaw(self.dt, info.roller_mass_kg)  # classic road-load simulation
+        self._force_control = plan.control == "force"
+        self._brake_N: float | None = None  # a constant force imposed on the rollers (calibration mode 1)
         self.env = Environment()
         if plan.road_load == "physical":
             self.road.force_fn = PhysicalRoadLoad(vehicle, self.env, plan.bench.roller.radius_m)
@@ -147,15 +162,13 @@ class Runner:
         self.step_coastdowns: list[act.CoastdownRecord] = []
         self.step_traces: list[act.TraceRecord] = []
         self.step_shifts: list[act.ShiftRecord] = []
-        # the driver robot, where there is a car it can drive and actuators it can reach
-        car = getattr(bench, "vehicle", None)
-        self._car = car if (car is not None and car.pt is not None) else None
-        # the robot's controller runs at its own period (a whole number of control steps)
-        self._drv_every = max(1, round(vehicle.driver.control_period_s / self.dt))
-        self.driver = (DriverRobot(vehicle, car, self._drv_every * self.dt)
-                       if (vehicle.drivable and self._car) else None)
-        self._driver_on = False
-        self._automatic = self._car is not None and self._car.pt.kind == "automatic"
+        self.figures = Figures()
+        self.calibrations: list = []  # calibrations measured in this run
+        self._untils: list = []  # the conditions of the `repeat until` blocks being run, innermost last
+        self.step_iterations: list[dict] = []
+        self.car_of_step: dict[str, object] = {}  # step name -> the Vehicle on the rollers in it
+        self.vehicle_now = vehicle
+        self._mount_driver(vehicle)
         self.monitors = [MonitorState(mon, compile_condition(mon.condition, self.sig), describe(mon.condition))
                          for mon in plan.sequence.monitors]
         # the bench's own speed limit is a monitor the sequence cannot remove
@@ -171,13 +184,27 @@ class Runner:
         extra = RECORDED_PER_WHEEL if plan.bench.layout in ("4x4", "4x2") else ()
         self.recorder = CsvRecorder(out / "recording.csv", extra) if out else NullRecorder()
 
+    def _mount_driver(self, vehicle) -> None:
+        """The driver robot, where there is a car it can drive and actuators it can reach."""
+        car = getattr(self.bench, "vehicle", None)
+        self._car = car if (car is not None and car.pt is not None) else None
+        # the robot's controller runs at its own period (a whole number of control steps)
+        self._drv_every = max(1, round(vehicle.driver.control_period_s / self.dt)) if vehicle is not None else 1
+        self.driver = (DriverRobot(vehicle, car, self._drv_every * self.dt)
+                       if (vehicle is not None and vehicle.drivable and self._car) else None)
+        self._driver_on = False
+        self._automatic = self._car is not None and self._car.pt.kind == "automatic"
+
     # ---- control API used by actions ------------------------------------------------------------
     def motor_to(self, v_target: float, rate: float) -> None:
         """The bench drives the rollers (and the car on them) to a speed along a ramp."""
         self._feet_off()
-        if self._road_mode:
+        if self._brake_N is not None or (self._road_mode and self._force_control):
+            self._v_cmd = self.sig.speed_mps  # from force control: start where the rollers are
+        elif self._road_mode:
             self._v_cmd = self.road4.V if self.road4 is not None else self.road.V
         self._road_mode = False
+        self._brake_N = None
         self._v_target = v_target
         self._rate = rate
 
@@ -185,9 +212,39 @@ class Runner:
         """Speed control from the road-load model: the car rolls as it would on the road."""
         if not self._road_mode:
             self.road.reset(self.sig.speed_mps, 0.0)
+            self.rls.reset(self.sig.speed_mps)
             if self.road4 is not None:
                 self.road4.reset(self.sig.speed_mps)
         self._road_mode = True
+        self._brake_N = None
+
+    def brake_with(self, force_N: float) -> None:
+        """Force control with a constant braking force on the rollers (calibration mode 1)."""
+        self._road_mode = False
+        self._brake_N = force_N
+
+    def set_dyno(self, c: Coefficients, why: str) -> None:
+        """New dyno set coefficients for the road-load simulation, from here on (and later steps)."""
+        self.dyno = c
+        self.road.s0, self.road.s1, self.road.s2 = c.si()
+        self.events.emit(self.sig.t_s, "dyno_set", why=why, **{k: round(v, 6) for k, v in c.as_dict().items()})
+
+    def set_calibration(self, calibration) -> None:
+        """A parasitic-loss calibration just measured: the bench and the road model use it from now on."""
+        self.calibrations.append(calibration)
+        c = calibration.coefficients
+        self.bench.set_calibration(c)
+        self.road.cal = c.si()
+        self.events.emit(self.sig.t_s, "calibration", mode=calibration.mode,
+                         **{k: round(v, 6) for k, v in c.as_dict().items()})
+
+    def change_car(self, vehicle, path: str) -> None:
+        """Another car on the rollers, at rest; the bench keeps its setting and inertia."""
+        self.bench.mount(CarOnRollers(vehicle))
+        self.vehicle_now = vehicle
+        self._mount_driver(vehicle)
+        self.sig.gear = 0
+        self.events.emit(self.sig.t_s, "change_car", vehicle=vehicle.name, path=path)
 
     def driver_can_drive(self) -> bool:
         """The robot drives when there is one and the car is not left in neutral."""
@@ -240,6 +297,13 @@ class Runner:
             self._profile = road_profile.load(Path(self.plan.sequence.path).parent / vals[0])
             self._profile_d0 = self.sig.distance_m
             self._profile_i = -1
+        elif what == "control":  # speed control (vehicle in the loop) or force control (classic RLS)
+            force = vals[0] == "force"
+            if force != self._force_control and self._road_mode:
+                self._road_mode = False
+                self._force_control = force
+                self.simulate_road()  # restart the road model from the rollers' speed
+            self._force_control = force
         elif what == "brake":  # a pressure held on some wheels' brakes (a blocked wheel)
             for i in _WHEELS[vals[1]]:
                 self._car.extra_brake[i] = vals[0].value
@@ -314,6 +378,7 @@ class Runner:
             d = self.driver
             d.update(self.k * dt, sig.speed_mps)
             road.extra_N = d.dyno_force_N
+        f_brake = None
         if self._road_mode and self.road4 is not None:
             r4 = self.road4
             r4.extra_N = road.extra_N
@@ -321,6 +386,18 @@ class Runner:
             v_set = r4.V
             a_set = r4.a
             force = r4.force_N
+        elif self._road_mode and self._force_control:  # classic RLS: the road's force as a brake force
+            rls = self.rls
+            rls.extra_N = road.extra_N
+            v_set = bench.speed_mps
+            f_brake = rls.update(v_set, road)
+            a_set = rls.a
+            force = tyre_force(road.cal, road.m_roller, bench.load_cell_N, v_set, a_set)
+        elif self._brake_N is not None:  # a constant force on unloaded rollers
+            f_brake = self._brake_N
+            v_set = bench.speed_mps
+            a_set = 0.0
+            force = bench.load_cell_N
         elif self._road_mode:
             v_set = road.update(bench.load_cell_N, bench.speed_mps)
             a_set = road.a
@@ -341,7 +418,9 @@ class Runner:
             force = tyre_force(road.cal, road.m_roller, bench.load_cell_N, bench.speed_mps, self._a_cmd)
             self._v_cmd = v_set = v
         self._a_cmd = a_set
-        if self._road_mode and self.road4 is not None:
+        if f_brake is not None:
+            bench.step_force(f_brake)
+        elif self._road_mode and self.road4 is not None:
             bench.step_each(set_points, self.road4.a_roll)
             self._wheel_signals()
         else:
@@ -461,14 +540,26 @@ class Runner:
             a.end(self, status)
         return status, message
 
+    def coastdown_done(self, rec: act.CoastdownRecord) -> None:
+        """A coastdown of the step has ended: keep it, and recompute the step's figures."""
+        self.step_coastdowns.append(rec)
+        if self.plan.vehicle is not None:
+            self.figures.update(self.step_coastdowns, rule_of(self._step), self.plan.vehicle.road_load.coefficients(),
+                                self.plan.vehicle.effective_mass_kg)
+
     def _run_body(self, body, step_deadline_k, counter, source) -> tuple[act.Status, str]:
         for node in body:
             if isinstance(node, m.Repeat):
                 for i in range(node.count):
                     self.events.emit(self.sig.t_s, "repeat", iteration=i + 1, of=node.count)
                     status, msg = self._run_body(node.body, step_deadline_k, counter, source)
-                    if status is act.Status.FAILED:
+                    if status is not act.Status.SUCCEEDED:
                         return status, msg
+                continue
+            if isinstance(node, m.RepeatUntil):
+                status, msg = self._repeat_until(node, step_deadline_k, counter, source)
+                if status is not act.Status.SUCCEEDED:
+                    return status, msg
                 continue
             action = act.build(node, source, counter, Path(self.plan.sequence.path).parent)
             self._statement = action.label
@@ -478,14 +569,57 @@ class Runner:
             status, msg = self._run_action(action, step_deadline_k)
             if status is act.Status.FAILED:
                 return status, f"line {node.span.line}: {action.label}: {msg}"
+            if isinstance(node, m.Coastdown) and self._untils and self._judge_until():
+                return act.Status.MET, ""
         return act.Status.SUCCEEDED, ""
+
+    def _judge_until(self) -> bool:
+        """After a coastdown in a `repeat until`: note the pass, and does the condition hold now?"""
+        cond, node, passes = self._untils[-1]
+        met = cond()
+        entry = {"pass": passes[0], "coastdown": self.figures.coastdowns,
+                 "dyno_set": {k: round(v, 6) for k, v in self.dyno.as_dict().items()},
+                 "fit": None if self.figures.fit is None else
+                 {k: round(v, 6) for k, v in self.figures.fit.coefficients.as_dict().items()},
+                 **self.figures.as_dict(), "condition": describe(node.condition), "met": met}
+        self.step_iterations.append(entry)
+        self.events.emit(self.sig.t_s, "until", **{k: v for k, v in entry.items() if k not in ("dyno_set", "fit")})
+        return met
+
+    def _repeat_until(self, node: m.RepeatUntil, step_deadline_k, counter, source) -> tuple[act.Status, str]:
+        """Passes of the body until the condition holds (judged after every coastdown), at most N."""
+        passes = [0]
+        sat0 = getattr(self.bench, "saturated_steps", 0)
+        self._untils.append((compile_condition(node.condition, self.figures, FIGURES), node, passes))
+        try:
+            for i in range(node.max_passes):
+                passes[0] = i + 1
+                self.events.emit(self.sig.t_s, "repeat", iteration=i + 1, of=node.max_passes, until=True)
+                status, msg = self._run_body(node.body, step_deadline_k, counter, source)
+                if status is act.Status.FAILED:
+                    return status, msg
+                if status is act.Status.MET:
+                    return act.Status.SUCCEEDED, ""
+            f = self.figures.as_dict()
+            figures = ", ".join(f"{k} {v}" for k, v in f.items() if v is not None)
+            sat = getattr(self.bench, "saturated_steps", 0) - sat0
+            saturated = (f" The machine was at its force limit for {sat * self.dt:.1f} s: the setting is beyond "
+                         "what the bench can apply.") if sat else ""
+            return act.Status.FAILED, (f"line {node.span.line}: not met after {node.max_passes} passes: "
+                                       f"{describe(node.condition)} (last: {figures}).{saturated}")
+        finally:
+            self._untils.pop()
 
     def _run_step(self, step: m.Step, result: StepResult) -> None:
         sig = self.sig
         result.start_s = sig.t_s
         self._step_t0 = sig.t_s
         self._step_name = step.name
+        self._step = step
         self.events.emit(sig.t_s, "step_start", step=step.name)
+        self.figures.reset()
+        self.step_iterations = []
+        n_cal = len(self.calibrations)
         self.step_coastdowns = []
         self.step_traces = []
         self.step_shifts = []
@@ -502,7 +636,8 @@ class Runner:
             self._checks = []
             self._watchers = []  # a `when` holds until the end of its step
             result.criteria.extend(judge_signal_check(c, w, step.name) for c, w in zip(signal_checks, windows))
-            crit, tables, stats = judge_coastdowns(step, self.step_coastdowns, self.plan.vehicle)
+            self.car_of_step[step.name] = self.vehicle_now
+            crit, tables, stats = judge_coastdowns(step, self.step_coastdowns, self.plan.vehicle, self.plan.seed)
             result.criteria.extend(crit)
             result.coastdowns = tables
             result.statistics = stats
@@ -512,6 +647,11 @@ class Runner:
             crit, shifts = judge_shifts(step, self.step_shifts)
             result.criteria.extend(crit)
             result.shifts = shifts
+            result.procedures = self._procedures_of(step, n_cal)
+            crit, prediction = judge_prediction(step, self._results, self.car_of_step, self.plan.vehicle)
+            result.criteria.extend(crit)
+            if prediction is not None:
+                result.procedures["prediction"] = prediction
         failed = [c for c in result.criteria if c.verdict == "failed"]
         if status is act.Status.FAILED:
             result.verdict, result.message, result.stopped = "failed", msg, True
@@ -521,6 +661,18 @@ class Runner:
         else:
             result.verdict = "passed"
         self.events.emit(sig.t_s, "step_end", step=step.name, verdict=result.verdict)
+
+    def _procedures_of(self, step: m.Step, n_cal: int) -> dict:
+        out: dict = {}
+        if len(self.calibrations) > n_cal:
+            out["calibration"] = self.calibrations[-1].as_dict()
+        if self.step_iterations:
+            out["iterations"] = self.step_iterations
+        if self.step_iterations or any(isinstance(n, (m.SetDyno,)) for n in _walk(step.body)):
+            out["dyno_set"] = {k: round(v, 6) for k, v in self.dyno.as_dict().items()}
+        if self.vehicle_now is not self.plan.vehicle:
+            out["car"] = self.vehicle_now.name
+        return out
 
     def _controlled_stop(self) -> None:
         """Ramp the rollers down at the bench's stop deceleration; no sequence monitor can stop it."""
@@ -539,6 +691,7 @@ class Runner:
 
     def run(self) -> RunResult:
         steps = [StepResult(s.name) for s in self.plan.sequence.steps]
+        self._results = {s.name: r for s, r in zip(self.plan.sequence.steps, steps)}
         verdict, reason = "passed", None
         current: StepResult | None = None
         self.events.emit(0.0, "run_start", sequence=self.plan.sequence.name or self.plan.sequence.path)
@@ -580,14 +733,31 @@ class Runner:
                 self.events.emit(self.sig.t_s, "run_end", verdict=verdict)
                 self.recorder.close()
                 self.events.close()
+                self._write_calibration()
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors,
-                         self.recorder.rows, self.options.noise)
+                         self.recorder.rows, self.options.noise, self.dyno, self.bench.info.calibration)
+
+    def _write_calibration(self) -> None:
+        """The last calibration measured, as a file a later run names (procedures/calibration.py)."""
+        out = self.options.out_dir
+        if out is None or not self.calibrations:
+            return
+        (out / "calibration.toml").write_text(calibration_toml(self.calibrations[-1], self.bench.info.name),
+                                              encoding="utf-8")
 
 
 _WHEEL_SLOTS = tuple(tuple(f"{name}_{w}" for name in ("roller_speed", "wheel_speed", "slip", "tyre_force",
                                                        "normal_load")) for w in ("fl", "fr", "rl", "rr"))
 _WHEELS = {"all": (0, 1, 2, 3), "left": (0, 2), "right": (1, 3), "front": (0, 1), "rear": (2, 3),
            "front_left": (0,), "front_right": (1,), "rear_left": (2,), "rear_right": (3,)}
+
+
+def _walk(body):
+    for node in body:
+        if isinstance(node, (m.Repeat, m.RepeatUntil)):
+            yield from _walk(node.body)
+        else:
+            yield node
 
 
 def node_text(node) -> str:
