@@ -135,7 +135,9 @@ def _verdict(v: str) -> Text:
 
 def _print_summary(result, out: Console, out_dir: Path, wall_s: float) -> None:
     seq = result.plan.sequence
-    out.print(f"[bold]{seq.name or seq.path}[/]  vehicle: {result.plan.vehicle.name}  bench: {result.plan.bench.name}")
+    car = result.plan.vehicle.name if result.plan.vehicle is not None else "none (unloaded rollers)"
+    out.print(f"[bold]{seq.name or seq.path}[/]  vehicle: {car}  bench: {result.plan.bench.name}  "
+              f"control: {result.plan.control}")
     t = Table(title="Steps and criteria", show_lines=False)
     for col in ("step", "criterion", "expected", "actual", "verdict"):
         t.add_column(col)
@@ -148,8 +150,12 @@ def _print_summary(result, out: Console, out_dir: Path, wall_s: float) -> None:
                       _verdict(c.verdict))
     out.print(t)
     for s in result.steps:
-        for cdn in s.coastdowns:
-            bt = Table(title=f"{s.name}: coastdown {cdn['index']}", show_lines=False)
+        shown = s.coastdowns if len(s.coastdowns) <= 3 else s.coastdowns[-1:]  # all of them are in result.json
+        if len(shown) < len(s.coastdowns):
+            out.print(f"{s.name}: {len(s.coastdowns)} coastdowns; the last one:", markup=False, highlight=False)
+        for cdn in shown:
+            note = " (superseded by a new dyno setting)" if cdn.get("superseded") else ""
+            bt = Table(title=f"{s.name}: coastdown {cdn['index']}{note}", show_lines=False)
             for col in ("band km/h", "t target s", "t measured s", "error %", "tol %", "verdict"):
                 bt.add_column(col, justify="right")
             for b in cdn["bands"]:
@@ -170,11 +176,52 @@ def _print_summary(result, out: Console, out_dir: Path, wall_s: float) -> None:
                       f"f1 {st['f1_N_per_kmh']['mean']:.4f} +- {st['f1_N_per_kmh']['stdev']:.4f} N/(km/h), "
                       f"f2 {st['f2_N_per_kmh2']['mean']:.5f} +- {st['f2_N_per_kmh2']['stdev']:.5f} N/(km/h)^2",
                       markup=False, highlight=False)
+        _print_procedures(s, out)
     style = _STYLE.get(result.verdict, "")
     reason = f" ({result.reason})" if result.reason else ""
     factor = result.duration_s / wall_s if wall_s > 0 else float("inf")
     out.print(f"[{style}]verdict: {result.verdict}[/]{reason}  simulated {result.duration_s:.1f} s in "
               f"{wall_s:.2f} s ({factor:.0f}x real time)  ->  {out_dir}/result.json")
+
+
+def _coefs(c: dict) -> str:
+    return (f"f0 {c['f0_N']:.2f} N, f1 {c.get('f1_N_per_kmh', 0.0):.4f} N/(km/h), "
+            f"f2 {c['f2_N_per_kmh2']:.5f} N/(km/h)^2")
+
+
+def _print_procedures(s, out: Console) -> None:
+    """Calibrations, road-load setting passes and predictions of a step."""
+    proc = s.procedures
+    if "calibration" in proc:
+        c = proc["calibration"]
+        out.print(f"{s.name}: calibrated loss F_p(v): {_coefs(c)} ({c['description']}; rms residual "
+                  f"{c['rms_residual_N']:.3f} N)", markup=False, highlight=False)
+    if "iterations" in proc:
+        t = Table(title=f"{s.name}: repeat until")
+        for col in ("pass", "coastdown", "dyno set", "band error %", "force error N", "precision %", "met"):
+            t.add_column(col, justify="right")
+        for it in proc["iterations"]:
+            d = it["dyno_set"]
+            t.add_row(str(it["pass"]), str(it["coastdown"]),
+                      f"{d['f0_N']:.1f} / {d['f1_N_per_kmh']:.3f} / {d['f2_N_per_kmh2']:.5f}",
+                      _num(it["band_error_pct"], ".2f"), _num(it["force_error_N"], ".1f"),
+                      _num(it["precision_pct"], ".3f"), _verdict("passed" if it["met"] else "failed"))
+        out.print(t)
+    if "prediction" in proc:
+        p = proc["prediction"]
+        t = Table(title=f"{s.name}: predicted road load of {p['variant']}")
+        for col in ("speed km/h", "predicted N", "truth N", "difference %"):
+            t.add_column(col, justify="right")
+        for r in p["speeds"]:
+            t.add_row(f"{r['speed_kmh']:g}", f"{r['predicted_N']:.1f}", f"{r['truth_N']:.1f}",
+                      f"{r['difference_pct']:+.2f}")
+        c = p["contribution"]
+        t.caption = f"variant contribution: f0 {c['f0_N']:+.2f} N, f2 {c['f2_N_per_kmh2']:+.5f} N/(km/h)^2"
+        out.print(t)
+
+
+def _num(x, fmt: str) -> str:
+    return "-" if x is None else format(x, fmt)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -191,6 +238,10 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD
     except KeyboardInterrupt:
         err.print("interrupted", markup=False)
+        return EXIT_BAD
+    except Exception as e:  # a bug: a message, never a traceback (the run's files are already complete)
+        err.file.write(f"internal error: {type(e).__name__}: {e}\n"
+                       "this is a bug in maneuver; the run's result.json, recording and event log are complete\n")
         return EXIT_BAD
 
 

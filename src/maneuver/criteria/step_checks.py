@@ -60,10 +60,15 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
         measured = [(e, t) for e, t in zip(rec.edges, rec.band_times_s) if t is not None]
         if len(measured) >= len(rec.fit_terms):
             fit = cd.fit_coefficients([e for e, _ in measured], [t for _, t in measured], mass, rec.fit_terms)
-            fits.append(fit)
             if correction is not None:
                 corrected = to_reference(fit.coefficients, rec.temperature_K, rec.pressure_Pa, *correction)
-                corrected_fits.append(corrected)
+            if not rec.superseded:
+                fits.append(fit)
+                if corrected is not None:
+                    corrected_fits.append(corrected)
+        tables.append(_table(rec, bands, fit, corrected, correction))
+        if rec.superseded:  # a road-load setting pass: reported, judged by its `repeat until` only
+            continue
         tag = f"coastdown {rec.index}"
         for op, speed, tol, label in rule.clauses:
             covered = [b for b in bands if b.rule == label]
@@ -107,20 +112,25 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
                             f"{got:.6g} {unit}, target {want:.6g} {unit} "
                             f"({(got - want) / want * 100 if want else 0:+.2f} %)",
                     step=step.name))
-        tables.append({
-            "index": rec.index,
-            "statement": rec.label,
-            "start_s": round(rec.start_s, 6),
-            "end_s": round(rec.end_s, 6),
-            "complete": rec.complete,
-            "bands": [b.as_dict() for b in bands],
-            "fit": _fit_dict(fit, rec),
-            "ambient": {"temperature_degC": round(rec.temperature_K - 273.15, 6),
-                        "pressure_kPa": round(rec.pressure_Pa / 1000.0, 6)},
-            **({"fit_corrected": {"reference": correction[0].name, "k0_per_K": correction[1],
-                                  **_coef_dict(corrected)}} if corrected is not None else {}),
-        })
-    return criteria, tables, _statistics(records, fits, corrected_fits, mass, seed)
+    current = [r for r in records if not r.superseded]
+    return criteria, tables, _statistics(current, fits, corrected_fits, mass, seed)
+
+
+def _table(rec: CoastdownRecord, bands, fit, corrected, correction) -> dict:
+    return {
+        "index": rec.index,
+        "statement": rec.label,
+        "start_s": round(rec.start_s, 6),
+        "end_s": round(rec.end_s, 6),
+        "complete": rec.complete,
+        "superseded": rec.superseded,
+        "bands": [b.as_dict() for b in bands],
+        "fit": _fit_dict(fit, rec),
+        "ambient": {"temperature_degC": round(rec.temperature_K - 273.15, 6),
+                    "pressure_kPa": round(rec.pressure_Pa / 1000.0, 6)},
+        **({"fit_corrected": {"reference": correction[0].name, "k0_per_K": correction[1],
+                              **_coef_dict(corrected)}} if corrected is not None else {}),
+    }
 
 
 def _coef_dict(c: Coefficients) -> dict:
@@ -186,8 +196,8 @@ def _mean_std_of(coefs: list[Coefficients]) -> dict:
 
 
 def mean_fit(tables: list[dict]) -> Coefficients | None:
-    """The mean of a step's fitted coefficients, from its coastdown tables."""
-    fits = [t["fit"] for t in tables if t.get("fit")]
+    """The mean of a step's fitted coefficients, from its coastdown tables (superseded ones left out)."""
+    fits = [t["fit"] for t in tables if t.get("fit") and not t.get("superseded")]
     if not fits:
         return None
     return Coefficients(*(sum(f[k] for f in fits) / len(fits) for k in ("f0_N", "f1_N_per_kmh", "f2_N_per_kmh2")))

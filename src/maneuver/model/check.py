@@ -20,7 +20,7 @@ from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.sim import road_profile
 from maneuver.sim.environment import ROLLING_MODELS
 from maneuver.sim.tyre import SURFACES
-from maneuver.sim.rls import RLS_MAX_INERTIA_RATIO
+from maneuver.sim.rls import max_inertia_ratio
 from maneuver.sim.roadload import Coefficients
 from maneuver.procedures import calibration as calibration_file
 from maneuver.procedures.corrections import REFERENCES
@@ -64,6 +64,7 @@ class _Checker:
         self.step_car: dict[str, Vehicle | None] = {}
         self.step_coastdowns: dict[str, int] = {}
         self.coastdown_seen = False
+        self.dt = DEFAULT_TIMESTEP_S
 
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
         self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
@@ -173,6 +174,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
 
     # ---- settings: the control step, and the physics step of the plant (a whole fraction of it)
     dt = _step_setting(c, seq.timestep, timestep_s, DEFAULT_TIMESTEP_S, "timestep")
+    c.dt = dt
     h = _step_setting(c, seq.physics_step, physics_step_s, dt, "physics step")
     if h > dt + 1e-12 or abs(dt / h - round(dt / h)) > 1e-6:
         span = seq.physics_step.span if (seq.physics_step is not None and physics_step_s is None) else Span(1, 1, 1)
@@ -329,10 +331,11 @@ def _check_force_control(c: _Checker, span: Span) -> None:
     m_roll = c.bench.roller_mass_kg
     m_sim = veh.effective_mass_kg - veh.neutral_inertia_on_rollers_kg
     ratio = (m_sim - m_roll) / (m_roll + veh.neutral_inertia_on_rollers_kg)
-    if ratio > RLS_MAX_INERTIA_RATIO:
+    limit = max_inertia_ratio(c.dt)
+    if ratio > limit:
         c.error(span, f"force control cannot simulate the inertia of '{veh.name}': {m_sim - m_roll:.0f} kg "
                       f"electrically on {m_roll:.0f} kg of rollers is {ratio:.2f} times their mass, above the "
-                      f"stable limit of {RLS_MAX_INERTIA_RATIO:g} (docs/physics.md RLS-1)",
+                      f"stable limit of {limit:.2g} at this timestep (docs/physics.md RLS-1)",
                 "use speed control (the vehicle-in-the-loop simulation) for this car")
 
 

@@ -77,6 +77,9 @@ class Physical(_Strict):
     track_width_m: float = Field(default=1.55, gt=1.0, le=2.5)
     cornering_stiffness_N_per_rad: float = Field(default=80000.0, gt=5000.0, le=500000.0, description="per axle")
     drive_line_drag_N: float = Field(default=0.0, ge=0.0, le=500.0, description="neutral drive-line drag at the tyre")
+    rolling_temperature_coefficient_per_K: float = Field(
+        default=8.6e-3, ge=0.0, le=0.05,
+        description="tyres' rolling resistance f_r(T) = f_r(20 degC) / (1 + k (T - 20 degC)); GTR 15's K0 by default")
     locked_differentials: list[Literal["front", "rear"]] = Field(
         default=[], description="axles whose differential is locked (both wheels one speed); open otherwise")
 

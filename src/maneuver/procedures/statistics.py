@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from maneuver.analysis.coastdown import fit_coefficients
 from maneuver.sim.roadload import KMH_PER_MPS
 
 _T_70_220 = {4: 3.2, 5: 2.8, 6: 2.6, 7: 2.5, 8: 2.4, 9: 2.3}
@@ -41,7 +42,8 @@ def monte_carlo(edges: list[tuple[float, float]], means_s: list[float], stdevs_s
     """ST-2, ST-3: the spread of F0 (F1) F2 over `samples` draws of the band times.
 
     Each draw is fitted by the regression of the band forces F_j = m dv_j / t_j on the band mid speed
-    (vectorised over all draws); the regression's small mid-band bias cancels in a spread.
+    (vectorised over all draws); the regression's small mid-band bias is taken out by shifting every
+    draw by the difference between the exact fit (CD-3) and the regression on the mean band times.
     """
     rng = np.random.Generator(np.random.PCG64(seed))
     hi = np.array([e[0] for e in edges])
@@ -53,7 +55,10 @@ def monte_carlo(edges: list[tuple[float, float]], means_s: list[float], stdevs_s
     cols = [np.ones_like(v), v, v * v] if "f1" in terms else [np.ones_like(v), v * v]
     basis = np.stack(cols, axis=1)
     x, *_ = np.linalg.lstsq(basis, force.T, rcond=None)  # one column of coefficients per draw
+    nominal, *_ = np.linalg.lstsq(basis, mass_kg * (hi - lo) / np.asarray(means_s), rcond=None)
+    exact = fit_coefficients(edges, list(means_s), mass_kg, terms).coefficients
     names = ("f0_N", "f1_N_per_kmh", "f2_N_per_kmh2") if "f1" in terms else ("f0_N", "f2_N_per_kmh2")
+    x = x + (np.array([getattr(exact, n) for n in names]) - nominal)[:, None]
     out: dict = {"samples": samples, "seed": seed}
     for name, row in zip(names, x):
         out[name] = {"mean": round(float(row.mean()), 6), "stdev": round(float(row.std(ddof=1)), 6),

@@ -206,6 +206,7 @@ class CoastdownRecord:
     band_times_s: list[float | None] = field(default_factory=list)
     temperature_K: float = 293.15  # the simulated ambient during the coastdown (for corrections)
     pressure_Pa: float = 101325.0
+    superseded: bool = False  # the dyno setting changed after it: it no longer describes the bench
 
 
 class BandTimer:

@@ -227,6 +227,8 @@ class Runner:
         """New dyno set coefficients for the road-load simulation, from here on (and later steps)."""
         self.dyno = c
         self.road.s0, self.road.s1, self.road.s2 = c.si()
+        for rec in self.step_coastdowns:  # measured on the old setting: reported, no longer judged
+            rec.superseded = True
         self.events.emit(self.sig.t_s, "dyno_set", why=why, **{k: round(v, 6) for k, v in c.as_dict().items()})
 
     def set_calibration(self, calibration) -> None:

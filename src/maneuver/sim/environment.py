@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 G = 9.80665  # m/s^2
 R_AIR = 287.058  # J/(kg K), specific gas constant of dry air
+T_REF_K = 293.15  # 20 degC: where a vehicle file's rolling-resistance coefficient holds
 
 #: f_r(V), V in m/s, seed 002 eqs. 8-14 as printed there (eq. 10's constant term reads 0.09e-2)
 ROLLING_MODELS: dict[str, Callable[[float], float]] = {

@@ -46,7 +46,10 @@ class PhysicalRoadLoad:
         area = env.frontal_area_m2 if env.frontal_area_m2 is not None else ph.frontal_area_m2
         f = envm.aero_force(env.rho(), cd * area, v, env.head_wind_mps())
         if v > 0.0:
-            f += self.f_r(v) * m * envm.G * math.cos(theta) + ph.drive_line_drag_N
+            # PHY-7: warmer tyres roll easier (the road's ambient; the car's own tyres on the drum stay
+            # at the test cell's temperature, so car_on_rollers_estimate has no such factor)
+            k_t = 1.0 + ph.rolling_temperature_coefficient_per_K * (env.temperature_K - envm.T_REF_K)
+            f += self.f_r(v) / k_t * m * envm.G * math.cos(theta) + ph.drive_line_drag_N
             f += envm.curve_resistance(m, v, env.bend_radius_m, ph.cornering_stiffness_N_per_rad)
         return f + m * envm.G * math.sin(theta)
 

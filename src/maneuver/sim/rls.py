@@ -7,14 +7,21 @@ adds the inertia the rollers lack electrically, from the measured acceleration:
 
 so that the car on the roller decelerates as on the road. a_meas is the encoder's speed
 differentiated and low-pass filtered (time constant tau); the inertia term is a feedback of a
-measured, delayed acceleration, which is why force control needs m_sim - m_R small against the
-rollers' own mass (the plan checker refuses more than the stability limit, RLS_MAX_INERTIA_RATIO).
+measured, delayed acceleration. With the filter's alpha = dt / (tau + dt) and the encoder a step
+late, the loop a[k+2] - (1 - alpha) a[k+1] + K alpha a[k] = 0 (K = electric inertia over the
+rollers' and wheels' own mass) is stable while K alpha < 1; the plan checker keeps a gain margin of
+two (max_inertia_ratio).
 """
 
 from __future__ import annotations
 
 ACCEL_FILTER_S = 0.05
-RLS_MAX_INERTIA_RATIO = 1.0  # electrically simulated inertia / (roller + wheel) mass; see docs/physics.md
+GAIN_MARGIN = 2.0
+
+
+def max_inertia_ratio(dt: float) -> float:
+    """RLS-1's stability limit on the electrically simulated inertia / (roller + wheel) mass, with margin."""
+    return (ACCEL_FILTER_S + dt) / dt / GAIN_MARGIN
 
 
 class ForceControlLaw:
