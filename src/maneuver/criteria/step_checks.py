@@ -219,7 +219,7 @@ def judge_prediction(step: m.Step, results: dict, car_of_step: dict, vehicle: Ve
         return crit, None
     v_lo, v_hi = _first_range(ref.coastdowns)
     lo, hi = (check.v_low.value * KMH_PER_MPS, check.v_high.value * KMH_PER_MPS) if check else (30.0, 100.0)
-    speeds = [lo + 10.0 * i for i in range(int((hi - lo) / 10.0 + 1e-9) + 1)]
+    speeds = [round(lo + 10.0 * i, 6) for i in range(int((hi - lo) / 10.0 + 1e-9) + 1)]
     if speeds[-1] < hi - 1e-9:
         speeds.append(hi)
     table = predict(ref_fit, var_fit, car_of_step[pred.reference_step].road_load.coefficients(),
