@@ -237,7 +237,22 @@ STATEMENT = st.one_of(
         lambda t: f"check {t[0]}{t[1]} between {t[2]} and {t[3]}{t[4]}"),
     st.tuples(AGG, SIGNAL, QUANTITY, st.sampled_from(["+-", "within"]), QUANTITY, WINDOW).map(
         lambda t: f"check {t[0]}{t[1]} = {t[2]} {t[3]} {t[4]}{t[5]}"),
+    # the bench procedures (issue 5)
+    st.tuples(QUANTITY, QUANTITY, QUANTITY, opt("in bands of", QUANTITY), TIMEOUT).map(
+        lambda t: f"calibrate losses by coastdown from {t[0]} to {t[1]} against {t[2]}{t[3]}{t[4]}"),
+    st.tuples(QUANTITY, QUANTITY, QUANTITY, opt("hold", QUANTITY), TIMEOUT).map(
+        lambda t: f"calibrate losses at speeds from {t[0]} to {t[1]} every {t[2]}{t[3]}{t[4]}"),
+    st.sampled_from(["set dyno target", "set dyno zero", "set dyno target minus measured", "adjust dyno",
+                     "set control force", "set control speed", 'change car "../vehicles/compact_1l0_at.toml"',
+                     'change car "nothere.toml"', "correct to reference gtr15", "correct to reference j2263 k0 0.01",
+                     "correct to reference nbr", "predict variant from step a and step b"]),
+    st.tuples(st.sampled_from(["set dyno", "set dyno target minus"]), QUANTITY, opt("f1", QUANTITY), QUANTITY).map(
+        lambda t: f"{t[0]} f0 {t[1]}{t[2]} f2 {t[3]}"),
+    st.tuples(QUANTITY, QUANTITY, QUANTITY).map(lambda t: f"check prediction within {t[0]} from {t[1]} to {t[2]}"),
 )
+UNTIL = st.one_of(st.just("band_time within tolerance"), CONDITION,
+                  st.tuples(st.sampled_from(["precision", "force_error", "band_error", "coastdowns"]),
+                            st.sampled_from(["<", "<="]), QUANTITY).map(" ".join))
 
 
 @st.composite
@@ -245,7 +260,9 @@ def generated_sequence(draw) -> str:
     head = []
     if draw(st.booleans()):
         head.append('sequence "generated"')
-    head.append("vehicle " + draw(st.sampled_from(STRINGS[:3] + ['"nothere.toml"', LONG_NAME])))
+    head.append("vehicle " + draw(st.sampled_from(STRINGS[:3] + ['"nothere.toml"', LONG_NAME, "none"])))
+    if draw(st.integers(0, 4)) == 0:
+        head.append("control " + draw(st.sampled_from(["force", "speed"])))
     if draw(st.booleans()):
         head.append("bench " + draw(st.sampled_from(["single_roller_2wd", "no_such_bench", '"nothere.toml"',
                                                       LONG_NAME])))
@@ -262,6 +279,9 @@ def generated_sequence(draw) -> str:
         for s in draw(st.lists(STATEMENT, min_size=1, max_size=5)):
             if draw(st.integers(0, 5)) == 0 and not s.startswith("check"):
                 body.append(f"    repeat {draw(st.integers(0, 3))}:")
+                body.append(f"        {s}")
+            elif draw(st.integers(0, 8)) == 0 and not s.startswith("check"):
+                body.append(f"    repeat until {draw(UNTIL)} at most {draw(st.integers(0, 5))}:")
                 body.append(f"        {s}")
             else:
                 body.append(f"    {s}")

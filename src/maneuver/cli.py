@@ -45,6 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("files", nargs="+", type=Path)
     c.add_argument("--vehicle", type=Path, help="vehicle file instead of the one the sequence names")
     c.add_argument("--bench", help="bench name or file instead of the one the sequence names")
+    c.add_argument("--calibration", type=Path, help="a saved parasitic-loss calibration to check against the bench")
 
     r = sub.add_parser("run", help="check, then run a sequence on its bench")
     r.add_argument("file", type=Path)
@@ -54,6 +55,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--step", type=_parse_duration, help="control step, e.g. 1ms (default 10 ms)")
     r.add_argument("--physics-step", type=_parse_duration,
                    help="integration step of the virtual plant, dividing the control step (default: the same)")
+    r.add_argument("--calibration", type=Path,
+                   help="a saved parasitic-loss calibration (calibration.toml of a calibration run)")
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
     r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
@@ -74,7 +77,7 @@ def cmd_check(args, err: Console, out: Console) -> int:
     worst = EXIT_OK
     for f in args.files:
         try:
-            check_sequence(f, args.vehicle, args.bench)
+            check_sequence(f, args.vehicle, args.bench, calibration=args.calibration)
             out.print(f"{f}: ok", markup=False, highlight=False, soft_wrap=True)  # one line per file, however long
         except ManeuverError as e:
             _print_errors(e, err)
@@ -88,7 +91,8 @@ def cmd_run(args, err: Console, out: Console) -> int:
     from maneuver.scheduler.runner import RunOptions, Runner
 
     try:
-        plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed, args.physics_step)
+        plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed, args.physics_step,
+                              args.calibration)
     except ManeuverError as e:
         _print_errors(e, err)
         return EXIT_BAD

@@ -47,6 +47,7 @@ class Plan:
     control: str = "speed"  # or "force": classic road-load simulation (docs/physics.md RLS-1)
     calibration: Coefficients | None = None  # a saved parasitic-loss calibration, replacing the bench file's
     cars: dict = field(default_factory=dict)  # 'change car' paths (as written) -> Vehicle
+    calibration_path: str | None = None  # as written (header or command line)
 
 
 class _Checker:
@@ -143,10 +144,10 @@ class _Checker:
 
 def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: str | None = None,
                    timestep_s: float | None = None, seed: int | None = None,
-                   physics_step_s: float | None = None) -> Plan:
+                   physics_step_s: float | None = None, calibration: str | Path | None = None) -> Plan:
     """Parse and check a sequence file; overrides come from the command line."""
     seq = parse_file(path)
-    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s)
+    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s, calibration)
 
 
 def _step_setting(c: "_Checker", q: m.Quantity | None, override: float | None, default: float, what: str) -> float:
@@ -168,7 +169,7 @@ def _step_setting(c: "_Checker", q: m.Quantity | None, override: float | None, d
 
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
                 timestep_s: float | None = None, seed: int | None = None,
-                physics_step_s: float | None = None) -> Plan:
+                physics_step_s: float | None = None, calibration_override: str | Path | None = None) -> Plan:
     c = _Checker(seq)
     base = Path(seq.path).parent
 
@@ -271,11 +272,15 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     if seq.control is not None and control == "force":
         _check_force_control(c, seq.control.span)
     cal = None
-    if seq.calibration is not None and bench_params is not None:
-        cal_path = base / seq.calibration.value
+    cal_name = str(calibration_override) if calibration_override is not None else \
+        (seq.calibration.value if seq.calibration is not None else None)
+    if cal_name is not None and bench_params is not None:
+        cal_path = Path(calibration_override) if calibration_override is not None else base / seq.calibration.value
         if not _is_file(cal_path):
-            c.error(seq.calibration.span, f"calibration file not found: {cal_path}",
-                    "paths are relative to the sequence file's folder; a calibration run writes calibration.toml")
+            span = seq.calibration.span if calibration_override is None else Span(1, 1, 1)
+            c.error(span, f"calibration file not found: {cal_path}",
+                    "paths are relative to the sequence file's folder (on the command line: to the current "
+                    "folder); a calibration run writes calibration.toml")
         else:
             try:
                 cal = calibration_file.load(cal_path, bench_params.name)
@@ -314,7 +319,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     return Plan(seq, veh, vehicle_path or "none", bench_params, bench_ref, dt, record_hz,
                 seed if seed is not None else (seq.seed if seq.seed is not None else 0), h,
                 seq.road_load.value if seq.road_load is not None else "coefficients",
-                control, cal, dict(c.cars))
+                control, cal, dict(c.cars), cal_name if cal is not None else None)
 
 
 def _check_force_control(c: _Checker, span: Span) -> None:

@@ -35,7 +35,7 @@ def result_dict(res: RunResult) -> dict:
         "settings": {"timestep_s": plan.timestep_s, "physics_step_s": plan.physics_step_s,
                      "road_load": plan.road_load,
                      "control": plan.control,
-                     "calibration": None if plan.calibration is None else plan.sequence.calibration.value,
+                     "calibration": plan.calibration_path,
                      "record_hz": plan.record_hz,
                      "record_hz_actual": round(1.0 / (max(1, round(1.0 / (plan.record_hz * plan.timestep_s)))
                                                       * plan.timestep_s), 6),

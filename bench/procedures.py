@@ -1,0 +1,171 @@
+"""The figures of docs/procedures.md: how well each bench procedure does on the virtual bench.
+
+    python bench/procedures.py
+
+Every run has the load-cell noise on and the default seed. The hidden truths (the rig's parasitic
+loss, the cars' own losses on the rollers) are read here only to score the procedures.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from maneuver.model.check import check_sequence
+from maneuver.procedures.statistics import precision_pct
+from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.sim.roadload import Coefficients
+
+ROOT = Path(__file__).resolve().parent.parent
+SEQ = ROOT / "sequences"
+
+
+def run(path: Path, out: Path | None = None):
+    plan = check_sequence(path)
+    return plan, Runner(plan, RunOptions(out_dir=out, noise=True)).run()
+
+
+def worst_N(c: dict, truth: Coefficients) -> float:
+    fit = Coefficients(c["f0_N"], c["f1_N_per_kmh"], c["f2_N_per_kmh2"])
+    return max(abs(fit.force_at_kmh(v) - truth.force_at_kmh(v)) for v in np.arange(15.0, 130.01, 0.5))
+
+
+def calibration(tmp: Path) -> None:
+    print("## Calibration (unloaded rollers), hidden loss 26 N + 0.07 v + 0.0013 v^2, bench file says 0")
+    text = (ROOT / "src/maneuver/benches/single_roller_2wd.toml").read_text()
+    text = re.sub(r"^\[parasitic_loss\].*", "[parasitic_loss]\nf0_N = 26.0\nf1_N_per_kmh = 0.07\n"
+                  "f2_N_per_kmh2 = 0.0013\n\n[calibration]\nf0_N = 0.0\nf2_N_per_kmh2 = 0.0\n", text, flags=re.S | re.M)
+    (tmp / "bench.toml").write_text(text)
+    seq = (SEQ / "calibrate_bench.mnv").read_text().replace("bench single_roller_2wd", 'bench "bench.toml"')
+    (tmp / "cal.mnv").write_text(seq)
+    _, res = run(tmp / "cal.mnv")
+    truth = Coefficients(26.0, 0.07, 0.0013)
+    print("| mode | f0 N | f1 N/(km/h) | f2 N/(km/h)^2 | worst error 15..130 km/h, N | simulated s |")
+    print("|---|---|---|---|---|---|")
+    for s in res.steps:
+        c = s.procedures["calibration"]
+        print(f"| {s.name} | {c['f0_N']:.3f} | {c['f1_N_per_kmh']:.5f} | {c['f2_N_per_kmh2']:.6f} | "
+              f"{worst_N(c, truth):.3f} | {s.end_s - s.start_s:.0f} |")
+
+
+def setting() -> None:
+    print("\n## Road-load setting, bench set to the target at first (the car's losses unknown)")
+    print("| sequence | pass | dyno set f0 / f1 / f2 | worst band % | force error N | met |")
+    print("|---|---|---|---|---|---|")
+    for name in ("road_load_setting", "road_load_setting_van"):
+        plan, res = run(SEQ / f"{name}.mnv")
+        for it in res.steps[0].procedures["iterations"]:
+            d = it["dyno_set"]
+            print(f"| {name} | {it['pass']} | {d['f0_N']:.2f} / {d['f1_N_per_kmh']:.4f} / {d['f2_N_per_kmh2']:.5f} | "
+                  f"{it['band_error_pct']:.3f} | {it['force_error_N']:.2f} | {it['met']} |")
+        truth = plan.vehicle.road_load.coefficients() - plan.vehicle.on_rollers.coefficients()
+        d = res.dyno_set
+        print(f"| {name}: target - hidden car losses | | {truth.f0_N:.2f} / {truth.f1_N_per_kmh:.4f} / "
+              f"{truth.f2_N_per_kmh2:.5f} | | | verification: {res.steps[1].verdict} |")
+
+
+def force_vs_speed() -> None:
+    print("\n## Force control (RLS) and speed control (XiL), the same coastdown of the sedan")
+    _, res = run(SEQ / "rls_vs_xil.mnv")
+    print("| step | worst band error % | f0 N | f1 N/(km/h) | f2 N/(km/h)^2 |")
+    print("|---|---|---|---|---|")
+    for s in res.steps:
+        c = s.coastdowns[0]
+        worst = max(abs(b["error_pct"]) for b in c["bands"])
+        f = c["fit"]
+        print(f"| {s.name} | {worst:.3f} | {f['f0_N']:.2f} | {f['f1_N_per_kmh']:.4f} | {f['f2_N_per_kmh2']:.5f} |")
+
+
+def corrections(tmp: Path) -> None:
+    print("\n## Correction to reference (GTR 15 form), sedan, physical road load")
+    veh = ROOT / "vehicles" / "sedan_1600.toml"
+    (tmp / "corr.mnv").write_text(f'vehicle "{veh}"\nroad load physical\n' + """
+step reference:
+    set pressure 100 kPa
+    shift neutral
+    accelerate to 130 km/h
+    coastdown from 125 km/h to 15 km/h
+step hot_and_high:
+    set temperature 30 degC
+    set pressure 95 kPa
+    accelerate to 130 km/h
+    coastdown from 125 km/h to 15 km/h
+    correct to reference gtr15
+""")
+    _, res = run(tmp / "corr.mnv")
+    ref = res.steps[0].coastdowns[0]["fit"]
+    hot = res.steps[1].coastdowns[0]
+
+    def f(c, v):
+        return c["f0_N"] + c["f1_N_per_kmh"] * v + c["f2_N_per_kmh2"] * v * v
+
+    print("| speed km/h | at 20 degC, 100 kPa, N | at 30 degC, 95 kPa, N | corrected, N | corrected vs reference % |")
+    print("|---|---|---|---|---|")
+    for v in (20, 50, 80, 120):
+        a, b, c = f(ref, v), f(hot["fit"], v), f(hot["fit_corrected"], v)
+        print(f"| {v} | {a:.2f} | {b:.2f} | {c:.2f} | {(c - a) / a * 100:+.3f} |")
+
+
+def precision(tmp: Path) -> None:
+    print("\n## Precision stop rule, sedan, `repeat until precision <= 0.025 % at most 10`")
+    veh = ROOT / "vehicles" / "sedan_1600.toml"
+    (tmp / "p.mnv").write_text(f'vehicle "{veh}"\n' + """
+step coastdowns:
+    shift neutral
+    repeat until precision <= 0.025 % at most 10:
+        accelerate to 110 km/h
+        hold 110 km/h for 3 s
+        coastdown from 100 km/h to 30 km/h
+""")
+    _, res = run(tmp / "p.mnv")
+    its = res.steps[0].procedures["iterations"]
+    print("| n | precision % | met |")
+    print("|---|---|---|")
+    for it in its:
+        p = "-" if it["precision_pct"] is None else f"{it['precision_pct']:.4f}"
+        print(f"| {it['coastdown']} | {p} | {it['met']} |")
+
+
+def monte_carlo() -> None:
+    print("\n## Monte Carlo over the ten coastdowns of sequences/nbr10312.mnv (compact MT)")
+    _, res = run(SEQ / "nbr10312.mnv")
+    st = res.steps[1].statistics
+    print("| coefficient | mean of fits | stdev of fits | Monte Carlo mean | MC stdev | MC 2.5 % | MC 97.5 % |")
+    print("|---|---|---|---|---|---|---|")
+    for k in ("f0_N", "f2_N_per_kmh2"):
+        mc = st["monte_carlo"][k]
+        print(f"| {k} | {st['fit'][k]['mean']:.6g} | {st['fit'][k]['stdev']:.3g} | {mc['mean']:.6g} | "
+              f"{mc['stdev']:.3g} | {mc['p2_5']:.6g} | {mc['p97_5']:.6g} |")
+    print(f"precision over the ten: {st['precision_pct']:.4f} % (t = {st['student_t']})")
+
+
+def variant(tmp: Path) -> None:
+    print("\n## Variant prediction, sequences/variant_prediction.mnv")
+    _, res = run(SEQ / "variant_prediction.mnv", tmp / "var")
+    p = res.steps[-1].procedures["prediction"]
+    print(f"contribution f0 {p['contribution']['f0_N']:+.2f} N, f2 {p['contribution']['f2_N_per_kmh2']:+.5f}; "
+          f"predicted f0 {p['predicted']['f0_N']:.2f} N, f2 {p['predicted']['f2_N_per_kmh2']:.5f}; "
+          f"truth f0 {p['truth']['f0_N']:.2f} N, f2 {p['truth']['f2_N_per_kmh2']:.5f}")
+    print("| speed km/h | predicted N | truth N | difference % |")
+    print("|---|---|---|---|")
+    for r in p["speeds"]:
+        print(f"| {r['speed_kmh']:g} | {r['predicted_N']:.1f} | {r['truth_N']:.1f} | {r['difference_pct']:+.2f} |")
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        calibration(tmp)
+        setting()
+        force_vs_speed()
+        corrections(tmp)
+        precision(tmp)
+        monte_carlo()
+        variant(tmp)
+
+
+if __name__ == "__main__":
+    main()
