@@ -79,23 +79,9 @@ def force_vs_speed() -> None:
         print(f"| {s.name} | {worst:.3f} | {f['f0_N']:.2f} | {f['f1_N_per_kmh']:.4f} | {f['f2_N_per_kmh2']:.5f} |")
 
 
-def corrections(tmp: Path) -> None:
-    print("\n## Correction to reference (GTR 15 form), sedan, physical road load")
-    veh = ROOT / "vehicles" / "sedan_1600.toml"
-    (tmp / "corr.mnv").write_text(f'vehicle "{veh}"\nroad load physical\n' + """
-step reference:
-    set pressure 100 kPa
-    shift neutral
-    accelerate to 130 km/h
-    coastdown from 125 km/h to 15 km/h
-step hot_and_high:
-    set temperature 30 degC
-    set pressure 95 kPa
-    accelerate to 130 km/h
-    coastdown from 125 km/h to 15 km/h
-    correct to reference gtr15
-""")
-    _, res = run(tmp / "corr.mnv")
+def corrections() -> None:
+    print("\n## Correction to reference (GTR 15 form), sequences/reference_conditions.mnv")
+    _, res = run(SEQ / "reference_conditions.mnv")
     ref = res.steps[0].coastdowns[0]["fit"]
     hot = res.steps[1].coastdowns[0]
 
@@ -161,7 +147,7 @@ def main() -> None:
         calibration(tmp)
         setting()
         force_vs_speed()
-        corrections(tmp)
+        corrections()
         precision(tmp)
         monte_carlo()
         variant(tmp)

@@ -267,22 +267,8 @@ def test_the_van_runs_on_the_dual_cell_bench():
 
 
 # ---- 5. corrections --------------------------------------------------------------------------------
-def test_a_coastdown_at_30_degC_and_95_kPa_corrected_equals_the_one_at_reference(tmp_path):
-    seq = tmp_path / "s.mnv"
-    seq.write_text(f'vehicle "{VEH / "sedan_1600.toml"}"\nroad load physical\n' + """
-step reference:
-    set pressure 100 kPa
-    shift neutral
-    accelerate to 130 km/h
-    coastdown from 125 km/h to 15 km/h
-step hot_and_high:
-    set temperature 30 degC
-    set pressure 95 kPa
-    accelerate to 130 km/h
-    coastdown from 125 km/h to 15 km/h
-    correct to reference gtr15
-""")
-    _, res = run_file(seq, noise=True)
+def test_a_coastdown_at_30_degC_and_95_kPa_corrected_equals_the_one_at_reference():
+    _, res = run_file(ROOT / "sequences" / "reference_conditions.mnv", noise=True)
     ref = res.steps[0].coastdowns[0]["fit"]
     hot = res.steps[1].coastdowns[0]
     assert hot["ambient"] == {"temperature_degC": pytest.approx(30.0), "pressure_kPa": pytest.approx(95.0)}

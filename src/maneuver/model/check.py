@@ -301,7 +301,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         c.coastdown_seen = False
         _check_body(c, step.body, veh, bench_params, last_speed=[None], gear=gear_state)
         coastdowns = list(_coastdowns(step.body))
-        kinds = {type(n) for n in _actions(step.body)}
+        kinds = {type(n) for n in m.actions(step.body)}
         for chk in step.checks:
             _check_criterion(c, chk, coastdowns, kinds, step)
             if isinstance(chk, m.CoefCheck) and veh is not None:
@@ -358,16 +358,8 @@ def _is_file(path: str | Path) -> bool:
         return False
 
 
-def _actions(body):
-    for node in body:
-        if isinstance(node, (m.Repeat, m.RepeatUntil)):
-            yield from _actions(node.body)
-        else:
-            yield node
-
-
 def _coastdowns(body):
-    return (n for n in _actions(body) if isinstance(n, m.Coastdown))
+    return (n for n in m.actions(body) if isinstance(n, m.Coastdown))
 
 
 def _needs_driver(c: _Checker, node, veh: Vehicle | None, what: str) -> bool:
@@ -447,7 +439,7 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             continue
         if isinstance(node, m.RepeatUntil):
             c.condition(node.condition, figures=True)
-            if not any(isinstance(n, m.Coastdown) for n in _actions(node.body)):
+            if not any(isinstance(n, m.Coastdown) for n in m.actions(node.body)):
                 c.error(node.span, "a 'repeat until' judges coastdowns: its body needs a coastdown")
             _check_body(c, node.body, veh, bench, last_speed, gear)
             continue

@@ -357,6 +357,15 @@ Criterion = (BandTimeCheck | CoefCheck | SignalCheck | TraceWindowCheck | Metric
 Statement = Action | Repeat | RepeatUntil | Criterion
 
 
+def actions(body):
+    """Every action of a body, in order, the bodies of `repeat` and `repeat until` included."""
+    for node in body:
+        if isinstance(node, (Repeat, RepeatUntil)):
+            yield from actions(node.body)
+        else:
+            yield node
+
+
 @dataclass(frozen=True, slots=True)
 class Step:
     name: str

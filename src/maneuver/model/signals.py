@@ -101,23 +101,16 @@ RECORDED_PER_WHEEL: tuple[tuple[str, str, str], ...] = tuple(
     for fam, (prefix, dim, _) in PER_WHEEL.items() for w, s in zip(WHEEL_NAMES, _SHORT))
 
 
-@dataclass(frozen=True, slots=True)
-class FigureInfo:
-    name: str
-    attr: str
-    dimension: str
-    description: str
-
-
-#: what a `repeat until` judges: figures of the step's coastdowns so far (scheduler/figures.py)
-FIGURES: dict[str, FigureInfo] = {
+#: what a `repeat until` judges: figures of the step's coastdowns so far (attributes of
+#: scheduler/figures.py's Figures, in the same form as the live signals)
+FIGURES: dict[str, SignalInfo] = {
     f.name: f
     for f in [
-        FigureInfo("precision", "precision", "ratio",
+        SignalInfo("precision", "precision", "ratio",
                    "worst band's statistical precision over the step's coastdowns (70/220/EEC; from 4 runs)"),
-        FigureInfo("force_error", "force_error_N", "force",
+        SignalInfo("force_error", "force_error_N", "force",
                    "largest |measured - target| band force of the last coastdown (GTR 15's 10 N criterion)"),
-        FigureInfo("band_error", "band_error", "ratio", "largest |band time error| of the last coastdown"),
-        FigureInfo("coastdowns", "coastdowns", "count", "coastdowns completed in the step so far"),
+        SignalInfo("band_error", "band_error", "ratio", "largest |band time error| of the last coastdown"),
+        SignalInfo("coastdowns", "coastdowns", "count", "coastdowns completed in the step so far"),
     ]
 }

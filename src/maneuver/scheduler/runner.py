@@ -670,7 +670,7 @@ class Runner:
             out["calibration"] = self.calibrations[-1].as_dict()
         if self.step_iterations:
             out["iterations"] = self.step_iterations
-        if self.step_iterations or any(isinstance(n, (m.SetDyno,)) for n in _walk(step.body)):
+        if self.step_iterations or any(isinstance(n, (m.SetDyno, m.AdjustDyno)) for n in m.actions(step.body)):
             out["dyno_set"] = {k: round(v, 6) for k, v in self.dyno.as_dict().items()}
         if self.vehicle_now is not self.plan.vehicle:
             out["car"] = self.vehicle_now.name
@@ -752,14 +752,6 @@ _WHEEL_SLOTS = tuple(tuple(f"{name}_{w}" for name in ("roller_speed", "wheel_spe
                                                        "normal_load")) for w in ("fl", "fr", "rl", "rr"))
 _WHEELS = {"all": (0, 1, 2, 3), "left": (0, 2), "right": (1, 3), "front": (0, 1), "rear": (2, 3),
            "front_left": (0,), "front_right": (1,), "rear_left": (2,), "rear_right": (3,)}
-
-
-def _walk(body):
-    for node in body:
-        if isinstance(node, (m.Repeat, m.RepeatUntil)):
-            yield from _walk(node.body)
-        else:
-            yield node
 
 
 def node_text(node) -> str:
