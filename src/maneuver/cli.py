@@ -1,4 +1,4 @@
-"""Command line: ``maneuver check FILE...`` and ``maneuver run FILE``.
+"""Command line: ``maneuver check FILE...``, ``maneuver run FILE`` and ``maneuver dyno-sim``.
 
 Exit codes: 0 every check passed, 1 a check failed, 2 bad input or an aborted run.
 No traceback reaches a user for bad input: every ManeuverError is rendered as path:line:col.
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -60,6 +61,24 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
     r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
+    r.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
+                   help="pace every control step to the wall clock (default: on for a CAN bench, off otherwise)")
+    r.add_argument("--overrun", choices=("warn", "stop"), default="stop",
+                   help="what real-time pacing does when steps overrun their period (default: stop)")
+    r.add_argument("--overrun-limit", type=int, default=10, metavar="N",
+                   help="with --overrun stop: this many overruns in a row stop the run safely (default 10)")
+
+    d = sub.add_parser("dyno-sim", help="the virtual bench as a dyno peer on a CAN bus (docs/can.md)")
+    d.add_argument("--bench", default="can_2wd", help="bench name or file with a [can] table (default can_2wd)")
+    d.add_argument("--vehicle", type=Path, help="the car standing on the rollers (default: none)")
+    d.add_argument("--step", type=_parse_duration, default=0.01, help="the peer's physics step per command")
+    d.add_argument("--seed", type=int, default=0, help="seed of the load-cell noise")
+    d.add_argument("--no-noise", action="store_true", help="switch the load cell's noise off")
+    d.add_argument("--fault", action="append", default=[], metavar="NAME@SECONDS",
+                   help="inject a fault at a time of the peer's clock, e.g. nan_force@5; names: "
+                        "silence, stall_alive, fault_bit, nan_force, range_force, garbage, exit")
+    d.add_argument("--idle-exit", type=float, metavar="SECONDS",
+                   help="end once the host has been silent this long (default: run until stopped)")
     return p
 
 
@@ -110,7 +129,13 @@ def cmd_run(args, err: Console, out: Console) -> int:
     def observe(snap) -> None:
         progress.update(task, completed=snap.t_s, step=snap.step, stmt=snap.statement, speed=snap.speed_kmh)
 
-    options = RunOptions(out_dir=out_dir, noise=not args.no_noise, observer=observe if show else None)
+    realtime = args.realtime if args.realtime is not None else plan.bench.kind == "can"
+    pacer = None
+    if realtime:
+        from maneuver.scheduler.clock import RealTimePacer
+
+        pacer = RealTimePacer(plan.timestep_s, args.overrun, args.overrun_limit)
+    options = RunOptions(out_dir=out_dir, noise=not args.no_noise, observer=observe if show else None, pacer=pacer)
     try:
         runner = Runner(plan, options)
     except ManeuverError as e:
@@ -228,20 +253,67 @@ def _num(x, fmt: str) -> str:
     return "-" if x is None else format(x, fmt)
 
 
+def cmd_dyno_sim(args, err: Console, out: Console) -> int:
+    from maneuver.bench import can_protocol as cp
+    from maneuver.bench.dyno_sim import FAULTS, DynoPeer
+    from maneuver.params.bench import load_bench, resolve_bench
+    from maneuver.params.vehicle import load_vehicle
+
+    faults = {}
+    for f in args.fault:
+        name, _, at = f.partition("@")
+        if name not in FAULTS:
+            err.file.write(f"error: unknown fault '{name}'; faults: {', '.join(FAULTS)}\n")
+            return EXIT_BAD
+        try:
+            faults[name] = float(at or 0.0)
+        except ValueError:
+            err.file.write(f"error: '{f}': the time after @ is in seconds, e.g. {name}@5\n")
+            return EXIT_BAD
+    params = load_bench(resolve_bench(args.bench, Path.cwd()))
+    if params.can is None:
+        err.file.write(f"error: the bench '{params.name}' has no [can] table\n")
+        return EXIT_BAD
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else None
+    bus = cp.open_bus(params.can)
+    out.print(f"dyno peer '{params.name}' on {params.can.interface} {params.can.channel}"
+              f"{', car ' + vehicle.name if vehicle else ', rollers unloaded'}", markup=False, highlight=False)
+    try:
+        DynoPeer(params, vehicle, bus, args.step, args.seed, not args.no_noise, faults).serve(
+            idle_exit_s=args.idle_exit)
+    finally:
+        bus.shutdown()
+    return EXIT_OK
+
+
+def _on_signal(signum, frame) -> None:
+    """SIGINT and SIGTERM take the run's controlled stop; further signals wait for it to end."""
+    from maneuver.errors import Interrupted
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    name = signal.Signals(signum).name
+    raise Interrupted(f"interrupted by {name}" + (" (Ctrl-C)" if signum == signal.SIGINT else ""))
+
+
 def main(argv: list[str] | None = None) -> int:
     no_color = bool(os.environ.get("NO_COLOR"))
     out = Console(no_color=no_color, highlight=False)
     err = Console(stderr=True, no_color=no_color, highlight=False)
     args = _parser().parse_args(argv)
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
     try:
         if args.command == "check":
             return cmd_check(args, err, out)
+        if args.command == "dyno-sim":
+            return cmd_dyno_sim(args, err, out)
         return cmd_run(args, err, out)
     except ManeuverError as e:
         _print_errors(e, err)
         return EXIT_BAD
-    except KeyboardInterrupt:
-        err.print("interrupted", markup=False)
+    except KeyboardInterrupt as e:
+        err.file.write(f"{getattr(e, 'reason', 'interrupted')}\n")
         return EXIT_BAD
     except Exception as e:  # a bug: a message, never a traceback (the run's files are already complete)
         err.file.write(f"internal error: {type(e).__name__}: {e}\n"

@@ -121,11 +121,29 @@ class BenchTimeoutError(BenchError):
 
 
 class RunAborted(ManeuverError):
-    """A run stopped before its end: a monitor tripped, the bench failed, or the user interrupted."""
+    """A run stopped before its end: a monitor tripped, the bench failed, or the user interrupted.
+    `reaction` says how the bench is brought to rest: "stop" (the controlled stop), "hold" (hold
+    the speed first), "emergency" (the emergency ramp)."""
 
-    def __init__(self, reason: str, time_s: float | None = None):
+    def __init__(self, reason: str, time_s: float | None = None, reaction: str = "stop"):
         self.reason = reason
         self.time_s = time_s
+        self.reaction = reaction
+        super().__init__(reason)
+
+
+class BenchFault(RunAborted):
+    """The bench adapter lost the bench (watchdog, fault bit, implausible value): it cannot be driven."""
+
+    def __init__(self, reason: str, time_s: float | None = None):
+        super().__init__(reason, time_s, "emergency")
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM: the run takes the controlled stop."""
+
+    def __init__(self, reason: str):
+        self.reason = reason
         super().__init__(reason)
 
 

@@ -11,6 +11,7 @@ from maneuver.errors import PluginNotFound
 BENCH_KINDS = {
     "virtual": "maneuver.bench.virtual:VirtualBench",
     "virtual_multi": "maneuver.bench.virtual4:VirtualMultiRollerBench",
+    "can": "maneuver.bench.can_bench:CanBench",
 }
 
 

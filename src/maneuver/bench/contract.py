@@ -36,6 +36,7 @@ class Bench(ABC):
     speed_mps: float = 0.0  # encoder: roller surface speed
     load_cell_N: float = 0.0  # machine force, positive when braking the roller
     distance_m: float = 0.0
+    faulted: str | None = None  # why the adapter lost the bench; then only emergency_stop() and close()
 
     @abstractmethod
     def open(self) -> None: ...
@@ -48,6 +49,9 @@ class Bench(ABC):
         """Advance one control period in force control: the machine brakes the roller with this force
         (negative drives it). Benches with the 'force_control' capability implement it."""
         raise NotImplementedError(f"the bench '{self.info.name}' has no force control")
+
+    def emergency_stop(self) -> None:
+        """Ask the bench for its emergency stop. A virtual bench needs nothing: the runner ramps it."""
 
     def set_calibration(self, calibration: Coefficients) -> None:
         """A new parasitic-loss calibration F_p,cal(v), from a calibration run."""

@@ -19,7 +19,7 @@ _GROUPS = {"4x4": ((0,), (1,), (2,), (3,)), "4x2": ((0, 1), (2, 3))}
 
 class VirtualMultiRollerBench(Bench):
     LAYOUTS = frozenset(_GROUPS)
-    CAPABILITIES = frozenset({"speed_control", "per_axle", "per_wheel"})
+    CAPABILITIES = frozenset({"speed_control", "per_axle", "per_wheel", "driver_robot"})
 
     def __init__(self, params: BenchParams, car: FourWheelCar, dt: float, seed: int = 0, noise: bool = True,
                  physics_dt: float | None = None):

@@ -48,6 +48,7 @@ class Plan:
     calibration: Coefficients | None = None  # a saved parasitic-loss calibration, replacing the bench file's
     cars: dict = field(default_factory=dict)  # 'change car' paths (as written) -> Vehicle
     calibration_path: str | None = None  # as written (header or command line)
+    checked: bool = False  # made by check_model: a real bench runs nothing else
 
 
 class _Checker:
@@ -319,7 +320,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     return Plan(seq, veh, vehicle_path or "none", bench_params, bench_ref, dt, record_hz,
                 seed if seed is not None else (seq.seed if seq.seed is not None else 0), h,
                 seq.road_load.value if seq.road_load is not None else "coefficients",
-                control, cal, dict(c.cars), cal_name if cal is not None else None)
+                control, cal, dict(c.cars), cal_name if cal is not None else None, checked=True)
 
 
 def _check_force_control(c: _Checker, span: Span) -> None:
@@ -363,6 +364,11 @@ def _coastdowns(body):
 
 
 def _needs_driver(c: _Checker, node, veh: Vehicle | None, what: str) -> bool:
+    if c.capabilities and "driver_robot" not in c.capabilities:
+        c.error(node.span, f"{what} needs the driver robot, which the bench '{c.bench_name}' cannot reach: "
+                           "over CAN the bench drives the rollers, not the car",
+                "run it on a virtual bench; on this bench the car is motored and coasts (docs/can.md)")
+        return False
     if veh is not None and not veh.drivable:
         c.error(node.span, f"{what} needs the driver robot, but the vehicle '{veh.name}' has no "
                            f"[powertrain] and [brakes] in its file",

@@ -71,9 +71,55 @@ class LoadCell(_Strict):
         return self
 
 
+class CanLink(_Strict):
+    """How the CAN bench adapter reaches the dyno (docs/can.md)."""
+
+    interface: str = Field(default="virtual", description="python-can interface: socketcan, pcan, vector, kvaser, "
+                                                          "virtual, udp_multicast, ...")
+    channel: str = Field(default="maneuver", min_length=1)
+    bitrate: int | None = Field(default=None, gt=0, le=8_000_000)
+    dbc: str = Field(default="dyno.dbc", description="the message database: shipped, or a path next to the bench file")
+    watchdog_ms: float = Field(default=50.0, ge=1.0, le=10000.0,
+                               description="longest time without a valid frame of a message before the bench is faulted")
+    startup_timeout_s: float = Field(default=5.0, gt=0.0, le=600.0, description="how long to wait for the dyno's Ready")
+    host_timeout_ms: float = Field(default=100.0, ge=1.0, le=10000.0,
+                                   description="the dyno peer's own watchdog on the host's commands")
+    emergency_decel_mps2: float = Field(default=6.0, gt=0.0, le=20.0,
+                                        description="the dyno peer's ramp on an emergency stop or a silent host")
+
+
+class Limit(_Strict):
+    """Graded reactions to one quantity: the first threshold it passes decides (docs/can.md)."""
+
+    warn: float | None = Field(default=None, gt=0.0)
+    hold: float | None = Field(default=None, gt=0.0)
+    stop: float | None = Field(default=None, gt=0.0)
+    emergency: float | None = Field(default=None, gt=0.0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Limit":
+        levels = [x for x in (self.warn, self.hold, self.stop, self.emergency) if x is not None]
+        if levels != sorted(levels):
+            raise ValueError("the thresholds must rise from warn to hold, stop and emergency")
+        return self
+
+
+class Safety(_Strict):
+    """The safety layer's limits, outside any sequence: a sequence cannot loosen them."""
+
+    speed_kmh: Limit = Limit()
+    force_N: Limit = Limit()
+    accel_mps2: Limit = Limit()
+    roller_speed_difference_kmh: Limit = Limit()
+    hold_s: float = Field(default=5.0, ge=0.0, le=600.0, description="how long 'hold' keeps the speed before stopping")
+    emergency_decel_mps2: float = Field(default=6.0, gt=0.0, le=20.0, description="ramp of an emergency stop")
+
+
 class Bench(_Strict):
     name: str
-    kind: str = Field(default="virtual", description="bench adapter: virtual")
+    kind: str = Field(default="virtual", description="bench adapter: virtual, virtual_multi, can")
+    can: CanLink | None = Field(default=None, description="the CAN link (kind 'can')")
+    safety: Safety = Safety()
     layout: str = Field(default="2wd_single_axle")
     roller: Roller
     machine: Machine

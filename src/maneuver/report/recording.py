@@ -12,7 +12,7 @@ from pathlib import Path
 from maneuver.model.signals import RECORDED
 from maneuver.scheduler.signals import Signals
 
-_FLUSH_EVERY_ROWS = 10  # at the default 10 Hz: at most a second of samples is ever unwritten
+FLUSH_EVERY_S = 1.0  # at most a second of samples is ever unwritten (a run killed with SIGKILL)
 
 
 class CsvRecorder:
@@ -23,6 +23,7 @@ class CsvRecorder:
         self._f.write(",".join(col for col, _, _ in RECORDED + extra) + "\n")
         self._extra = [(attr, 3.6 if unit == "km/h" else 1.0) for _, attr, unit in extra]
         self.rows = 0
+        self._flushed_t = 0.0
 
     def write(self, sig: Signals) -> None:
         # one row in the column order of RECORDED (tests hold the two together)
@@ -37,8 +38,9 @@ class CsvRecorder:
             f.write(f",{getattr(sig, attr) * k:.5f}")
         f.write("\n")
         self.rows += 1
-        if self.rows % _FLUSH_EVERY_ROWS == 0:
+        if t - self._flushed_t >= FLUSH_EVERY_S:
             f.flush()
+            self._flushed_t = t
 
     def close(self) -> None:
         if self._f is not None:

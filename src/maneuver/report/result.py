@@ -69,6 +69,8 @@ def result_dict(res: RunResult) -> dict:
              "triggered": mon.triggered, "first_time_s": mon.first_time_s}
             for mon in res.monitors
         ],
+        "timing": res.timing or {"paced": False},
+        "bus": res.frames,
         "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows},
     }
 

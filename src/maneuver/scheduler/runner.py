@@ -23,7 +23,7 @@ from maneuver.model.signals import FIGURES
 from maneuver.procedures.calibration import to_toml as calibration_toml
 from maneuver.criteria.trace_checks import judge_shifts, judge_traces
 from maneuver.driver.robot import DriverRobot
-from maneuver.errors import RunAborted
+from maneuver.errors import BenchInitError, RunAborted
 from maneuver.model import sequence as m
 from maneuver.model.check import Plan
 from maneuver.report.events import EventLog
@@ -43,6 +43,7 @@ from maneuver.sim.road_sim import RoadLoadSimulator, tyre_force
 from maneuver.sim.rls import ForceControlLaw
 from maneuver.sim.roadload import Coefficients
 from maneuver.scheduler.figures import Figures
+from maneuver.scheduler.safety import SafetyLayer
 
 
 @dataclass
@@ -105,12 +106,16 @@ class RunResult:
     noise: bool
     dyno_set: object = None  # the set coefficients at the end of the run (Coefficients)
     calibration: object = None  # the parasitic-loss calibration in use at the end (Coefficients)
+    timing: dict | None = None  # a real-time pacer's lateness and overruns
+    frames: dict | None = None  # a bus bench's frame counts
 
 
 class Runner:
     def __init__(self, plan: Plan, options: RunOptions | None = None, bench: Bench | None = None):
         self.plan = plan
         self.options = options or RunOptions()
+        if not plan.checked and "real_time" in getattr(bench_factory(plan.bench.kind), "CAPABILITIES", ()):
+            raise BenchInitError("a real bench runs only a sequence that has passed 'maneuver check'")
         self.dt = plan.timestep_s
         vehicle = plan.vehicle
         multi = plan.bench.layout in ("4x4", "4x2")
@@ -175,7 +180,8 @@ class Runner:
         self._v_limit = info.speed_limit_mps
         limit = [_speed_below(self.sig, self._v_limit)] if self.road4 is None else \
             [_rollers_below(self.bench, self._v_limit)]
-        self._all_ok = conjunction(limit + [mon.ok for mon in self.monitors])
+        self.safety = SafetyLayer(plan.bench.safety, self.sig, bench, self.road4 is not None)
+        self._all_ok = conjunction(limit + [self.safety.ok] + [mon.ok for mon in self.monitors])
         self._violating = False
         out = self.options.out_dir
         if out is not None:
@@ -497,6 +503,8 @@ class Runner:
         if speed > self._v_limit and not self._stopping:
             raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
                              f"{self._v_limit * 3.6:.0f} km/h", t)
+        if not self._stopping and not self.safety.ok():
+            self.safety.react(t, self.events)
         for mon in self.monitors:
             if not mon.ok():
                 self._monitor_violated(mon, t)
@@ -676,8 +684,15 @@ class Runner:
             out["car"] = self.vehicle_now.name
         return out
 
-    def _controlled_stop(self) -> None:
-        """Ramp the rollers down at the bench's stop deceleration; no sequence monitor can stop it."""
+    def _controlled_stop(self, reaction: str = "stop") -> None:
+        """Bring the rollers to rest: hold the speed first ('hold'), ramp at the bench's stop
+        deceleration, or at the safety layer's emergency deceleration ('emergency'). No sequence
+        monitor can stop it; a faulted bench is left to its own safe state."""
+        if getattr(self.bench, "faulted", None):
+            self.bench.emergency_stop()
+            self.events.emit(self.sig.t_s, "safe_state", how="emergency stop requested; the dyno's own "
+                             "watchdog ramps the rollers down", fault=self.bench.faulted)
+            return
         if self.driver is not None:
             self.coast()
             self.driver.set_gear_mode("neutral")
@@ -685,20 +700,31 @@ class Runner:
         self._stopping = True
         self._checks = []
         self._step_name, self._statement = "(end)", "controlled stop"
-        self.motor_to(0.0, self.bench.info.stop_decel_mps2)
+        if reaction == "hold":
+            self.motor_to(self.sig.speed_mps, self.bench.info.stop_decel_mps2)
+            self._v_cmd = self.sig.speed_mps
+            for _ in range(math.ceil(self.plan.bench.safety.hold_s / self.dt)):
+                self._tick()
+        decel = self.plan.bench.safety.emergency_decel_mps2 if reaction == "emergency" else \
+            self.bench.info.stop_decel_mps2
+        self.motor_to(0.0, decel)
         self._action_t0 = self.sig.t_s
-        limit = self.k + math.ceil((self.sig.speed_mps / self.bench.info.stop_decel_mps2 + 30.0) / self.dt)
+        limit = self.k + math.ceil((self.sig.speed_mps / decel + 30.0) / self.dt)
         while (self.sig.speed_mps > 1e-3 or self._v_cmd > 0.0) and self.k < limit:
             self._tick()
+        self.events.emit(self.sig.t_s, "safe_state", how=f"rollers at rest ({reaction})")
 
     def run(self) -> RunResult:
         steps = [StepResult(s.name) for s in self.plan.sequence.steps]
         self._results = {s.name: r for s, r in zip(self.plan.sequence.steps, steps)}
         verdict, reason = "passed", None
+        reaction = "stop"
         current: StepResult | None = None
         self.events.emit(0.0, "run_start", sequence=self.plan.sequence.name or self.plan.sequence.path)
         try:
             self.bench.open()
+            if hasattr(self.options.pacer, "start"):
+                self.options.pacer.start(self.events)
             for step, res in zip(self.plan.sequence.steps, steps):
                 current = res
                 self._run_step(step, res)
@@ -713,10 +739,10 @@ class Runner:
                         reason = f"step {res.name}: {n} criterion failed" if n == 1 else \
                             f"step {res.name}: {n} criteria failed"
         except RunAborted as e:
-            verdict, reason = "aborted", e.reason
-            self.events.emit(self.sig.t_s, "abort", reason=e.reason)
-        except KeyboardInterrupt:
-            verdict, reason = "aborted", "interrupted by the user"
+            verdict, reason, reaction = "aborted", e.reason, e.reaction
+            self.events.emit(self.sig.t_s, "abort", reason=e.reason, reaction=e.reaction)
+        except KeyboardInterrupt as e:
+            verdict, reason = "aborted", getattr(e, "reason", "interrupted by the user (Ctrl-C)")
             self.events.emit(self.sig.t_s, "abort", reason=reason)
         except Exception as e:  # a bench fault or a bug: still stop safely and leave a result
             verdict, reason = "aborted", f"{type(e).__name__}: {e}"
@@ -727,17 +753,24 @@ class Runner:
                 current.message = reason or ""
                 self.events.emit(self.sig.t_s, "step_end", step=current.name, verdict="aborted")
             try:
-                self._controlled_stop()
-            except RunAborted as e:  # only the bench's own limit can end up here
-                verdict, reason = "aborted", e.reason
+                self._controlled_stop(reaction)
+            except RunAborted as e:  # the bench's own limit, or the bench lost during the stop
+                verdict, reason = "aborted", reason or e.reason
+                self.events.emit(self.sig.t_s, "abort", reason=e.reason)
+                try:
+                    self._controlled_stop("emergency")
+                except RunAborted:
+                    pass  # nothing more this side can do: the bench's own protection takes over
             finally:
                 self.bench.close()
                 self.events.emit(self.sig.t_s, "run_end", verdict=verdict)
                 self.recorder.close()
                 self.events.close()
                 self._write_calibration()
+        timing = self.options.pacer.statistics() if hasattr(self.options.pacer, "statistics") else None
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors,
-                         self.recorder.rows, self.options.noise, self.dyno, self.bench.info.calibration)
+                         self.recorder.rows, self.options.noise, self.dyno, self.bench.info.calibration, timing,
+                         getattr(self.bench, "frames", None))
 
     def _write_calibration(self) -> None:
         """The last calibration measured, as a file a later run names (procedures/calibration.py)."""

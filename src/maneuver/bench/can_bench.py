@@ -1,0 +1,187 @@
+"""The CAN bench adapter: the bench contract over a python-can bus, with the shipped DBC.
+
+Each control step sends the roller's command (speed or force, the set point, an alive counter) and
+waits for the dyno's answer: a measurement (load cell, encoder speed, its alive counter) and a status
+word. A receive watchdog stands behind every answer. Any of these faults the bench at once:
+- no valid measurement within `watchdog_ms`;
+- an alive counter that stops moving;
+- a status with its fault or e-stop bit;
+- a value that is NaN or outside the DBC's range;
+- a malformed frame of a known message.
+The runner then takes the bench to a safe state: an emergency stop if the dyno still listens, and
+the dyno's own watchdog if it does not. docs/can.md.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import can
+
+from maneuver.bench import can_protocol as cp
+from maneuver.bench.contract import Bench, BenchInfo
+from maneuver.errors import BenchFault, BenchInitError
+from maneuver.params.bench import Bench as BenchParams
+
+
+class CanBench(Bench):
+    LAYOUTS = frozenset({"2wd_single_axle"})
+    CAPABILITIES = frozenset({"speed_control", "force_control", "real_time"})
+
+    def __init__(self, params: BenchParams, car=None, dt: float = 0.01, seed: int = 0, noise: bool = True,
+                 physics_dt: float | None = None, bus: can.BusABC | None = None, base: Path | None = None):
+        if params.can is None:
+            raise BenchInitError(f"the bench '{params.name}' has kind 'can' but no [can] table")
+        self.params = params
+        self.link = params.can
+        self.dt = dt
+        self.proto = cp.Protocol(cp.dbc_path(self.link.dbc, base), rollers=1)
+        self.info = BenchInfo(
+            name=params.name, layout=params.layout, rollers=1, roller_mass_kg=params.roller_mass_kg,
+            calibration=params.calibration.coefficients(), force_limit_N=params.machine.force_limit_N,
+            speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
+            motoring_accel_mps2=params.machine.motoring_accel_mps2, stop_decel_mps2=params.machine.stop_decel_mps2,
+            capabilities=self.CAPABILITIES)
+        self.bus = bus
+        self._own_bus = bus is None
+        self.car = None  # the car on a real bench is real: no model of it here
+        self.faulted: str | None = None
+        self.frames = {"sent": 0, "received": 0, "unknown": 0}
+        self._watchdog_s = self.link.watchdog_ms / 1000.0
+        self._alive_tx = 0
+        self._alive_rx: int | None = None
+        self._gear = 0
+        self._last_good = 0.0
+        self.force_saturated = False
+        self.speed_mps = 0.0
+        self.load_cell_N = 0.0
+        self.distance_m = 0.0
+
+    @property
+    def vehicle(self):
+        return None  # the driver robot cannot reach a real car through the dyno's bus
+
+    # ---- contract
+    def open(self) -> None:
+        if self.bus is None:
+            try:
+                self.bus = cp.open_bus(self.link)
+            except (can.CanError, OSError, ValueError, ImportError) as e:
+                raise BenchInitError(f"cannot open the CAN bus ({self.link.interface}, {self.link.channel}): {e}") from e
+        deadline = time.perf_counter() + self.link.startup_timeout_s
+        while True:  # wait for the dyno to say it is ready
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0.0:
+                self._fault(f"no ready DYNO_STATUS within {self.link.startup_timeout_s:g} s of opening the bus")
+            msg = self.bus.recv(remaining)
+            got = self._decode(msg) if msg is not None else None
+            if got is not None and got[0] is self.proto.status:
+                v = got[1]
+                self._check_status(v)
+                if v["Ready"]:
+                    break
+        self._last_good = time.perf_counter()
+
+    def set_gear(self, gear: int) -> None:
+        self._gear = gear
+
+    def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
+        self._exchange(cp.MODE_SPEED, set_speed_mps, set_accel_mps2, 0.0)
+
+    def step_force(self, brake_force_N: float) -> None:
+        self._exchange(cp.MODE_FORCE, self.speed_mps, 0.0, brake_force_N)
+
+    def emergency_stop(self) -> None:
+        """Ask the dyno for an emergency stop (a few frames, whatever the bus does)."""
+        if self.bus is None:
+            return
+        for _ in range(3):
+            try:
+                self._send(cp.MODE_IDLE, 0.0, 0.0, 0.0, estop=True)
+            except (can.CanError, OSError):
+                return
+
+    def close(self) -> None:
+        """Machine torque-free, and the bus released; safe to call twice."""
+        if self.bus is None:
+            return
+        if self.faulted is None:
+            try:
+                self._send(cp.MODE_IDLE, 0.0, 0.0, 0.0)
+            except (can.CanError, OSError):
+                pass
+        if self._own_bus:
+            self.bus.shutdown()
+        self.bus = None
+
+    # ---- the exchange of one control step
+    def _send(self, mode: int, speed: float, accel: float, force: float, estop: bool = False) -> None:
+        self._alive_tx = (self._alive_tx + 1) % cp.ALIVE_MOD
+        self.bus.send(self.proto.command(0, mode, speed, accel, force, self._gear, self._alive_tx, estop))
+        self.frames["sent"] += 1
+
+    def _fault(self, reason: str) -> None:
+        self.faulted = reason
+        raise BenchFault(f"bench fault: {reason}")
+
+    def _decode(self, msg: can.Message):
+        self.frames["received"] += 1
+        try:
+            got = self.proto.decode(msg)
+        except ValueError as e:
+            self._fault(f"malformed frame: {e}")
+        if got is None:
+            self.frames["unknown"] += 1
+        return got
+
+    def _check_status(self, v: dict) -> None:
+        if v["Fault"]:
+            code = int(v["FaultCode"])
+            self._fault(f"the dyno reports a fault: {cp.FAULT_TEXT.get(code, f'code {code}')}")
+        if v["EStop"]:
+            self._fault("the dyno reports an emergency stop")
+
+    def _exchange(self, mode: int, speed: float, accel: float, force: float) -> None:
+        if self.faulted is not None:
+            raise BenchFault(f"bench fault: {self.faulted}")
+        try:
+            self._send(mode, speed, accel, force)
+        except (can.CanError, OSError) as e:
+            self._fault(f"cannot send on the CAN bus: {e}")
+        deadline = self._last_good + self._watchdog_s
+        stale = False
+        while True:
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0.0:
+                what = (f"the alive counter of DYNO_MEAS_0 stalled at {self._alive_rx}" if stale else
+                        "no valid DYNO_MEAS_0")
+                self._fault(f"{what} for {self.link.watchdog_ms:g} ms (receive watchdog)")
+            msg = self.bus.recv(remaining)
+            if msg is None:
+                continue
+            got = self._decode(msg)
+            if got is None:
+                continue
+            m, v = got
+            if m is self.proto.status:
+                self._check_status(v)
+                continue
+            if m is not self.proto.meas[0]:
+                continue
+            cell, v_roll = float(v["LoadCell"]), float(v["RollerSpeed"])
+            lo, hi = self.proto.load_cell_range
+            if not math.isfinite(cell) or not lo <= cell <= hi:
+                self._fault(f"implausible load-cell force {cell!r} N in DYNO_MEAS_0 (the DBC allows {lo:g}..{hi:g})")
+            alive = int(v["AliveCounter"])
+            if alive == self._alive_rx:
+                stale = True  # the same frame again: not an answer
+                continue
+            self._alive_rx = alive
+            self._last_good = time.perf_counter()
+            self.load_cell_N = cell
+            self.speed_mps = v_roll
+            self.force_saturated = bool(v["Saturated"])
+            self.distance_m += v_roll * self.dt
+            return

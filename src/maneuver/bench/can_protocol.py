@@ -1,0 +1,85 @@
+"""The roller-bench protocol on CAN, as the shipped DBC (benches/dyno.dbc) describes it.
+
+One module for both ends, the host adapter (can_bench.py) and the dyno peer (dyno_sim.py), so the
+two cannot disagree. cantools encodes and decodes every frame from the DBC; nothing here packs
+bits by hand. docs/can.md.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import can
+import cantools
+
+MODE_IDLE, MODE_SPEED, MODE_FORCE = 0, 1, 2
+ALIVE_MOD = 16  # the 4-bit alive counters wrap at 16
+FAULT_NONE, FAULT_DRIVE, FAULT_LOAD_CELL, FAULT_HOST_WATCHDOG, FAULT_OVERSPEED = 0, 1, 2, 3, 4
+FAULT_TEXT = {FAULT_DRIVE: "drive fault", FAULT_LOAD_CELL: "load-cell fault",
+              FAULT_HOST_WATCHDOG: "the dyno lost the host's commands", FAULT_OVERSPEED: "over-speed"}
+
+
+def dbc_path(name: str, base: Path | None = None) -> Path:
+    """The shipped DBC by file name, or a path relative to the bench file's folder."""
+    shipped = resources.files("maneuver").joinpath("benches", name)
+    if shipped.is_file():
+        return Path(str(shipped))
+    p = Path(name)
+    return p if p.is_absolute() or base is None else base / p
+
+
+class Protocol:
+    """The messages of one bench: command, measurement and status frames, encoded with cantools."""
+
+    def __init__(self, dbc: Path, rollers: int):
+        self.db = cantools.database.load_file(str(dbc))
+        self.cmd = [self.db.get_message_by_name(f"HOST_CMD_{r}") for r in range(rollers)]
+        self.meas = [self.db.get_message_by_name(f"DYNO_MEAS_{r}") for r in range(rollers)]
+        self.status = self.db.get_message_by_name("DYNO_STATUS")
+        self.by_id = {m.frame_id: m for m in self.db.messages}
+        self.meas_index = {m.frame_id: r for r, m in enumerate(self.meas)}
+        self.cmd_index = {m.frame_id: r for r, m in enumerate(self.cmd)}
+        # the DBC's ranges are the plausibility limits of the values received
+        self.load_cell_range = (self.meas[0].get_signal_by_name("LoadCell").minimum,
+                                self.meas[0].get_signal_by_name("LoadCell").maximum)
+
+    @staticmethod
+    def frame(message, values: dict) -> can.Message:
+        return can.Message(arbitration_id=message.frame_id, data=message.encode(values, strict=False),
+                           is_extended_id=False)
+
+    def command(self, roller: int, mode: int, speed: float, accel: float, force: float, gear: int, alive: int,
+                estop: bool) -> can.Message:
+        return self.frame(self.cmd[roller], {
+            "SetSpeed": min(max(speed, 0.0), 104.8575), "SetAccel": min(max(accel, -20.48), 20.47),
+            "SetForce": min(max(force, -26214.4), 26214.35), "Mode": mode, "Gear": min(max(gear, 0), 15),
+            "AliveCounter": alive % ALIVE_MOD, "EStop": int(estop)})
+
+    def measurement(self, roller: int, load_cell: float, speed: float, alive: int, saturated: bool) -> can.Message:
+        return self.frame(self.meas[roller], {"LoadCell": load_cell, "RollerSpeed": min(max(speed, 0.0), 104.8575),
+                                              "AliveCounter": alive % ALIVE_MOD, "Saturated": int(saturated)})
+
+    def status_frame(self, ready: bool, fault: int, estop: bool, standstill: bool, mode: int,
+                     alive: int) -> can.Message:
+        return self.frame(self.status, {"Ready": int(ready), "Fault": int(fault != FAULT_NONE), "EStop": int(estop),
+                                        "Standstill": int(standstill), "Mode": mode,
+                                        "AliveCounter": alive % ALIVE_MOD, "FaultCode": fault})
+
+    def decode(self, msg: can.Message) -> tuple[object, dict] | None:
+        """-> (message definition, values), or None for a frame this protocol does not know.
+        A known frame that does not decode (wrong length) raises ValueError."""
+        m = self.by_id.get(msg.arbitration_id)
+        if m is None or msg.is_extended_id or msg.is_error_frame or msg.is_remote_frame:
+            return None
+        if len(msg.data) != m.length:
+            raise ValueError(f"{m.name} with {len(msg.data)} bytes, the DBC says {m.length}")
+        return m, m.decode(bytes(msg.data), decode_choices=False)
+
+
+def open_bus(link, **extra) -> can.BusABC:
+    """A python-can bus from a bench file's [can] table (interface, channel, bitrate)."""
+    kwargs = dict(extra)
+    if link.bitrate is not None:
+        kwargs["bitrate"] = link.bitrate
+    return can.Bus(interface=link.interface, channel=link.channel, **kwargs)

@@ -1,0 +1,142 @@
+"""The dyno peer: the virtual bench's physics behind the shipped DBC, answering on a python-can bus.
+
+`maneuver dyno-sim` runs it as its own process, so the CAN adapter is tested against a real peer
+over a real bus. It steps its physics once per host command (so a host that is paced in real time
+paces the peer too), answers with a measurement and a status frame, and keeps its own watchdog: if
+the host falls silent for `host_timeout_ms`, or asks for an emergency stop, it ramps the rollers
+down at `emergency_decel_mps2` on its own clock and reports the fault. docs/can.md.
+
+Faults can be injected for tests and for playing the peer by hand: each at a time of the peer's
+simulated clock (see FAULTS).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import threading
+import time
+
+import can
+
+from maneuver.bench import can_protocol as cp
+from maneuver.bench.virtual import VirtualBench
+from maneuver.params.bench import Bench as BenchParams
+from maneuver.sim.car import CarOnRollers
+
+#: fault name -> what the peer does from its time on
+FAULTS = {
+    "silence": "stop sending (frames lost)",
+    "stall_alive": "keep sending measurements with a frozen alive counter",
+    "fault_bit": "report a drive fault in DYNO_STATUS",
+    "nan_force": "send NaN as the load-cell force",
+    "range_force": "send a load-cell force beyond the DBC's range",
+    "garbage": "send a burst of random frames, some with the measurement's identifier and a wrong length",
+    "exit": "end the peer's process at once, as if killed",
+}
+
+
+class DynoPeer:
+    def __init__(self, params: BenchParams, vehicle, bus: can.BusABC, dt: float, seed: int = 0, noise: bool = True,
+                 faults: dict[str, float] | None = None, dbc=None):
+        link = params.can
+        self.proto = cp.Protocol(dbc or cp.dbc_path(link.dbc), rollers=1)
+        self.vb = VirtualBench(params, CarOnRollers(vehicle) if vehicle is not None else None, dt, seed, noise)
+        self.bus = bus
+        self.dt = dt
+        self.host_timeout_s = link.host_timeout_ms / 1000.0
+        self.decel = link.emergency_decel_mps2
+        self.faults = dict(faults or {})
+        self.t = 0.0  # the peer's simulated time: one dt per command served (or per step of its own ramp)
+        self.alive = 0
+        self.fault = cp.FAULT_NONE
+        self.estop = False
+        self.mode = cp.MODE_IDLE
+        self.commands = 0
+        self._rng = random.Random(seed)
+        self._garbage_sent = False
+
+    def _due(self, name: str) -> bool:
+        at = self.faults.get(name)
+        return at is not None and self.t >= at
+
+    def _send(self, msg: can.Message) -> None:
+        if self._due("silence"):
+            return
+        try:
+            self.bus.send(msg)
+        except can.CanError:
+            pass  # a full or broken bus: the host's watchdog will say so
+
+    def _reply(self) -> None:
+        if self._due("exit"):
+            os._exit(3)
+        if self._due("garbage") and not self._garbage_sent:
+            self._garbage_sent = True
+            for _ in range(50):
+                ident = self._rng.choice([self.proto.meas[0].frame_id, self._rng.randrange(0, 0x800)])
+                data = bytes(self._rng.randrange(256) for _ in range(self._rng.randrange(0, 9)))
+                self._send(can.Message(arbitration_id=ident, data=data, is_extended_id=False))
+        vb = self.vb
+        force = vb.load_cell_N
+        if self._due("nan_force"):
+            force = math.nan
+        elif self._due("range_force"):
+            force = 40000.0
+        if not self._due("stall_alive"):
+            self.alive = (self.alive + 1) % cp.ALIVE_MOD
+        fault = cp.FAULT_DRIVE if self._due("fault_bit") else self.fault
+        self._send(self.proto.measurement(0, force, vb.speed_mps, self.alive, vb.force_saturated))
+        self._send(self.proto.status_frame(True, fault, self.estop, vb.true_speed_mps <= 1e-3, self.mode, self.alive))
+
+    def _safe_step(self) -> None:
+        """One step of the peer's own ramp to rest (emergency stop, or a host gone silent)."""
+        v = self.vb.true_speed_mps
+        target = max(0.0, v - self.decel * self.dt)
+        self.vb.step(target, -self.decel if target > 0.0 else 0.0)
+        self.t += self.dt
+
+    def serve(self, stop: threading.Event | None = None, idle_exit_s: float | None = None) -> None:
+        """Answer the host until `stop` is set, or (idle_exit_s) the host has been gone that long."""
+        self.vb.open()
+        silent_since = time.perf_counter()
+        while stop is None or not stop.is_set():
+            msg = self.bus.recv(self.dt if (self.estop or self.fault) else self.host_timeout_s)
+            now = time.perf_counter()
+            if msg is None:
+                if self.commands and not self.fault and now - silent_since >= self.host_timeout_s:
+                    self.fault = cp.FAULT_HOST_WATCHDOG  # the host is gone: bring the rollers to rest
+                if self.fault or self.estop:
+                    self._safe_step()
+                    self._reply()
+                elif not self.commands:
+                    self._send(self.proto.status_frame(True, cp.FAULT_NONE, False, True, cp.MODE_IDLE, self.alive))
+                if idle_exit_s is not None and now - silent_since > idle_exit_s:
+                    break
+                continue
+            try:
+                decoded = self.proto.decode(msg)
+            except ValueError:
+                continue
+            if decoded is None or decoded[0] is not self.proto.cmd[0]:
+                continue
+            silent_since = now
+            self.commands += 1
+            v = decoded[1]
+            if v["EStop"]:
+                self.estop = True
+            self.vb.set_gear(int(v["Gear"]))
+            if self.estop or self.fault:
+                self._safe_step()
+            else:
+                self.mode = int(v["Mode"])
+                if self.mode == cp.MODE_SPEED:
+                    self.vb.step(float(v["SetSpeed"]), float(v["SetAccel"]))
+                elif self.mode == cp.MODE_FORCE:
+                    self.vb.step_force(float(v["SetForce"]))
+                else:  # idle: the machine is torque-free
+                    self.vb.step_force(0.0)
+                self.t += self.dt
+            self._reply()
+        self.vb.close()

@@ -1,0 +1,58 @@
+"""The safety layer: the bench file's limits, watched every control step, outside any sequence.
+
+Each watched quantity has graded thresholds (warn < hold < stop < emergency, any of them optional);
+the highest one passed decides the reaction. A warning is logged once per excursion; the others end
+the run with verdict "aborted": hold (keep the speed for `hold_s`, then the controlled stop), stop
+(the controlled stop) or emergency (the emergency ramp, and the bench's own emergency stop).
+docs/can.md, "The safety layer".
+"""
+
+from __future__ import annotations
+
+from maneuver.errors import RunAborted
+from maneuver.params.bench import Safety
+from maneuver.scheduler.conditions import conjunction
+
+LEVELS = ("warn", "hold", "stop", "emergency")
+_UNITS = {"speed_kmh": ("speed", "km/h"), "force_N": ("force", "N"), "accel_mps2": ("acceleration", "m/s^2"),
+          "roller_speed_difference_kmh": ("roller speed difference", "km/h")}
+
+
+class SafetyLayer:
+    def __init__(self, safety: Safety, sig, bench, per_roller: bool):
+        readers = {
+            "speed_kmh": lambda: sig.speed_mps * 3.6,
+            "force_N": lambda: abs(sig.force_N),
+            "accel_mps2": lambda: abs(sig.accel_mps2),
+            "roller_speed_difference_kmh": (lambda: (max(bench.speeds) - min(bench.speeds)) * 3.6)
+            if per_roller else None,
+        }
+        self.watched = []  # (key, read, [(level, threshold)])
+        for key, read in readers.items():
+            limit = getattr(safety, key)
+            levels = [(lv, getattr(limit, lv)) for lv in LEVELS if getattr(limit, lv) is not None]
+            if levels and read is not None:
+                self.watched.append((key, read, levels))
+        self._warned: set[str] = set()
+        # everything fine: every quantity below its lowest threshold (one call in the hot loop)
+        self.ok = conjunction([(lambda r=read, x=levels[0][1]: r() <= x) for _, read, levels in self.watched]) \
+            if self.watched else (lambda: True)
+
+    def react(self, t: float, events) -> None:
+        """Called when `ok` does not hold: log or raise the reaction of the highest threshold passed."""
+        for key, read, levels in self.watched:
+            value = read()
+            passed = [(lv, x) for lv, x in levels if value > x]
+            if not passed:
+                self._warned.discard(key)
+                continue
+            level, threshold = passed[-1]
+            what, unit = _UNITS[key]
+            text = f"safety limit: {what} {value:.1f} {unit} above {threshold:g} {unit} ({level})"
+            if level == "warn":
+                if key not in self._warned:
+                    self._warned.add(key)
+                    events.emit(t, "safety", level=level, quantity=key, value=round(value, 6), limit=threshold)
+                continue
+            events.emit(t, "safety", level=level, quantity=key, value=round(value, 6), limit=threshold)
+            raise RunAborted(text, t, "stop" if level == "stop" else level)
