@@ -1,0 +1,350 @@
+"""Issue 6: the CAN bench adapter against the dyno peer over real python-can buses.
+
+In one process both ends share python-can's `virtual` interface (a real bus in memory, not a mock);
+between processes they use `udp_multicast`. This machine's kernel has no CAN, so socketcan/vcan
+cannot be opened and that test skips with the reason.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+import uuid
+from pathlib import Path
+
+import can
+import pytest
+
+from maneuver.bench.can_bench import CanBench
+from maneuver.bench.dyno_sim import DynoPeer
+from maneuver.errors import BenchInitError, RunAborted, SourceErrors
+from maneuver.model.check import check_sequence
+from maneuver.params.bench import load_bench, resolve_bench
+from maneuver.report.result import result_dict, write_result
+from maneuver.scheduler.clock import RealTimePacer
+from maneuver.scheduler.runner import RunOptions, Runner
+
+ROOT = Path(__file__).resolve().parent.parent
+VEH = ROOT / "vehicles"
+HOLD = f'vehicle "{VEH / "sedan_1600.toml"}"\nbench can_2wd\nstep s:\n    shift neutral\n' \
+       "    accelerate to 50 km/h\n    hold 50 km/h for 60 s\n"
+
+
+@contextlib.contextmanager
+def peer_on_virtual_bus(plan, faults=None):
+    """A dyno peer serving in a thread on a fresh virtual bus; yields (the host's bus, the peer)."""
+    channel = f"maneuver-test-{uuid.uuid4().hex}"
+    peer_bus = can.Bus(interface="virtual", channel=channel)
+    host_bus = can.Bus(interface="virtual", channel=channel)
+    peer = DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s, seed=plan.seed, faults=faults)
+    stop = threading.Event()
+    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
+    th.start()
+    try:
+        yield host_bus, peer
+    finally:
+        stop.set()
+        th.join(5.0)
+        host_bus.shutdown()
+        peer_bus.shutdown()
+
+
+def run_over_can(plan, bus, out=None, pacer=None):
+    bench = CanBench(plan.bench, None, plan.timestep_s, bus=bus)
+    res = Runner(plan, RunOptions(out_dir=out, noise=True, pacer=pacer), bench=bench).run()
+    if out is not None:
+        write_result(res, out)
+    return res, bench
+
+
+def plan_of(tmp_path: Path, text: str = HOLD):
+    p = tmp_path / "s.mnv"
+    p.write_text(text)
+    return check_sequence(p)
+
+
+def test_the_shipped_coastdown_over_can_matches_the_virtual_bench(tmp_path):
+    seq = ROOT / "sequences" / "coastdown.mnv"
+    plan = check_sequence(seq, bench="can_2wd")
+    with peer_on_virtual_bus(plan) as (bus, _):
+        res, bench = run_over_can(plan, bus, tmp_path / "can")
+    ref = Runner(check_sequence(seq), RunOptions(noise=True)).run()
+    assert [s.verdict for s in res.steps] == [s.verdict for s in ref.steps] == ["passed", "passed"]
+    assert [c.verdict for s in res.steps for c in s.criteria] == [c.verdict for s in ref.steps for c in s.criteria]
+    for a, b in zip(res.steps[1].coastdowns, ref.steps[1].coastdowns):
+        for x, y in zip(a["bands"], b["bands"]):
+            assert x["t_measured_s"] == pytest.approx(y["t_measured_s"], rel=0.01)
+    steps = round(res.duration_s / plan.timestep_s)
+    assert bench.frames["sent"] == steps + 1  # one command a control step, and the idle one at the end
+    assert bench.frames["received"] >= 2 * steps  # a measurement and a status for each
+    out = json.loads((tmp_path / "can" / "result.json").read_text())
+    assert out["bench"]["kind"] == "can" and out["bus"]["unknown"] == 0
+
+
+FAULTS = [
+    ("silence", "no valid DYNO_MEAS_0 for 50 ms (receive watchdog)"),
+    ("stall_alive", "the alive counter of DYNO_MEAS_0 stalled at"),
+    ("fault_bit", "the dyno reports a fault: drive fault"),
+    ("nan_force", "implausible load-cell force nan N"),
+    ("range_force", "implausible load-cell force 40000.0 N"),
+    ("garbage", "malformed frame: DYNO_MEAS_0 with"),
+]
+
+
+@pytest.mark.parametrize("fault, cause", FAULTS, ids=[f for f, _ in FAULTS])
+def test_a_fault_on_the_bus_ends_in_the_safe_state_with_its_cause(tmp_path, fault, cause):
+    plan = plan_of(tmp_path)
+    out = tmp_path / "out"
+    with peer_on_virtual_bus(plan, {fault: 5.0}) as (bus, peer):
+        t0 = time.perf_counter()
+        res, bench = run_over_can(plan, bus, out)
+        wall = time.perf_counter() - t0
+        # the dyno, left alone or asked for an emergency stop, brings its rollers to rest by itself
+        deadline = time.perf_counter() + 15.0 / 3.6 / plan.bench.can.emergency_decel_mps2 + 2.0
+        while peer.vb.true_speed_mps > 1e-3 and time.perf_counter() < deadline:
+            time.sleep(0.02)
+        assert peer.vb.true_speed_mps <= 1e-3
+    assert res.verdict == "aborted"
+    assert cause in res.reason and res.reason.startswith("bench fault: ")
+    assert 5.0 <= res.duration_s <= 5.0 + 0.05 + 2 * plan.timestep_s  # faulted within the watchdog
+    assert wall < 10.0  # no waiting beyond the watchdog anywhere
+    data = json.loads((out / "result.json").read_text())
+    assert data["verdict"] == "aborted" and cause in data["reason"]
+    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    assert events[-1]["event"] == "run_end"
+    assert any(e["event"] == "abort" and cause in e["reason"] for e in events)
+    assert any(e["event"] == "safe_state" for e in events)
+    rows = list(csv.reader((out / "recording.csv").open()))
+    assert len(rows) - 1 == data["files"]["recording_rows"] and float(rows[-1][0]) == pytest.approx(5.0, abs=0.15)
+
+
+def test_without_a_ready_dyno_the_bench_does_not_start(tmp_path):
+    plan = plan_of(tmp_path)
+    bus = can.Bus(interface="virtual", channel=f"nobody-{uuid.uuid4().hex}")
+    params = plan.bench.model_copy(update={"can": plan.bench.can.model_copy(update={"startup_timeout_s": 0.3})})
+    plan = plan.__class__(**{**plan.__dict__, "bench": params})
+    res, _ = run_over_can(plan, bus)
+    bus.shutdown()
+    assert res.verdict == "aborted" and "no ready DYNO_STATUS within 0.3 s" in res.reason
+
+
+def test_a_real_bench_refuses_an_unchecked_plan(tmp_path):
+    import dataclasses
+
+    plan = dataclasses.replace(plan_of(tmp_path), checked=False)
+    with pytest.raises(BenchInitError, match="has passed 'maneuver check'"):
+        Runner(plan, RunOptions())
+
+
+def test_the_driver_robot_is_refused_on_the_can_bench(tmp_path):
+    with pytest.raises(SourceErrors) as e:
+        plan_of(tmp_path, f'vehicle "{VEH / "compact_1l0_mt.toml"}"\nbench can_2wd\nstep s:\n'
+                          "    drive cycle HWFET\n")
+    assert "which the bench '2WD single-axle roller bench over CAN' cannot reach" in str(e.value)
+
+
+# ---- between processes: the dyno peer as `maneuver dyno-sim`, on udp_multicast ----------------
+def udp_bench(tmp_path: Path, group: str) -> Path:
+    text = Path(resolve_bench("can_2wd")).read_text().replace('channel = "239.74.163.2"', f'channel = "{group}"')
+    p = tmp_path / "bench.toml"
+    p.write_text(text)
+    return p
+
+
+def start_peer(bench: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "maneuver", "dyno-sim", "--bench", str(bench), "--vehicle",
+                             str(VEH / "sedan_1600.toml"), "--idle-exit", "20", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_the_peer_process_killed_ends_in_the_safe_state(tmp_path):
+    group = f"239.74.{random.randrange(1, 250)}.{random.randrange(1, 250)}"
+    bench = udp_bench(tmp_path, group)
+    peer = start_peer(bench)
+    try:
+        seq = tmp_path / "s.mnv"
+        seq.write_text(HOLD.replace("bench can_2wd", 'bench "bench.toml"'))
+        plan = check_sequence(seq)
+        killer = threading.Timer(3.0, lambda: os.kill(peer.pid, signal.SIGKILL))
+        killer.start()
+        bench_obj = CanBench(plan.bench, None, plan.timestep_s)
+        res = Runner(plan, RunOptions(out_dir=tmp_path / "out", pacer=RealTimePacer(plan.timestep_s)),
+                     bench=bench_obj).run()
+        write_result(res, tmp_path / "out")
+        killer.join()
+    finally:
+        peer.kill()
+        peer.wait(5)
+    assert res.verdict == "aborted"
+    assert "no valid DYNO_MEAS_0 for 50 ms" in res.reason
+    assert 1.0 < res.duration_s < 3.5  # the run was going (paced, after the peer's start-up) when it died
+    assert res.timing["paced"] and res.timing["steps"] > 50
+    data = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert data["reason"] == res.reason
+
+
+def test_dyno_sim_injects_a_fault_from_the_command_line(tmp_path):
+    group = f"239.75.{random.randrange(1, 250)}.{random.randrange(1, 250)}"
+    bench = udp_bench(tmp_path, group)
+    peer = start_peer(bench, "--fault", "nan_force@2")
+    try:
+        seq = tmp_path / "s.mnv"
+        seq.write_text(HOLD.replace("bench can_2wd", 'bench "bench.toml"'))
+        proc = subprocess.run([sys.executable, "-m", "maneuver", "run", str(seq), "--out", str(tmp_path / "o"),
+                               "--no-realtime", "--quiet"], capture_output=True, text=True, timeout=120)
+    finally:
+        peer.kill()
+        peer.wait(5)
+    assert proc.returncode == 2, proc.stderr
+    data = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert "implausible load-cell force nan N" in data["reason"]
+
+
+def test_socketcan_needs_a_kernel_with_can():
+    try:
+        bus = can.Bus(interface="socketcan", channel="vcan0")
+    except (OSError, can.CanError, ImportError, ValueError) as e:
+        pytest.skip(f"socketcan/vcan cannot be opened here (this kernel has no CAN support): {e}")
+    bus.shutdown()
+
+
+# ---- Ctrl-C, SIGTERM, SIGKILL ------------------------------------------------------------------------
+def run_cli(tmp_path: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "maneuver", "run", str(ROOT / "sequences" / "coastdown.mnv"),
+                             "--out", str(tmp_path / "o"), "--realtime", "--quiet", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_rows(path: Path, t_min: float, timeout: float = 30.0) -> float:
+    """Poll the recording until a row at or after t_min is on disk; -> that row's time."""
+    deadline = time.perf_counter() + timeout
+    while time.perf_counter() < deadline:
+        if path.exists():
+            lines = [x for x in path.read_text().splitlines()[1:] if x.count(",") >= 11]
+            if lines and float(lines[-1].split(",")[0]) >= t_min:
+                return float(lines[-1].split(",")[0])
+        time.sleep(0.05)
+    raise AssertionError("the recording did not grow")
+
+
+@pytest.mark.parametrize("sig, name", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
+def test_a_signal_takes_the_controlled_stop_and_leaves_complete_outputs(tmp_path, sig, name):
+    proc = run_cli(tmp_path)
+    wait_for_rows(tmp_path / "o" / "recording.csv", 2.0)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2, err
+    assert "Traceback" not in err
+    data = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert data["verdict"] == "aborted" and data["reason"].startswith(f"interrupted by {name}")
+    assert data["timing"]["paced"] is True
+    events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
+    assert events[-1]["event"] == "run_end" and any(e["event"] == "safe_state" for e in events)
+    rows = list(csv.reader((tmp_path / "o" / "recording.csv").open()))
+    assert len(rows) - 1 == data["files"]["recording_rows"]
+    assert float(rows[-1][1]) < 0.5  # the controlled stop brought the rollers to rest
+
+
+def test_sigkill_leaves_a_recording_readable_up_to_the_last_second(tmp_path):
+    proc = run_cli(tmp_path)
+    path = tmp_path / "o" / "recording.csv"
+    seen = wait_for_rows(path, 2.0)
+    time.sleep(1.5)
+    proc.kill()
+    proc.wait(10)
+    lines = path.read_text().splitlines()
+    header, rows = lines[0].split(","), [x.split(",") for x in lines[1:]]
+    complete = [r for r in rows if len(r) == len(header)]
+    assert len(complete) >= len(rows) - 1  # at most the last line is cut
+    assert float(complete[-1][0]) >= seen + 1.5 - 1.0 - 0.3  # flushed at least every second of the run
+
+
+# ---- pacing -----------------------------------------------------------------------------------------------
+def test_a_1_kHz_paced_run_reports_its_lateness(tmp_path):
+    text = f'vehicle "{VEH / "sedan_1600.toml"}"\ntimestep 1 ms\nstep s:\n    shift neutral\n' \
+           "    accelerate to 20 km/h at 2 m/s^2\n    hold 20 km/h for 1 s\n"
+    plan = plan_of(tmp_path, text)
+    pacer = RealTimePacer(0.001, "warn")
+    t0 = time.perf_counter()
+    res = Runner(plan, RunOptions(pacer=pacer)).run()
+    wall = time.perf_counter() - t0
+    assert res.verdict == "passed"
+    tm = result_dict(res)["timing"]
+    assert tm["paced"] and tm["period_s"] == 0.001 and tm["steps"] == round(res.duration_s / 0.001)
+    assert wall >= res.duration_s * 0.98  # really paced to the wall clock
+    assert 0.0 <= tm["lateness_us"]["p50"] <= tm["lateness_us"]["p99"] <= tm["lateness_us"]["max"]
+    assert tm["lateness_us"]["p50"] < 1000.0
+
+
+def test_steps_longer_than_the_period_trigger_the_overrun_policy(tmp_path):
+    # the per-wheel 4x4 road model needs about 130 us a control step: at 0.1 ms it cannot keep up
+    text = (ROOT / "sequences" / "mu_split.mnv").read_text().replace("bench awd_4x4", "bench awd_4x4\ntimestep 0.1 ms")
+    (tmp_path / "vehicles").mkdir()
+    seq = tmp_path / "seq" / "m.mnv"
+    seq.parent.mkdir()
+    seq.write_text(text.replace("../vehicles/", str(VEH) + "/"))
+    plan = check_sequence(seq)
+    pacer = RealTimePacer(plan.timestep_s, "stop", stop_after=20)
+    res = Runner(plan, RunOptions(pacer=pacer)).run()
+    assert res.verdict == "aborted"
+    assert res.reason.startswith("real time lost: 20 control steps in a row overran their 0.1 ms period")
+    assert res.timing["max_consecutive_overruns"] >= 20 and res.timing["overruns"] >= 20
+
+
+def test_the_pacer_counts_overruns_and_warns_without_stopping():
+    pacer = RealTimePacer(0.001, "warn")
+    pacer.start()
+    for k in range(1, 21):
+        if k % 4 == 0:
+            time.sleep(0.003)  # this step's work takes three periods
+        pacer.wait_until(k * 0.001)
+    st = pacer.statistics()
+    assert st["steps"] == 20 and st["overruns"] >= 5 and st["policy"] == "warn"
+    stopper = RealTimePacer(0.001, "stop", stop_after=3)
+    stopper.start()
+    with pytest.raises(RunAborted, match="3 control steps in a row overran"):
+        for k in range(1, 10):
+            time.sleep(0.002)
+            stopper.wait_until(k * 0.001)
+
+
+# ---- the safety layer --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("limits, reaction, text", [
+    ("speed_kmh = { stop = 60.0 }", "stop", "safety limit: speed 60.0 km/h above 60 km/h (stop)"),
+    ("speed_kmh = { warn = 40.0, hold = 60.0 }", "hold", "(hold)"),
+    ("accel_mps2 = { emergency = 0.5 }", "emergency", "safety limit: acceleration 1.0 m/s^2 above 0.5 m/s^2 (emergency)"),
+])
+def test_safety_limits_react_in_grades(tmp_path, limits, reaction, text):
+    bench = (ROOT / "src" / "maneuver" / "benches" / "single_roller_2wd.toml").read_text() + f"\n[safety]\n{limits}\n"
+    (tmp_path / "b.toml").write_text(bench)
+    plan = plan_of(tmp_path, f'vehicle "{VEH / "sedan_1600.toml"}"\nbench "b.toml"\nstep s:\n    shift neutral\n'
+                             "    accelerate to 80 km/h\n    hold 80 km/h for 5 s\n")
+    res = Runner(plan, RunOptions(out_dir=tmp_path / "o")).run()
+    assert res.verdict == "aborted" and text in res.reason
+    events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
+    abort = next(e for e in events if e["event"] == "abort")
+    assert abort["reaction"] == reaction
+    if reaction == "hold":
+        assert any(e["event"] == "safety" and e["level"] == "warn" for e in events)
+        rows = list(csv.reader((tmp_path / "o" / "recording.csv").open()))[1:]
+        # the speed was held for hold_s (5 s) before the ramp down
+        held = [r for r in rows if float(r[0]) > abort["t_s"] and abs(float(r[1]) - 60.0) < 1.0]
+        assert len(held) >= 45
+    safe = next(e for e in events if e["event"] == "safe_state")
+    assert reaction in safe["how"]
+
+
+def test_safety_thresholds_must_rise(tmp_path):
+    bench = (ROOT / "src" / "maneuver" / "benches" / "single_roller_2wd.toml").read_text() + \
+        "\n[safety]\nspeed_kmh = { warn = 150.0, stop = 100.0 }\n"
+    (tmp_path / "b.toml").write_text(bench)
+    with pytest.raises(Exception, match="the thresholds must rise"):
+        load_bench(tmp_path / "b.toml")
