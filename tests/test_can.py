@@ -31,6 +31,7 @@ from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.report.result import result_dict, write_result
 from maneuver.scheduler.clock import RealTimePacer
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.sim.car import CarOnRollers
 
 ROOT = Path(__file__).resolve().parent.parent
 VEH = ROOT / "vehicles"
@@ -58,7 +59,8 @@ def peer_on_virtual_bus(plan, faults=None):
 
 
 def run_over_can(plan, bus, out=None, pacer=None):
-    bench = CanBench(plan.bench, None, plan.timestep_s, bus=bus)
+    # the runner hands a bench the car it would simulate; a CAN bench keeps only its data sheet
+    bench = CanBench(plan.bench, CarOnRollers(plan.vehicle) if plan.vehicle else None, plan.timestep_s, bus=bus)
     res = Runner(plan, RunOptions(out_dir=out, noise=True, pacer=pacer), bench=bench).run()
     if out is not None:
         write_result(res, out)
@@ -144,11 +146,43 @@ def test_a_real_bench_refuses_an_unchecked_plan(tmp_path):
         Runner(plan, RunOptions())
 
 
-def test_the_driver_robot_is_refused_on_the_can_bench(tmp_path):
+AT_CAMPAIGN = f'vehicle "{VEH / "compact_1l0_at.toml"}"\nbench can_2wd\n' + """
+step drive:
+    shift auto
+    accelerate to 40 km/h
+    repeat 5:
+        shift from 2 to 3 at 40 km/h pedal 60 %
+    check max shift_time < 2 s
+    check max peak_jerk < 30 m/s^3
+step coast:
+    shift neutral
+    accelerate to 100 km/h
+    coastdown from 90 km/h to 30 km/h
+"""
+
+
+def test_the_driver_robot_drives_the_car_over_can(tmp_path):
+    # the robot's actuators go out in ROBOT_CMD, the car's state comes back in VEHICLE_MEAS: an
+    # automatic's tip shifts and a coastdown give what the virtual bench gives
+    plan = plan_of(tmp_path, AT_CAMPAIGN)
+    with peer_on_virtual_bus(plan) as (bus, _):
+        res, bench = run_over_can(plan, bus)
+    ref = Runner(plan_of(tmp_path, AT_CAMPAIGN.replace("bench can_2wd\n", "")), RunOptions(noise=True)).run()
+    assert res.verdict == ref.verdict == "passed", res.reason
+    a, b = res.steps[0].shifts, ref.steps[0].shifts
+    assert a["complete"] == b["complete"] == 5
+    for x, y in zip(a["list"], b["list"]):
+        assert x["shift_time_s"] == pytest.approx(y["shift_time_s"], abs=0.02)
+        assert x["engine_rpm_after"] == pytest.approx(y["engine_rpm_after"], rel=0.01)
+    for x, y in zip(res.steps[1].coastdowns[0]["bands"], ref.steps[1].coastdowns[0]["bands"]):
+        assert x["t_measured_s"] == pytest.approx(y["t_measured_s"], rel=0.01)
+    assert bench.frames["unknown"] == 0
+
+
+def test_change_car_is_refused_on_the_can_bench(tmp_path):
     with pytest.raises(SourceErrors) as e:
-        plan_of(tmp_path, f'vehicle "{VEH / "compact_1l0_mt.toml"}"\nbench can_2wd\nstep s:\n'
-                          "    drive cycle HWFET\n")
-    assert "which the bench '2WD single-axle roller bench over CAN' cannot reach" in str(e.value)
+        plan_of(tmp_path, HOLD + '    change car "../vehicles/compact_1l0_at.toml"\n'.replace("..", str(ROOT)))
+    assert "'change car' is built for the virtual single-axle bench" in str(e.value)
 
 
 # ---- between processes: the dyno peer as `maneuver dyno-sim`, on udp_multicast ----------------
@@ -175,7 +209,7 @@ def test_the_peer_process_killed_ends_in_the_safe_state(tmp_path):
         plan = check_sequence(seq)
         killer = threading.Timer(3.0, lambda: os.kill(peer.pid, signal.SIGKILL))
         killer.start()
-        bench_obj = CanBench(plan.bench, None, plan.timestep_s)
+        bench_obj = CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s)
         res = Runner(plan, RunOptions(out_dir=tmp_path / "out", pacer=RealTimePacer(plan.timestep_s)),
                      bench=bench_obj).run()
         write_result(res, tmp_path / "out")

@@ -21,6 +21,7 @@ from pathlib import Path
 import can
 
 from maneuver.bench import can_protocol as cp
+from maneuver.bench.can_car import RemoteCar
 from maneuver.bench.contract import Bench, BenchInfo
 from maneuver.errors import BenchFault, BenchInitError
 from maneuver.params.bench import Bench as BenchParams
@@ -28,7 +29,7 @@ from maneuver.params.bench import Bench as BenchParams
 
 class CanBench(Bench):
     LAYOUTS = frozenset({"2wd_single_axle"})
-    CAPABILITIES = frozenset({"speed_control", "force_control", "real_time"})
+    CAPABILITIES = frozenset({"speed_control", "force_control", "real_time", "driver_robot"})
 
     def __init__(self, params: BenchParams, car=None, dt: float = 0.01, seed: int = 0, noise: bool = True,
                  physics_dt: float | None = None, bus: can.BusABC | None = None, base: Path | None = None):
@@ -46,7 +47,11 @@ class CanBench(Bench):
             capabilities=self.CAPABILITIES)
         self.bus = bus
         self._own_bus = bus is None
-        self.car = None  # the car on a real bench is real: no model of it here
+        # the car on a real bench is real: the host keeps only a mirror the driver robot works on
+        vehicle = getattr(car, "vehicle", None)
+        self.car = RemoteCar(vehicle) if vehicle is not None and vehicle.drivable else None
+        self._alive_robot = 0
+        self._alive_vehicle: int | None = None
         self.faulted: str | None = None
         self.frames = {"sent": 0, "received": 0, "unknown": 0}
         self._watchdog_s = self.link.watchdog_ms / 1000.0
@@ -61,7 +66,8 @@ class CanBench(Bench):
 
     @property
     def vehicle(self):
-        return None  # the driver robot cannot reach a real car through the dyno's bus
+        """The car as the driver robot reaches it (its actuators over ROBOT_CMD), or None."""
+        return self.car
 
     # ---- contract
     def open(self) -> None:
@@ -147,16 +153,22 @@ class CanBench(Bench):
         if self.faulted is not None:
             raise BenchFault(f"bench fault: {self.faulted}")
         try:
+            if self.car is not None:  # the robot's actuators first: the dyno steps on the command
+                self._alive_robot = (self._alive_robot + 1) % cp.ALIVE_MOD
+                self.bus.send(self.proto.robot_command(self.car, self._alive_robot))
+                self.frames["sent"] += 1
             self._send(mode, speed, accel, force)
         except (can.CanError, OSError) as e:
             self._fault(f"cannot send on the CAN bus: {e}")
         deadline = self._last_good + self._watchdog_s
-        stale = False
-        while True:
+        stale = None
+        need_meas, need_vehicle = True, self.car is not None
+        while need_meas or need_vehicle:
             remaining = deadline - time.perf_counter()
             if remaining <= 0.0:
-                what = (f"the alive counter of DYNO_MEAS_0 stalled at {self._alive_rx}" if stale else
-                        "no valid DYNO_MEAS_0")
+                name = "DYNO_MEAS_0" if need_meas else "VEHICLE_MEAS"
+                what = (f"the alive counter of {name} stalled at {stale}" if stale is not None else
+                        f"no valid {name}")
                 self._fault(f"{what} for {self.link.watchdog_ms:g} ms (receive watchdog)")
             msg = self.bus.recv(remaining)
             if msg is None:
@@ -168,7 +180,16 @@ class CanBench(Bench):
             if m is self.proto.status:
                 self._check_status(v)
                 continue
-            if m is not self.proto.meas[0]:
+            if m is self.proto.vehicle and need_vehicle:
+                alive = int(v["AliveCounter"])
+                if alive == self._alive_vehicle:
+                    stale = alive
+                    continue
+                self._alive_vehicle = alive
+                self.car.update(v)
+                need_vehicle = False
+                continue
+            if m is not self.proto.meas[0] or not need_meas:
                 continue
             cell, v_roll = float(v["LoadCell"]), float(v["RollerSpeed"])
             lo, hi = self.proto.load_cell_range
@@ -176,12 +197,12 @@ class CanBench(Bench):
                 self._fault(f"implausible load-cell force {cell!r} N in DYNO_MEAS_0 (the DBC allows {lo:g}..{hi:g})")
             alive = int(v["AliveCounter"])
             if alive == self._alive_rx:
-                stale = True  # the same frame again: not an answer
+                stale = alive  # the same frame again: not an answer
                 continue
             self._alive_rx = alive
-            self._last_good = time.perf_counter()
             self.load_cell_N = cell
             self.speed_mps = v_roll
             self.force_saturated = bool(v["Saturated"])
             self.distance_m += v_roll * self.dt
-            return
+            need_meas = False
+        self._last_good = time.perf_counter()

@@ -37,6 +37,8 @@ class Protocol:
         self.cmd = [self.db.get_message_by_name(f"HOST_CMD_{r}") for r in range(rollers)]
         self.meas = [self.db.get_message_by_name(f"DYNO_MEAS_{r}") for r in range(rollers)]
         self.status = self.db.get_message_by_name("DYNO_STATUS")
+        self.robot = self.db.get_message_by_name("ROBOT_CMD")
+        self.vehicle = self.db.get_message_by_name("VEHICLE_MEAS")
         self.by_id = {m.frame_id: m for m in self.db.messages}
         self.meas_index = {m.frame_id: r for r, m in enumerate(self.meas)}
         self.cmd_index = {m.frame_id: r for r, m in enumerate(self.cmd)}
@@ -65,6 +67,21 @@ class Protocol:
         return self.frame(self.status, {"Ready": int(ready), "Fault": int(fault != FAULT_NONE), "EStop": int(estop),
                                         "Standstill": int(standstill), "Mode": mode,
                                         "AliveCounter": alive % ALIVE_MOD, "FaultCode": fault})
+
+    def robot_command(self, car, alive: int) -> can.Message:
+        """The robot's actuators, as they stand on the host's mirror of the car (can_car.py)."""
+        pt = car.pt
+        clamp = lambda x: min(max(x, 0.0), 1.0)  # noqa: E731
+        return self.frame(self.robot, {
+            "Pedal": clamp(pt.pedal), "Brake": clamp(car.brake), "Clutch": clamp(pt.clutch),
+            "Gear": min(max(car.gear, 0), 15), "ManualGear": getattr(pt, "manual_gear", None) or 0,
+            "AliveCounter": alive % ALIVE_MOD})
+
+    def vehicle_state(self, pt, alive: int) -> can.Message:
+        return self.frame(self.vehicle, {
+            "EngineSpeed": min(max(pt.engine_w, 0.0), 1310.7), "Selected": getattr(pt, "selected", 0),
+            "Locked": int(getattr(pt, "locked", True)), "ShiftLeft": min(max(getattr(pt, "_shift_left", 0.0), 0.0), 65.5),
+            "AliveCounter": alive % ALIVE_MOD, "ManualGear": getattr(pt, "manual_gear", None) or 0})
 
     def decode(self, msg: can.Message) -> tuple[object, dict] | None:
         """-> (message definition, values), or None for a frame this protocol does not know.

@@ -56,6 +56,7 @@ class DynoPeer:
         self.commands = 0
         self._rng = random.Random(seed)
         self._garbage_sent = False
+        self._robot = False  # a driver robot on the bus (ROBOT_CMD) works the car's actuators
 
     def _due(self, name: str) -> bool:
         at = self.faults.get(name)
@@ -88,7 +89,23 @@ class DynoPeer:
             self.alive = (self.alive + 1) % cp.ALIVE_MOD
         fault = cp.FAULT_DRIVE if self._due("fault_bit") else self.fault
         self._send(self.proto.measurement(0, force, vb.speed_mps, self.alive, vb.force_saturated))
+        car = self.vb.car
+        if car is not None and car.pt is not None:
+            self._send(self.proto.vehicle_state(car.pt, self.alive))
         self._send(self.proto.status_frame(True, fault, self.estop, vb.true_speed_mps <= 1e-3, self.mode, self.alive))
+
+    def _actuate(self, v: dict) -> None:
+        """The driver robot's actuators on the simulated car (ROBOT_CMD)."""
+        car = self.vb.car
+        if car is None or car.pt is None:
+            return
+        pt = car.pt
+        pt.pedal = float(v["Pedal"])
+        pt.clutch = float(v["Clutch"])
+        car.brake = float(v["Brake"])
+        car.set_gear(int(v["Gear"]))
+        if hasattr(pt, "manual_gear"):
+            pt.manual_gear = int(v["ManualGear"]) or None
 
     def _safe_step(self) -> None:
         """One step of the peer's own ramp to rest (emergency stop, or a host gone silent)."""
@@ -119,6 +136,10 @@ class DynoPeer:
                 decoded = self.proto.decode(msg)
             except ValueError:
                 continue
+            if decoded is not None and decoded[0] is self.proto.robot:
+                self._robot = True
+                self._actuate(decoded[1])
+                continue
             if decoded is None or decoded[0] is not self.proto.cmd[0]:
                 continue
             silent_since = now
@@ -126,7 +147,8 @@ class DynoPeer:
             v = decoded[1]
             if v["EStop"]:
                 self.estop = True
-            self.vb.set_gear(int(v["Gear"]))
+            if not self._robot:
+                self.vb.set_gear(int(v["Gear"]))  # no robot on the bus: the command's gear actuator
             if self.estop or self.fault:
                 self._safe_step()
             else:

@@ -21,7 +21,7 @@ from maneuver.sim.car import STANDSTILL_MPS, CarOnRollers
 
 class VirtualBench(Bench):
     LAYOUTS = frozenset({"2wd_single_axle"})
-    CAPABILITIES = frozenset({"speed_control", "force_control", "driver_robot"})
+    CAPABILITIES = frozenset({"speed_control", "force_control", "driver_robot", "change_car"})
 
     def __init__(self, params: BenchParams, car: CarOnRollers | None, dt: float, seed: int = 0,
                  noise: bool = True, physics_dt: float | None = None):

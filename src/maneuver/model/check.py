@@ -614,8 +614,9 @@ def _check_change_car(c: _Checker, node: m.ChangeCar) -> None:
     if not _is_file(path):
         c.error(node.path_span, f"vehicle file not found: {path}", "paths are relative to the sequence file's folder")
         return
-    if c.layout != "2wd_single_axle":
-        c.error(node.span, "'change car' is built for a single-axle bench")
+    if c.layout != "2wd_single_axle" or "change_car" not in c.capabilities:
+        c.error(node.span, f"'change car' is built for the virtual single-axle bench; '{c.bench_name}' is not one",
+                "on a real bench, put the other car on the rollers between two runs")
         return
     try:
         car = load_vehicle(path)

@@ -1,0 +1,42 @@
+"""The car on a CAN bench as the driver robot reaches it: a mirror of its actuators and state.
+
+The robot writes pedal, brake, clutch and gear here as it does on the virtual car; the CAN bench
+sends them in ROBOT_CMD every control step and writes back what VEHICLE_MEAS reports (engine speed,
+the automatic's gear, lock-up, shift time left). The powertrain object holds the data-sheet values
+the robot's feed-forward reads (ratios, engine map, converter); it is never stepped here: the car's
+physics is on the other side of the bus.
+"""
+
+from __future__ import annotations
+
+from maneuver.params.vehicle import Vehicle
+from maneuver.sim import powertrain as ptm
+
+
+class RemoteCar:
+    def __init__(self, vehicle: Vehicle):
+        self.vehicle = vehicle
+        self.pt = ptm.build(vehicle.powertrain, vehicle.wheels.radius_m)
+        b = vehicle.brakes
+        self.brake_force_max_N = b.max_force_N * b.driven_axle_share
+        self.brake = 0.0
+        self.gear = 0
+        self.mass_on_rollers_kg = vehicle.neutral_inertia_on_rollers_kg
+
+    def set_gear(self, gear: int) -> None:
+        self.gear = gear
+        self.pt.gear = gear
+
+    @property
+    def engine_rpm(self) -> float:
+        return self.pt.engine_rpm
+
+    def update(self, v: dict) -> None:
+        """The car's state from a VEHICLE_MEAS frame."""
+        pt = self.pt
+        pt.engine_w = float(v["EngineSpeed"])
+        pt.locked = bool(v["Locked"])
+        if hasattr(pt, "selected"):
+            pt.selected = int(v["Selected"])
+            pt._shift_left = float(v["ShiftLeft"])
+            pt.manual_gear = int(v["ManualGear"]) or None
