@@ -31,7 +31,7 @@ from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.report.result import result_dict, write_result
 from maneuver.scheduler.clock import RealTimePacer
 from maneuver.scheduler.runner import RunOptions, Runner
-from maneuver.sim.car import CarOnRollers
+from maneuver.sim.car import CarOnRollers, FourWheelCar
 
 ROOT = Path(__file__).resolve().parent.parent
 VEH = ROOT / "vehicles"
@@ -177,6 +177,36 @@ def test_the_driver_robot_drives_the_car_over_can(tmp_path):
     for x, y in zip(res.steps[1].coastdowns[0]["bands"], ref.steps[1].coastdowns[0]["bands"]):
         assert x["t_measured_s"] == pytest.approx(y["t_measured_s"], rel=0.01)
     assert bench.frames["unknown"] == 0
+
+
+@pytest.mark.parametrize("name", ["mu_split", "cornering"])
+def test_four_rollers_over_can_give_the_virtual_4x4_results(name):
+    # the per-wheel road model on the host, four rollers' frames on the bus, the AWD SUV driven by
+    # the robot through ROBOT_CMD
+    seq = ROOT / "sequences" / f"{name}.mnv"
+    plan = check_sequence(seq, bench="can_4x4")
+    channel = f"maneuver-test-{uuid.uuid4().hex}"
+    peer_bus, host_bus = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
+    peer = DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s, seed=plan.seed)
+    stop = threading.Event()
+    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
+    th.start()
+    try:
+        bench = CanBench(plan.bench, FourWheelCar(plan.vehicle), plan.timestep_s, bus=host_bus)
+        res = Runner(plan, RunOptions(noise=True), bench=bench).run()
+    finally:
+        stop.set()
+        th.join(5.0)
+        host_bus.shutdown()
+        peer_bus.shutdown()
+    ref = Runner(check_sequence(seq), RunOptions(noise=True)).run()
+    assert res.verdict == ref.verdict == "passed", res.reason
+    for a, b in zip([c for s in res.steps for c in s.criteria], [c for s in ref.steps for c in s.criteria]):
+        assert a.name == b.name and a.verdict == b.verdict
+        if a.actual is not None and abs(b.actual) > 1e-3:
+            # a force difference near zero (two tyres in a bend) differs by a newton or two of noise
+            assert a.actual == pytest.approx(b.actual, rel=0.02, abs=2.0 if a.unit == "N" else 0.01), a.name
+    assert bench.info.rollers == 4
 
 
 def test_change_car_is_refused_on_the_can_bench(tmp_path):

@@ -23,12 +23,13 @@ import can
 from maneuver.bench import can_protocol as cp
 from maneuver.bench.can_car import RemoteCar
 from maneuver.bench.contract import Bench, BenchInfo
+from maneuver.bench.virtual4 import GROUPS
 from maneuver.errors import BenchFault, BenchInitError
 from maneuver.params.bench import Bench as BenchParams
 
 
 class CanBench(Bench):
-    LAYOUTS = frozenset({"2wd_single_axle"})
+    LAYOUTS = frozenset({"2wd_single_axle"}) | frozenset(GROUPS)
     CAPABILITIES = frozenset({"speed_control", "force_control", "real_time", "driver_robot"})
 
     def __init__(self, params: BenchParams, car=None, dt: float = 0.01, seed: int = 0, noise: bool = True,
@@ -38,25 +39,31 @@ class CanBench(Bench):
         self.params = params
         self.link = params.can
         self.dt = dt
-        self.proto = cp.Protocol(cp.dbc_path(self.link.dbc, base), rollers=1)
+        # a single axle has one roller; a 4x4 or 4x2 bench one per wheel or per axle (as virtual4)
+        self.groups = GROUPS.get(params.layout, ((0, 1, 2, 3),))  # a single axle: one roller for all
+        self.roller_of = [next(j for j, g in enumerate(self.groups) if i in g) for i in range(4)]
+        n = self.n = len(self.groups)
+        self.proto = cp.Protocol(cp.dbc_path(self.link.dbc, base), rollers=n)
         self.info = BenchInfo(
-            name=params.name, layout=params.layout, rollers=1, roller_mass_kg=params.roller_mass_kg,
+            name=params.name, layout=params.layout, rollers=n, roller_mass_kg=params.roller_mass_kg,
             calibration=params.calibration.coefficients(), force_limit_N=params.machine.force_limit_N,
             speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
             motoring_accel_mps2=params.machine.motoring_accel_mps2, stop_decel_mps2=params.machine.stop_decel_mps2,
-            capabilities=self.CAPABILITIES)
+            capabilities=self.CAPABILITIES | ({"per_axle"} if n > 1 else set()) | ({"per_wheel"} if n == 4 else set()))
         self.bus = bus
         self._own_bus = bus is None
         # the car on a real bench is real: the host keeps only a mirror the driver robot works on
         vehicle = getattr(car, "vehicle", None)
-        self.car = RemoteCar(vehicle) if vehicle is not None and vehicle.drivable else None
+        self.car = RemoteCar(vehicle, n > 1) if vehicle is not None and vehicle.drivable else None
         self._alive_robot = 0
         self._alive_vehicle: int | None = None
+        self._alive_rx: list[int | None] = [None] * n
+        self.speeds = [0.0] * n  # encoder speed of each roller
+        self.cells = [0.0] * n  # load cell of each roller
         self.faulted: str | None = None
         self.frames = {"sent": 0, "received": 0, "unknown": 0}
         self._watchdog_s = self.link.watchdog_ms / 1000.0
         self._alive_tx = 0
-        self._alive_rx: int | None = None
         self._gear = 0
         self._last_good = 0.0
         self.force_saturated = False
@@ -94,10 +101,16 @@ class CanBench(Bench):
         self._gear = gear
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
-        self._exchange(cp.MODE_SPEED, set_speed_mps, set_accel_mps2, 0.0)
+        n = self.n
+        self._exchange(cp.MODE_SPEED, [set_speed_mps] * n, [set_accel_mps2] * n, [0.0] * n)
+
+    def step_each(self, set_speeds: list[float], set_accels: list[float]) -> None:
+        """Each roller its own set point (the per-wheel road model of a 4x4 or 4x2 bench)."""
+        self._exchange(cp.MODE_SPEED, set_speeds, set_accels, [0.0] * self.n)
 
     def step_force(self, brake_force_N: float) -> None:
-        self._exchange(cp.MODE_FORCE, self.speed_mps, 0.0, brake_force_N)
+        n = self.n
+        self._exchange(cp.MODE_FORCE, list(self.speeds), [0.0] * n, [brake_force_N / n] * n)
 
     def emergency_stop(self) -> None:
         """Ask the dyno for an emergency stop (a few frames, whatever the bus does)."""
@@ -105,7 +118,7 @@ class CanBench(Bench):
             return
         for _ in range(3):
             try:
-                self._send(cp.MODE_IDLE, 0.0, 0.0, 0.0, estop=True)
+                self._send(cp.MODE_IDLE, [0.0] * self.n, [0.0] * self.n, [0.0] * self.n, estop=True)
             except (can.CanError, OSError):
                 return
 
@@ -115,7 +128,7 @@ class CanBench(Bench):
             return
         if self.faulted is None:
             try:
-                self._send(cp.MODE_IDLE, 0.0, 0.0, 0.0)
+                self._send(cp.MODE_IDLE, [0.0] * self.n, [0.0] * self.n, [0.0] * self.n)
             except (can.CanError, OSError):
                 pass
         if self._own_bus:
@@ -123,10 +136,14 @@ class CanBench(Bench):
         self.bus = None
 
     # ---- the exchange of one control step
-    def _send(self, mode: int, speed: float, accel: float, force: float, estop: bool = False) -> None:
+    def _send(self, mode: int, speeds: list[float], accels: list[float], forces: list[float],
+              estop: bool = False) -> None:
+        """One command per roller, all with this step's alive counter."""
         self._alive_tx = (self._alive_tx + 1) % cp.ALIVE_MOD
-        self.bus.send(self.proto.command(0, mode, speed, accel, force, self._gear, self._alive_tx, estop))
-        self.frames["sent"] += 1
+        for r in range(self.n):
+            self.bus.send(self.proto.command(r, mode, speeds[r], accels[r], forces[r], self._gear, self._alive_tx,
+                                             estop))
+            self.frames["sent"] += 1
 
     def _fault(self, reason: str) -> None:
         self.faulted = reason
@@ -149,7 +166,7 @@ class CanBench(Bench):
         if v["EStop"]:
             self._fault("the dyno reports an emergency stop")
 
-    def _exchange(self, mode: int, speed: float, accel: float, force: float) -> None:
+    def _exchange(self, mode: int, speed: list[float], accel: list[float], force: list[float]) -> None:
         if self.faulted is not None:
             raise BenchFault(f"bench fault: {self.faulted}")
         try:
@@ -162,11 +179,12 @@ class CanBench(Bench):
             self._fault(f"cannot send on the CAN bus: {e}")
         deadline = self._last_good + self._watchdog_s
         stale = None
-        need_meas, need_vehicle = True, self.car is not None
-        while need_meas or need_vehicle:
+        need = set(range(self.n))  # the rollers still to answer this step
+        need_vehicle = self.car is not None
+        while need or need_vehicle:
             remaining = deadline - time.perf_counter()
             if remaining <= 0.0:
-                name = "DYNO_MEAS_0" if need_meas else "VEHICLE_MEAS"
+                name = f"DYNO_MEAS_{min(need)}" if need else "VEHICLE_MEAS"
                 what = (f"the alive counter of {name} stalled at {stale}" if stale is not None else
                         f"no valid {name}")
                 self._fault(f"{what} for {self.link.watchdog_ms:g} ms (receive watchdog)")
@@ -189,20 +207,23 @@ class CanBench(Bench):
                 self.car.update(v)
                 need_vehicle = False
                 continue
-            if m is not self.proto.meas[0] or not need_meas:
+            r = self.proto.meas_index.get(m.frame_id)
+            if r is None or r not in need:
                 continue
             cell, v_roll = float(v["LoadCell"]), float(v["RollerSpeed"])
             lo, hi = self.proto.load_cell_range
             if not math.isfinite(cell) or not lo <= cell <= hi:
-                self._fault(f"implausible load-cell force {cell!r} N in DYNO_MEAS_0 (the DBC allows {lo:g}..{hi:g})")
+                self._fault(f"implausible load-cell force {cell!r} N in {m.name} (the DBC allows {lo:g}..{hi:g})")
             alive = int(v["AliveCounter"])
-            if alive == self._alive_rx:
+            if alive == self._alive_rx[r]:
                 stale = alive  # the same frame again: not an answer
                 continue
-            self._alive_rx = alive
-            self.load_cell_N = cell
-            self.speed_mps = v_roll
+            self._alive_rx[r] = alive
+            self.cells[r] = cell
+            self.speeds[r] = v_roll
             self.force_saturated = bool(v["Saturated"])
-            self.distance_m += v_roll * self.dt
-            need_meas = False
+            need.discard(r)
         self._last_good = time.perf_counter()
+        self.load_cell_N = sum(self.cells)
+        self.speed_mps = sum(self.speeds) / self.n
+        self.distance_m += self.speed_mps * self.dt

@@ -14,11 +14,12 @@ from maneuver.sim import powertrain as ptm
 
 
 class RemoteCar:
-    def __init__(self, vehicle: Vehicle):
+    def __init__(self, vehicle: Vehicle, all_wheels: bool = False):
+        """`all_wheels`: every wheel stands on a roller (4x4, 4x2), so every brake acts on one."""
         self.vehicle = vehicle
         self.pt = ptm.build(vehicle.powertrain, vehicle.wheels.radius_m)
         b = vehicle.brakes
-        self.brake_force_max_N = b.max_force_N * b.driven_axle_share
+        self.brake_force_max_N = b.max_force_N * (1.0 if all_wheels else b.driven_axle_share)
         self.brake = 0.0
         self.gear = 0
         self.mass_on_rollers_kg = vehicle.neutral_inertia_on_rollers_kg

@@ -22,8 +22,9 @@ import can
 
 from maneuver.bench import can_protocol as cp
 from maneuver.bench.virtual import VirtualBench
+from maneuver.bench.virtual4 import GROUPS, VirtualMultiRollerBench
 from maneuver.params.bench import Bench as BenchParams
-from maneuver.sim.car import CarOnRollers
+from maneuver.sim.car import CarOnRollers, FourWheelCar
 
 #: fault name -> what the peer does from its time on
 FAULTS = {
@@ -41,8 +42,14 @@ class DynoPeer:
     def __init__(self, params: BenchParams, vehicle, bus: can.BusABC, dt: float, seed: int = 0, noise: bool = True,
                  faults: dict[str, float] | None = None, dbc=None):
         link = params.can
-        self.proto = cp.Protocol(dbc or cp.dbc_path(link.dbc), rollers=1)
-        self.vb = VirtualBench(params, CarOnRollers(vehicle) if vehicle is not None else None, dt, seed, noise)
+        multi = params.layout in GROUPS
+        self.n = len(GROUPS[params.layout]) if multi else 1
+        self.proto = cp.Protocol(dbc or cp.dbc_path(link.dbc), rollers=self.n)
+        if multi:  # a 4x4 or 4x2 bench: the multi-roller rig with the car's four wheels on it
+            self.vb = VirtualMultiRollerBench(params, FourWheelCar(vehicle), dt, seed, noise)
+        else:
+            self.vb = VirtualBench(params, CarOnRollers(vehicle) if vehicle is not None else None, dt, seed, noise)
+        self._pending: dict[int, dict] = {}
         self.bus = bus
         self.dt = dt
         self.host_timeout_s = link.host_timeout_ms / 1000.0
@@ -80,19 +87,40 @@ class DynoPeer:
                 data = bytes(self._rng.randrange(256) for _ in range(self._rng.randrange(0, 9)))
                 self._send(can.Message(arbitration_id=ident, data=data, is_extended_id=False))
         vb = self.vb
-        force = vb.load_cell_N
+        cells, speeds = (list(vb.cells), list(vb.speeds)) if self.n > 1 else ([vb.load_cell_N], [vb.speed_mps])
         if self._due("nan_force"):
-            force = math.nan
+            cells[0] = math.nan
         elif self._due("range_force"):
-            force = 40000.0
+            cells[0] = 40000.0
         if not self._due("stall_alive"):
             self.alive = (self.alive + 1) % cp.ALIVE_MOD
         fault = cp.FAULT_DRIVE if self._due("fault_bit") else self.fault
-        self._send(self.proto.measurement(0, force, vb.speed_mps, self.alive, vb.force_saturated))
+        saturated = getattr(vb, "force_saturated", False)
+        for r in range(self.n):
+            self._send(self.proto.measurement(r, cells[r], speeds[r], self.alive, saturated))
         car = self.vb.car
         if car is not None and car.pt is not None:
             self._send(self.proto.vehicle_state(car.pt, self.alive))
-        self._send(self.proto.status_frame(True, fault, self.estop, vb.true_speed_mps <= 1e-3, self.mode, self.alive))
+        self._send(self.proto.status_frame(True, fault, self.estop, self._top_speed() <= 1e-3, self.mode, self.alive))
+
+    def _top_speed(self) -> float:
+        return max(self.vb.v) if self.n > 1 else self.vb.true_speed_mps
+
+    def _apply(self, cmds: list[dict]) -> None:
+        vb = self.vb
+        if self.n > 1:  # per-roller speed control (the multi-roller rig has no force control)
+            if self.mode == cp.MODE_SPEED:
+                vb.step_each([float(c["SetSpeed"]) for c in cmds], [float(c["SetAccel"]) for c in cmds])
+            else:
+                vb.step_each(list(vb.v), [0.0] * self.n)
+            return
+        v = cmds[0]
+        if self.mode == cp.MODE_SPEED:
+            vb.step(float(v["SetSpeed"]), float(v["SetAccel"]))
+        elif self.mode == cp.MODE_FORCE:
+            vb.step_force(float(v["SetForce"]))
+        else:  # idle: the machine is torque-free
+            vb.step_force(0.0)
 
     def _actuate(self, v: dict) -> None:
         """The driver robot's actuators on the simulated car (ROBOT_CMD)."""
@@ -109,9 +137,12 @@ class DynoPeer:
 
     def _safe_step(self) -> None:
         """One step of the peer's own ramp to rest (emergency stop, or a host gone silent)."""
-        v = self.vb.true_speed_mps
-        target = max(0.0, v - self.decel * self.dt)
-        self.vb.step(target, -self.decel if target > 0.0 else 0.0)
+        if self.n > 1:
+            targets = [max(0.0, v - self.decel * self.dt) for v in self.vb.v]
+            self.vb.step_each(targets, [-self.decel if x > 0.0 else 0.0 for x in targets])
+        else:
+            target = max(0.0, self.vb.true_speed_mps - self.decel * self.dt)
+            self.vb.step(target, -self.decel if target > 0.0 else 0.0)
         self.t += self.dt
 
     def serve(self, stop: threading.Event | None = None, idle_exit_s: float | None = None) -> None:
@@ -140,12 +171,18 @@ class DynoPeer:
                 self._robot = True
                 self._actuate(decoded[1])
                 continue
-            if decoded is None or decoded[0] is not self.proto.cmd[0]:
+            r = self.proto.cmd_index.get(decoded[0].frame_id) if decoded is not None else None
+            if r is None:
                 continue
             silent_since = now
+            self._pending[r] = decoded[1]
+            if len(self._pending) < self.n:  # every roller's command of this step first
+                continue
+            cmds = [self._pending[j] for j in range(self.n)]
+            self._pending = {}
             self.commands += 1
-            v = decoded[1]
-            if v["EStop"]:
+            v = cmds[0]
+            if any(c["EStop"] for c in cmds):
                 self.estop = True
             if not self._robot:
                 self.vb.set_gear(int(v["Gear"]))  # no robot on the bus: the command's gear actuator
@@ -153,12 +190,7 @@ class DynoPeer:
                 self._safe_step()
             else:
                 self.mode = int(v["Mode"])
-                if self.mode == cp.MODE_SPEED:
-                    self.vb.step(float(v["SetSpeed"]), float(v["SetAccel"]))
-                elif self.mode == cp.MODE_FORCE:
-                    self.vb.step_force(float(v["SetForce"]))
-                else:  # idle: the machine is torque-free
-                    self.vb.step_force(0.0)
+                self._apply(cmds)
                 self.t += self.dt
             self._reply()
         self.vb.close()

@@ -14,22 +14,22 @@ from maneuver.errors import BenchInitError
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, FourWheelCar
 
-_GROUPS = {"4x4": ((0,), (1,), (2,), (3,)), "4x2": ((0, 1), (2, 3))}
+GROUPS = {"4x4": ((0,), (1,), (2,), (3,)), "4x2": ((0, 1), (2, 3))}
 
 
 class VirtualMultiRollerBench(Bench):
-    LAYOUTS = frozenset(_GROUPS)
-    CAPABILITIES = frozenset({"speed_control", "per_axle", "per_wheel", "driver_robot"})
+    LAYOUTS = frozenset(GROUPS)
+    CAPABILITIES = frozenset({"speed_control", "per_axle", "per_wheel", "driver_robot", "wheel_brakes"})
 
     def __init__(self, params: BenchParams, car: FourWheelCar, dt: float, seed: int = 0, noise: bool = True,
                  physics_dt: float | None = None):
-        if params.layout not in _GROUPS:
+        if params.layout not in GROUPS:
             raise BenchInitError(f"the multi-roller bench has no layout '{params.layout}'")
         self.params = params
         self.car = car
         self.dt = dt
         self.substeps = max(1, round(dt / physics_dt)) if physics_dt else 1
-        self.groups = _GROUPS[params.layout]
+        self.groups = GROUPS[params.layout]
         self.roller_of = [next(j for j, g in enumerate(self.groups) if i in g) for i in range(4)]
         n = len(self.groups)
         self.info = BenchInfo(

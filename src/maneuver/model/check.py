@@ -667,6 +667,9 @@ def _check_setting(c: _Checker, node: m.SetEnv, veh: Vehicle | None) -> None:
         if c.layout == "2wd_single_axle" or (c.layout == "4x2" and not axles_only):
             need = "independent left and right rollers (a 4x4 bench)" if not axles_only else "a roller per axle"
             c.error(node.span, f"'set {what}' needs a bench with {need}; '{c.bench_name}' is a {c.layout} bench")
+    if what == "brake" and c.capabilities and "wheel_brakes" not in c.capabilities:
+        c.error(node.span, f"'set brake' holds a pressure on some wheels' brakes: the bench '{c.bench_name}' has "
+                           "no such actuator")
     if what == "road_profile":
         path = Path(c.seq.path).parent / node.values[0]
         if not _is_file(path):

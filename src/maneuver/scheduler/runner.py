@@ -33,7 +33,7 @@ from maneuver.scheduler.clock import Pacer
 from maneuver.scheduler.conditions import compile_condition, conjunction, describe, reader
 from maneuver.scheduler.signals import Signals
 from maneuver.model.signals import RECORDED_PER_WHEEL
-from maneuver.sim.car import CarOnRollers, FourWheelCar
+from maneuver.sim.car import CarOnRollers, FourWheelCar, wheel_mass_kg
 from maneuver.sim import road_profile
 from maneuver.sim.tyre import Surface
 from maneuver.sim.road4 import FourWheelRoadModel
@@ -142,9 +142,9 @@ class Runner:
         # on a 4x4 or 4x2 bench the road is simulated per wheel (sim/road4.py)
         self.road4 = FourWheelRoadModel(
             vehicle, self.env, bench.groups, info.roller_mass_kg, info.calibration, plan.bench.roller.radius_m,
-            bench.car.wheel_mass_kg, inertia, self.dt,
+            wheel_mass_kg(vehicle), inertia, self.dt,
             locked_axles=tuple(a in vehicle.physical.locked_differentials for a in ("front", "rear")),
-            a_max=info.force_limit_N / (info.roller_mass_kg + bench.car.wheel_mass_kg)) if multi else None
+            a_max=info.force_limit_N / (info.roller_mass_kg + wheel_mass_kg(vehicle))) if multi else None
         self._watchers: list[list] = []
         self._profile = None  # a road profile being followed (sim/road_profile.py)
         self.sig = Signals()

@@ -73,6 +73,19 @@ class CarOnRollers:
         return f, m
 
 
+def driven_wheels(vehicle: Vehicle) -> list[bool]:
+    """Front left, front right, rear left, rear right: which wheels the powertrain drives."""
+    ph = vehicle.physical
+    return [ph.driven_axle in ("front", "both")] * 2 + [ph.driven_axle in ("rear", "both")] * 2
+
+
+def wheel_mass_kg(vehicle: Vehicle) -> float:
+    """Each driven wheel's own rotating inertia as a mass at the tyre (a data-sheet value; an electric
+    motor's inertia stays with the powertrain: it turns with the mean of the driven wheels)."""
+    r = vehicle.wheels.radius_m
+    return vehicle.wheels.driven_axle_inertia_kg_m2 / (r * r) / sum(driven_wheels(vehicle))
+
+
 class FourWheelCar:
     """The simulated car with its four wheels each on its own roller (a 4x4 bench) or in pairs (4x2).
 
@@ -84,14 +97,13 @@ class FourWheelCar:
     """
 
     def __init__(self, vehicle: Vehicle):
+        self.vehicle = vehicle
         self.inner = CarOnRollers(vehicle)
         ph = vehicle.physical
-        self.driven = [ph.driven_axle in ("front", "both")] * 2 + [ph.driven_axle in ("rear", "both")] * 2
+        self.driven = driven_wheels(vehicle)
         n = sum(self.driven)
         r = vehicle.wheels.radius_m
-        # each driven wheel's own rotating inertia, as a mass at the tyre (an electric motor's inertia
-        # stays with the powertrain: it turns with the mean of the driven wheels)
-        self.wheel_mass_kg = vehicle.wheels.driven_axle_inertia_kg_m2 / (r * r) / n
+        self.wheel_mass_kg = wheel_mass_kg(vehicle)
         # what else turns with the driven wheels in neutral (an electric motor), per driven wheel
         self.coupled_mass_kg = (vehicle.neutral_inertia_on_rollers_kg - n * self.wheel_mass_kg) / n
         b = vehicle.brakes
