@@ -60,7 +60,9 @@ def peer_on_virtual_bus(plan, faults=None):
 
 def run_over_can(plan, bus, out=None, pacer=None):
     # the runner hands a bench the car it would simulate; a CAN bench keeps only its data sheet
-    bench = CanBench(plan.bench, CarOnRollers(plan.vehicle) if plan.vehicle else None, plan.timestep_s, bus=bus)
+    car = (CarOnRollers if plan.bench.layout == "2wd_single_axle" else FourWheelCar)(plan.vehicle) \
+        if plan.vehicle else None
+    bench = CanBench(plan.bench, car, plan.timestep_s, bus=bus)
     res = Runner(plan, RunOptions(out_dir=out, noise=True, pacer=pacer), bench=bench).run()
     if out is not None:
         write_result(res, out)
@@ -185,20 +187,8 @@ def test_four_rollers_over_can_give_the_virtual_4x4_results(name):
     # the robot through ROBOT_CMD
     seq = ROOT / "sequences" / f"{name}.mnv"
     plan = check_sequence(seq, bench="can_4x4")
-    channel = f"maneuver-test-{uuid.uuid4().hex}"
-    peer_bus, host_bus = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
-    peer = DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s, seed=plan.seed)
-    stop = threading.Event()
-    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
-    th.start()
-    try:
-        bench = CanBench(plan.bench, FourWheelCar(plan.vehicle), plan.timestep_s, bus=host_bus)
-        res = Runner(plan, RunOptions(noise=True), bench=bench).run()
-    finally:
-        stop.set()
-        th.join(5.0)
-        host_bus.shutdown()
-        peer_bus.shutdown()
+    with peer_on_virtual_bus(plan) as (bus, _):
+        res, bench = run_over_can(plan, bus)
     ref = Runner(check_sequence(seq), RunOptions(noise=True)).run()
     assert res.verdict == ref.verdict == "passed", res.reason
     for a, b in zip([c for s in res.steps for c in s.criteria], [c for s in ref.steps for c in s.criteria]):
