@@ -402,3 +402,28 @@ def test_safety_thresholds_must_rise(tmp_path):
     (tmp_path / "b.toml").write_text(bench)
     with pytest.raises(Exception, match="the thresholds must rise"):
         load_bench(tmp_path / "b.toml")
+
+
+def test_an_unknown_interface_is_a_located_error(tmp_path):
+    text = Path(resolve_bench("can_2wd")).read_text().replace('interface = "udp_multicast"', 'interface = "udp_multicst"')
+    (tmp_path / "b.toml").write_text(text)
+    (tmp_path / "s.mnv").write_text(HOLD.replace("bench can_2wd", 'bench "b.toml"'))
+    with pytest.raises(SourceErrors) as e:
+        check_sequence(tmp_path / "s.mnv")
+    assert f"{tmp_path / 'b.toml'}:11:13: error: can.interface: unknown python-can interface 'udp_multicst'; " \
+           "did you mean 'udp_multicast'?" in str(e.value)
+
+
+def test_a_bus_that_cannot_be_opened_aborts_with_complete_outputs(tmp_path, monkeypatch):
+    import maneuver.bench.can_protocol as cp
+
+    def refuse(link, **kw):
+        raise OSError("no such device")
+
+    monkeypatch.setattr(cp, "open_bus", refuse)  # stands in for a missing adapter: no device here
+    plan = plan_of(tmp_path)
+    res = Runner(plan, RunOptions(out_dir=tmp_path / "o")).run()
+    write_result(res, tmp_path / "o")
+    assert res.verdict == "aborted"
+    assert res.reason == "bench fault: cannot open the CAN bus (udp_multicast, 239.74.163.2): no such device"
+    assert json.loads((tmp_path / "o" / "result.json").read_text())["verdict"] == "aborted"

@@ -81,8 +81,8 @@ class CanBench(Bench):
         if self.bus is None:
             try:
                 self.bus = cp.open_bus(self.link)
-            except (can.CanError, OSError, ValueError, ImportError) as e:
-                raise BenchInitError(f"cannot open the CAN bus ({self.link.interface}, {self.link.channel}): {e}") from e
+            except Exception as e:  # python-can raises many kinds for a missing interface or device
+                self._fault(f"cannot open the CAN bus ({self.link.interface}, {self.link.channel}): {e}")
         deadline = time.perf_counter() + self.link.startup_timeout_s
         while True:  # wait for the dyno to say it is ready
             remaining = deadline - time.perf_counter()

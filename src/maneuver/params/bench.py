@@ -8,10 +8,11 @@ virtual bench's physics reads.
 
 from __future__ import annotations
 
+import difflib
 from importlib import resources
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from maneuver.errors import PluginNotFound
 from maneuver.params import tomlfile
@@ -86,6 +87,17 @@ class CanLink(_Strict):
                                    description="the dyno peer's own watchdog on the host's commands")
     emergency_decel_mps2: float = Field(default=6.0, gt=0.0, le=20.0,
                                         description="the dyno peer's ramp on an emergency stop or a silent host")
+
+    @field_validator("interface")
+    @classmethod
+    def _known_interface(cls, name: str) -> str:
+        from can.interfaces import VALID_INTERFACES
+
+        if name not in VALID_INTERFACES:
+            close = difflib.get_close_matches(name, sorted(VALID_INTERFACES), n=1)
+            raise ValueError(f"unknown python-can interface '{name}'" + (f"; did you mean '{close[0]}'?" if close else
+                                                                         "; known: " + ", ".join(sorted(VALID_INTERFACES))))
+        return name
 
 
 class Limit(_Strict):

@@ -754,12 +754,13 @@ class Runner:
                 self.events.emit(self.sig.t_s, "step_end", step=current.name, verdict="aborted")
             try:
                 self._controlled_stop(reaction)
-            except RunAborted as e:  # the bench's own limit, or the bench lost during the stop
-                verdict, reason = "aborted", reason or e.reason
-                self.events.emit(self.sig.t_s, "abort", reason=e.reason)
+            except Exception as e:  # the bench's own limit, or the bench lost during the stop
+                why = e.reason if isinstance(e, RunAborted) else f"{type(e).__name__}: {e}"
+                verdict, reason = "aborted", reason or why
+                self.events.emit(self.sig.t_s, "abort", reason=why)
                 try:
                     self._controlled_stop("emergency")
-                except RunAborted:
+                except Exception:
                     pass  # nothing more this side can do: the bench's own protection takes over
             finally:
                 self.bench.close()
