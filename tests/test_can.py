@@ -427,3 +427,68 @@ def test_a_bus_that_cannot_be_opened_aborts_with_complete_outputs(tmp_path, monk
     assert res.verdict == "aborted"
     assert res.reason == "bench fault: cannot open the CAN bus (udp_multicast, 239.74.163.2): no such device"
     assert json.loads((tmp_path / "o" / "result.json").read_text())["verdict"] == "aborted"
+
+
+def test_a_warning_is_logged_again_on_the_next_excursion(tmp_path):
+    bench = (ROOT / "src" / "maneuver" / "benches" / "single_roller_2wd.toml").read_text() + \
+        "\n[safety]\nspeed_kmh = { warn = 50.0 }\n"
+    (tmp_path / "b.toml").write_text(bench)
+    plan = plan_of(tmp_path, f'vehicle "{VEH / "sedan_1600.toml"}"\nbench "b.toml"\nstep s:\n    shift neutral\n'
+                             "    accelerate to 60 km/h\n    accelerate to 30 km/h\n    accelerate to 60 km/h\n")
+    res = Runner(plan, RunOptions(out_dir=tmp_path / "o")).run()
+    assert res.verdict == "passed"
+    events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
+    assert sum(e["event"] == "safety" for e in events) == 2
+
+
+def test_an_emergency_on_a_can_bench_sends_the_dyno_its_emergency_stop(tmp_path):
+    text = Path(resolve_bench("can_2wd")).read_text().replace("accel_mps2 = { stop = 5.0, emergency = 8.0 }",
+                                                              "accel_mps2 = { emergency = 0.5 }")
+    (tmp_path / "b.toml").write_text(text)
+    plan = plan_of(tmp_path, HOLD.replace("bench can_2wd", 'bench "b.toml"'))
+    with peer_on_virtual_bus(plan) as (bus, peer):
+        res, _ = run_over_can(plan, bus, tmp_path / "o")
+        time.sleep(0.3)
+        assert peer.estop
+    assert res.verdict == "aborted" and "(emergency)" in res.reason
+    events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
+    assert any(e["event"] == "safe_state" and e["how"] == "emergency stop sent to the bench" for e in events)
+
+
+def test_a_bus_error_while_receiving_faults_the_bench(tmp_path):
+    plan = plan_of(tmp_path)
+
+    class Failing(can.BusABC):  # a real python-can bus whose driver reports an error on receive
+        def __init__(self):
+            super().__init__(channel="failing")
+
+        def send(self, msg, timeout=None):
+            pass
+
+        def _recv_internal(self, timeout):
+            raise can.CanOperationError("controller in bus-off")
+
+    bus = Failing()
+    res, _ = run_over_can(plan, bus)
+    bus.shutdown()
+    assert res.verdict == "aborted"
+    assert res.reason == "bench fault: the CAN bus failed while receiving: controller in bus-off"
+
+
+def test_a_timestep_beyond_the_dynos_watchdog_is_refused(tmp_path):
+    with pytest.raises(SourceErrors) as e:
+        plan_of(tmp_path, HOLD.replace("bench can_2wd", "bench can_2wd\ntimestep 100 ms"))
+    assert "leaves the dyno without a command for longer than its watchdog (100 ms" in str(e.value)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--bench", "can_4x4"], "a 4x4 bench carries a car with a [physical] table: give --vehicle FILE"),
+    (["--step", "0ms"], "--step must lie between 0.1 ms and 100 ms"),
+    (["--fault", "nonsense@1"], "unknown fault 'nonsense'"),
+    (["--bench", "single_roller_2wd"], "has no [can] table"),
+])
+def test_dyno_sim_refuses_bad_options_clearly(args, message):
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "dyno-sim", *args], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert message in proc.stderr and "Traceback" not in proc.stderr

@@ -369,6 +369,8 @@ def test_variant_prediction_below_7_percent_from_30_to_100_kmh(tmp_path):
     ("    set dyno f0 10 N f2 0.01 N/kmh\n", "the dyno's f2 must be a force per speed2"),
     ("    wait 1 s\n    predict variant from step x and step y\n", "no step 'x' before this one"),
     ("    repeat until precision <= 2 % at most 3:\n        wait 1 s\n", "its body needs a coastdown"),
+    ("    repeat until precision <= 2 % at most 3:\n        repeat until band_error < 2 % at most 3:\n"
+     "            coastdown from 125 km/h to 15 km/h\n", "a 'repeat until' cannot stand inside another one"),
 ])
 def test_procedure_errors_are_located(tmp_path, body, message):
     seq = tmp_path / "s.mnv"
@@ -378,6 +380,24 @@ def test_procedure_errors_are_located(tmp_path, body, message):
         check_sequence(seq)
     assert message in str(e.value)
     assert f"{seq}:" in str(e.value)
+
+
+@pytest.mark.parametrize("head, body, message", [
+    ("vehicle none\n", "    calibrate losses by coastdown from 130 km/h to 115 km/h against 300 N\n",
+     "a quadratic loss curve needs at least three bands"),
+    ("vehicle none\n", "    calibrate losses by coastdown from 198 km/h to 100 km/h against 300 N\n",
+     "mode 1 motors 5 km/h above V1, to 203 km/h exceeds the bench's speed limit"),
+    (f'vehicle "{VEH / "sedan_1600.toml"}"\nroad load physical\n', "    set dyno target\n",
+     "with 'road load physical' the bench simulates the road from physics"),
+    (f'vehicle "{VEH / "sedan_1600.toml"}"\nroad load physical\n', f'    change car "{VEH / "van_3300.toml"}"\n',
+     "'change car' keeps the bench's setting, which 'road load physical' does not use"),
+])
+def test_procedures_that_could_not_do_what_they_say_are_refused(tmp_path, head, body, message):
+    seq = tmp_path / "s.mnv"
+    seq.write_text(head + "step a:\n" + body)
+    with pytest.raises(SourceErrors) as e:
+        check_sequence(seq)
+    assert message in str(e.value)
 
 
 def test_unloaded_rollers_only_motor_and_calibrate(tmp_path):

@@ -271,11 +271,27 @@ def cmd_dyno_sim(args, err: Console, out: Console) -> int:
             err.file.write(f"error: '{f}': the time after @ is in seconds, e.g. {name}@5\n")
             return EXIT_BAD
     params = load_bench(resolve_bench(args.bench, Path.cwd()))
-    if params.can is None:
-        err.file.write(f"error: the bench '{params.name}' has no [can] table\n")
-        return EXIT_BAD
     vehicle = load_vehicle(args.vehicle) if args.vehicle else None
-    bus = cp.open_bus(params.can)
+    problem = None
+    if params.can is None:
+        problem = f"the bench '{params.name}' has no [can] table"
+    elif not 1e-4 <= args.step <= 0.1:
+        problem = f"--step must lie between 0.1 ms and 100 ms, got {args.step * 1e3:g} ms"
+    elif args.idle_exit is not None and args.idle_exit <= 0.0:
+        problem = "--idle-exit takes a time in seconds above zero"
+    elif params.layout != "2wd_single_axle" and (vehicle is None or vehicle.physical is None):
+        problem = f"a {params.layout} bench carries a car with a [physical] table: give --vehicle FILE"
+    elif params.layout == "2wd_single_axle" and vehicle is not None and vehicle.physical is not None \
+            and vehicle.physical.driven_axle == "both":
+        problem = f"the vehicle '{vehicle.name}' drives both axles: it needs a 4x2 or a 4x4 bench"
+    if problem:
+        err.file.write(f"error: {problem}\n")
+        return EXIT_BAD
+    try:
+        bus = cp.open_bus(params.can)
+    except Exception as e:  # python-can raises many kinds for a missing interface or device
+        err.file.write(f"error: cannot open the CAN bus ({params.can.interface}, {params.can.channel}): {e}\n")
+        return EXIT_BAD
     out.print(f"dyno peer '{params.name}' on {params.can.interface} {params.can.channel}"
               f"{', car ' + vehicle.name if vehicle else ', rollers unloaded'}", markup=False, highlight=False)
     try:
@@ -315,9 +331,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as e:
         err.file.write(f"{getattr(e, 'reason', 'interrupted')}\n")
         return EXIT_BAD
-    except Exception as e:  # a bug: a message, never a traceback (the run's files are already complete)
-        err.file.write(f"internal error: {type(e).__name__}: {e}\n"
-                       "this is a bug in maneuver; the run's result.json, recording and event log are complete\n")
+    except Exception as e:  # a bug: a message, never a traceback
+        files = "; the run's result.json, recording and event log are complete" if args.command == "run" else ""
+        err.file.write(f"internal error: {type(e).__name__}: {e}\nthis is a bug in maneuver{files}\n")
         return EXIT_BAD
 
 

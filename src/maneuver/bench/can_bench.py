@@ -65,7 +65,6 @@ class CanBench(Bench):
         self._watchdog_s = self.link.watchdog_ms / 1000.0
         self._alive_tx = 0
         self._gear = 0
-        self._last_good = 0.0
         self.force_saturated = False
         self.speed_mps = 0.0
         self.load_cell_N = 0.0
@@ -88,14 +87,16 @@ class CanBench(Bench):
             remaining = deadline - time.perf_counter()
             if remaining <= 0.0:
                 self._fault(f"no ready DYNO_STATUS within {self.link.startup_timeout_s:g} s of opening the bus")
-            msg = self.bus.recv(remaining)
+            try:
+                msg = self.bus.recv(remaining)
+            except (can.CanError, OSError) as e:
+                self._fault(f"the CAN bus failed while receiving: {e}")
             got = self._decode(msg) if msg is not None else None
             if got is not None and got[0] is self.proto.status:
                 v = got[1]
                 self._check_status(v)
                 if v["Ready"]:
                     break
-        self._last_good = time.perf_counter()
 
     def set_gear(self, gear: int) -> None:
         self._gear = gear
@@ -177,7 +178,9 @@ class CanBench(Bench):
             self._send(mode, speed, accel, force)
         except (can.CanError, OSError) as e:
             self._fault(f"cannot send on the CAN bus: {e}")
-        deadline = self._last_good + self._watchdog_s
+        # the dyno has watchdog_ms from this command to answer (a step longer than that is the host's
+        # own pace, not a silent dyno)
+        deadline = time.perf_counter() + self._watchdog_s
         stale = None
         need = set(range(self.n))  # the rollers still to answer this step
         need_vehicle = self.car is not None
@@ -188,7 +191,10 @@ class CanBench(Bench):
                 what = (f"the alive counter of {name} stalled at {stale}" if stale is not None else
                         f"no valid {name}")
                 self._fault(f"{what} for {self.link.watchdog_ms:g} ms (receive watchdog)")
-            msg = self.bus.recv(remaining)
+            try:
+                msg = self.bus.recv(remaining)
+            except (can.CanError, OSError) as e:
+                self._fault(f"the CAN bus failed while receiving: {e}")
             if msg is None:
                 continue
             got = self._decode(msg)
@@ -223,7 +229,6 @@ class CanBench(Bench):
             self.speeds[r] = v_roll
             self.force_saturated = bool(v["Saturated"])
             need.discard(r)
-        self._last_good = time.perf_counter()
         self.load_cell_N = sum(self.cells)
         self.speed_mps = sum(self.speeds) / self.n
         self.distance_m += self.speed_mps * self.dt

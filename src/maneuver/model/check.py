@@ -24,6 +24,7 @@ from maneuver.sim.rls import max_inertia_ratio
 from maneuver.sim.roadload import Coefficients
 from maneuver.procedures import calibration as calibration_file
 from maneuver.procedures.corrections import REFERENCES
+from maneuver.scheduler.procedure_actions import RUN_UP_MPS
 
 DEFAULT_BENCH = "single_roller_2wd"
 DEFAULT_TIMESTEP_S = 0.01
@@ -66,6 +67,7 @@ class _Checker:
         self.step_car: dict[str, Vehicle | None] = {}
         self.step_coastdowns: dict[str, int] = {}
         self.coastdown_seen = False
+        self.in_until = False
         self.dt = DEFAULT_TIMESTEP_S
 
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
@@ -269,6 +271,10 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     if c.unloaded and (physical or (bench_params is not None and bench_params.layout != "2wd_single_axle")):
         c.error(seq.vehicle.span, "unloaded rollers ('vehicle none') are calibrated on a single-axle bench with "
                                   "the road load in coefficients")
+    if bench_params is not None and bench_params.can is not None and dt >= bench_params.can.host_timeout_ms / 1000.0:
+        which = seq.timestep.span if seq.timestep is not None and timestep_s is None else Span(1, 1, 1)
+        c.error(which, f"a timestep of {dt * 1e3:g} ms leaves the dyno without a command for longer than its "
+                       f"watchdog ({bench_params.can.host_timeout_ms:g} ms, [can] host_timeout_ms)")
     control = seq.control.value if seq.control is not None else "speed"
     if seq.control is not None and control == "force":
         _check_force_control(c, seq.control.span)
@@ -279,7 +285,8 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         cal_path = Path(calibration_override) if calibration_override is not None else base / seq.calibration.value
         if not _is_file(cal_path):
             span = seq.calibration.span if calibration_override is None else Span(1, 1, 1)
-            c.error(span, f"calibration file not found: {cal_path}",
+            c.error(span, f"calibration file not found: {cal_path}" +
+                    (" (from the command line)" if calibration_override is not None else ""),
                     "paths are relative to the sequence file's folder (on the command line: to the current "
                     "folder); a calibration run writes calibration.toml")
         else:
@@ -447,11 +454,21 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             c.condition(node.condition, figures=True)
             if not any(isinstance(n, m.Coastdown) for n in m.actions(node.body)):
                 c.error(node.span, "a 'repeat until' judges coastdowns: its body needs a coastdown")
+            if c.in_until:
+                c.error(node.span, "a 'repeat until' cannot stand inside another one",
+                        "judge both conditions in one: repeat until A and B at most N")
+            c.in_until = True
             _check_body(c, node.body, veh, bench, last_speed, gear)
+            c.in_until = False
             continue
         if isinstance(node, (m.CalibrateCoastdown, m.CalibrateSpeeds)):
             _check_calibration(c, node, speed_ok)
             last_speed[0] = None
+            continue
+        if isinstance(node, (m.SetDyno, m.AdjustDyno)) and c.physical:
+            c.error(node.span, "with 'road load physical' the bench simulates the road from physics, not from "
+                               "dyno set coefficients: a dyno setting would do nothing",
+                    "set the road load in coefficients (the default) for a road-load setting")
             continue
         if isinstance(node, m.SetDyno):
             for q, dim, name in zip(node.coefficients, ("force", "force_per_speed", "force_per_speed2"),
@@ -600,6 +617,14 @@ def _check_calibration(c: _Checker, node, speed_ok) -> None:
     ok = c.dim(hi, "speed", "the highest speed") & c.dim(lo, "speed", "the lowest speed")
     if ok:
         speed_ok(hi, "the highest speed")
+        if isinstance(node, m.CalibrateCoastdown):
+            run_up = m.Quantity(hi.value + RUN_UP_MPS, "speed", f"{(hi.value + RUN_UP_MPS) * 3.6:g} km/h", hi.span)
+            speed_ok(run_up, "mode 1 motors 5 km/h above V1, to")
+            width = node.band_width.value if node.band_width is not None and node.band_width.dimension == "speed" \
+                else 10.0 / 3.6
+            if width > 0 and (hi.value - lo.value) / width < 3.0 - 1e-9:
+                c.error(node.span, "a quadratic loss curve needs at least three bands",
+                        "widen the speed range or narrow the bands ('in bands of 5 km/h')")
         if lo.value <= 0.0 or lo.value >= hi.value:
             c.error(lo.span, f"the calibration runs between two speeds above zero: {lo.text} must be below {hi.text}")
         elif isinstance(node, m.CalibrateSpeeds) and node.step.dimension == "speed" and node.step.value > 0 \
@@ -613,6 +638,10 @@ def _check_change_car(c: _Checker, node: m.ChangeCar) -> None:
     path = Path(c.seq.path).parent / node.path
     if not _is_file(path):
         c.error(node.path_span, f"vehicle file not found: {path}", "paths are relative to the sequence file's folder")
+        return
+    if c.physical:
+        c.error(node.span, "'change car' keeps the bench's setting, which 'road load physical' does not use: "
+                           "the road physics would stay the first car's")
         return
     if c.layout != "2wd_single_axle" or "change_car" not in c.capabilities:
         c.error(node.span, f"'change car' is built for the virtual single-axle bench; '{c.bench_name}' is not one",

@@ -101,7 +101,7 @@ class CanLink(_Strict):
 
 
 class Limit(_Strict):
-    """Graded reactions to one quantity: the first threshold it passes decides (docs/can.md)."""
+    """Graded reactions to one quantity: the highest threshold it passes decides (docs/can.md)."""
 
     warn: float | None = Field(default=None, gt=0.0)
     hold: float | None = Field(default=None, gt=0.0)

@@ -31,7 +31,7 @@ class Figures:
 
     def update(self, records, rule: cd.ToleranceRule, target, mass_kg: float) -> None:
         """From the step's coastdown records so far: the last one's bands and forces, and the
-        precision over all of them."""
+        precision over those measured on the present setting (superseded ones left out)."""
         self.coastdowns = len(records)
         last = records[-1]
         tt = cd.target_band_times(target, mass_kg, last.edges)
@@ -44,10 +44,11 @@ class Figures:
         measured = [(e, t) for e, t in zip(last.edges, last.band_times_s) if t is not None]
         self.fit = cd.fit_coefficients([e for e, _ in measured], [t for _, t in measured], mass_kg,
                                        last.fit_terms) if len(measured) >= len(last.fit_terms) else None
-        n_bands = min(len(r.edges) for r in records)
+        current = [r for r in records if not r.superseded]
+        n_bands = min(len(r.edges) for r in current)
         worst = None
         for j in range(n_bands):
-            times = [r.band_times_s[j] for r in records if r.band_times_s[j] is not None]
+            times = [r.band_times_s[j] for r in current if r.band_times_s[j] is not None]
             p = precision_pct(times)
             if p is None:
                 worst = None

@@ -235,6 +235,7 @@ class Runner:
         self.road.s0, self.road.s1, self.road.s2 = c.si()
         for rec in self.step_coastdowns:  # measured on the old setting: reported, no longer judged
             rec.superseded = True
+        self.figures.fit = None  # nothing measured yet on the new setting
         self.events.emit(self.sig.t_s, "dyno_set", why=why, **{k: round(v, 6) for k, v in c.as_dict().items()})
 
     def set_calibration(self, calibration) -> None:
@@ -464,6 +465,7 @@ class Runner:
         elif self._violating:
             for mon in self.monitors:
                 mon.violating = False
+            self.safety.rearm()
             self._violating = False
         step_t0 = self._step_t0
         for read, w in self._checks:
@@ -503,8 +505,8 @@ class Runner:
         if speed > self._v_limit and not self._stopping:
             raise RunAborted(f"bench speed limit: speed {speed * 3.6:.1f} km/h above "
                              f"{self._v_limit * 3.6:.0f} km/h", t)
-        if not self._stopping and not self.safety.ok():
-            self.safety.react(t, self.events)
+        if not self._stopping and not self.safety.ok() and self.safety.react(t, self.events):
+            self._violating = True  # a warning stands: rearm once everything is fine again
         for mon in self.monitors:
             if not mon.ok():
                 self._monitor_violated(mon, t)
@@ -705,6 +707,10 @@ class Runner:
             self._v_cmd = self.sig.speed_mps
             for _ in range(math.ceil(self.plan.bench.safety.hold_s / self.dt)):
                 self._tick()
+        if reaction == "emergency" and "real_time" in self.bench.info.capabilities:
+            self.bench.emergency_stop()  # a real bench stops itself, at its own emergency ramp
+            self.events.emit(self.sig.t_s, "safe_state", how="emergency stop sent to the bench")
+            return
         decel = self.plan.bench.safety.emergency_decel_mps2 if reaction == "emergency" else \
             self.bench.info.stop_decel_mps2
         self.motor_to(0.0, decel)

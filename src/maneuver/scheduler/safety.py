@@ -3,8 +3,8 @@
 Each watched quantity has graded thresholds (warn < hold < stop < emergency, any of them optional);
 the highest one passed decides the reaction. A warning is logged once per excursion; the others end
 the run with verdict "aborted": hold (keep the speed for `hold_s`, then the controlled stop), stop
-(the controlled stop) or emergency (the emergency ramp, and the bench's own emergency stop).
-docs/can.md, "The safety layer".
+(the controlled stop) or emergency (a virtual bench ramps at the emergency deceleration; a real one
+is sent its own emergency stop). docs/can.md, "The safety layer".
 """
 
 from __future__ import annotations
@@ -38,21 +38,29 @@ class SafetyLayer:
         self.ok = conjunction([(lambda r=read, x=levels[0][1]: r() <= x) for _, read, levels in self.watched]) \
             if self.watched else (lambda: True)
 
-    def react(self, t: float, events) -> None:
-        """Called when `ok` does not hold: log or raise the reaction of the highest threshold passed."""
+    def rearm(self) -> None:
+        """Every quantity is below its thresholds again: the next excursion warns again."""
+        self._warned.clear()
+
+    def react(self, t: float, events) -> bool:
+        """Called when `ok` does not hold: log or raise the reaction of the highest threshold passed.
+        -> True while a warning stands (the caller rearms once everything is fine again)."""
         for key, read, levels in self.watched:
             value = read()
-            passed = [(lv, x) for lv, x in levels if value > x]
-            if not passed:
+            level = threshold = None
+            for lv, x in levels:
+                if value > x:
+                    level, threshold = lv, x
+            if level is None:
                 self._warned.discard(key)
                 continue
-            level, threshold = passed[-1]
-            what, unit = _UNITS[key]
-            text = f"safety limit: {what} {value:.1f} {unit} above {threshold:g} {unit} ({level})"
             if level == "warn":
                 if key not in self._warned:
                     self._warned.add(key)
                     events.emit(t, "safety", level=level, quantity=key, value=round(value, 6), limit=threshold)
                 continue
             events.emit(t, "safety", level=level, quantity=key, value=round(value, 6), limit=threshold)
-            raise RunAborted(text, t, "stop" if level == "stop" else level)
+            what, unit = _UNITS[key]
+            raise RunAborted(f"safety limit: {what} {value:.1f} {unit} above {threshold:g} {unit} ({level})", t,
+                             "stop" if level == "stop" else level)
+        return bool(self._warned)
