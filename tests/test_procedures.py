@@ -400,6 +400,14 @@ def test_procedures_that_could_not_do_what_they_say_are_refused(tmp_path, head, 
     assert message in str(e.value)
 
 
+def test_car_signals_mean_nothing_on_unloaded_rollers(tmp_path):
+    seq = tmp_path / "s.mnv"
+    seq.write_text("vehicle none\nstep a:\n    accelerate to 50 km/h\n    check max engine_speed < 3000 rpm\n")
+    with pytest.raises(SourceErrors) as e:
+        check_sequence(seq)
+    assert f"{seq}:4:15: error: 'engine_speed' is a signal of the car, and with 'vehicle none'" in str(e.value)
+
+
 def test_unloaded_rollers_only_motor_and_calibrate(tmp_path):
     seq = tmp_path / "s.mnv"
     seq.write_text("vehicle none\nstep a:\n    accelerate to 50 km/h\n    coast until speed < 10 km/h\n")

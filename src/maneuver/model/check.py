@@ -27,6 +27,7 @@ from maneuver.procedures.corrections import REFERENCES
 from maneuver.scheduler.procedure_actions import RUN_UP_MPS
 
 DEFAULT_BENCH = "single_roller_2wd"
+_CAR_SIGNALS = frozenset({"gear", "target_speed", "pedal", "brake", "clutch", "engine_speed"})
 DEFAULT_TIMESTEP_S = 0.01
 DEFAULT_RECORD_HZ = 10.0
 
@@ -105,6 +106,10 @@ class _Checker:
         if "." in ref.name and ref.name.split(".")[0] in PER_WHEEL and self.layout not in ("4x4", "4x2"):
             self.error(ref.span, f"'{ref.name}' is a per-wheel signal: it needs a 4x4 or 4x2 bench; "
                                  f"'{self.bench_name}' is a {self.layout} bench")
+            return None
+        if self.unloaded and ref.name in _CAR_SIGNALS:
+            self.error(ref.span, f"'{ref.name}' is a signal of the car, and with 'vehicle none' there is no car "
+                                 "on the rollers")
             return None
         info = SIGNALS.get(ref.name)
         if info is None:
