@@ -224,6 +224,7 @@ def test_the_peer_process_killed_ends_in_the_safe_state(tmp_path):
     bench = udp_bench(tmp_path, group)
     peer = start_peer(bench)
     try:
+        assert peer.stdout.readline().startswith("dyno peer")  # its bus is open: it answers from now on
         seq = tmp_path / "s.mnv"
         seq.write_text(HOLD.replace("bench can_2wd", 'bench "bench.toml"'))
         plan = check_sequence(seq)
@@ -250,6 +251,7 @@ def test_dyno_sim_injects_a_fault_from_the_command_line(tmp_path):
     bench = udp_bench(tmp_path, group)
     peer = start_peer(bench, "--fault", "nan_force@2")
     try:
+        assert peer.stdout.readline().startswith("dyno peer")
         seq = tmp_path / "s.mnv"
         seq.write_text(HOLD.replace("bench can_2wd", 'bench "bench.toml"'))
         proc = subprocess.run([sys.executable, "-m", "maneuver", "run", str(seq), "--out", str(tmp_path / "o"),
@@ -318,7 +320,8 @@ def test_sigkill_leaves_a_recording_readable_up_to_the_last_second(tmp_path):
     header, rows = lines[0].split(","), [x.split(",") for x in lines[1:]]
     complete = [r for r in rows if len(r) == len(header)]
     assert len(complete) >= len(rows) - 1  # at most the last line is cut
-    assert float(complete[-1][0]) >= seen + 1.5 - 1.0 - 0.3  # flushed at least every second of the run
+    # 1.5 s after a row was seen on disk, a flush (every second of run time) has written later ones
+    assert float(complete[-1][0]) >= seen + 0.3
 
 
 # ---- pacing -----------------------------------------------------------------------------------------------
@@ -339,17 +342,15 @@ def test_a_1_kHz_paced_run_reports_its_lateness(tmp_path):
 
 
 def test_steps_longer_than_the_period_trigger_the_overrun_policy(tmp_path):
-    # the per-wheel 4x4 road model needs about 130 us a control step: at 0.1 ms it cannot keep up
-    text = (ROOT / "sequences" / "mu_split.mnv").read_text().replace("bench awd_4x4", "bench awd_4x4\ntimestep 0.1 ms")
-    (tmp_path / "vehicles").mkdir()
-    seq = tmp_path / "seq" / "m.mnv"
-    seq.parent.mkdir()
-    seq.write_text(text.replace("../vehicles/", str(VEH) + "/"))
-    plan = check_sequence(seq)
+    # a body that takes longer than the period: an observer of every step that needs 2 ms, at 1 kHz
+    text = f'vehicle "{VEH / "sedan_1600.toml"}"\ntimestep 1 ms\nrecord at 1000 Hz\nstep s:\n    shift neutral\n' \
+           "    accelerate to 20 km/h\n    hold 20 km/h for 5 s\n"
+    plan = plan_of(tmp_path, text)
     pacer = RealTimePacer(plan.timestep_s, "stop", stop_after=20)
-    res = Runner(plan, RunOptions(pacer=pacer)).run()
+    slow = RunOptions(pacer=pacer, observer=lambda snap: time.sleep(0.002), publish_every_s=0.001)
+    res = Runner(plan, slow).run()
     assert res.verdict == "aborted"
-    assert res.reason.startswith("real time lost: 20 control steps in a row overran their 0.1 ms period")
+    assert res.reason.startswith("real time lost: 20 control steps in a row overran their 1 ms period")
     assert res.timing["max_consecutive_overruns"] >= 20 and res.timing["overruns"] >= 20
 
 
