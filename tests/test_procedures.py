@@ -400,20 +400,17 @@ def test_procedures_that_could_not_do_what_they_say_are_refused(tmp_path, head, 
     assert message in str(e.value)
 
 
-def test_car_signals_mean_nothing_on_unloaded_rollers(tmp_path):
+@pytest.mark.parametrize("body, where, message", [
+    ("    accelerate to 50 km/h\n    check max engine_speed < 3000 rpm\n", "4:15",
+     "'engine_speed' is a signal of the car, and with 'vehicle none'"),
+    ("    accelerate to 50 km/h\n    coast until speed < 10 km/h\n", "4:5", "with unloaded rollers ('vehicle none')"),
+])
+def test_unloaded_rollers_only_motor_and_calibrate(tmp_path, body, where, message):
     seq = tmp_path / "s.mnv"
-    seq.write_text("vehicle none\nstep a:\n    accelerate to 50 km/h\n    check max engine_speed < 3000 rpm\n")
+    seq.write_text("vehicle none\nstep a:\n" + body)
     with pytest.raises(SourceErrors) as e:
         check_sequence(seq)
-    assert f"{seq}:4:15: error: 'engine_speed' is a signal of the car, and with 'vehicle none'" in str(e.value)
-
-
-def test_unloaded_rollers_only_motor_and_calibrate(tmp_path):
-    seq = tmp_path / "s.mnv"
-    seq.write_text("vehicle none\nstep a:\n    accelerate to 50 km/h\n    coast until speed < 10 km/h\n")
-    with pytest.raises(SourceErrors) as e:
-        check_sequence(seq)
-    assert f"{seq}:4:5: error: with unloaded rollers ('vehicle none')" in str(e.value)
+    assert f"{seq}:{where}: error: {message}" in str(e.value)
 
 
 def test_cli_runs_the_calibration_and_prints_it(tmp_path):
