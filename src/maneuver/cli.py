@@ -68,6 +68,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--overrun-limit", type=int, default=10, metavar="N",
                    help="with --overrun stop: this many overruns in a row stop the run safely (default 10)")
 
+    r.add_argument("--no-mdf", action="store_true", help="no recording.mf4 beside recording.csv")
+
+    rp = sub.add_parser("report", help="write a run folder's reports again (junit.xml, recording.mf4)")
+    rp.add_argument("dir", type=Path)
+    rp.add_argument("--no-mdf", action="store_true", help="no recording.mf4")
+
     d = sub.add_parser("dyno-sim", help="the virtual bench as a dyno peer on a CAN bus (docs/can.md)")
     d.add_argument("--bench", default="can_2wd", help="bench name or file with a [can] table (default can_2wd)")
     d.add_argument("--vehicle", type=Path, help="the car standing on the rollers (default: none)")
@@ -149,6 +155,7 @@ def cmd_run(args, err: Console, out: Console) -> int:
         result = runner.run()
     wall = time.perf_counter() - wall0
     write_result(result, out_dir)
+    _reports(out_dir, err, not args.no_mdf)
     if show:
         _print_summary(result, out, out_dir, wall)
     return EXIT_CODES[result.verdict]
@@ -253,6 +260,29 @@ def _num(x, fmt: str) -> str:
     return "-" if x is None else format(x, fmt)
 
 
+def _reports(out_dir: Path, err: Console, mdf: bool) -> bool:
+    """junit.xml and recording.mf4 next to result.json; a failure here loses nothing already written."""
+    from maneuver.report.reports import write_reports
+
+    try:
+        write_reports(out_dir, mdf)
+        return True
+    except Exception as e:  # a report is derived: the run's own files are complete whatever happens here
+        err.file.write(f"error: cannot write the reports in {out_dir}: {type(e).__name__}: {e}\n")
+        return False
+
+
+def cmd_report(args, err: Console, out: Console) -> int:
+    if not (args.dir / "result.json").is_file():
+        err.file.write(f"error: {args.dir} holds no result.json: not a run's output folder\n")
+        return EXIT_BAD
+    if not _reports(args.dir, err, not args.no_mdf):
+        return EXIT_BAD
+    out.print(f"{args.dir}: junit.xml" + ("" if args.no_mdf else ", recording.mf4"), markup=False, highlight=False,
+              soft_wrap=True)
+    return EXIT_OK
+
+
 def cmd_dyno_sim(args, err: Console, out: Console) -> int:
     from maneuver.bench import can_protocol as cp
     from maneuver.bench.dyno_sim import FAULTS, DynoPeer
@@ -324,6 +354,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_check(args, err, out)
         if args.command == "dyno-sim":
             return cmd_dyno_sim(args, err, out)
+        if args.command == "report":
+            return cmd_report(args, err, out)
         return cmd_run(args, err, out)
     except ManeuverError as e:
         _print_errors(e, err)

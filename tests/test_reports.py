@@ -1,0 +1,113 @@
+"""Issue 7 (in part): junit.xml and recording.mf4, written from a run folder's own files."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from asammdf import MDF
+from junitparser import Error, Failure, JUnitXml, Skipped
+
+from maneuver.model.check import check_sequence
+from maneuver.report.reports import write_reports
+from maneuver.report.result import write_result
+from maneuver.scheduler.runner import RunOptions, Runner
+
+ROOT = Path(__file__).resolve().parent.parent
+VEH = ROOT / "vehicles"
+FAILING = f'sequence "tight"\nvehicle "{VEH / "sedan_1600.toml"}"\n' + """
+step cd:
+    shift neutral
+    accelerate to 130 km/h
+    coastdown from 125 km/h to 15 km/h
+    check band_time within 0.001 %
+    check max speed < 135 km/h
+step after:
+    accelerate to 140 km/h timeout 2 s
+step never:
+    wait 1 s
+"""
+
+
+@pytest.fixture(scope="module")
+def failing_run(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("run")
+    (d / "s.mnv").write_text(FAILING)
+    out = d / "out"
+    res = Runner(check_sequence(d / "s.mnv"), RunOptions(out_dir=out)).run()
+    write_result(res, out)
+    write_reports(out)
+    return out
+
+
+def test_junit_has_a_case_per_step_and_criterion_with_the_failure(failing_run):
+    result = json.loads((failing_run / "result.json").read_text())
+    xml = JUnitXml.fromfile(str(failing_run / "junit.xml"))
+    suite = next(iter(xml))
+    cases = list(suite)
+    criteria = [c for s in result["steps"] for c in s["criteria"]]
+    assert len(cases) == len(result["steps"]) + len(criteria)
+    assert suite.name == "tight" and suite.tests == len(cases)
+    by_name = {c.name: c for c in cases}
+    band = by_name["check band_time within 0.001 %"]
+    failure = band.result[0]
+    assert isinstance(failure, Failure) and failure.type == "band_time"
+    failed = next(c for c in criteria if c["name"] == "check band_time within 0.001 %")
+    assert failure.message == failed["message"]
+    assert f"expected {failed['expected']}; actual" in failure.text and "%" in failure.text
+    assert by_name["check max speed < 135 km/h during step"].result == []  # passed
+    assert isinstance(by_name["step after"].result[0], Failure)  # its accelerate timed out
+    assert isinstance(by_name["step never"].result[0], Skipped)
+    assert suite.failures == sum(isinstance(c.result[0], Failure) for c in cases if c.result)
+    assert not any(isinstance(r, Error) for c in cases for r in c.result)
+
+
+def test_an_aborted_step_is_a_junit_error(tmp_path):
+    (tmp_path / "s.mnv").write_text(f'vehicle "{VEH / "sedan_1600.toml"}"\nstep a:\n    shift neutral\n'
+                                    "    accelerate to 80 km/h\nmonitor:\n    speed < 50 km/h else stop\n")
+    res = Runner(check_sequence(tmp_path / "s.mnv"), RunOptions(out_dir=tmp_path / "o")).run()
+    write_result(res, tmp_path / "o")
+    write_reports(tmp_path / "o", mdf=False)
+    case = next(c for c in next(iter(JUnitXml.fromfile(str(tmp_path / "o" / "junit.xml")))) if c.name == "step a")
+    assert isinstance(case.result[0], Error) and "monitor: speed < 50 km/h" in case.result[0].message
+
+
+def test_the_mdf4_file_reads_back_with_the_samples_units_and_events(failing_run):
+    rows = list(csv.reader((failing_run / "recording.csv").open()))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    mdf = MDF(str(failing_run / "recording.mf4"))
+    for i, name in enumerate(header[1:], 1):
+        sig = mdf.get(name)
+        assert np.array_equal(sig.samples, data[:, i]) and np.array_equal(sig.timestamps, data[:, 0])
+    assert mdf.get("speed_kmh").unit == "km/h" and mdf.get("force_N").unit == "N"
+    assert mdf.get("speed_kmh").comment == "roller surface speed from the encoder"
+    events = [json.loads(x) for x in (failing_run / "events.jsonl").read_text().splitlines()]
+    starts = [(e["step"], e["t_s"]) for e in events if e["event"] == "step_start"]
+    mdf_starts = [(ev.name.split(" ", 1)[1], ev.value) for ev in mdf.events if ev.name.startswith("step_start")]
+    assert [n for n, _ in mdf_starts] == [n for n, _ in starts] == ["cd", "after", "never"][:len(starts)]
+    assert all(abs(a - b) <= 1e-3 for (_, a), (_, b) in zip(mdf_starts, starts))
+    ends = [json.loads(ev.comment)["verdict"] for ev in mdf.events if ev.name.startswith("step_end")]
+    assert ends[0] == "failed"
+    mdf.close()
+
+
+def test_reports_are_byte_identical_when_written_again(failing_run):
+    before = {p: (failing_run / p).read_bytes() for p in ("junit.xml", "recording.mf4")}
+    write_reports(failing_run)
+    assert before == {p: (failing_run / p).read_bytes() for p in before}
+
+
+def test_maneuver_report_writes_them_again(failing_run):
+    (failing_run / "junit.xml").unlink()
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "report", str(failing_run)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert (failing_run / "junit.xml").is_file()
+    bad = subprocess.run([sys.executable, "-m", "maneuver", "report", str(failing_run / "nothing")],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "holds no result.json" in bad.stderr and "Traceback" not in bad.stderr
