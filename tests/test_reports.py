@@ -111,3 +111,18 @@ def test_maneuver_report_writes_them_again(failing_run):
     bad = subprocess.run([sys.executable, "-m", "maneuver", "report", str(failing_run / "nothing")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "holds no result.json" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_maneuver_plot_writes_a_png_of_the_channels_asked_for(failing_run):
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "plot", str(failing_run), "speed_kmh", "force_N",
+                           "set_speed_kmh"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    png = Path(proc.stdout.strip())
+    assert png == failing_run / "plot_speed_kmh_force_N_set_speed_kmh.png"
+    head = png.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    assert (width, height) == (1100, 580)  # two panels: km/h (speed, set speed) and N (force)
+    bad = subprocess.run([sys.executable, "-m", "maneuver", "plot", str(failing_run), "sped_kmh"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "did you mean 'speed_kmh'?" in bad.stderr and "Traceback" not in bad.stderr

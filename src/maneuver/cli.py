@@ -74,6 +74,11 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("dir", type=Path)
     rp.add_argument("--no-mdf", action="store_true", help="no recording.mf4")
 
+    pl = sub.add_parser("plot", help="PNGs of recorded channels of a run folder")
+    pl.add_argument("dir", type=Path)
+    pl.add_argument("channels", nargs="*", help="recording.csv columns (default: speed, set speed, force)")
+    pl.add_argument("--out", type=Path, help="the PNG file (default: DIR/plot_<channels>.png)")
+
     d = sub.add_parser("dyno-sim", help="the virtual bench as a dyno peer on a CAN bus (docs/can.md)")
     d.add_argument("--bench", default="can_2wd", help="bench name or file with a [can] table (default can_2wd)")
     d.add_argument("--vehicle", type=Path, help="the car standing on the rollers (default: none)")
@@ -283,6 +288,21 @@ def cmd_report(args, err: Console, out: Console) -> int:
     return EXIT_OK
 
 
+def cmd_plot(args, err: Console, out: Console) -> int:
+    from maneuver.report.plot import PlotError, plot_channels
+
+    if not (args.dir / "recording.csv").is_file():
+        err.file.write(f"error: {args.dir} holds no recording.csv: not a run's output folder\n")
+        return EXIT_BAD
+    try:
+        path = plot_channels(args.dir, args.channels, args.out)
+    except PlotError as e:
+        err.file.write(f"error: {e}\n")
+        return EXIT_BAD
+    out.print(str(path), markup=False, highlight=False, soft_wrap=True)
+    return EXIT_OK
+
+
 def cmd_dyno_sim(args, err: Console, out: Console) -> int:
     from maneuver.bench import can_protocol as cp
     from maneuver.bench.dyno_sim import FAULTS, DynoPeer
@@ -356,6 +376,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_dyno_sim(args, err, out)
         if args.command == "report":
             return cmd_report(args, err, out)
+        if args.command == "plot":
+            return cmd_plot(args, err, out)
         return cmd_run(args, err, out)
     except ManeuverError as e:
         _print_errors(e, err)

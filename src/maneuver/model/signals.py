@@ -101,6 +101,10 @@ RECORDED_PER_WHEEL: tuple[tuple[str, str, str], ...] = tuple(
     for fam, (prefix, dim, _) in PER_WHEEL.items() for w, s in zip(WHEEL_NAMES, _SHORT))
 
 
+#: the unit of every recorded column (recording.csv, recording.mf4, plots)
+COLUMN_UNITS: dict[str, str] = {col: unit for col, _, unit in RECORDED + RECORDED_PER_WHEEL}
+
+
 #: what a `repeat until` judges: figures of the step's coastdowns so far (attributes of
 #: scheduler/figures.py's Figures, in the same form as the live signals)
 FIGURES: dict[str, SignalInfo] = {

@@ -22,9 +22,8 @@ from asammdf.blocks.v4_blocks import EventBlock, FileHistory
 
 from maneuver import __version__
 
-from maneuver.model.signals import RECORDED, RECORDED_PER_WHEEL, SIGNALS
+from maneuver.model.signals import COLUMN_UNITS, RECORDED, RECORDED_PER_WHEEL, SIGNALS
 
-_UNITS = {col: unit for col, _, unit in RECORDED + RECORDED_PER_WHEEL}
 _DESCRIPTIONS = {col: next((s.description for s in SIGNALS.values() if s.attr == attr), "")
                  for col, attr, _ in RECORDED + RECORDED_PER_WHEEL}
 _EVENT_RESOLUTION_S = 1e-3
@@ -41,7 +40,7 @@ def write_mdf4(recording_csv: Path, events_jsonl: Path, out: Path, title: str = 
     mdf = MDF(version="4.10")
     # a fixed start time: the same run gives the same bytes (the run's time axis starts at 0 s)
     mdf.header.start_time = _START
-    signals = [Signal(table[:, i].copy(), t, name=name, unit=_UNITS.get(name, ""),
+    signals = [Signal(table[:, i].copy(), t, name=name, unit=COLUMN_UNITS.get(name, ""),
                       comment=_DESCRIPTIONS.get(name, "")) for i, name in enumerate(header) if i > 0]
     if signals:
         mdf.append(signals, comment=f"maneuver recording{': ' + title if title else ''}")
