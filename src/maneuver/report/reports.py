@@ -15,6 +15,12 @@ def write_reports(out_dir: Path, mdf: bool = True) -> list[Path]:
     path = out_dir / "junit.xml"
     path.write_text(junit_xml(result), encoding="utf-8")
     written.append(path)
+    if (out_dir / "recording.csv").is_file():
+        from maneuver.report.html import html_report
+
+        path = out_dir / "report.html"
+        path.write_text(html_report(out_dir), encoding="utf-8")
+        written.append(path)
     if mdf and (out_dir / "recording.csv").is_file() and (out_dir / "events.jsonl").is_file():
         from maneuver.report.mdf import write_mdf4  # asammdf takes a moment to import
 
