@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 from rich.text import Text
 
@@ -61,6 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
     r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
+    r.add_argument("--no-tui", action="store_true", help="plain lines instead of the live display on a terminal")
     r.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
                    help="pace every control step to the wall clock (default: on for a CAN bench, off otherwise)")
     r.add_argument("--overrun", choices=("warn", "stop"), default="stop",
@@ -128,33 +128,35 @@ def cmd_run(args, err: Console, out: Console) -> int:
         return EXIT_BAD
     out_dir = args.out or Path("runs") / args.file.stem
     show = not args.quiet
-    progress = None
-    task = None
-    if show:
-        progress = Progress(TextColumn("[bold]{task.fields[step]}[/]"), TextColumn("{task.fields[stmt]}"),
-                            BarColumn(bar_width=None), TextColumn("{task.fields[speed]:>6.1f} km/h"),
-                            TextColumn("t = {task.completed:>7.1f} s"), TimeElapsedColumn(),
-                            console=out, transient=True)
-        task = progress.add_task("run", total=None, step="", stmt="", speed=0.0)
-
-    def observe(snap) -> None:
-        progress.update(task, completed=snap.t_s, step=snap.step, stmt=snap.statement, speed=snap.speed_kmh)
-
     realtime = args.realtime if args.realtime is not None else plan.bench.kind == "can"
     pacer = None
     if realtime:
         from maneuver.scheduler.clock import RealTimePacer
 
         pacer = RealTimePacer(plan.timestep_s, args.overrun, args.overrun_limit)
-    options = RunOptions(out_dir=out_dir, noise=not args.no_noise, observer=observe if show else None, pacer=pacer)
+    dashboard = None
+    observer = None
+    if show and out.is_terminal and not args.no_tui:
+        from maneuver.tui import Dashboard
+
+        dashboard = Dashboard(plan.sequence.name or str(args.file), plan.bench.name, pacer)
+        observer = dashboard.observe
+    elif show:
+        from maneuver.tui import PlainLines
+
+        observer = PlainLines(out).observe
+    options = RunOptions(out_dir=out_dir, noise=not args.no_noise, observer=observer, pacer=pacer,
+                         publish_every_s=0.25 if pacer else 1.0)
     try:
         runner = Runner(plan, options)
     except ManeuverError as e:
         _print_errors(e, err)
         return EXIT_BAD
     wall0 = time.perf_counter()
-    if progress is not None:
-        with progress:
+    if dashboard is not None:
+        from rich.live import Live
+
+        with Live(dashboard, console=out, refresh_per_second=4):
             result = runner.run()
     else:
         result = runner.run()

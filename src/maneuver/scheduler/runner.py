@@ -66,6 +66,17 @@ class Snapshot:
     set_speed_kmh: float
     force_N: float
     gear: int
+    target_speed_kmh: float = 0.0
+    pedal_pct: float = 0.0
+    brake_pct: float = 0.0
+    engine_rpm: float = 0.0
+    rollers_kmh: tuple = ()  # a per-wheel bench's rollers
+    slips: tuple = ()  # and its wheels' slip
+    steps: tuple = ()  # ((name, state), ...): pending, running, passed, failed, aborted, skipped
+    criteria: tuple = ()  # decided so far: ((step, name, expected, actual, verdict), ...)
+    monitors: tuple = ()  # ((condition, times triggered), ...)
+    step_elapsed_s: float = 0.0
+    step_timeout_s: float | None = None
 
 
 @dataclass
@@ -168,6 +179,10 @@ class Runner:
         self.step_traces: list[act.TraceRecord] = []
         self.step_shifts: list[act.ShiftRecord] = []
         self.figures = Figures()
+        # what a display shows besides the signals (Snapshot): the steps' states, decided criteria
+        self._board_steps = [[st.name, "pending"] for st in plan.sequence.steps]
+        self._board_criteria: list[tuple] = []
+        self._board_timeout: float | None = None
         self.calibrations: list = []  # calibrations measured in this run
         self._untils: list = []  # the conditions of the `repeat until` blocks being run, innermost last
         self.step_iterations: list[dict] = []
@@ -494,10 +509,19 @@ class Runner:
                 setattr(sig, force, r4.f_tyre[i])
                 setattr(sig, load, r4.fz[i])
 
+    def _board_index(self, name: str) -> int:
+        return next(i for i, (n, _) in enumerate(self._board_steps) if n == name)
+
     def _publish(self) -> None:
         s = self.sig
-        self._observer(Snapshot(s.t_s, self._step_name, self._statement, s.speed_mps * 3.6,
-                                s.set_speed_mps * 3.6, s.force_N, s.gear))
+        multi = self.road4 is not None
+        self._observer(Snapshot(
+            s.t_s, self._step_name, self._statement, s.speed_mps * 3.6, s.set_speed_mps * 3.6, s.force_N, s.gear,
+            s.target_speed_mps * 3.6 if self._driver_on else 0.0, s.pedal * 100.0, s.brake * 100.0, s.engine_rpm,
+            tuple(v * 3.6 for v in self.bench.speeds) if multi else (),
+            tuple(getattr(s, f"slip_{w}") for w in ("fl", "fr", "rl", "rr")) if multi else (),
+            tuple((n, st) for n, st in self._board_steps), tuple(self._board_criteria),
+            tuple((mon.text, mon.triggered) for mon in self.monitors), s.t_s - self._step_t0, self._board_timeout))
 
     def _find_violations(self, t: float, speed: float) -> None:
         if self.road4 is not None:  # on a per-wheel bench the fastest roller counts, not the car
@@ -629,6 +653,8 @@ class Runner:
         self._step_name = step.name
         self._step = step
         self.events.emit(sig.t_s, "step_start", step=step.name)
+        self._board_steps[self._board_index(step.name)][1] = "running"
+        self._board_timeout = step.timeout.value if step.timeout else None
         self.figures.reset()
         self.step_iterations = []
         n_cal = len(self.calibrations)
@@ -673,6 +699,11 @@ class Runner:
         else:
             result.verdict = "passed"
         self.events.emit(sig.t_s, "step_end", step=step.name, verdict=result.verdict)
+        self._board_steps[self._board_index(step.name)][1] = result.verdict
+        self._board_criteria.extend((step.name, c.name, c.expected, "" if c.actual is None else
+                                     f"{c.actual:.4g} {c.unit}".strip(), c.verdict) for c in result.criteria)
+        if self._observer is not None:
+            self._publish()
 
     def _procedures_of(self, step: m.Step, n_cal: int) -> dict:
         out: dict = {}
