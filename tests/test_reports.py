@@ -68,6 +68,18 @@ def test_junit_has_a_case_per_step_and_criterion_with_the_failure(failing_run):
     assert not any(isinstance(r, Error) for c in cases for r in c.result)
 
 
+def test_junit_validates_against_the_format_schema(failing_run, tmp_path):
+    import xmlschema
+
+    schema = xmlschema.XMLSchema(str(ROOT / "tests" / "data" / "junit.xsd"))
+    schema.validate(str(failing_run / "junit.xml"))  # raises with the place on any deviation
+    import re
+
+    broken = re.sub(r'(<testcase [^>]*time=")[0-9.]+', r"\g<1>-1", (failing_run / "junit.xml").read_text(), count=1)
+    (tmp_path / "bad.xml").write_text(broken)
+    assert not schema.is_valid(str(tmp_path / "bad.xml"))  # the schema can fail
+
+
 def test_an_aborted_step_is_a_junit_error(tmp_path):
     (tmp_path / "s.mnv").write_text(f'vehicle "{VEH / "sedan_1600.toml"}"\nstep a:\n    shift neutral\n'
                                     "    accelerate to 80 km/h\nmonitor:\n    speed < 50 km/h else stop\n")
@@ -83,8 +95,9 @@ def test_the_mdf4_file_reads_back_with_the_samples_units_and_events(failing_run)
     header, data = rows[0], np.array(rows[1:], dtype=float)
     mdf = MDF(str(failing_run / "recording.mf4"))
     for i, name in enumerate(header[1:], 1):
-        sig = mdf.get(name)
+        sig = mdf.get(name, raw=True)
         assert np.array_equal(sig.samples, data[:, i]) and np.array_equal(sig.timestamps, data[:, 0])
+    assert mdf.get("gear").samples[0] == b"neutral"  # the gear's value-to-text conversion
     assert mdf.get("speed_kmh").unit == "km/h" and mdf.get("force_N").unit == "N"
     assert mdf.get("speed_kmh").comment == "roller surface speed from the encoder"
     events = [json.loads(x) for x in (failing_run / "events.jsonl").read_text().splitlines()]

@@ -72,7 +72,8 @@ class Dashboard:
         if s is None:
             return Panel(Text("starting ..."), title=self.title)
         t = Text()
-        left = "" if s.step_timeout_s is None else f" of at most {s.step_timeout_s:.0f} s"
+        left = "" if s.step_timeout_s is None else \
+            f" of at most {s.step_timeout_s:.0f} s ({max(0.0, s.step_timeout_s - s.step_elapsed_s):.0f} s left)"
         t.append("steps  ", style="dim")
         for name, state in s.steps:
             t.append(f"{_MARK.get(state, '·')} {name} ", style=_STYLE.get(state, ""))

@@ -4,7 +4,7 @@
 Why asammdf: it is the maintained Python implementation of ASAM MDF (reading and writing 4.x,
 with events, units and comments); writing the block structure by hand would be a format project
 of its own. Every recorded channel becomes a float64 channel with its unit and the signal table's
-description, sampled at the recording rate; step starts and ends, with their verdicts, and the
+description, sampled at the recording rate (the gear with a value-to-text conversion: 0 "neutral"); step starts and ends, with their verdicts, and the
 run's aborts and monitor trips are MDF events.
 """
 
@@ -26,6 +26,9 @@ from maneuver.model.signals import COLUMN_UNITS, RECORDED, RECORDED_PER_WHEEL, S
 
 _DESCRIPTIONS = {col: next((s.description for s in SIGNALS.values() if s.attr == attr), "")
                  for col, attr, _ in RECORDED + RECORDED_PER_WHEEL}
+# physical values are stored as they are (identity conversion); the gear as a value-to-text table
+_CONVERSIONS = {"gear": {**{f"val_{g}": g for g in range(16)},
+                         **{f"text_{g}": ("neutral" if g == 0 else f"gear {g}") for g in range(16)}}}
 _EVENT_RESOLUTION_S = 1e-3
 _START = datetime(2000, 1, 1, tzinfo=timezone.utc)
 _EVENTS = ("step_start", "step_end", "abort", "monitor", "safety", "safe_state")
@@ -41,7 +44,8 @@ def write_mdf4(recording_csv: Path, events_jsonl: Path, out: Path, title: str = 
     # a fixed start time: the same run gives the same bytes (the run's time axis starts at 0 s)
     mdf.header.start_time = _START
     signals = [Signal(table[:, i].copy(), t, name=name, unit=COLUMN_UNITS.get(name, ""),
-                      comment=_DESCRIPTIONS.get(name, "")) for i, name in enumerate(header) if i > 0]
+                      comment=_DESCRIPTIONS.get(name, ""), conversion=_CONVERSIONS.get(name))
+               for i, name in enumerate(header) if i > 0]
     if signals:
         mdf.append(signals, comment=f"maneuver recording{': ' + title if title else ''}")
     for line in events_jsonl.read_text(encoding="utf-8").splitlines():
