@@ -95,18 +95,9 @@ def corrections() -> None:
         print(f"| {v} | {a:.2f} | {b:.2f} | {c:.2f} | {(c - a) / a * 100:+.3f} |")
 
 
-def precision(tmp: Path) -> None:
-    print("\n## Precision stop rule, sedan, `repeat until precision <= 0.025 % at most 10`")
-    veh = ROOT / "vehicles" / "sedan_1600.toml"
-    (tmp / "p.mnv").write_text(f'vehicle "{veh}"\n' + """
-step coastdowns:
-    shift neutral
-    repeat until precision <= 0.025 % at most 10:
-        accelerate to 110 km/h
-        hold 110 km/h for 3 s
-        coastdown from 100 km/h to 30 km/h
-""")
-    _, res = run(tmp / "p.mnv")
+def precision() -> None:
+    print("\n## Precision stop rule, sequences/precision_stop.mnv: `repeat until precision <= 0.025 % at most 10`")
+    _, res = run(SEQ / "precision_stop.mnv")
     its = res.steps[0].procedures["iterations"]
     print("| n | precision % | met |")
     print("|---|---|---|")
@@ -148,7 +139,7 @@ def main() -> None:
         setting()
         force_vs_speed()
         corrections()
-        precision(tmp)
+        precision()
         monte_carlo()
         variant(tmp)
 

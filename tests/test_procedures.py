@@ -306,17 +306,8 @@ def test_student_t_is_the_directives_table():
     assert [statistics.student_t(n) for n in range(2, 12)] == [None, None, 3.2, 2.8, 2.6, 2.5, 2.4, 2.3, 2.2, 2.2]
 
 
-def test_precision_stop_rule_stops_at_the_first_n_that_meets_it(tmp_path):
-    seq = tmp_path / "s.mnv"
-    seq.write_text(f'vehicle "{VEH / "sedan_1600.toml"}"\n' + """
-step coastdowns:
-    shift neutral
-    repeat until precision <= 0.025 % at most 10:
-        accelerate to 110 km/h
-        hold 110 km/h for 3 s
-        coastdown from 100 km/h to 30 km/h
-""")
-    _, res = run_file(seq, noise=True)
+def test_precision_stop_rule_stops_at_the_first_n_that_meets_it():
+    _, res = run_file(ROOT / "sequences" / "precision_stop.mnv", noise=True)
     step = res.steps[0]
     times = [[b["t_measured_s"] for b in c["bands"]] for c in step.coastdowns]
     # the precision after each run, recomputed here from the band times the run reported

@@ -113,15 +113,15 @@ class CanBench(Bench):
         n = self.n
         self._exchange(cp.MODE_FORCE, list(self.speeds), [0.0] * n, [brake_force_N / n] * n)
 
-    def emergency_stop(self) -> None:
-        """Ask the dyno for an emergency stop (a few frames, whatever the bus does)."""
-        if self.bus is None:
-            return
-        for _ in range(3):
+    def emergency_stop(self) -> bool:
+        """Ask the dyno for an emergency stop (a few frames, whatever the bus does): a dyno stops by
+        itself on it, or on its own watchdog when the bus is gone."""
+        for _ in range(3 if self.bus is not None else 0):
             try:
                 self._send(cp.MODE_IDLE, [0.0] * self.n, [0.0] * self.n, [0.0] * self.n, estop=True)
             except (can.CanError, OSError):
-                return
+                break
+        return True
 
     def close(self) -> None:
         """Machine torque-free, and the bus released; safe to call twice."""

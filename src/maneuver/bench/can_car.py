@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from maneuver.params.vehicle import Vehicle
 from maneuver.sim import powertrain as ptm
+from maneuver.sim.car import brake_force_on_rollers_N
 
 
 class RemoteCar:
@@ -18,8 +19,7 @@ class RemoteCar:
         """`all_wheels`: every wheel stands on a roller (4x4, 4x2), so every brake acts on one."""
         self.vehicle = vehicle
         self.pt = ptm.build(vehicle.powertrain, vehicle.wheels.radius_m)
-        b = vehicle.brakes
-        self.brake_force_max_N = b.max_force_N * (1.0 if all_wheels else b.driven_axle_share)
+        self.brake_force_max_N = brake_force_on_rollers_N(vehicle, all_wheels)
         self.brake = 0.0
         self.gear = 0
         self.mass_on_rollers_kg = vehicle.neutral_inertia_on_rollers_kg

@@ -50,8 +50,10 @@ class Bench(ABC):
         (negative drives it). Benches with the 'force_control' capability implement it."""
         raise NotImplementedError(f"the bench '{self.info.name}' has no force control")
 
-    def emergency_stop(self) -> None:
-        """Ask the bench for its emergency stop. A virtual bench needs nothing: the runner ramps it."""
+    def emergency_stop(self) -> bool:
+        """Ask the bench for its emergency stop; -> True if the bench now brings its rollers to rest
+        by itself. A virtual bench has none: the runner ramps it down."""
+        return False
 
     def set_calibration(self, calibration: Coefficients) -> None:
         """A new parasitic-loss calibration F_p,cal(v), from a calibration run."""

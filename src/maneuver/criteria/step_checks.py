@@ -53,13 +53,10 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
     fits: list[cd.Fit] = []
     corrected_fits: list[Coefficients] = []
     for rec in records:
-        tt = cd.target_band_times(target, mass, rec.edges)
+        tt, fit = rec.evaluated(target, mass)
         bands = cd.judge_bands(rec.edges, rec.band_times_s, tt, rule)
-        fit = None
         corrected = None
-        measured = [(e, t) for e, t in zip(rec.edges, rec.band_times_s) if t is not None]
-        if len(measured) >= len(rec.fit_terms):
-            fit = cd.fit_coefficients([e for e, _ in measured], [t for _, t in measured], mass, rec.fit_terms)
+        if fit is not None:
             if correction is not None:
                 corrected = to_reference(fit.coefficients, rec.temperature_K, rec.pressure_Pa, *correction)
             if not rec.superseded:
@@ -129,12 +126,8 @@ def _table(rec: CoastdownRecord, bands, fit, corrected, correction) -> dict:
         "ambient": {"temperature_degC": round(rec.temperature_K - 273.15, 6),
                     "pressure_kPa": round(rec.pressure_Pa / 1000.0, 6)},
         **({"fit_corrected": {"reference": correction[0].name, "k0_per_K": correction[1],
-                              **_coef_dict(corrected)}} if corrected is not None else {}),
+                              **corrected.as_dict(6)}} if corrected is not None else {}),
     }
-
-
-def _coef_dict(c: Coefficients) -> dict:
-    return {k: round(v, 6) for k, v in c.as_dict().items()}
 
 
 def speed_range_kmh(edges: list[tuple[float, float]]) -> tuple[float, float]:
@@ -144,7 +137,7 @@ def speed_range_kmh(edges: list[tuple[float, float]]) -> tuple[float, float]:
 def _fit_dict(fit: cd.Fit | None, rec: CoastdownRecord) -> dict | None:
     if fit is None:
         return None
-    out = _coef_dict(fit.coefficients)
+    out = fit.coefficients.as_dict(6)
     out["terms"] = list(fit.terms)
     out["rms_band_time_residual_pct"] = round(fit.rms_residual_pct, 6)
     if "f1" in fit.terms:  # seed 002's two-term form, f1 absorbed over the coastdown's range (COR-3)

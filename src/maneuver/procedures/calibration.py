@@ -32,7 +32,7 @@ class Calibration:
 
     def as_dict(self) -> dict:
         return {"mode": self.mode, "description": self.description,
-                **{k: round(v, 6) for k, v in self.coefficients.as_dict().items()},
+                **self.coefficients.as_dict(6),
                 "points": [{"speed_kmh": round(v, 6), "loss_N": round(f, 6)} for v, f in self.points],
                 "rms_residual_N": round(self.rms_residual_N, 6)}
 

@@ -12,13 +12,14 @@ What each step shows depends on what it did:
 from __future__ import annotations
 
 import base64
-import csv
 import html
 import io
 import json
 from pathlib import Path
 
 import numpy as np
+
+from maneuver.report.recording import read_recording
 
 _CSS = """body{font-family:system-ui,sans-serif;margin:2em;max-width:1150px;color:#222}
 table{border-collapse:collapse;margin:.6em 0 1.2em}td,th{border:1px solid #ccc;padding:.25em .6em;font-size:.9em}
@@ -46,10 +47,7 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
 
 class _Recording:
     def __init__(self, path: Path):
-        with path.open(encoding="utf-8") as f:
-            rows = list(csv.reader(f))
-        self.header = rows[0]
-        self.data = np.array([r for r in rows[1:] if len(r) == len(rows[0])], dtype=float).reshape(-1, len(rows[0]))
+        self.header, self.data = read_recording(path)
 
     def col(self, name: str, t0: float, t1: float):
         t = self.data[:, 0]

@@ -10,12 +10,10 @@ run's aborts and monitor trips are MDF events.
 
 from __future__ import annotations
 
-import csv
 import json
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
 from asammdf import MDF, Signal
 from asammdf.blocks import v4_constants as v4c
 from asammdf.blocks.v4_blocks import EventBlock, FileHistory
@@ -23,6 +21,7 @@ from asammdf.blocks.v4_blocks import EventBlock, FileHistory
 from maneuver import __version__
 
 from maneuver.model.signals import COLUMN_UNITS, RECORDED, RECORDED_PER_WHEEL, SIGNALS
+from maneuver.report.recording import read_recording
 
 _DESCRIPTIONS = {col: next((s.description for s in SIGNALS.values() if s.attr == attr), "")
                  for col, attr, _ in RECORDED + RECORDED_PER_WHEEL}
@@ -35,11 +34,8 @@ _EVENTS = ("step_start", "step_end", "abort", "monitor", "safety", "safe_state")
 
 
 def write_mdf4(recording_csv: Path, events_jsonl: Path, out: Path, title: str = "") -> Path:
-    with recording_csv.open(encoding="utf-8") as f:
-        rows = list(csv.reader(f))
-    header, data = rows[0], [r for r in rows[1:] if len(r) == len(rows[0])]
-    table = np.array(data, dtype=float).reshape(len(data), len(header))
-    t = table[:, 0] if len(data) else np.zeros(0)
+    header, table = read_recording(recording_csv)
+    t = table[:, 0]
     mdf = MDF(version="4.10")
     # a fixed start time: the same run gives the same bytes (the run's time axis starts at 0 s)
     mdf.header.start_time = _START

@@ -3,14 +3,13 @@ boundaries marked (docs/reports.md). matplotlib draws them (the Agg backend: no 
 
 from __future__ import annotations
 
-import csv
 import difflib
 import json
 from pathlib import Path
 
-import numpy as np
 
 from maneuver.model.signals import COLUMN_UNITS
+from maneuver.report.recording import read_recording
 
 DEFAULT = ("speed_kmh", "set_speed_kmh", "force_N")
 
@@ -26,9 +25,7 @@ def plot_channels(run_dir: Path, channels: list[str] | None = None, out: Path | 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    with (run_dir / "recording.csv").open(encoding="utf-8") as f:
-        rows = list(csv.reader(f))
-    header, data = rows[0], np.array([r for r in rows[1:] if len(r) == len(rows[0])], dtype=float)
+    header, data = read_recording(run_dir / "recording.csv")
     wanted = list(channels) if channels else [c for c in DEFAULT if c in header]
     for c in wanted:
         if c not in header:
@@ -42,10 +39,10 @@ def plot_channels(run_dir: Path, channels: list[str] | None = None, out: Path | 
         if (run_dir / "events.jsonl").is_file() else []
     starts = [(e["t_s"], e["step"]) for e in events if e["event"] == "step_start"]
     fig, axes = plt.subplots(len(groups), 1, figsize=(11, 2.6 * len(groups) + 0.6), sharex=True, squeeze=False)
-    t = data[:, 0] if len(data) else np.zeros(0)
+    t = data[:, 0]
     for ax, (unit, cols) in zip(axes[:, 0], groups.items()):
         for c in cols:
-            ax.plot(t, data[:, header.index(c)] if len(data) else [], label=c, linewidth=1.0)
+            ax.plot(t, data[:, header.index(c)], label=c, linewidth=1.0)
         ax.set_ylabel(unit or "-")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)

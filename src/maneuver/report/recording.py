@@ -6,6 +6,7 @@ decimals per channel, so the same run gives the same bytes.
 
 from __future__ import annotations
 
+import csv
 import io
 from pathlib import Path
 
@@ -46,6 +47,18 @@ class CsvRecorder:
         if self._f is not None:
             self._f.close()
             self._f = None
+
+
+def read_recording(path: Path):
+    """-> (column names, rows x columns float array) of a recording.csv; a line cut short by a
+    killed run is left out."""
+    import numpy as np
+
+    with path.open(encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    data = np.array([r for r in rows[1:] if len(r) == len(header)], dtype=float).reshape(-1, len(header))
+    return header, data
 
 
 class NullRecorder:

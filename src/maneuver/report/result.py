@@ -44,8 +44,8 @@ def result_dict(res: RunResult) -> dict:
         "verdict": res.verdict,
         "reason": res.reason,
         "bench_state": {  # what the bench is left with: the dyno setting and the loss calibration
-            "dyno_set": None if res.dyno_set is None else _coefs(res.dyno_set),
-            "calibration": None if res.calibration is None else _coefs(res.calibration),
+            "dyno_set": None if res.dyno_set is None else res.dyno_set.as_dict(6),
+            "calibration": None if res.calibration is None else res.calibration.as_dict(6),
         },
         "duration_s": round(res.duration_s, 6),
         "steps": [
@@ -73,10 +73,6 @@ def result_dict(res: RunResult) -> dict:
         "bus": res.frames,
         "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows},
     }
-
-
-def _coefs(c) -> dict:
-    return {k: round(v, 6) for k, v in c.as_dict().items()}
 
 
 def write_result(res: RunResult, out_dir: Path) -> Path:

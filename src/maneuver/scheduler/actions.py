@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 from pathlib import Path
 
 from maneuver import cycles
+from maneuver.analysis import coastdown as cd
 from maneuver.analysis.coastdown import band_edges
 from maneuver.driver.robot import Reference, reference_from_trace
 from maneuver.model import sequence as m
@@ -62,7 +63,8 @@ class Action:
         pass
 
     def update(self, run: "Runner") -> Status:
-        return Status.SUCCEEDED
+        """An instant action: done, or failed if start() said why."""
+        return Status.FAILED if self.failure else Status.SUCCEEDED
 
     def end(self, run: "Runner", status: Status) -> None:
         pass
@@ -207,6 +209,18 @@ class CoastdownRecord:
     temperature_K: float = 293.15  # the simulated ambient during the coastdown (for corrections)
     pressure_Pa: float = 101325.0
     superseded: bool = False  # the dyno setting changed after it: it no longer describes the bench
+    _evaluated: tuple | None = field(default=None, repr=False)
+
+    def evaluated(self, target, mass_kg: float):
+        """-> (target band times, fit or None), computed once: the step's figures after each
+        coastdown and the step's judgement at its end read the same."""
+        if self._evaluated is None:
+            tt = cd.target_band_times(target, mass_kg, self.edges)
+            measured = [(e, t) for e, t in zip(self.edges, self.band_times_s) if t is not None]
+            fit = cd.fit_coefficients([e for e, _ in measured], [t for _, t in measured], mass_kg,
+                                      self.fit_terms) if len(measured) >= len(self.fit_terms) else None
+            self._evaluated = (tt, fit)
+        return self._evaluated
 
 
 class BandTimer:

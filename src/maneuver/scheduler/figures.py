@@ -34,16 +34,13 @@ class Figures:
         precision over those measured on the present setting (superseded ones left out)."""
         self.coastdowns = len(records)
         last = records[-1]
-        tt = cd.target_band_times(target, mass_kg, last.edges)
+        tt, self.fit = last.evaluated(target, mass_kg)
         bands = cd.judge_bands(last.edges, last.band_times_s, tt, rule)
         errs = [abs(b.error_pct) / 100.0 if b.error_pct is not None else math.inf for b in bands]
         self.band_error = max(errs) if errs else math.inf
         self.bands_outside = sum(b.verdict in ("failed", "missing") for b in bands)
         self.band_forces = rls.band_forces(last.edges, last.band_times_s, tt, mass_kg)
         self.force_error_N = rls.force_error_N(self.band_forces)
-        measured = [(e, t) for e, t in zip(last.edges, last.band_times_s) if t is not None]
-        self.fit = cd.fit_coefficients([e for e, _ in measured], [t for _, t in measured], mass_kg,
-                                       last.fit_terms) if len(measured) >= len(last.fit_terms) else None
         current = [r for r in records if not r.superseded]
         n_bands = min(len(r.edges) for r in current)
         worst = None

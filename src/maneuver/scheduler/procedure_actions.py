@@ -151,9 +151,6 @@ class SetDyno(Action):
             c = target - fit.coefficients
         run.set_dyno(c, self.label)
 
-    def update(self, run: "Runner") -> Status:
-        return Status.FAILED if self.failure else Status.SUCCEEDED
-
 
 class AdjustDyno(Action):
     """RLS-2: set <- set - (measured - target), from the step's last coastdown."""
@@ -167,9 +164,6 @@ class AdjustDyno(Action):
             self.failure = "no coastdown before it in the step has been fitted"
             return
         run.set_dyno(adjusted(run.dyno, fit.coefficients, run.plan.vehicle.road_load.coefficients()), self.label)
-
-    def update(self, run: "Runner") -> Status:
-        return Status.FAILED if self.failure else Status.SUCCEEDED
 
 
 class ChangeCar(Action):

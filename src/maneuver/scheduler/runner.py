@@ -251,7 +251,7 @@ class Runner:
         for rec in self.step_coastdowns:  # measured on the old setting: reported, no longer judged
             rec.superseded = True
         self.figures.fit = None  # nothing measured yet on the new setting
-        self.events.emit(self.sig.t_s, "dyno_set", why=why, **{k: round(v, 6) for k, v in c.as_dict().items()})
+        self.events.emit(self.sig.t_s, "dyno_set", why=why, **c.as_dict(6))
 
     def set_calibration(self, calibration) -> None:
         """A parasitic-loss calibration just measured: the bench and the road model use it from now on."""
@@ -260,7 +260,7 @@ class Runner:
         self.bench.set_calibration(c)
         self.road.cal = c.si()
         self.events.emit(self.sig.t_s, "calibration", mode=calibration.mode,
-                         **{k: round(v, 6) for k, v in c.as_dict().items()})
+                         **c.as_dict(6))
 
     def change_car(self, vehicle, path: str) -> None:
         """Another car on the rollers, at rest; the bench keeps its setting and inertia."""
@@ -614,9 +614,9 @@ class Runner:
         cond, node, passes = self._untils[-1]
         met = cond()
         entry = {"pass": passes[0], "coastdown": self.figures.coastdowns,
-                 "dyno_set": {k: round(v, 6) for k, v in self.dyno.as_dict().items()},
+                 "dyno_set": self.dyno.as_dict(6),
                  "fit": None if self.figures.fit is None else
-                 {k: round(v, 6) for k, v in self.figures.fit.coefficients.as_dict().items()},
+                 self.figures.fit.coefficients.as_dict(6),
                  **self.figures.as_dict(), "condition": describe(node.condition), "met": met}
         self.step_iterations.append(entry)
         self.events.emit(self.sig.t_s, "until", **{k: v for k, v in entry.items() if k not in ("dyno_set", "fit")})
@@ -712,7 +712,7 @@ class Runner:
         if self.step_iterations:
             out["iterations"] = self.step_iterations
         if self.step_iterations or any(isinstance(n, (m.SetDyno, m.AdjustDyno)) for n in m.actions(step.body)):
-            out["dyno_set"] = {k: round(v, 6) for k, v in self.dyno.as_dict().items()}
+            out["dyno_set"] = self.dyno.as_dict(6)
         if self.vehicle_now is not self.plan.vehicle:
             out["car"] = self.vehicle_now.name
         return out
@@ -721,7 +721,7 @@ class Runner:
         """Bring the rollers to rest: hold the speed first ('hold'), ramp at the bench's stop
         deceleration, or at the safety layer's emergency deceleration ('emergency'). No sequence
         monitor can stop it; a faulted bench is left to its own safe state."""
-        if getattr(self.bench, "faulted", None):
+        if self.bench.faulted:
             self.bench.emergency_stop()
             self.events.emit(self.sig.t_s, "safe_state", how="emergency stop requested; the dyno's own "
                              "watchdog ramps the rollers down", fault=self.bench.faulted)
@@ -738,8 +738,7 @@ class Runner:
             self._v_cmd = self.sig.speed_mps
             for _ in range(math.ceil(self.plan.bench.safety.hold_s / self.dt)):
                 self._tick()
-        if reaction == "emergency" and "real_time" in self.bench.info.capabilities:
-            self.bench.emergency_stop()  # a real bench stops itself, at its own emergency ramp
+        if reaction == "emergency" and self.bench.emergency_stop():  # a real bench stops by itself
             self.events.emit(self.sig.t_s, "safe_state", how="emergency stop sent to the bench")
             return
         decel = self.plan.bench.safety.emergency_decel_mps2 if reaction == "emergency" else \

@@ -15,6 +15,15 @@ from maneuver.sim import powertrain as ptm
 STANDSTILL_MPS = 0.1
 
 
+def brake_force_on_rollers_N(vehicle: Vehicle, all_wheels: bool) -> float:
+    """CAR-3: the service brakes' force the rollers feel: only the driven axle's on a single-axle
+    bench, every wheel's when every wheel stands on a roller (4x4, 4x2)."""
+    b = vehicle.brakes
+    if b is None:
+        return 0.0
+    return b.max_force_N * (1.0 if all_wheels else b.driven_axle_share)
+
+
 class CarOnRollers:
     __slots__ = ("vehicle", "gear", "mass_on_rollers_kg", "c0", "c1", "c2", "pt", "brake",
                  "brake_force_max_N", "brake_force_N", "_electric")
@@ -26,9 +35,7 @@ class CarOnRollers:
         self.c0, self.c1, self.c2 = vehicle.on_rollers.coefficients().scaled(loss_scale).si()
         self.pt = ptm.build(vehicle.powertrain, r) if vehicle.powertrain else None
         self._electric = self.pt is not None and self.pt.kind == "electric"
-        b = vehicle.brakes
-        # CAR-3: on a single-axle bench only the driven axle's brakes act on the roller
-        self.brake_force_max_N = b.max_force_N * b.driven_axle_share if b else 0.0
+        self.brake_force_max_N = brake_force_on_rollers_N(vehicle, all_wheels=False)
         self.brake = 0.0
         self.brake_force_N = 0.0
         self.gear = 0
@@ -106,8 +113,7 @@ class FourWheelCar:
         self.wheel_mass_kg = wheel_mass_kg(vehicle)
         # what else turns with the driven wheels in neutral (an electric motor), per driven wheel
         self.coupled_mass_kg = (vehicle.neutral_inertia_on_rollers_kg - n * self.wheel_mass_kg) / n
-        b = vehicle.brakes
-        self.brake_max_N = b.max_force_N if b else 0.0
+        self.brake_max_N = brake_force_on_rollers_N(vehicle, all_wheels=True)
         share = ph.front_axle_load_share
         self.brake_share = [share / 2, share / 2, (1 - share) / 2, (1 - share) / 2]
         self.extra_brake = [0.0, 0.0, 0.0, 0.0]

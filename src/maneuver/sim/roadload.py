@@ -38,5 +38,7 @@ class Coefficients:
     def scaled(self, k: float) -> "Coefficients":
         return Coefficients(self.f0_N * k, self.f1_N_per_kmh * k, self.f2_N_per_kmh2 * k)
 
-    def as_dict(self) -> dict[str, float]:
-        return {"f0_N": self.f0_N, "f1_N_per_kmh": self.f1_N_per_kmh, "f2_N_per_kmh2": self.f2_N_per_kmh2}
+    def as_dict(self, digits: int | None = None) -> dict[str, float]:
+        """The coefficients by their result.json names; rounded to `digits` decimals if given."""
+        d = {"f0_N": self.f0_N, "f1_N_per_kmh": self.f1_N_per_kmh, "f2_N_per_kmh2": self.f2_N_per_kmh2}
+        return d if digits is None else {k: round(v, digits) for k, v in d.items()}
