@@ -1,9 +1,11 @@
 """How well the driver robot drives every shipped cycle with every drivable shipped vehicle.
 
-    python bench/drive_cycles.py [--step 0.01] [--noise]
+    python bench/drive_cycles.py [--step 0.01] [--noise] [--vehicle STEM ...]
 
-One run per vehicle and cycle on the virtual bench; prints the SAE J2951 indices, the EPA and WLTP
-window violations and the real-time factor. docs/performance.md quotes its output.
+One run per vehicle and cycle on the virtual bench it stands on (an all-wheel-drive car on the 4x4
+bench, whose per-wheel road is simulated in physical form); prints the SAE J2951 indices, the EPA
+and WLTP window violations and the real-time factor. `--vehicle awd_suv_ev` runs that vehicle's rows
+only. docs/performance.md quotes its output.
 """
 
 from __future__ import annotations
@@ -22,8 +24,14 @@ ROOT = Path(__file__).resolve().parent.parent
 CYCLES = ["HWFET", "UDDS", "WLTC3b", "US06", "NEDC"]
 
 
+def bench_header(vehicle: Path) -> str:
+    """The header lines that put the vehicle on a bench it can stand on."""
+    ph = load_vehicle(vehicle).physical
+    return "road load physical\nbench awd_4x4\n" if ph is not None and ph.driven_axle == "both" else ""
+
+
 def drive(vehicle: Path, cycle: str, step: float, noise: bool) -> dict:
-    text = f'vehicle "{vehicle}"\nstep drive:\n    shift auto\n    drive cycle {cycle}\n'
+    text = f'vehicle "{vehicle}"\n{bench_header(vehicle)}step drive:\n    shift auto\n    drive cycle {cycle}\n'
     plan = check_model(parse(text, ROOT / "bench" / "cycle.mnv"), timestep_s=step)
     runner = Runner(plan, RunOptions(noise=noise))
     t0 = time.perf_counter()
@@ -38,9 +46,12 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--step", type=float, default=0.01)
     ap.add_argument("--noise", action="store_true")
+    ap.add_argument("--vehicle", nargs="+", metavar="STEM", help="only these vehicles (file names without .toml)")
     args = ap.parse_args()
     vehicles = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if load_vehicle(p).drivable
-                and (load_vehicle(p).physical is None or load_vehicle(p).physical.driven_axle != "both")]
+                and (args.vehicle is None or p.stem in args.vehicle)]
+    if args.vehicle and len(vehicles) != len(set(args.vehicle)):
+        ap.error(f"unknown or undrivable vehicle among {args.vehicle}")
     print(f"step {args.step * 1000:g} ms, load-cell noise {'on' if args.noise else 'off'}")
     print(f"| vehicle | cycle | RMSSE km/h | IWR % | ER % | DR % | ASCR % | EPA viol. | WLTP viol. | x real time |")
     print("|---|---|---|---|---|---|---|---|---|---|")

@@ -1,12 +1,14 @@
 """Real-time factor of every shipped sequence on the virtual bench, at its own settings.
 
-    python bench/sequences.py
+    python bench/sequences.py [NAME ...]
 
-One run each, load-cell noise on; the recording and event log go to a temporary folder.
+One run each, load-cell noise on; the recording and event log go to a temporary folder. Names
+(file names without .mnv, e.g. `mu_split`) run those sequences only.
 """
 
 from __future__ import annotations
 
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -20,7 +22,10 @@ ROOT = Path(__file__).resolve().parent.parent
 def main() -> None:
     print("| sequence | bench | verdict | simulated s | wall s | x real time |")
     print("|---|---|---|---|---|---|")
+    only = set(sys.argv[1:])
     for seq in sorted((ROOT / "sequences").glob("*.mnv")):
+        if only and seq.stem not in only:
+            continue
         plan = check_sequence(seq)
         with tempfile.TemporaryDirectory() as out:
             runner = Runner(plan, RunOptions(out_dir=Path(out), noise=True))

@@ -18,8 +18,14 @@ DRIVABLE = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if load_vehicl
             and _single_axle(load_vehicle(p))]
 
 
-def drive(tmp_path, vehicle, body, noise=True, out=None):
-    plan = plan_from_text("step s:\n" + body, tmp_path, vehicle=vehicle)
+# every vehicle the robot can drive, each on a bench it stands on: all-wheel drive on the 4x4,
+# whose per-wheel road is simulated in physical form
+ON_ITS_BENCH = {p: ("" if _single_axle(load_vehicle(p)) else "road load physical\nbench awd_4x4\n")
+                for p in sorted((ROOT / "vehicles").glob("*.toml")) if load_vehicle(p).drivable}
+
+
+def drive(tmp_path, vehicle, body, noise=True, out=None, header=""):
+    plan = plan_from_text(header + "step s:\n" + body, tmp_path, vehicle=vehicle)
     return Runner(plan, RunOptions(noise=noise, out_dir=out)).run()
 
 
@@ -27,11 +33,17 @@ def test_there_are_three_drivable_vehicles():
     assert {p.stem for p in DRIVABLE} == {"compact_1l0_mt", "compact_1l0_at", "ev_compact"}
 
 
+def test_every_drivable_vehicle_drives_the_cycles():
+    assert set(ON_ITS_BENCH) == set(DRIVABLE) | {ROOT / "vehicles" / "awd_suv_ev.toml"}
+
+
 @pytest.mark.parametrize("cycle", ["HWFET", "UDDS", "WLTC3b"])
-@pytest.mark.parametrize("vehicle", DRIVABLE, ids=lambda p: p.stem)
+@pytest.mark.parametrize("vehicle", sorted(ON_ITS_BENCH), ids=lambda p: p.stem)
 def test_robot_drives_the_cycle_inside_the_epa_window(tmp_path, vehicle, cycle):
+    """The AWD SUV drives on the 4x4 bench at about 110x real time: its three cycles cost about 36 s."""
     res = drive(tmp_path, vehicle, f"    shift auto\n    drive cycle {cycle}\n"
-                                   "    check trace within epa window\n    check rmsse < 0.8 km/h\n")
+                                   "    check trace within epa window\n    check rmsse < 0.8 km/h\n",
+                header=ON_ITS_BENCH[vehicle])
     assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]
     table = res.steps[0].traces[0]
     assert table["complete"] and table["windows"]["epa"]["violations"] == 0

@@ -35,33 +35,42 @@ def test_aero_force_with_the_wind_component(v, wind, from_deg):
     assert envm.aero_force(rho, cda, v, head) == pytest.approx(0.5 * rho * cda * (v + head) ** 2)
 
 
-@pytest.mark.parametrize("name, v, expected", [
-    ("seed002_eq8", 20.0, 0.013 + 6.5 / 3.6 * 1e-6 * 20),
-    ("seed002_eq9", 20.0, 0.011 + 0.01944 * (0.0223694 * 20) ** 2.5),
-    ("seed002_eq10", 20.0, 0.09e-2 + 2e-5 * 20 / 3.6 + 4e-12 * (20 / 3.6) ** 4),
-    ("seed002_eq11", 20.0, 0.01 + 2.24e-4 * 20),
-    ("seed002_eq12", 20.0, 0.0136 + 1.44e-7 * 400),
-    ("seed002_eq13", 20.0, 0.015 + 7e-6 * 400),
-    ("seed002_eq14", 20.0, 0.01 * (1 + 20 / 576)),
-])
-def test_rolling_resistance_models_of_seed_002(name, v, expected):
-    assert envm.ROLLING_MODELS[name](v) == pytest.approx(expected, rel=1e-12)
+# seed 002 eqs. 8-14 as printed there, v in m/s: the test's own transcription of the formulas
+SEED002_ROLLING = {
+    "seed002_eq8": lambda v: 0.013 + 6.5 / 3.6 * 1e-6 * v,
+    "seed002_eq9": lambda v: 0.011 + 0.01944 * (0.0223694 * v) ** 2.5,
+    "seed002_eq10": lambda v: 0.09e-2 + 2e-5 * v / 3.6 + 4e-12 * (v / 3.6) ** 4,
+    "seed002_eq11": lambda v: 0.01 + 2.24e-4 * v,
+    "seed002_eq12": lambda v: 0.0136 + 1.44e-7 * v * v,
+    "seed002_eq13": lambda v: 0.015 + 7e-6 * v * v,
+    "seed002_eq14": lambda v: 0.01 * (1 + v / 576),
+}
 
 
-def test_grade_roller_curvature_and_curve_terms():
+@pytest.mark.parametrize("v", [5.0, 20.0, 36.0])
+@pytest.mark.parametrize("name", sorted(SEED002_ROLLING))
+def test_rolling_resistance_models_of_seed_002(name, v):
+    assert envm.ROLLING_MODELS[name](v) == pytest.approx(SEED002_ROLLING[name](v), rel=1e-12)
+
+
+@pytest.mark.parametrize("v", [5.0, 20.0, 36.0])
+def test_grade_roller_curvature_and_curve_terms(v):
     veh = load_vehicle(SEDAN)
     env = envm.Environment()
     load = PhysicalRoadLoad(veh, env, ROLLER_R)
-    base = load.road_force(20.0)
+    base = load.road_force(v)
     env.grade = 0.02
     theta = math.atan(0.02)
     m, g, f_r = 1600.0, envm.G, veh.physical.rolling_coefficient
-    assert load.road_force(20.0) - base == pytest.approx(m * g * math.sin(theta) + f_r * m * g * (math.cos(theta) - 1))
+    assert load.road_force(v) - base == pytest.approx(m * g * math.sin(theta) + f_r * m * g * (math.cos(theta) - 1))
     assert envm.roller_curvature_factor(0.31, ROLLER_R) == pytest.approx(math.sqrt(1 + 0.31 / ROLLER_R))
-    est = load.car_on_rollers_estimate(20.0)
+    est = load.car_on_rollers_estimate(v)
     assert est == pytest.approx(f_r * 0.58 * m * g * math.sqrt(1 + 0.31 / ROLLER_R) + 10.0)
-    f_y = m * 20.0**2 / 50.0
-    assert envm.curve_resistance(m, 20.0, 50.0, 90000.0) == pytest.approx(f_y * math.sin(f_y / 2 / 90000.0))
+    f_y = m * v**2 / 50.0
+    assert envm.curve_resistance(m, v, 50.0, 90000.0) == pytest.approx(f_y * math.sin(f_y / 2 / 90000.0))
+    env.grade, env.bend_radius_m = 0.0, 50.0  # the bend's term inside the road load, at this speed
+    assert load.road_force(v) - base == pytest.approx(
+        envm.curve_resistance(m, v, 50.0, veh.physical.cornering_stiffness_N_per_rad))
 
 
 def _bands(res, step=0):
@@ -171,11 +180,14 @@ def test_physical_road_load_needs_the_physical_table(tmp_path):
 # ---- the tyre law of seed 001 -----------------------------------------------------------------------
 @pytest.mark.parametrize("name", [n for n, s in SURFACES.items() if s.c3 > 0])
 def test_friction_peak_lies_where_the_law_predicts(name):
+    """The argmax of the code's own law (Surface.mu at v = 0 and Fz = 0, where the c4 and c5 factors
+    are 1) lies at ln(c1 c2 / c3) / c2, the peak issue 4 names."""
     surf = SURFACES[name]
     slips = np.linspace(0.001, 1.0, 200001)
-    mu = np.array([surf.c1 * (1 - math.exp(-surf.c2 * s)) - surf.c3 * s for s in slips])
-    assert slips[mu.argmax()] == pytest.approx(surf.peak_slip(), abs=1e-4)
-    assert surf.peak_slip() == pytest.approx(math.log(surf.c1 * surf.c2 / surf.c3) / surf.c2)
+    mu = np.array([surf.mu(s, 0.0, 0.0) for s in slips])
+    predicted = math.log(surf.c1 * surf.c2 / surf.c3) / surf.c2
+    assert slips[mu.argmax()] == pytest.approx(predicted, abs=1e-4)
+    assert surf.peak_slip() == pytest.approx(predicted)
     if name in ("dry_asphalt", "wet_asphalt"):
         assert 0.1 <= surf.peak_slip() <= 0.3
 
@@ -236,3 +248,46 @@ def test_raw_tyre_coefficients_on_a_4x4(tmp_path):
             "    shift auto\n    accelerate to 20 km/h at 3 m/s^2 timeout 30 s\n    check max slip.front_left > 0.2\n")
     res = run(plan_from_text(text, tmp_path, vehicle=ROOT / "vehicles" / "awd_suv_ev.toml"))
     assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]
+
+
+def test_raw_surface_c5_without_c4_and_readable_set_events(tmp_path):
+    """c5 given alone is c5 (c4 keeps its default), and events.jsonl writes each setting as the
+    sequence does, never a Python repr of the parser's values."""
+    import json
+
+    from maneuver.scheduler.runner import RunOptions, Runner
+    from maneuver.sim.tyre import Surface
+
+    text = ("road load physical\nbench awd_4x4\nstep s:\n    set surface rear c1 1.0 c2 25 c3 0.4 c5 0.0002\n"
+            "    set rolling_resistance seed002_eq13\n    set brake rear_left 10 %\n    wait 1 s\n")
+    runner = Runner(plan_from_text(text, tmp_path, vehicle=ROOT / "vehicles" / "awd_suv_ev.toml"),
+                    RunOptions(out_dir=tmp_path / "o"))
+    assert runner.run().verdict == "passed"
+    rear = runner.env.surface[2]
+    assert (rear.c1, rear.c2, rear.c3) == (1.0, 25.0, 0.4)
+    assert (rear.c4_s_per_m, rear.c5_per_kN2) == (Surface(1.0, 1.0, 0.0).c4_s_per_m, 0.0002)
+    events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
+    assert [e["text"] for e in events if e["event"] == "set"] == [
+        "surface rear c1 1.0 c2 25 c3 0.4 c5 0.0002", "rolling_resistance seed002_eq13", "brake rear_left 10 %"]
+
+
+def test_road_effects_sequence_shifts_the_band_times_each_way():
+    """sequences/road_effects.mnv, whose checks cannot compare one step with another: against still
+    air a head wind shortens every band (more resistance), a tail wind lengthens it, the 2 % grade
+    shortens it most; the fit moves f1 by the wind's 1/2 rho Cd A 2 w and f0 by m g sin(atan 0.02)."""
+    from maneuver.model.check import check_sequence
+    from maneuver.scheduler.runner import RunOptions, Runner
+
+    res = Runner(check_sequence(ROOT / "sequences" / "road_effects.mnv"), RunOptions(noise=False)).run()
+    assert res.verdict == "passed"
+    by_step = {s.name: s.coastdowns[0] for s in res.steps}
+    still, head, tail, up = (by_step[n] for n in ("still_air", "head_wind", "tail_wind", "uphill"))
+    for bs, bh, bt, bu in zip(still["bands"], head["bands"], tail["bands"], up["bands"]):
+        assert bu["t_measured_s"] < bh["t_measured_s"] < bs["t_measured_s"] < bt["t_measured_s"], bs["v_high_kmh"]
+    veh = load_vehicle(SEDAN)
+    rho_cda = envm.air_density(293.15, 101325.0) * veh.physical.cd * veh.physical.frontal_area_m2
+    df1 = 0.5 * rho_cda * 2 * 3.0 / 3.6  # N per km/h of a 3 m/s wind
+    assert head["fit"]["f1_N_per_kmh"] - still["fit"]["f1_N_per_kmh"] == pytest.approx(df1, rel=0.03)
+    assert still["fit"]["f1_N_per_kmh"] - tail["fit"]["f1_N_per_kmh"] == pytest.approx(df1, rel=0.03)
+    grade_N = veh.mass.test_mass_kg * envm.G * math.sin(math.atan(0.02))
+    assert up["fit"]["f0_N"] - still["fit"]["f0_N"] == pytest.approx(grade_N, rel=0.02)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tomllib
 
 import pytest
 
@@ -55,6 +56,9 @@ def test_mu_split_left_slip_exceeds_right():
     res = _run("mu_split.mnv")
     assert res.verdict == "passed"
     crit = {c.name: c for c in res.steps[1].criteria}
+    # a full-throttle start: the robot's pedal reaches its stop (issue 4)
+    pedal = crit["check max pedal > 99 % during step"]
+    assert (pedal.actual, pedal.unit) == (pytest.approx(100.0, abs=1e-9), "%")
     assert crit["check max slip.front_left - slip.front_right > 0.15 during step"].actual > 0.15
     assert crit["check max slip.front_right < 0.1 during step"].actual < 0.1
 
@@ -108,6 +112,20 @@ def test_a_4x2_bench_refuses_mu_split(tmp_path):
     assert "is a 4x2 bench" in proc.stderr and "Traceback" not in proc.stderr
 
 
+def test_a_4x2_bench_refuses_a_bend(tmp_path):
+    """`maneuver check` with `set bend` on the 4x2 bench: exit 2, the reason at the statement."""
+    seq = tmp_path / "bend.mnv"
+    seq.write_text((ROOT / "sequences" / "cornering.mnv").read_text()
+                   .replace('"../vehicles/', f'"{ROOT}/vehicles/').replace("bench awd_4x4", "bench awd_4x2"))
+    line = next(i for i, ln in enumerate(seq.read_text().splitlines(), 1) if ln.strip().startswith("set bend"))
+    name = tomllib.loads((ROOT / "src" / "maneuver" / "benches" / "awd_4x2.toml").read_text())["name"]
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "check", str(seq)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert (f"{seq}:{line}:5: error: 'set bend' needs a bench with independent left and right rollers "
+            f"(a 4x4 bench); '{name}' is a 4x2 bench") in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
 def test_per_wheel_signals_need_a_per_wheel_bench(tmp_path):
     with pytest.raises(SourceErrors) as e:
         plan_from_text("step s:\n    wait 1 s\n    check max slip.front_left < 0.1\n", tmp_path, vehicle=SUV)
@@ -133,3 +151,69 @@ def test_coastdown_on_a_per_wheel_bench_is_the_physical_road(tmp_path, bench):
         predicted = integrate.quad(lambda v: veh.effective_mass_kg / (load(v) + truth.force(v)),
                                    b["v_low_kmh"] / 3.6, b["v_high_kmh"] / 3.6)[0]
         assert b["t_measured_s"] == pytest.approx(predicted, rel=0.005), b
+
+
+PROFILE_RUN = """road load physical
+bench awd_4x4
+step s:
+    shift auto
+    accelerate to 30 km/h
+    set road profile "bends.csv"
+    hold 30 km/h for 40 s
+"""
+
+
+def _recording(out):
+    import numpy as np
+
+    lines = (out / "recording.csv").read_text().splitlines()
+    cols = lines[0].split(",")
+    data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+    return {c: data[:, i] for i, c in enumerate(cols)}
+
+
+def test_road_profile_with_bend_and_surface_columns_on_a_4x4(tmp_path):
+    """A profile row of a 40 m left bend plays the kinematic ratio to the rollers; the next row's ice
+    is under every wheel: its slip is the one the ice law needs for the tyre force, several times the
+    slip dry asphalt would need for the same force."""
+    import json
+
+    import numpy as np
+    from scipy.optimize import brentq
+
+    from maneuver.sim.tyre import SURFACES
+
+    radius = 40.0
+    (tmp_path / "bends.csv").write_text(f"distance_m,bend_radius_m,surface\n0,0,dry_asphalt\n"
+                                        f"30,{radius:g},dry_asphalt\n180,0,ice\n")
+    out = tmp_path / "o"
+    res = Runner(plan_from_text(PROFILE_RUN, tmp_path, vehicle=SUV), RunOptions(out_dir=out, noise=False)).run()
+    assert res.verdict == "passed"
+    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    assert [e["text"] for e in events if e["event"] == "set"] == ['road profile "bends.csv"']
+    t_rows = [e["t_s"] for e in events if e["event"] == "road_profile"]
+    assert [e["row"] for e in events if e["event"] == "road_profile"] == [0, 1, 2]
+    rec = _recording(out)
+    t = rec["time_s"]
+
+    in_bend = (t > t_rows[1] + 8.0) & (t < t_rows[2])  # settled in the bend, before the ice
+    track = load_vehicle(SUV).physical.track_width_m
+    kinematic = (radius + track / 2) / (radius - track / 2)
+    for axle in ("front", "rear"):  # a left bend: the right wheels are outside
+        ratio = rec[f"roller_speed_{axle}_right_kmh"][in_bend] / rec[f"roller_speed_{axle}_left_kmh"][in_bend]
+        assert ratio.mean() == pytest.approx(kinematic, rel=0.005)
+
+    on_ice = (t > t_rows[2] + 8.0) & (t < res.steps[0].end_s)
+    assert on_ice.sum() > 50
+    slip = rec["slip_front_left_1"][on_ice].mean()
+    mu_used = (rec["tyre_force_front_left_N"][on_ice] / rec["normal_load_front_left_N"][on_ice]).mean()
+    assert 0.0 < mu_used < SURFACES["ice"].c1
+    v = rec["speed_kmh"][on_ice].mean() / 3.6
+    fz = rec["normal_load_front_left_N"][on_ice].mean()
+
+    def slip_for(surface):
+        return brentq(lambda s: SURFACES[surface].mu(s, v, fz) - mu_used, 0.0, 0.05)
+
+    assert slip == pytest.approx(slip_for("ice"), rel=0.03)
+    assert slip > 2.0 * slip_for("dry_asphalt")
+    assert abs(np.diff(rec["roller_speed_front_left_kmh"][on_ice])).max() < 0.5  # no spin-up: a steady hold

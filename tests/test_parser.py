@@ -169,6 +169,17 @@ def test_shift_gear(line):
     assert node.gear == 3 and type(node.gear) is int
 
 
+@pytest.mark.parametrize("line, value", [("shift from 2 to 3 at 40 km/h pedal 60 %", approx(40 * KMH, "speed")),
+                                         ("shift from 2 to 3 at 3000 rpm pedal 60 %", approx(3000.0, "rotational_speed"))])
+def test_shift_manoeuvre_at_a_speed_or_an_engine_speed(line, value):
+    node = stmt(line)
+    assert isinstance(node, m.ShiftManoeuvre)
+    assert (node.gear_from, node.gear_to) == (2, 3)
+    assert q(node.speed) == value
+    assert q(node.pedal) == approx(0.6, "ratio")
+    assert node.timeout is None
+
+
 def test_coast_until_simple_comparison():
     node = stmt("coast until speed < 20 km/h")
     assert isinstance(node, m.Coast)

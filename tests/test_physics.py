@@ -11,7 +11,7 @@ from maneuver.analysis import coastdown as cd
 from maneuver.params.vehicle import load_vehicle
 from maneuver.sim.roadload import Coefficients
 
-from conftest import COASTDOWN_ONLY, plan_from_text, run
+from conftest import COASTDOWN_ONLY, ROOT, plan_from_text, run
 
 
 def test_band_time_integral_matches_closed_form():
@@ -76,3 +76,21 @@ def test_physics_substeps_agree_with_the_plain_step(tmp_path):
     t_plain = np.array([b["t_measured_s"] for b in plain.steps[0].coastdowns[0]["bands"]])
     assert np.max(np.abs(t_sub - t_plain) / t_plain) < 0.002
     assert not np.array_equal(t_sub, t_plain), "the substeps really integrate something"
+
+
+def test_rotating_mass_defaults_to_3_percent_of_the_test_mass():
+    """The sedan's file gives no rotating_mass_kg: its effective mass is 1600 kg x 1.03 = 1648 kg."""
+    sedan = load_vehicle(ROOT / "vehicles" / "sedan_1600.toml")
+    assert sedan.mass.rotating_mass_kg is None
+    assert sedan.effective_mass_kg == pytest.approx(1648.0)
+    assert sedan.effective_mass_kg == pytest.approx(1.03 * sedan.mass.test_mass_kg)
+    given = sedan.model_copy(update={"mass": sedan.mass.model_copy(update={"rotating_mass_kg": 20.0})})
+    assert given.effective_mass_kg == pytest.approx(sedan.mass.test_mass_kg + 20.0)
+
+
+def test_default_band_width_is_10_kmh_at_run_time(tmp_path):
+    """A coastdown without `in bands of` is timed in 10 km/h bands (issue 2's default)."""
+    text = COASTDOWN_ONLY.replace(" in bands of 10 km/h", "")
+    assert text != COASTDOWN_ONLY
+    bands = run(plan_from_text(text, tmp_path)).steps[0].coastdowns[0]["bands"]
+    assert [(b["v_high_kmh"], b["v_low_kmh"]) for b in bands] == [(125.0 - 10 * i, 115.0 - 10 * i) for i in range(11)]

@@ -82,6 +82,47 @@ def test_checker_rejects_a_shift_that_would_over_rev(tmp_path):
     assert "at 100 km/h in gear 2 the engine would turn at" in msg and "outside 850..6500 rpm" in msg
 
 
+@pytest.mark.parametrize("at, message", [
+    ("7000 rpm", "seq.mnv:3:26: error: the engine cannot run at 7000 rpm: it turns between 850 and 6500 rpm"),
+    ("600 rpm", "seq.mnv:3:26: error: the engine cannot run at 600 rpm: it turns between 850 and 6500 rpm"),
+    ("5 kg", "seq.mnv:3:26: error: the shift point must be a speed (km/h, mph, m/s) or an engine speed (rpm), "
+             "got 5 kg (a mass)"),
+])
+def test_checker_rejects_an_engine_speed_the_car_cannot_run_at(tmp_path, at, message):
+    msg = _check_error(tmp_path, f"step s:\n    shift auto\n    shift from 2 to 3 at {at} pedal 60 %\n")
+    assert message in msg
+
+
+def test_checker_rejects_an_engine_speed_that_over_revs_the_next_gear(tmp_path):
+    """6000 rpm in 3rd is a speed at which 2nd would turn the engine above max_rpm (DRV-4, PT-2)."""
+    from maneuver.sim.powertrain import engine_rpm_at, road_speed_at
+
+    pt, r = load_vehicle(MT).powertrain, load_vehicle(MT).wheels.radius_m
+    v = road_speed_at(6000.0, pt, 3, r)
+    msg = _check_error(tmp_path, "step s:\n    shift auto\n    shift from 3 to 2 at 6000 rpm pedal 50 %\n")
+    assert (f"at {v * 3.6:.4g} km/h (6000 rpm in gear 3) in gear 2 the engine would turn at "
+            f"{engine_rpm_at(v, pt, 2, r):.0f} rpm, outside 850..6500 rpm") in msg
+
+
+def test_shift_manoeuvre_set_by_engine_speed_starts_there(tmp_path):
+    """`at 3000 rpm` brings the car to the speed at which 2nd turns the engine at 3000 rpm and holds
+    it there: the engine speed when the pedal goes down is 3000 rpm within what the approach's
+    0.3 km/h band allows in 2nd."""
+    from maneuver.sim.powertrain import engine_rpm_at, road_speed_at
+
+    veh = load_vehicle(MT)
+    pt, r = veh.powertrain, veh.wheels.radius_m
+    text = "step s:\n    shift auto\n    accelerate to 30 km/h\n    repeat 2:\n        shift from 2 to 3 at 3000 rpm pedal 60 %\n"
+    shifts = run_text(tmp_path, text, MT).steps[0].shifts
+    assert shifts["complete"] == 2
+    band_rpm = engine_rpm_at(0.3 / 3.6, pt, 2, r)
+    for s in shifts["list"]:
+        assert s["engine_rpm_start"] == pytest.approx(3000.0, abs=band_rpm)
+        assert s["speed_start_kmh"] == pytest.approx(road_speed_at(3000.0, pt, 2, r) * 3.6, abs=0.3)
+        assert s["engine_rpm_before"] > s["engine_rpm_start"]  # the 0.5 s of pedal before the request
+        assert s["engine_rpm_after"] < s["engine_rpm_before"]  # an upshift
+
+
 def test_checker_rejects_a_trace_gear_the_car_lacks(tmp_path):
     trace = tmp_path / "g.csv"
     trace.write_text("time_s,speed_kmh,gear\n0,0,0\n10,20,7\n")

@@ -20,6 +20,7 @@ from maneuver.analysis.coastdown import band_edges
 from maneuver.driver.robot import Reference, reference_from_trace
 from maneuver.model import sequence as m
 from maneuver.scheduler.conditions import compile_condition, describe
+from maneuver.sim.powertrain import road_speed_at
 
 if TYPE_CHECKING:
     from maneuver.scheduler.runner import Runner
@@ -381,6 +382,8 @@ class ShiftRecord:
     gear_to: int
     t_request_s: float = math.nan
     shift_time_s: float = math.nan
+    speed_start_kmh: float = math.nan  # the set conditions: when the pedal is applied, after the settle second
+    engine_rpm_start: float = math.nan
     speed_before_kmh: float = math.nan
     speed_after_kmh: float = math.nan
     engine_rpm_before: float = math.nan
@@ -408,16 +411,25 @@ class ShiftManoeuvre(Action):
     def start(self, run: "Runner") -> None:
         d = run.driver
         self.rec = ShiftRecord(self.index, self.node.gear_from, self.node.gear_to)
+        self.v_start = self.start_speed(d)
         self._stage = "approach"
         self._since = None
         self._prev_decel = d.decelerate_with
         self._prev_mode = (d.gear_mode, d.fixed_gear)
         d.decelerate_with = "dyno"
         d.set_gear_mode("fixed", self.node.gear_from)
-        run.drive(ramp_reference(run.sig.speed_mps, self.node.speed.value, 1.5, self.timeout_s))
+        run.drive(ramp_reference(run.sig.speed_mps, self.v_start, 1.5, self.timeout_s))
         self._a_hist = [0.0] * 5
         self._a_prev = None
         self._next_jerk_t = run.sig.t_s
+
+    def start_speed(self, driver) -> float:
+        """The speed the manoeuvre starts from: as written, or the one at which gear A turns the
+        engine at the written engine speed (DRV-4, the data sheet's ratios and wheel radius)."""
+        at = self.node.speed
+        if at.dimension != "rotational_speed":
+            return at.value
+        return road_speed_at(at.value, driver.pt, self.node.gear_from, driver.r)
 
     def _jerk(self, run: "Runner") -> float | None:
         """da/dt on a fixed 100 Hz grid, after a 50 ms moving average, so it does not depend on the
@@ -438,7 +450,7 @@ class ShiftManoeuvre(Action):
         sig, d, rec = run.sig, run.driver, self.rec
         jerk = self._jerk(run)
         if self._stage == "approach":
-            ok = (abs(sig.speed_mps - self.node.speed.value) < 0.3 / 3.6 and sig.gear == self.node.gear_from
+            ok = (abs(sig.speed_mps - self.v_start) < 0.3 / 3.6 and sig.gear == self.node.gear_from
                   and not d.shifting and d.phase == "drive")
             if not ok:
                 self._since = None
@@ -446,6 +458,8 @@ class ShiftManoeuvre(Action):
                 self._since = sig.t_s
             elif sig.t_s - self._since >= self.SETTLE_S:
                 self._stage, self._t = "pedal", sig.t_s
+                rec.speed_start_kmh = sig.speed_mps * 3.6
+                rec.engine_rpm_start = sig.engine_rpm
                 d.open_loop_pedal = self.node.pedal.value
             return Status.RUNNING
         if self._stage == "pedal":

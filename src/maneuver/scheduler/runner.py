@@ -23,7 +23,7 @@ from maneuver.model.signals import FIGURES
 from maneuver.procedures.calibration import to_toml as calibration_toml
 from maneuver.criteria.trace_checks import judge_shifts, judge_traces
 from maneuver.driver.robot import DriverRobot
-from maneuver.errors import BenchInitError, RunAborted
+from maneuver.errors import BenchInitError, RunAborted, Span
 from maneuver.model import sequence as m
 from maneuver.model.check import Plan
 from maneuver.report.events import EventLog
@@ -310,8 +310,9 @@ class Runner:
         elif what == "surface":
             for wheels, name, _ in vals:
                 if isinstance(name, tuple):  # raw coefficients of the tyre law
-                    q = [x.value if x is not None else None for x in name[1:]]
-                    name = Surface(q[0], q[1], q[2], *(x for x in q[3:] if x is not None))
+                    c1, c2, c3, c4, c5 = (x.value if x is not None else None for x in name[1:])
+                    given = (("c4_s_per_m", c4), ("c5_per_kN2", c5))  # c5 may come without c4
+                    name = Surface(c1, c2, c3, **{k: x for k, x in given if x is not None})
                 for i in _WHEELS[wheels]:
                     env.surface[i] = name
         elif what == "rolling_resistance":
@@ -825,15 +826,27 @@ _WHEELS = {"all": (0, 1, 2, 3), "left": (0, 2), "right": (1, 3), "front": (0, 1)
 
 
 def node_text(node) -> str:
-    if node.what == "wind" and node.values[1] is not None:
-        return f"wind {node.values[0].text} from {node.values[1].text}"
-    vals = []
-    for v in node.values:
-        if isinstance(v, tuple):
-            vals.append(f"{v[0]} {v[1]}")
-        elif v is not None:
-            vals.append(getattr(v, "text", str(v)))
-    return " ".join([node.what] + vals)
+    """A setting as the sequence writes it after `set` (events.jsonl `set` events): source spans and
+    the parser's tuples are rendered, never shown as Python reprs."""
+    what, values = node.what, node.values
+    if what == "road_profile":
+        return f'road profile "{values[0]}"'
+    if what == "wind" and values[1] is not None:
+        return f"wind {values[0].text} from {values[1].text}"
+    if what == "brake":  # stored as (pressure, wheels), written wheels first
+        return f"brake {values[1]} {values[0].text}"
+    parts = [what]
+    for v in values:
+        if v is None or isinstance(v, Span):
+            continue
+        if isinstance(v, tuple):  # one part of `set surface`: wheels, a name or raw c1..c5, span
+            wheels, name = v[0], v[1]
+            if isinstance(name, tuple):
+                name = " ".join(f"c{k} {q.text}" for k, q in enumerate(name[1:], start=1) if q is not None)
+            parts.append(f"{wheels} {name}")
+        else:
+            parts.append(getattr(v, "text", str(v)))
+    return " ".join(parts)
 
 
 def _rollers_below(bench, limit: float):

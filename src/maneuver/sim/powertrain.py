@@ -64,6 +64,18 @@ class EngineMap:
         return t
 
 
+def engine_rpm_at(v_mps: float, pt: Powertrain, gear: int, wheel_radius_m: float) -> float:
+    """PT-2, PT-4: the engine speed of a locked drive line in a gear, n_e = v N / r x 60 / (2 pi),
+    N = N_gear N_final (for an automatic: the gearbox input, the converter's turbine)."""
+    return v_mps / wheel_radius_m * pt.ratios[gear - 1] * pt.final_drive * RPM_PER_RAD_S
+
+
+def road_speed_at(engine_rpm: float, pt: Powertrain, gear: int, wheel_radius_m: float) -> float:
+    """DRV-4: PT-2 turned round, the road speed at which a gear turns the engine at `engine_rpm`,
+    v = n_e (2 pi / 60) r / N (a shift manoeuvre set by engine speed)."""
+    return engine_rpm / RPM_PER_RAD_S * wheel_radius_m / (pt.ratios[gear - 1] * pt.final_drive)
+
+
 def schedule_gear(s: ShiftSchedule, gears: int, gear: int, v_kmh: float, pedal: float) -> int:
     """PT-6: the gear the shift lines want, from the present gear (hysteresis between the lines)."""
     g = max(1, gear)
