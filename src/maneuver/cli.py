@@ -7,6 +7,7 @@ No traceback reaches a user for bad input: every ManeuverError is rendered as pa
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import os
 import signal
 import sys
@@ -18,7 +19,7 @@ from rich.table import Table
 from rich.text import Text
 
 from maneuver import __version__
-from maneuver.errors import ManeuverError, SourceError, SourceErrors
+from maneuver.errors import ManeuverError, SequenceSemanticError, SourceError, SourceErrors
 from maneuver.units import UNITS
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD = 0, 1, 2
@@ -69,6 +70,25 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --overrun stop: this many overruns in a row stop the run safely (default 10)")
 
     r.add_argument("--no-mdf", action="store_true", help="no recording.mf4 beside recording.csv")
+
+    g = sub.add_parser("regress", help="run a batch of sequences against vehicles, in parallel (docs/regression.md)")
+    g.add_argument("inputs", nargs="*",
+                   help="a regress.toml matrix, or sequence files and globs (default: ./regress.toml)")
+    g.add_argument("--vehicles", nargs="+", metavar="FILE", default=[],
+                   help="vehicle files and globs to run every sequence against (default: each sequence's own)")
+    g.add_argument("--bench", help="bench name or file instead of the one each sequence names")
+    g.add_argument("--out", type=Path, help="the batch's folder (default: runs/<matrix or batch name>)")
+    g.add_argument("--workers", type=int, help="local worker processes (default: the matrix's, else the CPU count)")
+    g.add_argument("--cluster", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead of locally")
+    g.add_argument("--baseline", type=Path, metavar="DIR", help="compare key figures with DIR/baseline.json")
+    g.add_argument("--update-baseline", action="store_true",
+                   help="write this batch's figures as the baseline (into --baseline DIR, else the batch's folder)")
+    g.add_argument("--rerun-failed", type=Path, metavar="DIR", help="run again only what did not pass in batch DIR")
+    g.add_argument("--mdf", action="store_true", help="also write each run's recording.mf4")
+    g.add_argument("--run-reports", choices=("all", "failed"), default="all",
+                   help="each run's report.html for every run, or only for those that did not pass (a large "
+                        "study's summary is in index.html either way)")
+    g.add_argument("--quiet", action="store_true", help="no line per finished run")
 
     rp = sub.add_parser("report", help="write a run folder's reports again (junit.xml, recording.mf4)")
     rp.add_argument("dir", type=Path)
@@ -125,6 +145,14 @@ def cmd_run(args, err: Console, out: Console) -> int:
                               args.calibration)
     except ManeuverError as e:
         _print_errors(e, err)
+        return EXIT_BAD
+    if plan.sequence.variations:
+        from maneuver.model.variation import expand
+
+        seq = plan.sequence
+        _print_errors(SequenceSemanticError(seq.path, seq.variations[0].span,
+                                            f"this sequence is a study of {len(expand(seq.variations))} runs",
+                                            f"run it with: maneuver regress {args.file}", source=seq.source), err)
         return EXIT_BAD
     out_dir = args.out or Path("runs") / args.file.stem
     show = not args.quiet
@@ -279,6 +307,70 @@ def _reports(out_dir: Path, err: Console, mdf: bool) -> bool:
         return False
 
 
+def cmd_regress(args, err: Console, out: Console) -> int:
+    from maneuver.regress import batch as b
+    from maneuver.regress.matrix import Matrix, RunGroup, load_matrix
+
+    tolerances = None
+    if args.rerun_failed is not None:
+        if args.inputs or args.vehicles:
+            err.file.write("error: --rerun-failed DIR takes the runs from DIR/batch.json; give no inputs\n")
+            return EXIT_BAD
+        plan, earlier = b.rerun_plan(args.rerun_failed)
+        name, tolerances, workers = earlier["name"] + "-rerun", earlier.get("tolerances"), None
+        default_out = args.rerun_failed.with_name(args.rerun_failed.name + "-rerun")
+    else:
+        inputs = args.inputs or (["regress.toml"] if Path("regress.toml").is_file() else [])
+        if not inputs:
+            err.file.write("error: give a regress.toml matrix or sequence files (no ./regress.toml here)\n")
+            return EXIT_BAD
+        matrices = [i for i in inputs if i.endswith(".toml")]
+        if matrices and (len(inputs) > 1 or args.vehicles):
+            err.file.write("error: a matrix names its sequences and vehicles itself: give it alone\n")
+            return EXIT_BAD
+        if matrices:
+            path = Path(matrices[0])
+            matrix, text = load_matrix(path)
+            base, mpath = path.parent, str(path)
+        else:
+            matrix = Matrix(name="batch", runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
+            base, mpath, text = Path.cwd(), "", ""
+        if args.bench:
+            matrix = matrix.model_copy(update={"runs": [r.model_copy(update={"bench": args.bench})
+                                                        for r in matrix.runs]})
+        plan = b.expand(matrix, base, mpath, text)
+        name, workers = matrix.name, matrix.workers
+        tolerances = {k: t.model_dump() for k, t in matrix.tolerances.items()}
+        default_out = Path("runs") / name
+    plan.specs[:] = [replace(s, mdf=args.mdf or s.mdf, html=args.run_reports) for s in plan.specs]
+    out_dir = args.out or default_out
+    if args.rerun_failed is not None and out_dir.resolve() == args.rerun_failed.resolve():
+        err.file.write("error: the rerun needs its own --out folder: DIR keeps the batch it reruns\n")
+        return EXIT_BAD
+    workers = args.workers or workers or os.cpu_count() or 1
+
+    def progress(i: int, n: int, rec: dict) -> None:
+        why = f"  {rec['message'].splitlines()[0][:100]}" if rec["message"] and rec["verdict"] != "passed" else ""
+        out.print(f"[{i}/{n}] {rec['id']}: ", _verdict(rec["verdict"]), why, sep="", markup=False, soft_wrap=True)
+
+    where = args.cluster or f"{workers} local worker{'s' if workers != 1 else ''}"
+    skipped = sum(r["verdict"] == "not applicable" for r in plan.decided.values())
+    if not args.quiet:
+        out.print(f"{name}: {len(plan.specs)} runs on {where}"
+                  + (f"; {skipped} sequence-vehicle pairs not applicable" if skipped else ""), markup=False)
+    wall0 = time.perf_counter()
+    result = b.run_batch(plan, b.BatchOptions(out=out_dir, name=name, workers=workers, cluster=args.cluster,
+                                              baseline=args.baseline, update_baseline=args.update_baseline,
+                                              tolerances=tolerances, progress=None if args.quiet else progress))
+    wall = time.perf_counter() - wall0
+    summary = (out_dir / "summary.txt").read_text(encoding="utf-8")
+    if not args.quiet:
+        out.print(summary.rstrip(), markup=False, highlight=False, soft_wrap=True)
+    out.print(f"verdict: ", _verdict(result["verdict"]), f"  {len(plan.specs)} runs in {wall:.1f} s  ->  "
+              f"{out_dir}/index.html", sep="", soft_wrap=True)
+    return b.exit_code(result)
+
+
 def cmd_report(args, err: Console, out: Console) -> int:
     if not (args.dir / "result.json").is_file():
         err.file.write(f"error: {args.dir} holds no result.json: not a run's output folder\n")
@@ -380,6 +472,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_report(args, err, out)
         if args.command == "plot":
             return cmd_plot(args, err, out)
+        if args.command == "regress":
+            return cmd_regress(args, err, out)
         return cmd_run(args, err, out)
     except ManeuverError as e:
         _print_errors(e, err)

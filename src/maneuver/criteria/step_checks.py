@@ -11,7 +11,7 @@ from maneuver.criteria.signal_check import CriterionResult
 from maneuver.model import sequence as m
 from maneuver.params.vehicle import Vehicle
 from maneuver.scheduler.actions import CoastdownRecord
-from maneuver.procedures.corrections import K0_GTR15_PER_K, REFERENCES, absorb_f1, to_reference
+from maneuver.procedures.corrections import K0_GTR15_PER_K, REFERENCES, absorb_f1, to_reference, two_term_equivalent
 from maneuver.procedures.statistics import monte_carlo, precision_pct, student_t
 from maneuver.procedures.variant import predict
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
@@ -97,7 +97,14 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
                     verdict="failed", message=f"{tag}: too few bands were measured to fit {c.coef}", step=step.name))
             if isinstance(c, m.CoefCheck) and fit is not None:
                 key, unit = _UNITS[c.coef]
-                want = getattr(target, key)
+                against, note = target, ""
+                if "f1" not in fit.terms and target.f1_N_per_kmh != 0.0:
+                    # a two-term fit is judged against the target in the same form, over this
+                    # coastdown's speed range (COR-4), not against the three-term f0
+                    lo, hi = speed_range_kmh(rec.edges)
+                    against = two_term_equivalent(target, lo, hi)
+                    note = f" (its f0-f2 form over {lo:g}-{hi:g} km/h)"
+                want = getattr(against, key)
                 got = getattr(corrected if corrected is not None else fit.coefficients, key)
                 err = abs(got - want) / abs(want) if want != 0 else abs(got)
                 ok = err <= c.tolerance.value + 1e-12
@@ -106,7 +113,7 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
                     expected=f"{want:.6g} {unit} +- {c.tolerance.text}", expected_value=want, actual=got,
                     unit=unit, time_s=rec.end_s, verdict="passed" if ok else "failed",
                     message=f"{tag}: fitted {c.coef}{' corrected to ' + correction[0].name if correction else ''} = "
-                            f"{got:.6g} {unit}, target {want:.6g} {unit} "
+                            f"{got:.6g} {unit}, target {want:.6g} {unit}{note} "
                             f"({(got - want) / want * 100 if want else 0:+.2f} %)",
                     step=step.name))
     current = [r for r in records if not r.superseded]

@@ -229,7 +229,8 @@ def _end_of_code(line: str) -> int:
     return len(re.sub(r'#[^"]*$', "", line).rstrip()) + 1
 
 
-_HEADER_KEYWORDS = {"sequence", "vehicle", "bench", "timestep", "record", "seed"}
+_HEADER_KEYWORDS = {"sequence", "vehicle", "bench", "timestep", "record", "seed", "vary", "sample"}
+_DISTRIBUTIONS = {"normal": "normal(mean, sd)", "uniform": "uniform(low, high)"}
 
 
 def _word_at(text: str, pos: int) -> str:
@@ -315,6 +316,26 @@ class _ToModel(Transformer):
 
     def h_seed(self, meta, n):
         return ("seed", m.Setting(int(n), _token_span(n)))
+
+    def parameter(self, meta, *names):
+        return m.Setting(".".join(str(n) for n in names), _span(meta))
+
+    def h_vary(self, meta, key, *numbers):
+        return ("vary", m.Vary(key.value, tuple(float(x) for x in numbers), key.span))
+
+    def h_sample(self, meta, key, dist, a, b, n, seed):
+        if str(dist) not in _DISTRIBUTIONS:
+            close = difflib.get_close_matches(str(dist), list(_DISTRIBUTIONS), n=1)
+            raise _Semantic(_token_span(dist), f"unknown distribution '{dist}'",
+                            f"did you mean '{close[0]}'?" if close else "write normal(mean, sd) or uniform(low, high)")
+        if int(n) < 1:
+            raise _Semantic(_token_span(n), "a study samples at least once: n 1 or more")
+        a, b = float(a), float(b)
+        if str(dist) == "normal" and b <= 0.0:
+            raise _Semantic(_span(meta), f"normal(mean, sd) needs a standard deviation above zero, got {b:g}")
+        if str(dist) == "uniform" and b <= a:
+            raise _Semantic(_span(meta), f"uniform(low, high) needs high above low, got {a:g} and {b:g}")
+        return ("vary", m.Sample(key.value, str(dist), a, b, int(n), int(seed), key.span))
 
     # ---- blocks
     def step(self, meta, name, timeout, *stmts):
@@ -646,6 +667,7 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
             raise SequenceSemanticError(path, inner.span, inner.message, inner.hint, source=text) from None
         raise
     fields: dict[str, object] = {}
+    variations: list[m.Vary | m.Sample] = []
     steps: list[m.Step] = []
     monitors: list[m.Monitor] = []
     for item in items:
@@ -653,6 +675,8 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
             steps.append(item)
         elif isinstance(item, tuple) and item[0] == "monitors":
             monitors.extend(item[1])
+        elif isinstance(item, tuple) and item[0] == "vary":
+            variations.append(item[1])
         else:
             key, value = item
             if key in fields:
@@ -676,6 +700,7 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
         steps=tuple(steps),
         monitors=tuple(monitors),
         source=text,
+        variations=tuple(variations),
     )
 
 

@@ -13,12 +13,15 @@ from maneuver.dsl.parser import parse_file
 from maneuver.bench import bench_factory
 from maneuver.errors import ManeuverError, PluginNotFound, SequenceSemanticError, SourceError, SourceErrors, Span
 from maneuver.model import sequence as m
+from maneuver.model import variation as variation_m
 from maneuver.model.signals import FIGURES, METRICS, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
+from maneuver.params import overrides
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.sim import road_profile
 from maneuver.sim.environment import ROLLING_MODELS
+from maneuver.sim.powertrain import engine_rpm_at, road_speed_at
 from maneuver.sim.tyre import SURFACES
 from maneuver.sim.rls import max_inertia_ratio
 from maneuver.sim.roadload import Coefficients
@@ -51,6 +54,7 @@ class Plan:
     cars: dict = field(default_factory=dict)  # 'change car' paths (as written) -> Vehicle
     calibration_path: str | None = None  # as written (header or command line)
     checked: bool = False  # made by check_model: a real bench runs nothing else
+    variation: dict = field(default_factory=dict)  # the varied vehicle parameters of this run of a study
 
 
 class _Checker:
@@ -152,10 +156,11 @@ class _Checker:
 
 def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: str | None = None,
                    timestep_s: float | None = None, seed: int | None = None,
-                   physics_step_s: float | None = None, calibration: str | Path | None = None) -> Plan:
-    """Parse and check a sequence file; overrides come from the command line."""
+                   physics_step_s: float | None = None, calibration: str | Path | None = None,
+                   variation: dict[str, float] | None = None) -> Plan:
+    """Parse and check a sequence file; overrides come from the command line (or a batch)."""
     seq = parse_file(path)
-    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s, calibration)
+    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s, calibration, variation)
 
 
 def _step_setting(c: "_Checker", q: m.Quantity | None, override: float | None, default: float, what: str) -> float:
@@ -177,7 +182,10 @@ def _step_setting(c: "_Checker", q: m.Quantity | None, override: float | None, d
 
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
                 timestep_s: float | None = None, seed: int | None = None,
-                physics_step_s: float | None = None, calibration_override: str | Path | None = None) -> Plan:
+                physics_step_s: float | None = None, calibration_override: str | Path | None = None,
+                variation: dict[str, float] | None = None) -> Plan:
+    """`variation`: vehicle parameters (table.key -> value) of one run of a study; without it, a
+    study's own parameter sets are all checked."""
     c = _Checker(seq)
     base = Path(seq.path).parent
 
@@ -221,6 +229,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
                 c.errors.extend(e.errors)
             except SourceError as e:
                 c.errors.append(e)
+    veh = _check_variation(c, veh, variation)
 
     bench_ref = bench_override or (seq.bench.value if seq.bench is not None else DEFAULT_BENCH)
     bench_params: BenchParams | None = None
@@ -255,6 +264,8 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
                     "use a shorter timestep, or a 'physics step' that divides it")
 
     physical = seq.road_load is not None and seq.road_load.value == "physical"
+    if not physical:
+        _refuse_idle_parameters(c, variation)
     if bench_params is not None and bench_params.layout in ("4x4", "4x2") and not physical:
         c.error(seq.bench.span if seq.bench is not None else Span(1, 1, 1),
                 f"the {bench_params.layout} bench simulates the road per wheel, in physical form",
@@ -332,7 +343,55 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     return Plan(seq, veh, vehicle_path or "none", bench_params, bench_ref, dt, record_hz,
                 seed if seed is not None else (seq.seed if seq.seed is not None else 0), h,
                 seq.road_load.value if seq.road_load is not None else "coefficients",
-                control, cal, dict(c.cars), cal_name if cal is not None else None, checked=True)
+                control, cal, dict(c.cars), cal_name if cal is not None else None, checked=True,
+                variation=dict(variation or {}))
+
+
+def _check_variation(c: _Checker, veh: Vehicle | None, variation: dict[str, float] | None) -> Vehicle | None:
+    """A study's parameter sets (docs/regression.md): every one must leave a valid vehicle. With
+    `variation` (one run of a study, from maneuver regress), the vehicle of that run."""
+    seq = c.seq
+    try:
+        sets = variation_m.expand(seq.variations)
+    except variation_m.VariationError as e:
+        c.error(e.span, e.message, e.hint)
+        return veh
+    if seq.variations and veh is None:
+        c.error(seq.variations[0].span, "a study varies the car's parameters: it needs a vehicle")
+        return veh
+    if veh is None:
+        return veh
+    if variation is not None:
+        try:
+            return overrides.apply(veh, variation)
+        except overrides.OverrideError as e:
+            c.error(Span(1, 1, 1), f"{e.message} (a varied parameter of this run)", e.hint)
+            return veh
+    where = variation_m.spans(seq.variations)
+    for ps in sets:
+        try:
+            overrides.apply(veh, ps.as_dict())
+        except overrides.OverrideError as e:
+            n = next((v.n for v in seq.variations if isinstance(v, m.Sample)), 0)
+            which = f"sample {ps.sample + 1} of {n}: " if ps.sample is not None else ""
+            c.error(where.get(e.key, seq.variations[0].span), which + e.message, e.hint)
+            break  # one bad set is enough to see the problem
+    return veh
+
+
+def _refuse_idle_parameters(c: _Checker, variation: dict[str, float] | None) -> None:
+    """A [physical] parameter does nothing to a road simulated from coefficients: a study of it
+    would run all night to show no effect."""
+    declared = [(v.key, v.span) for v in c.seq.variations] + [(k, Span(1, 1, 1)) for k in (variation or {})]
+    for key, span in declared:
+        try:
+            full = overrides.resolve(key)
+        except overrides.OverrideError:
+            continue  # reported where the study is expanded
+        if full.startswith("physical."):
+            c.error(span, f"{key} acts only on a road load in physical form; this sequence simulates the road "
+                          "from the vehicle's coefficients", "add the header line: road load physical")
+            return
 
 
 def _check_force_control(c: _Checker, span: Span) -> None:
@@ -361,6 +420,61 @@ def _a(dimension: str) -> str:
     """'a speed', 'an acceleration', 'a rotational speed': a dimension's name in a message."""
     words = dimension.replace("_", " ")
     return f"an {words}" if words[:1] in "aeiou" else f"a {words}"
+
+
+def _check_shift_manoeuvre(c, node: m.ShiftManoeuvre, veh: Vehicle | None, speed_ok) -> m.Quantity | None:
+    """`shift from A to B at V|N rpm pedal P`: the gears, the engine speeds in both gears, the start
+    speed (given, or from the engine speed in gear A, DRV-4) within the bench's limit. Returns the
+    start speed, or None when it cannot be known."""
+    at = node.speed
+    by_rpm = at.dimension == "rotational_speed"
+    start = None if by_rpm else at
+    if not by_rpm and at.dimension != "speed":
+        c.error(at.span, f"the shift point must be a speed (km/h, mph, m/s) or an engine speed (rpm), got "
+                         f"{at.text} ({_a(at.dimension)})")
+        start = None
+    if _needs_driver(c, node, veh, "a shift manoeuvre"):
+        pt = veh.powertrain
+        if pt.type == "electric":
+            c.error(node.span, "an electric drive with a single ratio has no gears to shift")
+        else:
+            start = _check_shift_gears(c, node, veh, start)
+    if start is not None:
+        speed_ok(start, "the start speed" if by_rpm else "the shift speed")
+    if c.dim(node.pedal, "ratio", "the pedal") and not 0.0 < node.pedal.value <= 1.0:
+        c.error(node.pedal.span, f"the pedal lies between 0 and 100 %, got {node.pedal.text}")
+    if c.dim(node.timeout, "time", "a timeout"):
+        c.positive(node.timeout, "a timeout")
+    return start
+
+
+def _check_shift_gears(c, node: m.ShiftManoeuvre, veh: Vehicle, start: m.Quantity | None) -> m.Quantity | None:
+    """Both gears exist and differ by one; the engine turns between idle and max_rpm in both at the
+    start speed, which an engine speed in gear A gives (DRV-4)."""
+    pt, r, at = veh.powertrain, veh.wheels.radius_m, node.speed
+    missing = [g for g in (node.gear_from, node.gear_to) if not 1 <= g <= pt.gears]
+    for g in missing:
+        c.error(node.span, f"gear {g} does not exist: the vehicle has gears 1 to {pt.gears}")
+    if abs(node.gear_from - node.gear_to) != 1:
+        c.error(node.span, "a shift manoeuvre changes one gear up or down")
+        return start
+    if missing or pt.engine is None or at.dimension not in ("speed", "rotational_speed"):
+        return start
+    idle, top = pt.engine.idle_rpm, pt.engine.max_rpm
+    gears = (node.gear_from, node.gear_to)
+    if at.dimension == "rotational_speed":
+        if not idle <= at.value <= top:
+            c.error(at.span, f"the engine cannot run at {at.text}: it turns between {idle:g} and {top:g} rpm")
+            return None
+        v = road_speed_at(at.value, pt, node.gear_from, r)
+        start = m.Quantity(v, "speed", f"{v * 3.6:.4g} km/h ({at.text} in gear {node.gear_from})", at.span)
+        gears = (node.gear_to,)  # gear A turns the engine at the given speed
+    for g in gears:
+        rpm = engine_rpm_at(start.value, pt, g, r)
+        if not idle <= rpm <= top:
+            c.error(at.span, f"at {start.text} in gear {g} the engine would turn at {rpm:.0f} rpm, "
+                             f"outside {idle:g}..{top:g} rpm")
+    return start
 
 
 def _is_file(path: str | Path) -> bool:
@@ -514,28 +628,7 @@ def _check_body(c: _Checker, body, veh: Vehicle | None, bench: BenchParams | Non
             gear[0] = "in gear"
 
         if isinstance(node, m.ShiftManoeuvre):
-            if _needs_driver(c, node, veh, "a shift manoeuvre"):
-                pt = veh.powertrain
-                if pt.type == "electric":
-                    c.error(node.span, "an electric drive with a single ratio has no gears to shift")
-                else:
-                    for g in (node.gear_from, node.gear_to):
-                        if not 1 <= g <= pt.gears:
-                            c.error(node.span, f"gear {g} does not exist: the vehicle has gears 1 to {pt.gears}")
-                    if abs(node.gear_from - node.gear_to) != 1:
-                        c.error(node.span, "a shift manoeuvre changes one gear up or down")
-                    elif node.speed.dimension == "speed" and pt.engine is not None:
-                        for g in (node.gear_from, node.gear_to):
-                            rpm = node.speed.value / veh.wheels.radius_m * pt.ratios[g - 1] * pt.final_drive * 9.5493
-                            if not pt.engine.idle_rpm <= rpm <= pt.engine.max_rpm:
-                                c.error(node.speed.span, f"at {node.speed.text} in gear {g} the engine would turn at "
-                                        f"{rpm:.0f} rpm, outside {pt.engine.idle_rpm:g}..{pt.engine.max_rpm:g} rpm")
-            speed_ok(node.speed, "the shift speed")
-            if c.dim(node.pedal, "ratio", "the pedal") and not 0.0 < node.pedal.value <= 1.0:
-                c.error(node.pedal.span, f"the pedal lies between 0 and 100 %, got {node.pedal.text}")
-            if c.dim(node.timeout, "time", "a timeout"):
-                c.positive(node.timeout, "a timeout")
-            last_speed[0] = node.speed
+            last_speed[0] = _check_shift_manoeuvre(c, node, veh, speed_ok)
             gear[0] = "in gear"
             continue
         timeout = getattr(node, "timeout", None)

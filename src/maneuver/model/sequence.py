@@ -150,7 +150,7 @@ class ShiftManoeuvre:
 
     gear_from: int
     gear_to: int
-    speed: Quantity
+    speed: Quantity  # a speed, or an engine speed (rpm) in gear_from: the start speed follows (DRV-4)
     pedal: Quantity
     timeout: Quantity | None
     span: Span
@@ -389,6 +389,28 @@ class Setting:
 
 
 @dataclass(frozen=True, slots=True)
+class Vary:
+    """`vary KEY in [a, b, ...]`: one run per value; several vary lines make a grid."""
+
+    key: str  # as written
+    values: tuple[float, ...]
+    span: Span  # the key
+
+
+@dataclass(frozen=True, slots=True)
+class Sample:
+    """`sample KEY ~ normal(mean, sd) n N seed S` (or uniform(low, high)): a Monte Carlo study."""
+
+    key: str
+    distribution: str  # "normal" | "uniform"
+    a: float
+    b: float
+    n: int
+    seed: int
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
 class Sequence:
     path: str
     name: str | None
@@ -404,3 +426,4 @@ class Sequence:
     road_load: Setting | None = None  # "physical" | "coefficients"
     control: Setting | None = None  # "speed" | "force": how the bench simulates the road
     calibration: Setting | None = None  # a saved parasitic-loss calibration (file path)
+    variations: tuple[Vary | Sample, ...] = ()  # a study: the runs of maneuver regress (docs/regression.md)

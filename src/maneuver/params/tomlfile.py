@@ -138,6 +138,8 @@ _BOUNDS = {
 def _submodel(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
     cur: type[BaseModel] | None = model
     for key in loc:
+        if isinstance(key, int) and cur is not None:
+            continue  # an index into an array of tables: the table's model stays the same
         if cur is None or not isinstance(key, str) or key not in cur.model_fields:
             return None
         ann = cur.model_fields[key].annotation

@@ -61,6 +61,19 @@ class Wheels(_Strict):
     radius_m: float = Field(gt=0.15, le=0.8, description="dynamic rolling radius of the driven wheels")
     driven_axle_inertia_kg_m2: float = Field(
         ge=0.0, le=50.0, description="inertia turning with the driven wheels on the rollers in neutral")
+    tyre_pressure_bar: float | None = Field(
+        default=None, gt=0.8, le=6.0, description="inflation pressure of the test; None: the nominal one")
+    tyre_pressure_nominal_bar: float = Field(
+        default=2.3, gt=0.8, le=6.0, description="the pressure the file's rolling losses were measured at")
+    rolling_pressure_exponent: float = Field(
+        default=-0.3, ge=-1.0, le=0.0, description="alpha of f_r ~ p^alpha (PHY-8, SAE J2452's pressure term)")
+
+    @property
+    def rolling_pressure_factor(self) -> float:
+        """PHY-8: the tyres' rolling resistance at the test pressure over that at the nominal one."""
+        if self.tyre_pressure_bar is None:
+            return 1.0
+        return (self.tyre_pressure_bar / self.tyre_pressure_nominal_bar) ** self.rolling_pressure_exponent
 
 
 class Physical(_Strict):
@@ -110,6 +123,16 @@ class Vehicle(_Strict):
     @property
     def effective_mass_kg(self) -> float:
         return self.mass.effective_kg
+
+    def losses_on_rollers(self) -> Coefficients:
+        """The car's own losses on the rollers at the test's tyre pressure (PHY-8): the tyres' part of
+        F0, which is F0 less the drive line's drag, scales with the pressure factor."""
+        c = self.on_rollers.coefficients()
+        k = self.wheels.rolling_pressure_factor
+        if k == 1.0:
+            return c
+        drag = self.physical.drive_line_drag_N if self.physical is not None else 0.0
+        return Coefficients(drag + (c.f0_N - drag) * k, c.f1_N_per_kmh, c.f2_N_per_kmh2)
 
     def dyno_set(self) -> Coefficients:
         """Dyno set coefficients; without a [dyno] table the bench is set to the target itself."""

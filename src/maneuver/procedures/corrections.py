@@ -42,6 +42,20 @@ def to_reference(c: Coefficients, temperature_K: float, pressure_Pa: float, ref:
     return Coefficients(c.f0_N * k_roll, c.f1_N_per_kmh * k_roll, c.f2_N_per_kmh2 * k2)
 
 
+def two_term_equivalent(c: Coefficients, v_low_kmh: float, v_high_kmh: float) -> Coefficients:
+    """COR-4: the f0 + f2 v^2 closest to A + B v + C v^2 over a uniform speed range (least squares
+    with both terms free, as a two-term coastdown fit frees them); what such a fit is judged against."""
+    def moment(k: int) -> float:  # mean of v^k over the range
+        return (v_high_kmh ** (k + 1) - v_low_kmh ** (k + 1)) / ((k + 1) * (v_high_kmh - v_low_kmh))
+
+    m0, m1, m2, m3, m4 = (moment(k) for k in range(5))
+    det = m0 * m4 - m2 * m2
+    b = c.f1_N_per_kmh
+    da = b * (m1 * m4 - m2 * m3) / det
+    dc = b * (m0 * m3 - m2 * m1) / det
+    return Coefficients(c.f0_N + da, 0.0, c.f2_N_per_kmh2 + dc)
+
+
 def absorb_f1(c: Coefficients, v_low_kmh: float, v_high_kmh: float) -> Coefficients:
     """COR-3: keep f2, move f1 into f0 by least squares over a uniform speed range: f0 + f1 v_mean."""
     return Coefficients(c.f0_N + c.f1_N_per_kmh * 0.5 * (v_low_kmh + v_high_kmh), 0.0, c.f2_N_per_kmh2)

@@ -9,13 +9,13 @@ from pathlib import Path
 from maneuver.report.junit import junit_xml
 
 
-def write_reports(out_dir: Path, mdf: bool = True) -> list[Path]:
+def write_reports(out_dir: Path, mdf: bool = True, html: bool = True) -> list[Path]:
     result = json.loads((out_dir / "result.json").read_text(encoding="utf-8"))
     written = []
     path = out_dir / "junit.xml"
     path.write_text(junit_xml(result), encoding="utf-8")
     written.append(path)
-    if (out_dir / "recording.csv").is_file():
+    if html and (out_dir / "recording.csv").is_file():
         from maneuver.report.html import html_report
 
         path = out_dir / "report.html"

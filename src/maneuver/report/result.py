@@ -40,7 +40,8 @@ def result_dict(res: RunResult) -> dict:
                      "record_hz_actual": round(1.0 / (max(1, round(1.0 / (plan.record_hz * plan.timestep_s)))
                                                       * plan.timestep_s), 6),
                      "seed": plan.seed,
-                     "load_cell_noise": res.noise},
+                     "load_cell_noise": res.noise,
+                     "variation": plan.variation or None},  # a study's run: its varied vehicle parameters
         "verdict": res.verdict,
         "reason": res.reason,
         "bench_state": {  # what the bench is left with: the dyno setting and the loss calibration

@@ -32,7 +32,7 @@ class CarOnRollers:
         self.vehicle = vehicle
         r = vehicle.wheels.radius_m
         self.mass_on_rollers_kg = vehicle.neutral_inertia_on_rollers_kg
-        self.c0, self.c1, self.c2 = vehicle.on_rollers.coefficients().scaled(loss_scale).si()
+        self.c0, self.c1, self.c2 = vehicle.losses_on_rollers().scaled(loss_scale).si()
         self.pt = ptm.build(vehicle.powertrain, r) if vehicle.powertrain else None
         self._electric = self.pt is not None and self.pt.kind == "electric"
         self.brake_force_max_N = brake_force_on_rollers_N(vehicle, all_wheels=False)
@@ -117,7 +117,7 @@ class FourWheelCar:
         share = ph.front_axle_load_share
         self.brake_share = [share / 2, share / 2, (1 - share) / 2, (1 - share) / 2]
         self.extra_brake = [0.0, 0.0, 0.0, 0.0]
-        c0, c1, c2 = vehicle.on_rollers.coefficients().si()
+        c0, c1, c2 = vehicle.losses_on_rollers().si()
         self.loss = (c0 / 4, c1 / 4, c2 / 4)  # the car's own losses on the rollers, per wheel
         self.n_driven = n
         self.coupled_now_kg = self.coupled_mass_kg

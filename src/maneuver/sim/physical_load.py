@@ -25,13 +25,15 @@ class PhysicalRoadLoad:
         self.k_roller = envm.roller_curvature_factor(vehicle.wheels.radius_m, roller_radius_m)
         share = {"front": ph.front_axle_load_share, "rear": 1.0 - ph.front_axle_load_share, "both": 1.0}
         self.driven_share = share[ph.driven_axle]
+        self.k_pressure = vehicle.wheels.rolling_pressure_factor  # PHY-8: the test's tyre pressure
 
     def f_r(self, v: float) -> float:
-        """The tyres' rolling-resistance coefficient: the file's model, or the one the sequence set."""
+        """The tyres' rolling-resistance coefficient: the file's model, or the one the sequence set,
+        at the test's tyre pressure (PHY-8)."""
         x = self.env.rolling
         if x is None:
-            return self._file_f_r(v)
-        return x if isinstance(x, float) else envm.ROLLING_MODELS[x](v)
+            return self._file_f_r(v) * self.k_pressure
+        return (x if isinstance(x, float) else envm.ROLLING_MODELS[x](v)) * self.k_pressure
 
     def mass_kg(self) -> float:
         env = self.env

@@ -1,0 +1,78 @@
+"""A study's parameter sets: the grid of its `vary` lines times the draws of its `sample` lines.
+
+Each `vary` multiplies the runs by its number of values; the `sample` lines of a study draw the
+same number n of values, each from its own seeded generator (numpy PCG64), so a study's runs are
+the same on every machine. Every grid point gets the same n draws (common random numbers), so the
+grid points differ only by the grid's parameters. docs/regression.md.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from maneuver.model import sequence as m
+from maneuver.params import overrides
+
+
+@dataclass(frozen=True, slots=True)
+class ParameterSet:
+    index: int  # 0-based, grid-major
+    values: tuple[tuple[str, float], ...]  # (table.key, value), in the order the study declares them
+    sample: int | None  # the draw, 0-based, when the study samples
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(self.values)
+
+    @property
+    def label(self) -> str:
+        return " ".join(f"{k.rsplit('.', 1)[-1]}={v:.6g}" for k, v in self.values)
+
+
+class VariationError(ValueError):
+    def __init__(self, span: m.Span, message: str, hint: str | None = None):
+        super().__init__(message)
+        self.span, self.message, self.hint = span, message, hint
+
+
+def _draws(s: m.Sample) -> np.ndarray:
+    rng = np.random.Generator(np.random.PCG64(s.seed))
+    if s.distribution == "normal":
+        return rng.normal(s.a, s.b, s.n)
+    return rng.uniform(s.a, s.b, s.n)
+
+
+def expand(variations: tuple[m.Vary | m.Sample, ...]) -> list[ParameterSet]:
+    """Every parameter set of a study; one empty set when there is nothing to vary."""
+    keys: dict[str, m.Span] = {}
+    for v in variations:
+        try:
+            key = overrides.resolve(v.key)
+        except overrides.OverrideError as e:
+            raise VariationError(v.span, e.message, e.hint) from None
+        if key in keys:
+            raise VariationError(v.span, f"'{v.key}' is varied twice (line {keys[key].line} varies it too)")
+        keys[key] = v.span
+    grid = [v for v in variations if isinstance(v, m.Vary)]
+    samples = [v for v in variations if isinstance(v, m.Sample)]
+    if len({s.n for s in samples}) > 1:
+        raise VariationError(samples[1].span, f"the samples of a study are drawn together: n {samples[1].n} here, "
+                                              f"n {samples[0].n} on line {samples[0].span.line}",
+                             "give every sample line the same n")
+    grid_keys = [overrides.resolve(v.key) for v in grid]
+    sample_keys = [overrides.resolve(s.key) for s in samples]
+    draws = [_draws(s) for s in samples]
+    n = samples[0].n if samples else None
+    out = []
+    for point in itertools.product(*(v.values for v in grid)):
+        for k in range(n or 1):
+            values = tuple(zip(grid_keys, point)) + tuple((key, float(d[k])) for key, d in zip(sample_keys, draws))
+            out.append(ParameterSet(len(out), values, k if n else None))
+    return out
+
+
+def spans(variations: tuple[m.Vary | m.Sample, ...]) -> dict[str, m.Span]:
+    """Where each varied parameter (table.key) is declared, for errors about its values."""
+    return {overrides.resolve(v.key): v.span for v in variations}

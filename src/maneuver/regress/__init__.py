@@ -1,0 +1,1 @@
+"""maneuver regress: batches of runs, studies, baselines, local and Dask workers (docs/regression.md)."""

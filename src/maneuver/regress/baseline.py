@@ -1,0 +1,76 @@
+"""Baselines: the key figures of an accepted batch, and the drift of a new batch from them.
+
+baseline.json holds, per run id, the figures of regress/figures.py. A drift is a figure outside
+its tolerance (numbers), a changed verdict (text), or a figure one side has and the other lacks.
+Runs the baseline does not know are new, not drifts; runs of the baseline that this batch did
+not run (a --rerun-failed batch runs a few) are not compared.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Callable
+
+from maneuver.errors import ManeuverError
+from maneuver.regress.matrix import Tolerance
+
+SCHEMA = "maneuver.baseline/1"
+
+
+class BaselineError(ManeuverError):
+    pass
+
+
+def load_baseline(folder: Path) -> dict[str, dict]:
+    path = folder / "baseline.json"
+    if not path.is_file():
+        raise BaselineError(f"{folder} holds no baseline.json; write one with --update-baseline")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise BaselineError(f"cannot read {path}: {e}") from None
+    if data.get("schema") != SCHEMA:
+        raise BaselineError(f"{path} is not a maneuver baseline (schema {data.get('schema')!r}, expected {SCHEMA})")
+    return data["runs"]
+
+
+def write_baseline(folder: Path, runs: dict[str, dict]) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "baseline.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps({"schema": SCHEMA, "runs": dict(sorted(runs.items()))}, indent=1) + "\n",
+                   encoding="utf-8")
+    tmp.replace(path)
+    return path
+
+
+def drifts(old: dict, new: dict, tolerance: Callable[[str], Tolerance]) -> list[dict]:
+    """Every figure of one run that left its baseline."""
+    out = []
+    for name in list(old) + [k for k in new if k not in old]:
+        a, b = old.get(name), new.get(name)
+        if a is None or b is None:
+            out.append({"figure": name, "old": a, "new": b, "tolerance": "present in both",
+                        "why": "missing in this batch" if b is None else "not in the baseline"})
+        elif isinstance(a, str) or isinstance(b, str):
+            if a != b:
+                out.append({"figure": name, "old": a, "new": b, "tolerance": "equal", "why": "changed"})
+        else:
+            tol = tolerance(name)
+            if not tol.allows(float(a), float(b)):
+                out.append({"figure": name, "old": a, "new": b, "tolerance": tol.text(),
+                            "why": f"drifted by {b - a:+.6g}"
+                                   + (f" ({(b - a) / abs(a) * 100:+.3g} %)" if a else "")})
+    return out
+
+
+def compare(baseline: dict[str, dict], runs: dict[str, dict], tolerance: Callable[[str], Tolerance]) -> dict:
+    """{run id: [drift, ...]} for the runs both know; and the runs the baseline lacks."""
+    result = {"drifts": {}, "new_runs": sorted(set(runs) - set(baseline)),
+              "compared": sorted(set(runs) & set(baseline))}
+    for rid in result["compared"]:
+        d = drifts(baseline[rid], runs[rid], tolerance)
+        if d:
+            result["drifts"][rid] = d
+    return result

@@ -1,0 +1,237 @@
+"""A batch: expand a matrix into runs, run them, merge their folders, compare with a baseline.
+
+A sequence-vehicle pair that the checker refuses, although the sequence checks with its own
+vehicle and the vehicle file is valid, is "not applicable" (a cornering test on a front-driven
+car): listed with the checker's reason, not run, not a failure. A sequence or vehicle that is
+wrong in itself is an error of the batch.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import shutil
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+from maneuver.errors import ManeuverError, SourceError, SourceErrors
+from maneuver.model import variation as variation_m
+from maneuver.regress import baseline as baseline_m
+from maneuver.regress import executors
+from maneuver.regress.figures import key_figures
+from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, tolerance_for
+from maneuver.regress.outputs import EXIT, SCHEMA, studies, write_outputs
+from maneuver.regress.spec import RunSpec
+
+
+class BatchError(ManeuverError):
+    pass
+
+
+def _render(e: ManeuverError) -> str:
+    return e.render() if isinstance(e, (SourceError, SourceErrors)) else str(e)
+
+
+def _record(spec: RunSpec, verdict: str, message: str) -> dict:
+    return {"id": spec.id, "spec": spec.as_dict(), "verdict": verdict, "message": message, "folder": None,
+            "report": False, "figures": {}}
+
+
+def _paths(patterns: list[str], base: Path, what: str) -> list[str]:
+    out: list[str] = []
+    for p in patterns:
+        full = p if Path(p).is_absolute() else str(base / p)
+        hits = sorted(glob.glob(full)) if glob.has_magic(full) else ([full] if Path(full).exists() else [])
+        if not hits:
+            raise BatchError(f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else ""))
+        out += [h for h in hits if h not in out]
+    return out
+
+
+@dataclass
+class Planned:
+    """The runs of a batch in their order: specs to run, and records decided without running."""
+
+    order: list[str]
+    specs: list[RunSpec]
+    decided: dict[str, dict]
+
+
+def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str = "") -> Planned:
+    from maneuver.dsl.parser import parse_file
+    from maneuver.model.check import check_model
+    from maneuver.params.vehicle import load_vehicle
+
+    plan = Planned([], [], {})
+
+    def add(spec: RunSpec, record: dict | None = None) -> None:
+        if spec.id in plan.order:
+            raise BatchError(f"the run '{spec.id}' is in the matrix twice")
+        plan.order.append(spec.id)
+        if record is None:
+            plan.specs.append(spec)
+        else:
+            plan.decided[spec.id] = record
+
+    def refused(seq, vehicle: str | None, group: RunGroup, short: bool = False) -> str | None:
+        try:
+            check_model(seq, vehicle, group.bench, seed=group.seed)
+            return None
+        except (SourceError, SourceErrors) as e:
+            first = e.errors[0] if isinstance(e, SourceErrors) else e
+            return f"{first.message} (line {first.span.line})" if short else _render(e)
+        except ManeuverError as e:
+            return str(e)
+
+    for gi, group in enumerate(matrix.runs):
+        extra = group_variations(group, gi, matrix_path, matrix_text)
+        vehicles = _paths(group.vehicles, base, "vehicle file") if group.vehicles else [None]
+        for sp in _paths(group.sequences, base, "sequence file"):
+            stem = Path(sp).stem
+            common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise)
+            try:
+                seq = parse_file(sp)
+            except ManeuverError as e:
+                add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", _render(e)))
+                continue
+            own = refused(seq, None, group)
+            if own is not None:
+                add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", own))
+                continue
+            unloaded = seq.vehicle is not None and seq.vehicle.value is None
+            for vp in [None] if unloaded else vehicles:
+                spec = RunSpec(stem + (f"__{Path(vp).stem}" if vp else ""), vehicle=vp, **common)
+                why = group.excluded(spec.id)
+                if why is not None:
+                    add(spec, _record(spec, "not applicable", f"excluded by the matrix: {why}"))
+                    continue
+                if vp is not None:
+                    try:
+                        load_vehicle(vp)
+                    except ManeuverError as e:
+                        add(spec, _record(spec, "error", _render(e)))
+                        continue
+                    why = refused(seq, vp, group, short=True)
+                    if why is not None:
+                        add(spec, _record(spec, "not applicable", why))
+                        continue
+                variations = seq.variations + extra
+                try:
+                    sets = variation_m.expand(variations)
+                except variation_m.VariationError as e:
+                    add(spec, _record(spec, "error", f"{sp}: {e.message}"))
+                    continue
+                if not variations:
+                    add(spec)
+                    continue
+                for ps in sets:
+                    add(replace(spec, id=f"{spec.id}__{ps.index:04d}", variation=ps.values, study=spec.id,
+                                sample=ps.sample))
+    return plan
+
+
+@dataclass
+class BatchOptions:
+    out: Path
+    name: str = "batch"
+    workers: int = 1
+    cluster: str | None = None  # tcp://HOST:PORT of a Dask scheduler
+    baseline: Path | None = None
+    update_baseline: bool = False
+    tolerances: dict | None = None  # matrix [tolerances], as plain data (it goes into batch.json)
+    progress: Callable[[int, int, dict], None] | None = None
+
+
+def _tolerance(tolerances: dict | None) -> Callable[[str], Tolerance]:
+    parsed = {k: Tolerance(**v) for k, v in (tolerances or {}).items()}
+    return lambda figure: tolerance_for(parsed, figure)
+
+
+def run_batch(plan: Planned, opt: BatchOptions) -> dict:
+    """Run what is planned and write the merged folder; returns batch.json's content."""
+    out = opt.out
+    if out.exists():
+        shutil.rmtree(out / "runs", ignore_errors=True)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    records = dict(plan.decided)
+    by_id = {s.id: s for s in plan.specs}
+    walls: dict[str, float] = {}
+    total = len(plan.specs)
+
+    def done(res: dict) -> None:
+        spec = by_id[res["id"]]
+        rec = _record(spec, res["verdict"], res["message"])
+        if res["files"]:
+            folder = out / "runs" / spec.id
+            folder.mkdir(parents=True, exist_ok=True)
+            for name, data in res["files"].items():
+                (folder / name).write_bytes(data)
+            rec["folder"] = f"runs/{spec.id}"
+            rec["report"] = "report.html" in res["files"]
+            if "result.json" in res["files"]:
+                rec["figures"] = key_figures(json.loads(res["files"]["result.json"]))
+        records[spec.id] = rec
+        walls[spec.id] = round(res["wall_s"], 3)
+        if opt.progress:
+            opt.progress(len(walls), total, rec)
+
+    wall0 = time.perf_counter()
+    if opt.cluster:
+        executors.run_dask(plan.specs, opt.cluster, done)
+    else:
+        executors.run_local(plan.specs, opt.workers, done)
+    wall = time.perf_counter() - wall0
+
+    runs = [records[rid] for rid in plan.order]
+    batch = {"schema": SCHEMA, "name": opt.name, "tolerances": opt.tolerances or {}, "runs": runs,
+             "studies": studies(runs), "baseline": None}
+    if opt.baseline is not None or opt.update_baseline:
+        _baseline(batch, opt)
+    counts: dict[str, int] = {}
+    for r in runs:
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    drifted = bool(batch["baseline"] and batch["baseline"]["drifts"] and not opt.update_baseline)
+    worst = max([r["verdict"] for r in runs] + (["drifted"] if drifted else []), key=EXIT.__getitem__,
+                default="passed")
+    batch["counts"] = counts
+    batch["verdict"] = "passed" if worst == "not applicable" else worst
+    write_outputs(out, batch)
+    (out / "timing.json").write_text(json.dumps({  # wall-clock figures: not part of the batch's result
+        "wall_s": round(wall, 3), "workers": opt.workers, "cluster": opt.cluster, "cpu_count": os.cpu_count(),
+        "runs": dict(sorted(walls.items()))}, indent=1) + "\n", encoding="utf-8")
+    return batch
+
+
+def _baseline(batch: dict, opt: BatchOptions) -> None:
+    figures = {r["id"]: r["figures"] for r in batch["runs"] if r["figures"]}
+    folder = opt.baseline if opt.baseline is not None else opt.out
+    old: dict = {}
+    if opt.baseline is not None:
+        if opt.update_baseline and not (folder / "baseline.json").is_file():
+            old = {}
+        else:
+            old = baseline_m.load_baseline(folder)
+    if old:
+        batch["baseline"] = {"folder": str(folder), **baseline_m.compare(old, figures, _tolerance(opt.tolerances))}
+    if opt.update_baseline:
+        baseline_m.write_baseline(folder, {**old, **figures})
+        if batch["baseline"] is not None:
+            batch["baseline"]["updated"] = True
+
+
+def exit_code(batch: dict) -> int:
+    return EXIT[batch["verdict"]]
+
+
+def rerun_plan(folder: Path) -> tuple[Planned, dict]:
+    """The runs of an earlier batch that did not pass, to run again exactly as they were."""
+    path = folder / "batch.json"
+    if not path.is_file():
+        raise BatchError(f"{folder} holds no batch.json: not a batch's output folder")
+    batch = json.loads(path.read_text(encoding="utf-8"))
+    again = [r for r in batch["runs"] if r["verdict"] not in ("passed", "not applicable")]
+    specs = [RunSpec.from_dict(r["spec"]) for r in again]
+    return Planned([s.id for s in specs], specs, {}), batch

@@ -1,0 +1,123 @@
+"""regress.toml: which sequences run against which vehicles, their parameter sets, and the baseline
+tolerances (docs/regression.md). Paths and globs are relative to the matrix file's folder.
+
+    name = "nightly"
+
+    [[runs]]
+    sequences = ["sequences/*.mnv"]
+    vehicles = ["vehicles/*.toml"]
+
+    [[runs]]
+    sequences = ["sequences/coastdown.mnv"]
+    vehicles = ["vehicles/sedan_1600.toml"]
+    vary = { cd = [0.28, 0.30, 0.32] }
+    sample = { n = 50, seed = 7, test_mass_kg = "normal(1600, 15)" }
+
+    [tolerances]
+    default = { rel_pct = 0.01, abs = 1e-6 }
+    "*/fit/f0_N" = { abs = 0.5 }
+"""
+
+from __future__ import annotations
+
+import re
+from fnmatch import fnmatchcase
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from maneuver.errors import ConfigFileError, Span, read_user_file
+from maneuver.model import sequence as m
+from maneuver.params import tomlfile
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Tolerance(_Strict):
+    abs: float = Field(default=0.0, ge=0.0, description="absolute, in the figure's unit")
+    rel_pct: float = Field(default=0.0, ge=0.0, description="relative to the baseline's value, in %")
+
+    def allows(self, old: float, new: float) -> bool:
+        return abs(new - old) <= self.abs + abs(old) * self.rel_pct / 100.0
+
+    def text(self) -> str:
+        parts = ([f"+-{self.abs:g}"] if self.abs else []) + ([f"{self.rel_pct:g} %"] if self.rel_pct else [])
+        return " + ".join(parts) or "exact"
+
+
+# a batch without a matrix: every figure within 0.01 % (a software change that only rounds
+# differently passes; a physical change does not)
+DEFAULT_TOLERANCE = Tolerance(abs=1e-6, rel_pct=0.01)
+
+
+class RunGroup(_Strict):
+    sequences: list[str] = Field(min_length=1)
+    vehicles: list[str] = Field(default_factory=list, description="default: each sequence's own vehicle")
+    bench: str | None = None
+    seed: int | None = None
+    noise: bool = True
+    vary: dict[str, list[float]] = Field(default_factory=dict)
+    sample: dict[str, str | int] = Field(default_factory=dict)
+    exclude: dict[str, str] = Field(default_factory=dict, description="run id (or pattern) -> why it does not apply")
+
+    def excluded(self, run_id: str) -> str | None:
+        return next((why for pattern, why in self.exclude.items() if fnmatchcase(run_id, pattern)), None)
+
+
+class Matrix(_Strict):
+    name: str = "batch"
+    workers: int | None = Field(default=None, ge=1, le=256)
+    runs: list[RunGroup] = Field(min_length=1)
+    tolerances: dict[str, Tolerance] = Field(default_factory=dict)
+
+
+
+def tolerance_for(tolerances: dict[str, Tolerance], figure: str) -> Tolerance:
+    """The first pattern (fnmatch, in the file's order) that names the figure, else `default`."""
+    for pattern, tol in tolerances.items():
+        if pattern != "default" and fnmatchcase(figure, pattern):
+            return tol
+    return tolerances.get("default", DEFAULT_TOLERANCE)
+
+
+_DIST = re.compile(r"^\s*(normal|uniform)\s*\(\s*([-+0-9.eE]+)\s*,\s*([-+0-9.eE]+)\s*\)\s*$")
+
+
+def load_matrix(path: str | Path) -> tuple[Matrix, str]:
+    text = read_user_file(path, "matrix")
+    return tomlfile.loads(text, str(path), Matrix, "matrix"), text
+
+
+def group_variations(group: RunGroup, index: int, path: str, text: str) -> tuple[m.Vary | m.Sample, ...]:
+    """A run group's `vary` and `sample` tables as the statements a sequence would write."""
+    def err(key: str, message: str, hint: str | None = None) -> ConfigFileError:
+        return ConfigFileError(path, tomlfile.locate(text, ("runs", key)), message, hint, source=text)
+
+    out: list[m.Vary | m.Sample] = []
+    for key, values in group.vary.items():
+        if not values:
+            raise err(key, f"runs[{index}].vary.{key}: give at least one value")
+        out.append(m.Vary(key, tuple(values), Span(1, 1, 1)))
+    sample = dict(group.sample)
+    if sample:
+        n, seed = sample.pop("n", None), sample.pop("seed", 0)
+        if not isinstance(n, int) or n < 1:
+            raise err("sample", f"runs[{index}].sample needs n, the number of draws (1 or more)")
+        if not isinstance(seed, int):
+            raise err("sample", f"runs[{index}].sample.seed is a whole number")
+        if not sample:
+            raise err("sample", f"runs[{index}].sample names no parameter",
+                      'e.g. sample = { n = 100, seed = 7, test_mass_kg = "normal(1600, 15)" }')
+        for i, (key, dist) in enumerate(sample.items()):
+            mt = _DIST.match(str(dist))
+            if mt is None:
+                raise err(key, f"runs[{index}].sample.{key} = {dist!r}: not a distribution",
+                          'write "normal(mean, sd)" or "uniform(low, high)"')
+            a, b = float(mt.group(2)), float(mt.group(3))
+            if (mt.group(1) == "normal" and b <= 0.0) or (mt.group(1) == "uniform" and b <= a):
+                raise err(key, f"runs[{index}].sample.{key} = {dist!r}: the spread must be above zero")
+            # each parameter draws from its own stream: the i-th of the table from seed + 1000 i
+            out.append(m.Sample(key, mt.group(1), a, b, n, seed + 1000 * i, Span(1, 1, 1)))
+    return tuple(out)

@@ -1,0 +1,189 @@
+"""The merged folder of a batch: batch.json, summary.txt, junit.xml and index.html, written from
+the runs' own files (docs/regression.md). Nothing here depends on wall-clock time or on the order
+in which runs finished, so the same batch gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from maneuver.regress.figures import numeric
+from maneuver.report.html import _CSS, _e, _num, _png, _table, _verdict
+
+SCHEMA = "maneuver.batch/1"
+# worst first: the batch's exit code is the worst run's
+EXIT = {"passed": 0, "not applicable": 0, "failed": 1, "drifted": 1, "aborted": 2, "error": 2}
+PERCENTILES = (5, 50, 95)
+HIST_BINS = 12
+
+
+def distribution(values: list[float]) -> dict:
+    x = np.asarray(values, dtype=float)
+    counts, edges = np.histogram(x, bins=HIST_BINS) if np.ptp(x) > 0 else (np.array([x.size]), np.array([x[0], x[0]]))
+    return {"n": int(x.size), "mean": round(float(x.mean()), 9),
+            "stdev": round(float(x.std(ddof=1)), 9) if x.size > 1 else 0.0,
+            "min": round(float(x.min()), 9), "max": round(float(x.max()), 9),
+            **{f"p{p}": round(float(np.percentile(x, p)), 9) for p in PERCENTILES},
+            "histogram": {"edges": [round(float(e), 9) for e in edges], "counts": [int(c) for c in counts]}}
+
+
+def studies(runs: list[dict]) -> list[dict]:
+    """Per study: the verdicts of its runs and the distribution of every figure they all have."""
+    groups: dict[str, list[dict]] = {}
+    for r in runs:
+        if r["spec"].get("study"):
+            groups.setdefault(r["spec"]["study"], []).append(r)
+    out = []
+    for sid, members in groups.items():
+        judged = [r for r in members if r.get("figures")]
+        verdicts: dict[str, int] = {}
+        for r in members:
+            verdicts[r["verdict"]] = verdicts.get(r["verdict"], 0) + 1
+        figs = [numeric(r["figures"]) for r in judged]
+        common = [k for k in figs[0] if all(k in f for f in figs)] if figs else []
+        out.append({"study": sid, "runs": len(members), "verdicts": verdicts,
+                    "parameters": sorted({k for r in members for k, _ in r["spec"]["variation"]}),
+                    "figures": {k: distribution([f[k] for f in figs]) for k in common}})
+    return out
+
+
+def summary_rows(runs: list[dict]) -> list[tuple[str, str, str, str, str]]:
+    rows = []
+    for r in runs:
+        s = r["spec"]
+        veh = Path(s["vehicle"]).stem if s.get("vehicle") else "(own)"
+        param = " ".join(f"{k.rsplit('.', 1)[-1]}={v:.6g}" for k, v in s["variation"])
+        rows.append((r["id"], veh, param, r["verdict"], r.get("message", "").split("\n")[0][:90]))
+    return rows
+
+
+def summary_text(batch: dict) -> str:
+    rows = [("run", "vehicle", "parameters", "verdict", "why")] + summary_rows(batch["runs"])
+    widths = [min(60, max(len(r[i]) for r in rows)) for i in range(4)]
+    lines = ["  ".join(c.ljust(w)[:w] for c, w in zip(r[:4], widths)) + ("  " + r[4] if r[4] else "") for r in rows]
+    counts = ", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))
+    lines += ["", f"{len(batch['runs'])} runs: {counts}; verdict: {batch['verdict']}"]
+    base = batch.get("baseline")
+    if base:
+        n = sum(len(d) for d in base["drifts"].values())
+        lines.append(f"baseline {base['folder']}: {len(base['compared'])} runs compared, "
+                     f"{len(base['drifts'])} drifted ({n} figures), {len(base['new_runs'])} new")
+        for rid, ds in base["drifts"].items():
+            for d in ds:
+                lines.append(f"  drift {rid}: {d['figure']}: {d['old']} -> {d['new']} ({d['why']}; "
+                             f"tolerance {d['tolerance']})")
+    for st in batch["studies"]:
+        lines.append(f"study {st['study']}: {st['runs']} runs, varying {', '.join(st['parameters'])}: "
+                     + ", ".join(f"{n} {v}" for v, n in sorted(st["verdicts"].items())))
+        for k, d in st["figures"].items():
+            if not k.startswith("parameter/") and d["stdev"] == 0.0:
+                continue  # a figure the study does not move
+            lines.append(f"  {k}: mean {d['mean']:.6g}, sd {d['stdev']:.3g}, p5 {d['p5']:.6g}, "
+                         f"p50 {d['p50']:.6g}, p95 {d['p95']:.6g}")
+    return "\n".join(lines) + "\n"
+
+
+def _error_suite(r: dict) -> ET.Element:
+    suite = ET.Element("testsuite", name=r["id"], tests="1", failures="0", errors="1", skipped="0", time="0")
+    case = ET.SubElement(suite, "testcase", classname=r["id"], name="run", time="0")
+    ET.SubElement(case, "error", message=r["message"].split("\n")[0], type=r["verdict"]).text = r["message"]
+    return suite
+
+
+def junit_batch(out: Path, batch: dict) -> str:
+    """One JUnit file for the batch: each run's own testsuite (named by run id), then the baseline."""
+    root = ET.Element("testsuites", name=batch["name"])
+    totals = {"tests": 0, "failures": 0, "errors": 0, "skipped": 0}
+    time_s = 0.0
+    for r in batch["runs"]:
+        if r["verdict"] == "not applicable":
+            continue
+        path = out / r["folder"] / "junit.xml" if r["folder"] else None
+        if path is not None and path.is_file():
+            suite = ET.parse(path).getroot().find("testsuite")
+            suite.set("name", r["id"])
+            time_s += float(suite.get("time", "0"))
+        else:
+            suite = _error_suite(r)
+        root.append(suite)
+        for k in totals:
+            totals[k] += int(suite.get(k, "0"))
+    base = batch.get("baseline")
+    if base:
+        suite = ET.SubElement(root, "testsuite", name="baseline", tests=str(len(base["compared"])),
+                              failures=str(len(base["drifts"])), errors="0", skipped="0", time="0")
+        for rid in base["compared"]:
+            case = ET.SubElement(suite, "testcase", classname="baseline", name=rid, time="0")
+            if rid in base["drifts"]:
+                text = "\n".join(f"{d['figure']}: {d['old']} -> {d['new']} ({d['why']}; tolerance {d['tolerance']})"
+                                 for d in base["drifts"][rid])
+                ET.SubElement(case, "failure", message=f"{len(base['drifts'][rid])} figures drifted",
+                              type="baseline").text = text
+        totals["tests"] += len(base["compared"])
+        totals["failures"] += len(base["drifts"])
+    for k, v in totals.items():
+        root.set(k, str(v))
+    root.set("time", f"{time_s:.3f}")
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _histogram(plt, name: str, d: dict) -> str:
+    fig, ax = plt.subplots(figsize=(4.2, 2.4))
+    edges, counts = d["histogram"]["edges"], d["histogram"]["counts"]
+    if len(edges) > 2 or edges[0] != edges[-1]:
+        ax.stairs(counts, edges, fill=True, color="#9ecae1", edgecolor="#3182bd")
+    else:
+        ax.bar([edges[0]], counts, width=abs(edges[0]) * 0.01 or 0.01, color="#9ecae1")
+    ax.axvline(d["mean"], color="#e6550d", linewidth=1.0)
+    ax.set_title(name, fontsize=8)
+    ax.tick_params(labelsize=7)
+    return _png(fig)
+
+
+def index_html(batch: dict) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{_e(batch['name'])}</title>"
+             f"<style>{_CSS}</style></head><body><h1>{_e(batch['name'])}: {_verdict(batch['verdict'])}</h1>",
+             "<p>" + _e(", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))) + "</p>"]
+    rows = []
+    for r, (rid, veh, param, verdict, why) in zip(batch["runs"], summary_rows(batch["runs"])):
+        link = f"<a href='{_e(r['folder'])}/report.html'>{_e(rid)}</a>" if r.get("report") else _e(rid)
+        rows.append([link, _e(veh), _e(param), _verdict(verdict), _e(why)])
+    parts += ["<h2>Runs</h2>", _table(["run", "vehicle", "parameters", "verdict", "why"], rows)]
+    base = batch.get("baseline")
+    if base:
+        parts.append(f"<h2>Baseline</h2><p>{_e(base['folder'])}: {len(base['compared'])} runs compared, "
+                     f"{len(base['drifts'])} drifted, {len(base['new_runs'])} new</p>")
+        drows = [[_e(rid), _e(d["figure"]), _e(d["old"]), _e(d["new"]), _e(d["why"]), _e(d["tolerance"])]
+                 for rid, ds in base["drifts"].items() for d in ds]
+        if drows:
+            parts.append(_table(["run", "figure", "baseline", "now", "drift", "tolerance"], drows))
+    for st in batch["studies"]:
+        parts.append(f"<h2>Study {_e(st['study'])}</h2><p>{st['runs']} runs varying "
+                     f"{_e(', '.join(st['parameters']))}: "
+                     + _e(", ".join(f"{n} {v}" for v, n in sorted(st["verdicts"].items()))) + "</p>")
+        moving = {k: d for k, d in st["figures"].items() if d["stdev"] > 0.0}
+        parts.append(_table(["figure", "n", "mean", "sd", "p5", "p50", "p95", "min", "max"],
+                            [[_e(k)] + [_num(d[c], ".6g") for c in ("n", "mean", "stdev", "p5", "p50", "p95", "min",
+                                                                     "max")] for k, d in moving.items()]))
+        shown = [k for k in moving if k.startswith("parameter/") or "/fit/" in k or "/statistics/" in k
+                 or "rmsse" in k][:12]
+        parts += [_histogram(plt, k, moving[k]) for k in shown]
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
+
+
+def write_outputs(out: Path, batch: dict) -> None:
+    (out / "batch.json").write_text(json.dumps(batch, indent=1) + "\n", encoding="utf-8")
+    (out / "summary.txt").write_text(summary_text(batch), encoding="utf-8")
+    (out / "junit.xml").write_text(junit_batch(out, batch), encoding="utf-8")
+    (out / "index.html").write_text(index_html(batch), encoding="utf-8")

@@ -1,0 +1,39 @@
+"""What one run of a batch is: a sequence, a vehicle, a bench, settings and a parameter set.
+
+A RunSpec is plain data (it goes to worker processes and over the wire to Dask workers) and is
+written into batch.json whole, so `--rerun-failed` and a baseline can name exactly the same run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    id: str  # unique in a batch; the name of the run's folder
+    sequence: str
+    vehicle: str | None = None  # None: the vehicle the sequence names
+    bench: str | None = None  # None: the bench the sequence names
+    variation: tuple[tuple[str, float], ...] = ()  # (table.key, value) of a study's run
+    study: str | None = None  # the runs of one study share it
+    sample: int | None = None  # the draw of a Monte Carlo study
+    seed: int | None = None
+    noise: bool = True
+    step_s: float | None = None
+    physics_step_s: float | None = None
+    mdf: bool = False
+    html: str = "all"  # the run's report.html: "all" runs, or only those that did not pass ("failed")
+    extras: dict = field(default_factory=dict, compare=False)  # reserved for settings of later versions
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["variation"] = [list(kv) for kv in self.variation]
+        del d["extras"]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "RunSpec":
+        known = {k: v for k, v in d.items() if k in cls.__dataclass_fields__ and k != "extras"}
+        known["variation"] = tuple((str(k), float(v)) for k, v in known.get("variation", ()))
+        return cls(**known)

@@ -1,0 +1,55 @@
+"""One run of a batch, as a worker process (or a Dask worker) does it.
+
+The run happens in a private temporary folder and its files come back as bytes with the outcome,
+so a worker needs no write access to the batch's folder (a Dask worker on another machine has
+none). Inputs are read by path: the workers must see the batch's files at the same paths.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from maneuver.errors import ManeuverError, SourceError, SourceErrors
+from maneuver.regress.spec import RunSpec
+
+
+def outcome(spec: RunSpec, verdict: str, message: str = "", files: dict | None = None, duration_s: float = 0.0,
+            wall_s: float = 0.0) -> dict:
+    """What a run sends back. verdict: passed, failed, aborted, or error (the run could not start)."""
+    return {"id": spec.id, "verdict": verdict, "message": message, "files": files or {},
+            "duration_s": duration_s, "wall_s": wall_s}
+
+
+def _render(e: ManeuverError) -> str:
+    return e.render() if isinstance(e, (SourceError, SourceErrors)) else f"error: {e}"
+
+
+def run_spec(spec_dict: dict) -> dict:
+    """Check and run one spec; never raises for anything the run itself does."""
+    from maneuver.model.check import check_sequence
+    from maneuver.report.reports import write_reports
+    from maneuver.report.result import write_result
+    from maneuver.scheduler.runner import RunOptions, Runner
+
+    spec = RunSpec.from_dict(spec_dict)
+    wall0 = time.perf_counter()
+    try:
+        plan = check_sequence(spec.sequence, spec.vehicle, spec.bench, spec.step_s, spec.seed, spec.physics_step_s,
+                              variation=dict(spec.variation) or None)
+    except ManeuverError as e:
+        return outcome(spec, "error", _render(e))
+    with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
+        out = Path(tmp)
+        try:
+            result = Runner(plan, RunOptions(out_dir=out, noise=spec.noise)).run()
+            write_result(result, out)
+            write_reports(out, spec.mdf, html=spec.html == "all" or result.verdict != "passed")
+            verdict, message, duration = result.verdict, result.reason or "", result.duration_s
+        except ManeuverError as e:
+            verdict, message, duration = "error", _render(e), 0.0
+        except Exception as e:  # a bug; the files written so far still come back
+            verdict, message, duration = "error", f"internal error: {type(e).__name__}: {e}", 0.0
+        files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
+    return outcome(spec, verdict, message, files, duration, time.perf_counter() - wall0)
