@@ -301,6 +301,31 @@ def test_f1_absorbed_into_f0_keeps_f2_and_the_mean_force():
     assert np.mean([two.force_at_kmh(x) - c.force_at_kmh(x) for x in v]) == pytest.approx(0.0, abs=1e-9)
 
 
+def test_two_term_equivalent_is_the_least_squares_f0_f2_over_the_range():
+    """COR-4: what a two-term fit of a car with an f1 finds, and what `check f0` judges it against."""
+    c = Coefficients(120.0, 0.30, 0.028)
+    two = corrections.two_term_equivalent(c, 30.0, 100.0)
+    v = np.linspace(30.0, 100.0, 20001)
+    f0, f2 = np.linalg.lstsq(np.c_[np.ones_like(v), v * v], c.f0_N + c.f1_N_per_kmh * v + c.f2_N_per_kmh2 * v * v,
+                             rcond=None)[0]
+    assert (two.f0_N, two.f2_N_per_kmh2) == (pytest.approx(f0, rel=1e-4), pytest.approx(f2, rel=1e-4))
+    assert two.f1_N_per_kmh == 0.0 and two.f0_N == pytest.approx(129.0, abs=0.05)
+    assert corrections.two_term_equivalent(Coefficients(110.0, 0.0, 0.04), 30.0, 100.0) == \
+        Coefficients(110.0, 0.0, 0.04)
+
+
+def test_a_two_term_fit_of_a_car_with_an_f1_passes_against_the_targets_two_term_form(tmp_path):
+    """The electric compact (f1 0.30 N/(km/h)) in the NBR 10312 coastdowns: judged against its
+    three-term f0 (120 N) a right fit would be 7 % off; against COR-4's 129.0 N it is within 1 %."""
+    text = (ROOT / "sequences" / "nbr10312.mnv").read_text().replace("repeat 10:", "repeat 1:")
+    seq = tmp_path / "nbr.mnv"
+    seq.write_text(text.replace("../vehicles/compact_1l0_mt.toml", str(ROOT / "vehicles" / "ev_compact.toml")))
+    res = Runner(check_sequence(seq), RunOptions(noise=False)).run()
+    f0 = next(c for s in res.steps for c in s.criteria if c.name.startswith("check f0"))
+    assert f0.verdict == "passed" and f0.expected_value == pytest.approx(129.01, abs=0.01)
+    assert abs(f0.actual - f0.expected_value) / f0.expected_value < 0.01
+
+
 # ---- 6. statistics over repeats -------------------------------------------------------------------------
 def test_student_t_is_the_directives_table():
     assert [statistics.student_t(n) for n in range(2, 12)] == [None, None, 3.2, 2.8, 2.6, 2.5, 2.4, 2.3, 2.2, 2.2]

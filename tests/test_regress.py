@@ -333,6 +333,16 @@ def test_the_shipped_matrix_checks(tmp_path):
     assert {Path(s.sequence).stem for s in plan.specs} == {p.stem for p in (ROOT / "sequences").glob("*.mnv")}
 
 
+def test_a_dry_run_checks_every_run_and_runs_nothing(tmp_path, capsys):
+    short(tmp_path, "cd", header="sample test_mass_kg ~ normal(1600, 15) n 3 seed 1")
+    assert main(["regress", str(tmp_path / "cd.mnv"), "--dry-run", "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "cd__0002: ok" in out and "3 runs" in out and not (tmp_path / "o").exists()
+    write(tmp_path / "bad.mnv", "sequence \"x\"\nstep a:\n    hold 50 kg for 1 s\n")
+    assert main(["regress", str(tmp_path / "bad.mnv"), "--dry-run"]) == 2
+    assert "bad: error" in capsys.readouterr().out
+
+
 def test_the_cli_without_dask_says_how_to_get_it(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if the extra were not installed
     short(tmp_path, "cd")

@@ -7,6 +7,7 @@ No traceback reaches a user for bad input: every ManeuverError is rendered as pa
 from __future__ import annotations
 
 import argparse
+import glob
 from dataclasses import replace
 import os
 import signal
@@ -89,6 +90,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="each run's report.html for every run, or only for those that did not pass (a large "
                         "study's summary is in index.html either way)")
     g.add_argument("--quiet", action="store_true", help="no line per finished run")
+    g.add_argument("--dry-run", action="store_true",
+                   help="check every run and list them, with the pairs that do not apply; run nothing")
 
     rp = sub.add_parser("report", help="write a run folder's reports again (junit.xml, recording.mf4)")
     rp.add_argument("dir", type=Path)
@@ -333,7 +336,9 @@ def cmd_regress(args, err: Console, out: Console) -> int:
             matrix, text = load_matrix(path)
             base, mpath = path.parent, str(path)
         else:
-            matrix = Matrix(name="batch", runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
+            single = len(inputs) == 1 and not glob.has_magic(inputs[0])
+            matrix = Matrix(name=Path(inputs[0]).stem if single else "batch",
+                            runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
             base, mpath, text = Path.cwd(), "", ""
         if args.bench:
             matrix = matrix.model_copy(update={"runs": [r.model_copy(update={"bench": args.bench})
@@ -353,6 +358,8 @@ def cmd_regress(args, err: Console, out: Console) -> int:
         why = f"  {rec['message'].splitlines()[0][:100]}" if rec["message"] and rec["verdict"] != "passed" else ""
         out.print(f"[{i}/{n}] {rec['id']}: ", _verdict(rec["verdict"]), why, sep="", markup=False, soft_wrap=True)
 
+    if args.dry_run:
+        return _dry_run(plan, out)
     where = args.cluster or f"{workers} local worker{'s' if workers != 1 else ''}"
     skipped = sum(r["verdict"] == "not applicable" for r in plan.decided.values())
     if not args.quiet:
@@ -366,9 +373,35 @@ def cmd_regress(args, err: Console, out: Console) -> int:
     summary = (out_dir / "summary.txt").read_text(encoding="utf-8")
     if not args.quiet:
         out.print(summary.rstrip(), markup=False, highlight=False, soft_wrap=True)
-    out.print(f"verdict: ", _verdict(result["verdict"]), f"  {len(plan.specs)} runs in {wall:.1f} s  ->  "
-              f"{out_dir}/index.html", sep="", soft_wrap=True)
+    out.print("verdict: ", _verdict(result["verdict"]), f"  {len(plan.specs)} runs in {wall:.1f} s  ->  "
+              f"{out_dir}/index.html", sep="", soft_wrap=True, markup=False, highlight=False)
     return b.exit_code(result)
+
+
+def _dry_run(plan, out: Console) -> int:
+    """The batch's runs as they would go, each checked with its parameters; nothing runs."""
+    from maneuver.model.check import check_sequence
+
+    worst = EXIT_OK
+    specs = {s.id: s for s in plan.specs}
+    for rid in plan.order:
+        if rid in plan.decided:
+            rec = plan.decided[rid]
+            worst = EXIT_BAD if rec["verdict"] == "error" else worst
+            out.print(f"{rid}: ", _verdict(rec["verdict"]), f"  {rec['message'].splitlines()[0]}", sep="",
+                      soft_wrap=True, markup=False, highlight=False)
+            continue
+        s = specs[rid]
+        try:
+            check_sequence(s.sequence, s.vehicle, s.bench, s.step_s, s.seed, s.physics_step_s,
+                           variation=dict(s.variation) or None)
+            out.print(f"{rid}: ok", markup=False, highlight=False, soft_wrap=True)
+        except ManeuverError as e:
+            worst = EXIT_BAD
+            out.print(f"{rid}: ", _verdict("error"), sep="", soft_wrap=True, markup=False)
+            _print_errors(e, out)
+    out.print(f"{len(plan.specs)} runs, {len(plan.decided)} decided without running", markup=False)
+    return worst
 
 
 def cmd_report(args, err: Console, out: Console) -> int:

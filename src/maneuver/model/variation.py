@@ -28,7 +28,7 @@ class ParameterSet:
 
     @property
     def label(self) -> str:
-        return " ".join(f"{k.rsplit('.', 1)[-1]}={v:.6g}" for k, v in self.values)
+        return " ".join(f"{overrides.short_name(k)}={v:.6g}" for k, v in self.values)
 
 
 class VariationError(ValueError):

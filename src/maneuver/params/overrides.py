@@ -71,6 +71,12 @@ def resolve(key: str) -> str:
                         f"did you mean '{close[0]}'?" if close else "docs/vehicles.md lists the parameters")
 
 
+def short_name(key: str) -> str:
+    """`mass.test_mass_kg` -> `test_mass_kg`; `on_rollers.f0_N` stays whole (f0_N is ambiguous)."""
+    leaf = key.rsplit(".", 1)[-1]
+    return leaf if sum(p.rsplit(".", 1)[-1] == leaf for p in _PARAMETERS) == 1 else key
+
+
 def apply(vehicle: Vehicle, overrides: dict[str, float]) -> Vehicle:
     """The vehicle with the parameters changed (keys as `resolve` returns them), validated again."""
     if not overrides:

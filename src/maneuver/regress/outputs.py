@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from maneuver.params.overrides import short_name
 from maneuver.regress.figures import numeric
 from maneuver.report.html import _CSS, _e, _num, _png, _table, _verdict
 
@@ -56,7 +57,7 @@ def summary_rows(runs: list[dict]) -> list[tuple[str, str, str, str, str]]:
     for r in runs:
         s = r["spec"]
         veh = Path(s["vehicle"]).stem if s.get("vehicle") else "(own)"
-        param = " ".join(f"{k.rsplit('.', 1)[-1]}={v:.6g}" for k, v in s["variation"])
+        param = " ".join(f"{short_name(k)}={v:.6g}" for k, v in s["variation"])
         rows.append((r["id"], veh, param, r["verdict"], r.get("message", "").split("\n")[0][:90]))
     return rows
 
@@ -154,11 +155,6 @@ def index_html(batch: dict) -> str:
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{_e(batch['name'])}</title>"
              f"<style>{_CSS}</style></head><body><h1>{_e(batch['name'])}: {_verdict(batch['verdict'])}</h1>",
              "<p>" + _e(", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))) + "</p>"]
-    rows = []
-    for r, (rid, veh, param, verdict, why) in zip(batch["runs"], summary_rows(batch["runs"])):
-        link = f"<a href='{_e(r['folder'])}/report.html'>{_e(rid)}</a>" if r.get("report") else _e(rid)
-        rows.append([link, _e(veh), _e(param), _verdict(verdict), _e(why)])
-    parts += ["<h2>Runs</h2>", _table(["run", "vehicle", "parameters", "verdict", "why"], rows)]
     base = batch.get("baseline")
     if base:
         parts.append(f"<h2>Baseline</h2><p>{_e(base['folder'])}: {len(base['compared'])} runs compared, "
@@ -178,6 +174,11 @@ def index_html(batch: dict) -> str:
         shown = [k for k in moving if k.startswith("parameter/") or "/fit/" in k or "/statistics/" in k
                  or "rmsse" in k][:12]
         parts += [_histogram(plt, k, moving[k]) for k in shown]
+    rows = []
+    for r, (rid, veh, param, verdict, why) in zip(batch["runs"], summary_rows(batch["runs"])):
+        link = f"<a href='{_e(r['folder'])}/report.html'>{_e(rid)}</a>" if r.get("report") else _e(rid)
+        rows.append([link, _e(veh), _e(param), _verdict(verdict), _e(why)])
+    parts += ["<h2>Runs</h2>", _table(["run", "vehicle", "parameters", "verdict", "why"], rows)]
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 
