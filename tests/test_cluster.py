@@ -67,7 +67,8 @@ def test_a_worker_killed_mid_batch_costs_only_its_unfinished_runs(cluster, local
 
     plan = b.expand(Matrix(runs=[RunGroup(sequences=[str(local_batch / "study.mnv")])]), local_batch)
     out = tmp_path / "killed"
-    batch = b.run_batch(plan, b.BatchOptions(out=out, cluster=cluster.scheduler_address, progress=kill_a_worker))
+    batch = b.run_batch(plan, b.BatchOptions(out=out, name="study", cluster=cluster.scheduler_address,
+                                             progress=kill_a_worker))
     client.close()
     assert killed and batch["counts"] == {"passed": 6}
     # the runs that had to go again are the same runs: the same bytes as the local batch

@@ -325,6 +325,35 @@ def test_a_local_worker_killed_mid_batch_costs_only_its_unfinished_runs(tmp_path
     assert sorted(p.name for p in (tmp_path / "out" / "runs").iterdir()) == [f"cd__{i:04d}" for i in range(6)]
 
 
+def test_a_batch_stopped_by_sigterm_keeps_what_finished_and_stops_the_rest_safely(tmp_path):
+    """SIGTERM to the batch alone: queued runs are dropped, running ones take their controlled stop
+    (their files come back complete), and the merged folder is written."""
+    import signal
+    import time
+
+    seq = (ROOT / "sequences" / "coastdown.mnv").read_text().replace("../vehicles/", f"{ROOT}/vehicles/")
+    write(tmp_path / "long.mnv", seq.replace('bench single_roller_2wd',
+                                             'bench single_roller_2wd\nvary test_mass_kg in [1500, 1550, 1600, 1650, '
+                                             '1700, 1750, 1800, 1850]'))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "maneuver", "regress", str(tmp_path / "long.mnv"), "--out", str(out),
+                             "--workers", "2", "--quiet"], cwd=tmp_path)
+    deadline = time.monotonic() + 120
+    while not any((out / "runs").glob("*/result.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the first run is back: the next two are running
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=120) == 2
+    batch = json.loads((out / "batch.json").read_text())
+    assert batch["interrupted"] == "interrupted by SIGTERM"
+    verdicts = [r["verdict"] for r in batch["runs"]]
+    assert verdicts.count("passed") >= 1 and "aborted" in verdicts and len(verdicts) == 8
+    stopped = [r for r in batch["runs"] if r["verdict"] == "aborted" and r["folder"]]
+    for r in stopped:  # a run stopped mid-way: its own files are complete
+        res = json.loads((out / r["folder"] / "result.json").read_text())
+        assert res["verdict"] == "aborted" and (out / r["folder"] / "recording.csv").stat().st_size > 0
+    assert "the batch was interrupted by SIGTERM" in (out / "summary.txt").read_text()
+
+
 def test_the_shipped_matrix_checks(tmp_path):
     """regress.toml at the top level is the nightly batch: it expands without errors."""
     m, text = load_matrix(ROOT / "regress.toml")

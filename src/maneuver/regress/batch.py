@@ -179,17 +179,24 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
             opt.progress(len(walls), total, rec)
 
     wall0 = time.perf_counter()
-    if opt.cluster:
-        executors.run_dask(plan.specs, opt.cluster, done)
-    else:
-        executors.run_local(plan.specs, opt.workers, done)
+    interrupted = None
+    try:
+        if opt.cluster:
+            executors.run_dask(plan.specs, opt.cluster, done)
+        else:
+            executors.run_local(plan.specs, opt.workers, done)
+    except KeyboardInterrupt as e:  # the batch stops; what finished is kept and merged
+        interrupted = getattr(e, "reason", "interrupted")
+        for s in plan.specs:
+            if s.id not in records:
+                records[s.id] = _record(s, "aborted", f"not run: the batch was {interrupted}")
     wall = time.perf_counter() - wall0
 
     runs = [records[rid] for rid in plan.order]
     batch = {"schema": SCHEMA, "name": opt.name, "tolerances": opt.tolerances or {}, "runs": runs,
-             "studies": studies(runs), "baseline": None}
-    if opt.baseline is not None or opt.update_baseline:
-        _baseline(batch, opt)
+             "studies": studies(runs), "baseline": None, "interrupted": interrupted}
+    if (opt.baseline is not None or opt.update_baseline) and interrupted is None:
+        _baseline(batch, opt)  # an interrupted batch neither judges nor replaces a baseline
     counts: dict[str, int] = {}
     for r in runs:
         counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1

@@ -7,6 +7,8 @@ them back in its own order. A lost worker costs only the runs it had not finishe
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
 import uuid
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -14,7 +16,7 @@ from typing import Callable
 
 from maneuver.errors import ManeuverError
 from maneuver.regress.spec import RunSpec
-from maneuver.regress.worker import outcome, run_spec
+from maneuver.regress.worker import install_stop_handler, outcome, run_spec
 
 Done = Callable[[dict], None]
 MAX_ATTEMPTS = 3  # a run whose worker died this many times is reported as an error, not retried again
@@ -34,21 +36,49 @@ def run_local(specs: list[RunSpec], workers: int, done: Done) -> None:
     attempts = dict.fromkeys(pending, 0)
     ctx = multiprocessing.get_context("spawn")
     while pending:
-        with ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx) as pool:
-            try:
-                futures = {pool.submit(run_spec, s.as_dict()): rid for rid, s in pending.items()}
-                for f in as_completed(futures):
-                    res = f.result()
-                    del pending[futures[f]]
-                    done(res)
-            except BrokenProcessPool:
-                # a worker process died (killed, out of memory): which run it held is unknown, so
-                # every unfinished run counts an attempt and goes again in a fresh pool
-                for rid in list(pending):
-                    attempts[rid] += 1
-                    if attempts[rid] >= MAX_ATTEMPTS:
-                        done(outcome(pending.pop(rid), "error",
-                                     f"its worker process died {MAX_ATTEMPTS} times; not retried"))
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx, initializer=install_stop_handler)
+        futures = {}
+        try:
+            futures = {pool.submit(run_spec, s.as_dict()): rid for rid, s in pending.items()}
+            for f in as_completed(futures):
+                res = f.result()
+                del pending[futures[f]]
+                done(res)
+        except BrokenProcessPool:
+            # a worker process died (killed, out of memory): which run it held is unknown, so
+            # every unfinished run counts an attempt and goes again in a fresh pool
+            for rid in list(pending):
+                attempts[rid] += 1
+                if attempts[rid] >= MAX_ATTEMPTS:
+                    done(outcome(pending.pop(rid), "error",
+                                 f"its worker process died {MAX_ATTEMPTS} times; not retried"))
+        except KeyboardInterrupt:
+            _stop(pool, futures, pending, done)
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop(pool: ProcessPoolExecutor, futures: dict, pending: dict, done: Done) -> None:
+    """Ctrl-C or SIGTERM: queued runs are dropped; running ones get SIGINT, so that each runner
+    takes its controlled stop and sends back its files (a terminal's Ctrl-C reaches them anyway,
+    a SIGTERM to this process alone would not)."""
+    for f in futures:
+        f.cancel()
+    for pid in list(getattr(pool, "_processes", None) or {}):  # the pool keeps its workers by pid
+        try:
+            os.kill(pid, signal.SIGINT)
+        except OSError:
+            pass
+    for f, rid in futures.items():
+        if f.cancelled() or rid not in pending:
+            continue
+        try:
+            res = f.result(timeout=60)
+        except BaseException:  # the worker died or was interrupted outside the run
+            continue
+        del pending[rid]
+        done(res)
 
 
 def run_dask(specs: list[RunSpec], address: str, done: Done) -> None:
@@ -72,11 +102,16 @@ def run_dask(specs: list[RunSpec], address: str, done: Done) -> None:
         for s in specs:
             f = client.submit(run_spec, s.as_dict(), key=f"maneuver-{token}-{s.id}", pure=False)
             futures[f.key] = (f, s)
-        for f in dask_completed([f for f, _ in futures.values()]):
-            spec = futures[f.key][1]
-            try:
-                done(f.result())
-            except Exception as e:  # KilledWorker, a lost scheduler connection, ...
-                done(outcome(spec, "error", f"lost on the cluster: {type(e).__name__}: {e}"))
+        try:
+            for f in dask_completed([f for f, _ in futures.values()]):
+                spec = futures[f.key][1]
+                try:
+                    done(f.result())
+                except Exception as e:  # KilledWorker, a lost scheduler connection, ...
+                    done(outcome(spec, "error", f"lost on the cluster: {type(e).__name__}: {e}"))
+        except KeyboardInterrupt:
+            # a task running on a worker cannot be stopped from here: its result is dropped
+            client.cancel([f for f, _ in futures.values()])
+            raise
     finally:
         client.close()

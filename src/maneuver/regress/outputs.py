@@ -68,6 +68,8 @@ def summary_text(batch: dict) -> str:
     lines = ["  ".join(c.ljust(w)[:w] for c, w in zip(r[:4], widths)) + ("  " + r[4] if r[4] else "") for r in rows]
     counts = ", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))
     lines += ["", f"{len(batch['runs'])} runs: {counts}; verdict: {batch['verdict']}"]
+    if batch.get("interrupted"):
+        lines.append(f"the batch was {batch['interrupted']}: the runs it had not finished are aborted")
     base = batch.get("baseline")
     if base:
         n = sum(len(d) for d in base["drifts"].values())

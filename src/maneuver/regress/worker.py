@@ -7,6 +7,7 @@ none). Inputs are read by path: the workers must see the batch's files at the sa
 
 from __future__ import annotations
 
+import signal
 import tempfile
 import time
 from pathlib import Path
@@ -22,6 +23,23 @@ def outcome(spec: RunSpec, verdict: str, message: str = "", files: dict | None =
             "duration_s": duration_s, "wall_s": wall_s}
 
 
+_STATE = {"in_run": False, "stopping": False}
+
+
+def install_stop_handler() -> None:
+    """For a pool's worker process: SIGINT means the batch stops. A run in hand takes its controlled
+    stop (the runner ends it safely and writes its files); every run after it is not started."""
+    def stop(signum, frame):
+        from maneuver.errors import Interrupted
+
+        _STATE["stopping"] = True
+        if _STATE["in_run"]:
+            _STATE["in_run"] = False
+            raise Interrupted("interrupted: the batch was stopped")
+
+    signal.signal(signal.SIGINT, stop)
+
+
 def _render(e: ManeuverError) -> str:
     return e.render() if isinstance(e, (SourceError, SourceErrors)) else f"error: {e}"
 
@@ -34,6 +52,8 @@ def run_spec(spec_dict: dict) -> dict:
     from maneuver.scheduler.runner import RunOptions, Runner
 
     spec = RunSpec.from_dict(spec_dict)
+    if _STATE["stopping"]:
+        return outcome(spec, "aborted", "not run: the batch was stopped")
     wall0 = time.perf_counter()
     try:
         plan = check_sequence(spec.sequence, spec.vehicle, spec.bench, spec.step_s, spec.seed, spec.physics_step_s,
@@ -43,7 +63,12 @@ def run_spec(spec_dict: dict) -> dict:
     with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
         out = Path(tmp)
         try:
-            result = Runner(plan, RunOptions(out_dir=out, noise=spec.noise)).run()
+            runner = Runner(plan, RunOptions(out_dir=out, noise=spec.noise))
+            _STATE["in_run"] = True
+            try:
+                result = runner.run()
+            finally:
+                _STATE["in_run"] = False
             write_result(result, out)
             write_reports(out, spec.mdf, html=spec.html == "all" or result.verdict != "passed")
             verdict, message, duration = result.verdict, result.reason or "", result.duration_s
