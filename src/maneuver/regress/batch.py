@@ -66,10 +66,12 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
     from maneuver.params.vehicle import load_vehicle
 
     plan = Planned([], [], {})
+    seen: set[str] = set()
 
     def add(spec: RunSpec, record: dict | None = None) -> None:
-        if spec.id in plan.order:
+        if spec.id in seen:
             raise BatchError(f"the run '{spec.id}' is in the matrix twice")
+        seen.add(spec.id)
         plan.order.append(spec.id)
         if record is None:
             plan.specs.append(spec)
