@@ -106,25 +106,51 @@ class VirtualBench(Bench):
     def _advance(self, set_speed_mps: float, set_accel_mps2: float, force_cmd: float | None) -> None:
         n = self.substeps
         h = self.dt / n
-        v = self._v
-        v_prev = self._v_prev
         sp0 = self._sp_prev
-        dsp = (set_speed_mps - sp0) / n
+        car = self.car
+        drive = None
+        if car is None:  # unloaded rollers: the bench alone
+            loss = self._p
+            m_static = self._m_roller
+        else:
+            p0, p1, p2 = self._p
+            loss = (p0 + car.c0, p1 + car.c1, p2 + car.c2)
+            m_static = self._m_roller + car.mass_on_rollers_kg
+            if car.pt is not None or car.brake > 0.0:
+                drive = car.drive_fn()
+        if drive is None and force_cmd is None:
+            v, v_prev, a, integ, f_m, saturated, dist = self._substeps_passive(
+                n, h, sp0, (set_speed_mps - sp0) / n, set_accel_mps2, loss, m_static)
+        else:
+            v, v_prev, a, integ, f_m, saturated, dist = self._substeps(
+                n, h, sp0, (set_speed_mps - sp0) / n, set_accel_mps2, force_cmd, loss, m_static, drive)
+        self._v, self._v_prev, self._a, self._integ = v, v_prev, a, integ
+        self._sp_prev = set_speed_mps if force_cmd is None else v  # speed control takes over from here
+        self.force_saturated = saturated
+        if saturated:
+            self.saturated_steps += 1
+        self.distance_m += dist
+        # encoder: report the speed `delay` control steps back
+        hist = self._history
+        hi = self._hi
+        hist[hi] = v
+        hi += 1
+        if hi == self._hn:
+            hi = 0
+        self._hi = hi
+        self.speed_mps = hist[hi]  # the oldest entry
+        # load cell: machine force at the end of the period, braking positive, noise and resolution
+        self.load_cell_N = self.cell.read(-f_m)
+
+    def _substeps(self, n, h, sp0, dsp, set_accel_mps2, force_cmd, loss, m_static, drive):
+        """The physics steps of one control period (BENCH-1..BENCH-4, BENCH-6): the drive's
+        controller, the machine's force limit, roller + car (`drive`: the car's drive minus brake
+        force and coupled inertia, None when it only rolls). -> the states at the end of the period."""
+        v, v_prev, a, integ = self._v, self._v_prev, self._a, self._integ
         c0, c1, c2 = self._cal
-        p0, p1, p2 = self._p
+        l0, l1, l2 = loss
         kp, ki, f_max = self._kp, self._ki, self._f_max
         m_roller = self._m_roller
-        car = self.car
-        if car is None:  # unloaded rollers: the bench alone
-            drives = False
-            l0, l1, l2 = p0, p1, p2
-            m_static = m_roller
-        else:
-            drives = car.pt is not None or car.brake > 0.0
-            l0, l1, l2 = p0 + car.c0, p1 + car.c1, p2 + car.c2
-            m_static = m_roller + car.mass_on_rollers_kg
-        integ = self._integ
-        a = self._a
         saturated = False
         f_m = 0.0
         dist = 0.0
@@ -145,8 +171,8 @@ class VirtualBench(Bench):
             else:
                 integ += e * h  # anti-windup: integrate only while unsaturated
             # physics of roller + car (same surface speed: no slip on a 2WD single roller)
-            if drives:
-                f_drive, m_coupled = car.drive(v, a, h)
+            if drive is not None:
+                f_drive, m_coupled = drive(v, a, h)
             else:
                 f_drive = m_coupled = 0.0
             if v > 0.0:
@@ -160,23 +186,43 @@ class VirtualBench(Bench):
             if v < 0.0:
                 v = 0.0
             dist += v * h
-        self._v, self._v_prev, self._a, self._integ = v, v_prev, a, integ
-        self._sp_prev = set_speed_mps if force_cmd is None else v  # speed control takes over from here
-        self.force_saturated = saturated
-        if saturated:
-            self.saturated_steps += 1
-        self.distance_m += dist
-        # encoder: report the speed `delay` control steps back
-        hist = self._history
-        hi = self._hi
-        hist[hi] = v
-        hi += 1
-        if hi == self._hn:
-            hi = 0
-        self._hi = hi
-        self.speed_mps = hist[hi]  # the oldest entry
-        # load cell: machine force at the end of the period, braking positive, noise and resolution
-        self.load_cell_N = self.cell.read(-f_m)
+        return v, v_prev, a, integ, f_m, saturated, dist
+
+    def _substeps_passive(self, n, h, sp0, dsp, set_accel_mps2, loss, m_static):
+        """`_substeps` in speed control with a car that only rolls (in neutral, no brake: a
+        coastdown, or no car): the same arithmetic in the same order, with the dead branches left
+        out (f_drive = m_coupled = 0 adds nothing) and the feed-forward's constant part, the first
+        two terms of the same sum, computed once. tests/test_virtual_bench.py holds the two equal."""
+        v, v_prev, a, integ = self._v, self._v_prev, self._a, self._integ
+        c0, c1, c2 = self._cal
+        l0, l1, l2 = loss
+        kp, ki, f_max = self._kp, self._ki, self._f_max
+        ff0 = self._m_roller * set_accel_mps2 + c0
+        v_still = STANDSTILL_MPS
+        saturated = False
+        f_m = 0.0
+        dist = 0.0
+        for j in range(1, n + 1):
+            sp = sp0 + dsp * j
+            e = sp - v_prev
+            f_m = ff0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
+            if f_m > f_max:
+                f_m, saturated = f_max, True
+            elif f_m < -f_max:
+                f_m, saturated = -f_max, True
+            else:
+                integ += e * h
+            if v > 0.0:
+                f0 = l0 if v >= v_still else l0 * v / v_still
+                a = (f_m - (f0 + (l1 + l2 * v) * v)) / m_static
+            else:
+                a = f_m / m_static
+            v_prev = v
+            v = v + a * h
+            if v < 0.0:
+                v = 0.0
+            dist += v * h
+        return v, v_prev, a, integ, f_m, saturated, dist
 
     def close(self) -> None:
         """Rollers to rest. The virtual rig simply stops; a second call does nothing more."""

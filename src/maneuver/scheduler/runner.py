@@ -30,7 +30,7 @@ from maneuver.report.events import EventLog
 from maneuver.report.recording import CsvRecorder, NullRecorder
 from maneuver.scheduler import actions as act
 from maneuver.scheduler.clock import Pacer
-from maneuver.scheduler.conditions import compile_condition, conjunction, describe, reader
+from maneuver.scheduler.conditions import compile_condition, describe, reader
 from maneuver.scheduler.signals import Signals
 from maneuver.model.signals import RECORDED_PER_WHEEL
 from maneuver.sim.car import CarOnRollers, FourWheelCar, wheel_mass_kg
@@ -173,6 +173,7 @@ class Runner:
         self._action_t0 = 0.0
         self._step_t0 = 0.0
         self._decim = max(1, round(1.0 / (plan.record_hz * self.dt)))
+        self._decim_left = self._decim  # control steps to the next recorded row (k % decim == 0)
         self._checks: list[tuple[object, WindowStats]] = []
         self._stopping = False
         self.step_coastdowns: list[act.CoastdownRecord] = []
@@ -196,7 +197,9 @@ class Runner:
         limit = [_speed_below(self.sig, self._v_limit)] if self.road4 is None else \
             [_rollers_below(self.bench, self._v_limit)]
         self.safety = SafetyLayer(plan.bench.safety, self.sig, bench, self.road4 is not None)
-        self._all_ok = conjunction(limit + [self.safety.ok] + [mon.ok for mon in self.monitors])
+        # everything fine: each of these holds (looked at in order in the hot loop, the first one that
+        # does not hold sends the runner to find out which monitor or limit is violated)
+        self._oks = tuple(limit + self.safety.terms + [mon.ok for mon in self.monitors])
         self._violating = False
         out = self.options.out_dir
         if out is not None:
@@ -398,34 +401,36 @@ class Runner:
         sig = self.sig
         road = self.road
         dt = self.dt
+        road4 = self.road4
+        road_mode = self._road_mode
         if self._driver_on and self.k % self._drv_every == 0:
             d = self.driver
             d.update(self.k * dt, sig.speed_mps)
             road.extra_N = d.dyno_force_N
         f_brake = None
-        if self._road_mode and self.road4 is not None:
-            r4 = self.road4
-            r4.extra_N = road.extra_N
-            set_points = r4.update(bench.cells, bench.speeds)
-            v_set = r4.V
-            a_set = r4.a
-            force = r4.force_N
-        elif self._road_mode and self._force_control:  # classic RLS: the road's force as a brake force
+        # (road mode and a constant brake force exclude each other: simulate_road clears the force)
+        if road_mode and road4 is not None:
+            road4.extra_N = road.extra_N
+            set_points = road4.update(bench.cells, bench.speeds)
+            v_set = road4.V
+            a_set = road4.a
+            force = road4.force_N
+        elif road_mode and self._force_control:  # classic RLS: the road's force as a brake force
             rls = self.rls
             rls.extra_N = road.extra_N
             v_set = bench.speed_mps
             f_brake = rls.update(v_set, road)
             a_set = rls.a
             force = tyre_force(road.cal, road.m_roller, bench.load_cell_N, v_set, a_set)
+        elif road_mode:
+            v_set = road.update(bench.load_cell_N, bench.speed_mps)
+            a_set = road.a
+            force = road.force_N
         elif self._brake_N is not None:  # a constant force on unloaded rollers
             f_brake = self._brake_N
             v_set = bench.speed_mps
             a_set = 0.0
             force = bench.load_cell_N
-        elif self._road_mode:
-            v_set = road.update(bench.load_cell_N, bench.speed_mps)
-            a_set = road.a
-            force = road.force_N
         else:
             v = self._v_cmd
             step = self._rate * dt
@@ -444,12 +449,12 @@ class Runner:
         self._a_cmd = a_set
         if f_brake is not None:
             bench.step_force(f_brake)
-        elif self._road_mode and self.road4 is not None:
-            bench.step_each(set_points, self.road4.a_roll)
+        elif road_mode and road4 is not None:
+            bench.step_each(set_points, road4.a_roll)
             self._wheel_signals()
         else:
             bench.step(v_set, a_set)
-            if self.road4 is not None:
+            if road4 is not None:
                 self._wheel_signals(road=False)
         k = self.k + 1
         self.k = k
@@ -458,7 +463,7 @@ class Runner:
         sig.step_time_s = t - self._action_t0
         # speed: the roller's; on a per-wheel bench in road simulation, the vehicle's (the rollers
         # under spinning wheels run faster than the car)
-        sig.speed_mps = speed = self.road4.V if (self.road4 is not None and self._road_mode) else bench.speed_mps
+        sig.speed_mps = speed = road4.V if (road4 is not None and road_mode) else bench.speed_mps
         sig.set_speed_mps = v_set
         sig.load_cell_N = bench.load_cell_N
         sig.force_N = force
@@ -474,25 +479,32 @@ class Runner:
             sig.gear = pt.selected if self._automatic else car.gear  # an automatic: the TCU's gear
             if self._driver_on:
                 sig.target_speed_mps = self.driver.v_ref
-        # one call decides whether everything is fine; only then does each monitor get looked at
-        if not self._all_ok():
-            self._find_violations(t, speed)
-        elif self._violating:
-            for mon in self.monitors:
-                mon.violating = False
-            self.safety.rearm()
-            self._violating = False
-        step_t0 = self._step_t0
-        for read, w in self._checks:
-            w.observe(t - step_t0, t, read())
+        # everything fine? only when something is not does each monitor get looked at
+        for ok in self._oks:
+            if not ok():
+                self._find_violations(t, speed)
+                break
+        else:
+            if self._violating:
+                for mon in self.monitors:
+                    mon.violating = False
+                self.safety.rearm()
+                self._violating = False
+        if self._checks:
+            step_t0 = self._step_t0
+            for read, w in self._checks:
+                w.observe(t - step_t0, t, read())
         if self._watchers:
             self._fire_watchers()
         if self._profile is not None:
             self._follow_profile()
-        if k % self._decim == 0:
+        left = self._decim_left - 1
+        if left == 0:
+            left = self._decim
             self.recorder.write(sig)
             if self._observer is not None and k % self._publish_k == 0:
                 self._publish()
+        self._decim_left = left
         if self._pace is not None:
             self._pace(t)
 

@@ -35,8 +35,8 @@ class SafetyLayer:
                 self.watched.append((key, read, levels))
         self._warned: set[str] = set()
         # everything fine: every quantity below its lowest threshold (one call in the hot loop)
-        self.ok = conjunction([(lambda r=read, x=levels[0][1]: r() <= x) for _, read, levels in self.watched]) \
-            if self.watched else (lambda: True)
+        self.terms = [(lambda r=read, x=levels[0][1]: r() <= x) for _, read, levels in self.watched]
+        self.ok = conjunction(self.terms) if self.terms else (lambda: True)
 
     def rearm(self) -> None:
         """Every quantity is below its thresholds again: the next excursion warns again."""

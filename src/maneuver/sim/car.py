@@ -57,6 +57,16 @@ class CarOnRollers:
         c0 = self.c0 if v_mps >= STANDSTILL_MPS else self.c0 * v_mps / STANDSTILL_MPS
         return c0 + (self.c1 + self.c2 * v_mps) * v_mps
 
+    def drive_fn(self):
+        """What the bench calls every physics step of the coming control period: ``drive``, or,
+        while no brake acts on a combustion car, the powertrain's own ``drive`` (what ``drive``
+        reduces to then, without a call more per step). The robot moves the brake only between
+        control periods."""
+        if self.pt is None or self.brake > 0.0 or self._electric:
+            return self.drive
+        self.brake_force_N = 0.0
+        return self.pt.drive
+
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
         """-> (drive minus brake force at the tyre N, inertia coupled to the wheels kg). CAR-2..4."""
         if self.pt is not None:

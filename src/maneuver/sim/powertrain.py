@@ -21,7 +21,7 @@ _TABLE_STEP_RPM = 25.0
 class EngineMap:
     """Full-load and drag torque against speed, tabulated on a uniform grid for O(1) look-up."""
 
-    __slots__ = ("idle_w", "max_w", "inertia", "_full", "_drag", "_n", "_k_gov")
+    __slots__ = ("idle_w", "max_w", "inertia", "_full", "_drag", "_dfull", "_ddrag", "_n", "_k_gov", "_stall_w")
 
     def __init__(self, e: Engine):
         self.idle_w = e.idle_rpm / RPM_PER_RAD_S
@@ -31,6 +31,10 @@ class EngineMap:
         self._n = n
         self._full = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.full_load_Nm) for i in range(n)]
         self._drag = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.drag_Nm) for i in range(n)]
+        # each cell's rise, subtracted once here rather than at every look-up (the same numbers)
+        self._dfull = [b - a for a, b in zip(self._full, self._full[1:])]
+        self._ddrag = [b - a for a, b in zip(self._drag, self._drag[1:])]
+        self._stall_w = 0.5 * self.idle_w
         # idle governor: corrects a speed error in about 50 ms
         self._k_gov = self.inertia * 20.0
 
@@ -42,14 +46,13 @@ class EngineMap:
         if i >= self._n - 1:
             return self._full[-1], self._drag[-1]
         f = x - i
-        full, drag = self._full, self._drag
-        return full[i] + f * (full[i + 1] - full[i]), drag[i] + f * (drag[i + 1] - drag[i])
+        return self._full[i] + f * self._dfull[i], self._drag[i] + f * self._ddrag[i]
 
     def torque(self, w: float, pedal: float) -> float:
         """PT-1: T = p T_full - (1 - p) T_drag, the idle governor below idle, fuel cut above max;
         below half the idle speed the engine can no longer give torque (it is stalling)."""
         full, drag = self.curves(w)
-        stall = 0.5 * self.idle_w
+        stall = self._stall_w
         if w < stall:
             full *= w / stall
         t = pedal * full - (1.0 - pedal) * drag
@@ -124,33 +127,40 @@ class ManualPowertrain(_Base):
         self.engine_w = self.engine.idle_w
         self.locked = False
         self._it = pt.gearbox_inertia_kg_m2
+        self._cap = pt.clutch_capacity_Nm
+        # the inertia coupled to the wheels in each gear, clutch locked and slipping (per gear once,
+        # not per physics step: the same products)
+        ie, r2 = self.engine.inertia, self.r * self.r
+        self._m_locked = [(ie + self._it) * n * n / r2 for n in self._n]
+        self._m_slip = [self._it * n * n / r2 for n in self._n]
 
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
         """-> (drive force at the tyre N, inertia rigidly coupled to the wheels as a mass kg)."""
         eng = self.engine
         ie = eng.inertia
         gear = self.gear
-        cap = self.pt.clutch_capacity_Nm * self.clutch
+        cap = self._cap * self.clutch
         if gear == 0 or cap <= 0.0:
             self.locked = False
             w_e = self.engine_w
             self.engine_w = max(0.0, w_e + eng.torque(w_e, self.pedal) / ie * dt)
             self.drive_torque_Nm = 0.0
             return 0.0, 0.0
-        n = self.ratio(gear)
-        r2 = self.r * self.r
-        w_in = v / self.r * n
-        w_e = w_in if self.locked else self.engine_w
+        n = self._n[gear]
+        r = self.r
+        w_in = v / r * n
+        locked = self.locked
+        w_e = w_in if locked else self.engine_w
         t_e = eng.torque(w_e, self.pedal)
-        if self.locked:
+        if locked:
             # PT-2 locked: the engine turns with the wheels; its inertia joins theirs
-            t_c = t_e - ie * a_prev * n / self.r
+            t_c = t_e - ie * a_prev * n / r
             if abs(t_c) > cap:
                 self.locked = False
             else:
                 self.engine_w = w_in
                 self.drive_torque_Nm = t_e
-                return self._force(t_e, n), (ie + self._it) * n * n / r2
+                return self._force(t_e, n), self._m_locked[gear]
         # PT-2 slipping: the clutch passes its capacity, against the slip
         dw = w_e - w_in
         # slipping passes the capacity against the slip; breaking away from lock (no slip yet),
@@ -162,7 +172,7 @@ class ManualPowertrain(_Base):
             w_new = w_in
         self.engine_w = max(0.0, w_new)
         self.drive_torque_Nm = t_c
-        return self._force(t_c, n), self._it * n * n / r2
+        return self._force(t_c, n), self._m_slip[gear]
 
 
 class AutomaticPowertrain(_Base):
