@@ -93,6 +93,14 @@ class DriverRobot:
         self._last_shift_t = -1e9
         self.v_ref = 0.0
         self.full_pedal = False
+        # per gear (index 0 = neutral), once rather than every control step: the overall ratio and
+        # the inertia that turns with the wheels, as a mass at the tyre (the same products)
+        self._ratios = [0.0] + [g * pt.final_drive for g in pt.ratios] if pt is not None else [0.0]
+        if pt is None or self.kind == "electric":
+            self._coupled = [0.0] * len(self._ratios)
+        else:
+            inertia = pt.gearbox_inertia_kg_m2 + (pt.engine.inertia_kg_m2 if self.engine else 0.0)
+            self._coupled = [0.0] + [inertia * n * n / (self.r * self.r) for n in self._ratios[1:]]
 
     # ---- what sequences ask for ---------------------------------------------------------------
     def follow(self, ref: Reference, t0: float) -> None:
@@ -206,11 +214,7 @@ class DriverRobot:
         return m_ff * a_cmd + f_rl, v_ref
 
     def _coupled_mass(self, gear: int) -> float:
-        if gear == 0 or self.pt is None or self.kind == "electric":
-            return 0.0
-        n = self.pt.ratios[gear - 1] * self.pt.final_drive
-        i = self.pt.gearbox_inertia_kg_m2 + (self.pt.engine.inertia_kg_m2 if self.engine else 0.0)
-        return i * n * n / (self.r * self.r)
+        return self._coupled[gear]
 
     def _pedal_and_brake(self, f_req: float, v: float, gear: int) -> tuple[float, float]:
         """DRV-2/3: the pedal that gives F_req in this gear; the brake for what drag cannot do."""
@@ -237,7 +241,7 @@ class DriverRobot:
             w = v / self.r * n
             t_avail = min(pt.motor_torque_Nm, pt.motor_power_kW * 1000.0 / w) if w > 1.0 else pt.motor_torque_Nm
             return t_avail * n / self.r * eta, 0.0
-        n = pt.ratios[gear - 1] * pt.final_drive
+        n = self._ratios[gear]
         w = max(v / self.r * n, self.engine.idle_w)
         full, drag = self.engine.curves(w)
         k = n / self.r
@@ -285,7 +289,7 @@ class DriverRobot:
         moving_off = v_ref > 0.1 or (self.open_loop_pedal or 0.0) > 0.0
         # stopping: below the speed where first gear would stall the engine, open the clutch
         if lever.target > 0 and phase in ("drive", "launch"):
-            n = self.pt.ratios[lever.target - 1] * self.pt.final_drive
+            n = self._ratios[lever.target]
             w_in = v / self.r * n
             slowing = not moving_off or v_ref < v
             if phase == "drive" and ((w_in < 1.05 * idle and slowing) or w_in < 0.6 * idle):
