@@ -572,16 +572,17 @@ class Runner:
             deadline = self.k + math.ceil(a.timeout_s / self.dt - 1e-9)
             if step_deadline_k is not None:
                 deadline = min(deadline, step_deadline_k)
+            update, tick, running = a.update, self._tick, act.Status.RUNNING  # the hot loop's names, bound once
             while True:
-                status = a.update(self)
-                if status is not act.Status.RUNNING:
+                status = update(self)
+                if status is not running:
                     break
                 if self.k >= deadline:
                     status = act.Status.FAILED
                     message = a.timeout_message() if (step_deadline_k is None or deadline < step_deadline_k) \
                         else "the step's timeout ran out"
                     break
-                self._tick()
+                tick()
             if status is act.Status.FAILED and not message:
                 message = a.failure or "failed"
         finally:
