@@ -34,7 +34,8 @@ class SafetyLayer:
             if levels and read is not None:
                 self.watched.append((key, read, levels))
         self._warned: set[str] = set()
-        # everything fine: every quantity below its lowest threshold (one call in the hot loop)
+        # everything fine: every quantity below its lowest threshold (the runner checks the terms in
+        # its hot loop, with the monitors)
         self.terms = [(lambda r=read, x=levels[0][1]: r() <= x) for _, read, levels in self.watched]
         self.ok = conjunction(self.terms) if self.terms else (lambda: True)
 
