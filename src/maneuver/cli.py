@@ -38,6 +38,16 @@ def _parse_duration(text: str) -> float:
     raise argparse.ArgumentTypeError(f"not a duration: '{text}' (write e.g. 1ms or 0.01s)")
 
 
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"not a number of workers: '{text}' (1 or more)")
+    return n
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="maneuver", description="Test sequences for chassis dynamometers.")
     p.add_argument("--version", action="version", version=f"maneuver {__version__}")
@@ -79,7 +89,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="vehicle files and globs to run every sequence against (default: each sequence's own)")
     g.add_argument("--bench", help="bench name or file instead of the one each sequence names")
     g.add_argument("--out", type=Path, help="the batch's folder (default: runs/<matrix or batch name>)")
-    g.add_argument("--workers", type=int, help="local worker processes (default: the matrix's, else the CPU count)")
+    g.add_argument("--workers", type=_positive_int,
+                   help="local worker processes (default: the matrix's, else the CPU count)")
     g.add_argument("--cluster", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead of locally")
     g.add_argument("--baseline", type=Path, metavar="DIR", help="compare key figures with DIR/baseline.json")
     g.add_argument("--update-baseline", action="store_true",
@@ -321,7 +332,8 @@ def cmd_regress(args, err: Console, out: Console) -> int:
             return EXIT_BAD
         plan, earlier = b.rerun_plan(args.rerun_failed)
         name, tolerances, workers = earlier["name"] + "-rerun", earlier.get("tolerances"), None
-        default_out = args.rerun_failed.with_name(args.rerun_failed.name + "-rerun")
+        earlier_dir = args.rerun_failed.resolve()
+        default_out = earlier_dir.with_name(earlier_dir.name + "-rerun")
     else:
         inputs = args.inputs or (["regress.toml"] if Path("regress.toml").is_file() else [])
         if not inputs:
@@ -486,7 +498,11 @@ def _on_signal(signum, frame) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     name = signal.Signals(signum).name
-    raise Interrupted(f"interrupted by {name}" + (" (Ctrl-C)" if signum == signal.SIGINT else ""))
+    reason = f"interrupted by {name}" + (" (Ctrl-C)" if signum == signal.SIGINT else "")
+    from maneuver.regress.worker import request_stop
+
+    request_stop(reason)  # a batch running in this process starts no run after this one
+    raise Interrupted(reason)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,12 +9,16 @@ grid points differ only by the grid's parameters. docs/regression.md.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from maneuver.model import sequence as m
 from maneuver.params import overrides
+
+
+MAX_RUNS = 100_000  # a study's parameter sets, each a run
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +65,10 @@ def expand(variations: tuple[m.Vary | m.Sample, ...]) -> list[ParameterSet]:
         raise VariationError(samples[1].span, f"the samples of a study are drawn together: n {samples[1].n} here, "
                                               f"n {samples[0].n} on line {samples[0].span.line}",
                              "give every sample line the same n")
+    runs = math.prod(len(v.values) for v in grid) * (samples[0].n if samples else 1)
+    if runs > MAX_RUNS:
+        raise VariationError(variations[0].span, f"a study of {runs} runs: at most {MAX_RUNS} can run",
+                             "vary fewer values or draw fewer samples")
     grid_keys = [overrides.resolve(v.key) for v in grid]
     sample_keys = [overrides.resolve(s.key) for s in samples]
     draws = [_draws(s) for s in samples]

@@ -50,10 +50,10 @@ def drifts(old: dict, new: dict, tolerance: Callable[[str], Tolerance]) -> list[
     out = []
     for name in list(old) + [k for k in new if k not in old]:
         a, b = old.get(name), new.get(name)
-        if a is None or b is None:
+        if name not in old or name not in new:
             out.append({"figure": name, "old": a, "new": b, "tolerance": "present in both",
                         "why": "missing in this batch" if b is None else "not in the baseline"})
-        elif isinstance(a, str) or isinstance(b, str):
+        elif a is None or b is None or isinstance(a, str) or isinstance(b, str):  # text, or no value
             if a != b:
                 out.append({"figure": name, "old": a, "new": b, "tolerance": "equal", "why": "changed"})
         else:

@@ -12,6 +12,7 @@ import glob
 import json
 import os
 import shutil
+import signal
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -35,6 +36,13 @@ def _render(e: ManeuverError) -> str:
     return e.render() if isinstance(e, (SourceError, SourceErrors)) else str(e)
 
 
+def _bench_ref(bench: str | None, base: Path) -> str | None:
+    """A bench file named in the matrix is relative to the matrix's folder; a name stays a name."""
+    if bench is None or not (bench.endswith(".toml") or "/" in bench) or Path(bench).is_absolute():
+        return bench
+    return str((base / bench).resolve())
+
+
 def _record(spec: RunSpec, verdict: str, message: str) -> dict:
     return {"id": spec.id, "spec": spec.as_dict(), "verdict": verdict, "message": message, "folder": None,
             "report": False, "figures": {}}
@@ -44,7 +52,9 @@ def _paths(patterns: list[str], base: Path, what: str) -> list[str]:
     out: list[str] = []
     for p in patterns:
         full = p if Path(p).is_absolute() else str(base / p)
-        hits = sorted(glob.glob(full)) if glob.has_magic(full) else ([full] if Path(full).exists() else [])
+        # absolute: a Dask worker or a rerun may start in another folder
+        hits = [str(Path(h).resolve()) for h in
+                (sorted(glob.glob(full)) if glob.has_magic(full) else ([full] if Path(full).exists() else []))]
         if not hits:
             raise BatchError(f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else ""))
         out += [h for h in hits if h not in out]
@@ -70,7 +80,11 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
 
     def add(spec: RunSpec, record: dict | None = None) -> None:
         if spec.id in seen:
-            raise BatchError(f"the run '{spec.id}' is in the matrix twice")
+            excluded = plan.decided.get(spec.id, {}).get("message", "").startswith("excluded by the matrix")
+            if not excluded:
+                raise BatchError(f"the run '{spec.id}' is in the matrix twice")
+            del plan.decided[spec.id]  # a later group runs what an earlier one excluded
+            plan.order.remove(spec.id)
         seen.add(spec.id)
         plan.order.append(spec.id)
         if record is None:
@@ -78,9 +92,9 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
         else:
             plan.decided[spec.id] = record
 
-    def refused(seq, vehicle: str | None, group: RunGroup, short: bool = False) -> str | None:
+    def refused(seq, vehicle: str | None, group: RunGroup, short: bool = False, variation=None) -> str | None:
         try:
-            check_model(seq, vehicle, group.bench, seed=group.seed)
+            check_model(seq, vehicle, group.bench, seed=group.seed, variation=variation)
             return None
         except (SourceError, SourceErrors) as e:
             first = e.errors[0] if isinstance(e, SourceErrors) else e
@@ -91,6 +105,7 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
     for gi, group in enumerate(matrix.runs):
         extra = group_variations(group, gi, matrix_path, matrix_text)
         vehicles = _paths(group.vehicles, base, "vehicle file") if group.vehicles else [None]
+        group = group.model_copy(update={"bench": _bench_ref(group.bench, base)})
         for sp in _paths(group.sequences, base, "sequence file"):
             stem = Path(sp).stem
             common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise)
@@ -99,7 +114,12 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
             except ManeuverError as e:
                 add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", _render(e)))
                 continue
-            own = refused(seq, None, group)
+            if seq.vehicle is None and group.vehicles:
+                # a sequence that names no vehicle is sound if one of the group's vehicles passes
+                tried = [refused(seq, vp, group) for vp in vehicles]
+                own = None if None in tried else tried[0]
+            else:
+                own = refused(seq, None, group)
             if own is not None:
                 add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", own))
                 continue
@@ -129,10 +149,26 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
                 if not variations:
                     add(spec)
                     continue
+                # the matrix's parameters on this pair: a parameter that has no effect here, or a
+                # value out of range, is each run's error, kept with its parameters for a rerun
+                first = refused(seq, vp, group, short=True, variation=sets[0].as_dict()) if extra else None
+                car = load_vehicle(vp) if vp else None
                 for ps in sets:
-                    add(replace(spec, id=f"{spec.id}__{ps.index:04d}", variation=ps.values, study=spec.id,
-                                sample=ps.sample))
+                    run = replace(spec, id=f"{spec.id}__{ps.index:04d}", variation=ps.values, study=spec.id,
+                                  sample=ps.sample)
+                    problem = first or (_out_of_range(car, ps) if extra and car is not None else None)
+                    add(run, None if problem is None else _record(run, "error", f"{matrix_path}: {problem}"))
     return plan
+
+
+def _out_of_range(car, ps) -> str | None:
+    from maneuver.params import overrides
+
+    try:
+        overrides.apply(car, ps.as_dict())
+        return None
+    except overrides.OverrideError as e:
+        return (f"sample {ps.sample + 1}: " if ps.sample is not None else "") + e.message
 
 
 @dataclass
@@ -155,14 +191,22 @@ def _tolerance(tolerances: dict | None) -> Callable[[str], Tolerance]:
 def run_batch(plan: Planned, opt: BatchOptions) -> dict:
     """Run what is planned and write the merged folder; returns batch.json's content."""
     out = opt.out
-    if out.exists():
+    # what can refuse the batch does so before anything is deleted or run
+    if opt.baseline is not None and not (opt.update_baseline and not (opt.baseline / "baseline.json").exists()):
+        baseline_m.load_baseline(opt.baseline)
+    if opt.cluster and "://" not in opt.cluster:
+        raise BatchError(f"--cluster {opt.cluster}: give the scheduler's address as tcp://HOST:PORT")
+    if out.exists():  # an earlier batch in this folder: none of its files may be mistaken for this one's
         shutil.rmtree(out / "runs", ignore_errors=True)
+        for name in ("batch.json", "summary.txt", "junit.xml", "index.html", "timing.json"):
+            (out / name).unlink(missing_ok=True)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     records = dict(plan.decided)
     by_id = {s.id: s for s in plan.specs}
     walls: dict[str, float] = {}
     total = len(plan.specs)
 
+    @deferring_signals
     def done(res: dict) -> None:
         spec = by_id[res["id"]]
         rec = _record(spec, res["verdict"], res["message"])
@@ -207,7 +251,7 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
                 default="passed")
     batch["counts"] = counts
     batch["verdict"] = "passed" if worst == "not applicable" else worst
-    write_outputs(out, batch)
+    deferring_signals(write_outputs)(out, batch)
     (out / "timing.json").write_text(json.dumps({  # wall-clock figures: not part of the batch's result
         "wall_s": round(wall, 3), "workers": opt.workers, "cluster": opt.cluster, "cpu_count": os.cpu_count(),
         "runs": dict(sorted(walls.items()))}, indent=1) + "\n", encoding="utf-8")
@@ -215,7 +259,8 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
 
 
 def _baseline(batch: dict, opt: BatchOptions) -> None:
-    figures = {r["id"]: r["figures"] for r in batch["runs"] if r["figures"]}
+    # a run that was aborted or could not start has no figures a baseline could hold
+    figures = {r["id"]: r["figures"] for r in batch["runs"] if r["figures"] and r["verdict"] in ("passed", "failed")}
     folder = opt.baseline if opt.baseline is not None else opt.out
     old: dict = {}
     if opt.baseline is not None:
@@ -231,6 +276,17 @@ def _baseline(batch: dict, opt: BatchOptions) -> None:
             batch["baseline"]["updated"] = True
 
 
+def deferring_signals(fn):
+    """Ctrl-C and SIGTERM wait until `fn` has written its files: a stop never leaves half a file."""
+    def wrapped(*args, **kwargs):
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+    return wrapped
+
+
 def exit_code(batch: dict) -> int:
     return EXIT[batch["verdict"]]
 
@@ -240,7 +296,10 @@ def rerun_plan(folder: Path) -> tuple[Planned, dict]:
     path = folder / "batch.json"
     if not path.is_file():
         raise BatchError(f"{folder} holds no batch.json: not a batch's output folder")
-    batch = json.loads(path.read_text(encoding="utf-8"))
-    again = [r for r in batch["runs"] if r["verdict"] not in ("passed", "not applicable")]
-    specs = [RunSpec.from_dict(r["spec"]) for r in again]
+    try:
+        batch = json.loads(path.read_text(encoding="utf-8"))
+        again = [r for r in batch["runs"] if r["verdict"] not in ("passed", "not applicable")]
+        specs = [RunSpec.from_dict(r["spec"]) for r in again]
+    except (ValueError, KeyError, TypeError) as e:
+        raise BatchError(f"{path} is not a batch's record ({type(e).__name__}: {e})") from None
     return Planned([s.id for s in specs], specs, {}), batch

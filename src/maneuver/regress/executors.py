@@ -10,13 +10,13 @@ import multiprocessing
 import os
 import signal
 import uuid
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable
 
-from maneuver.errors import ManeuverError
+from maneuver.errors import Interrupted, ManeuverError
 from maneuver.regress.spec import RunSpec
-from maneuver.regress.worker import install_stop_handler, outcome, run_spec
+from maneuver.regress.worker import install_stop_handler, outcome, run_spec, stop_requested
 
 Done = Callable[[dict], None]
 MAX_ATTEMPTS = 3  # a run whose worker died this many times is reported as an error, not retried again
@@ -24,42 +24,74 @@ CONNECT_TIMEOUT_S = 20.0  # how long to wait for the Dask scheduler to answer
 
 
 def run_here(specs: list[RunSpec], done: Done) -> None:
+    """In this process, one after the other; a stop asked for during a run ends the batch after it."""
     for s in specs:
         done(run_spec(s.as_dict()))
+        if stop_requested():
+            raise Interrupted(stop_requested())
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=install_stop_handler)
 
 
 def run_local(specs: list[RunSpec], workers: int, done: Done) -> None:
-    """A pool of `workers` processes (spawned: a clean interpreter each, as a cluster worker has)."""
+    """A pool of `workers` processes (spawned: a clean interpreter each, as a cluster worker has).
+
+    If a worker process dies (killed, out of memory), the pool breaks. The runs that were in the
+    workers' hands then go again one at a time, each in a pool of its own, so that a run that kills
+    its worker every time is found and reported (after MAX_ATTEMPTS) without taking the others with
+    it; the runs that had not started go back to a fresh pool.
+    """
     if workers <= 1 or len(specs) <= 1:
         return run_here(specs, done)
-    pending = {s.id: s for s in specs}
-    attempts = dict.fromkeys(pending, 0)
-    ctx = multiprocessing.get_context("spawn")
+    pending = list(specs)
     while pending:
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx, initializer=install_stop_handler)
-        futures = {}
+        suspects, pending = _pool_run(pending, workers, done)
+        for spec in suspects:
+            _isolated(spec, done)
+
+
+def _pool_run(specs: list[RunSpec], workers: int, done: Done) -> tuple[list[RunSpec], list[RunSpec]]:
+    """Run in one pool until it ends or breaks: ([], []) or (runs in hand, runs not started)."""
+    pool = _pool(min(workers, len(specs)))
+    futures: dict = {}
+    started: set = set()
+    try:
+        futures = {pool.submit(run_spec, s.as_dict()): s for s in specs}
+        waiting = set(futures)
+        while waiting:
+            finished, waiting = wait(waiting, timeout=0.2, return_when=FIRST_COMPLETED)
+            started |= {f for f in waiting if f.running()}  # handed to a worker (or its one-slot queue)
+            for f in finished:
+                done(f.result())
+        return [], []
+    except BrokenProcessPool:
+        unfinished = [f for f in futures if not f.done() or f.exception() is not None]
+        return ([futures[f] for f in unfinished if f in started],
+                [futures[f] for f in unfinished if f not in started])
+    except KeyboardInterrupt:
+        _stop(pool, futures, done)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _isolated(spec: RunSpec, done: Done) -> None:
+    for _ in range(MAX_ATTEMPTS):
+        pool = _pool(1)
         try:
-            futures = {pool.submit(run_spec, s.as_dict()): rid for rid, s in pending.items()}
-            for f in as_completed(futures):
-                res = f.result()
-                del pending[futures[f]]
-                done(res)
+            done(pool.submit(run_spec, spec.as_dict()).result())
+            return
         except BrokenProcessPool:
-            # a worker process died (killed, out of memory): which run it held is unknown, so
-            # every unfinished run counts an attempt and goes again in a fresh pool
-            for rid in list(pending):
-                attempts[rid] += 1
-                if attempts[rid] >= MAX_ATTEMPTS:
-                    done(outcome(pending.pop(rid), "error",
-                                 f"its worker process died {MAX_ATTEMPTS} times; not retried"))
-        except KeyboardInterrupt:
-            _stop(pool, futures, pending, done)
-            raise
+            continue
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+    done(outcome(spec, "error", f"its worker process died {MAX_ATTEMPTS} times running it alone; not retried"))
 
 
-def _stop(pool: ProcessPoolExecutor, futures: dict, pending: dict, done: Done) -> None:
+def _stop(pool: ProcessPoolExecutor, futures: dict, done: Done) -> None:
     """Ctrl-C or SIGTERM: queued runs are dropped; running ones get SIGINT, so that each runner
     takes its controlled stop and sends back its files (a terminal's Ctrl-C reaches them anyway,
     a SIGTERM to this process alone would not)."""
@@ -70,14 +102,13 @@ def _stop(pool: ProcessPoolExecutor, futures: dict, pending: dict, done: Done) -
             os.kill(pid, signal.SIGINT)
         except OSError:
             pass
-    for f, rid in futures.items():
-        if f.cancelled() or rid not in pending:
+    for f in futures:
+        if f.cancelled():
             continue
         try:
             res = f.result(timeout=60)
         except BaseException:  # the worker died or was interrupted outside the run
             continue
-        del pending[rid]
         done(res)
 
 
@@ -94,7 +125,7 @@ def run_dask(specs: list[RunSpec], address: str, done: Done) -> None:
         raise ManeuverError("--cluster needs Dask's distributed: pip install 'maneuver[cluster]'") from None
     try:
         client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
-    except (OSError, TimeoutError) as e:
+    except (OSError, TimeoutError, ValueError) as e:
         raise ManeuverError(f"cannot reach the Dask scheduler at {address}: {e}") from None
     token = uuid.uuid4().hex[:8]  # task keys unique to this batch: nothing is taken from another's cache
     try:

@@ -28,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.model import sequence as m
+from maneuver.model import variation
 from maneuver.params import tomlfile
 
 
@@ -82,7 +83,8 @@ def tolerance_for(tolerances: dict[str, Tolerance], figure: str) -> Tolerance:
     return tolerances.get("default", DEFAULT_TOLERANCE)
 
 
-_DIST = re.compile(r"^\s*(normal|uniform)\s*\(\s*([-+0-9.eE]+)\s*,\s*([-+0-9.eE]+)\s*\)\s*$")
+_NUMBER = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
+_DIST = re.compile(rf"^\s*(normal|uniform)\s*\(\s*{_NUMBER}\s*,\s*{_NUMBER}\s*\)\s*$")
 
 
 def load_matrix(path: str | Path) -> tuple[Matrix, str]:
@@ -90,23 +92,35 @@ def load_matrix(path: str | Path) -> tuple[Matrix, str]:
     return tomlfile.loads(text, str(path), Matrix, "matrix"), text
 
 
+def _locate_in_group(text: str, index: int, table: str, key: str) -> Span:
+    """Where `key` of the `index`-th [[runs]] group's `table` (vary or sample) is written."""
+    lines = text.split("\n")
+    starts = [i for i, line in enumerate(lines) if line.strip().startswith("[[runs]]")]
+    if index >= len(starts):
+        return Span(1, 1, 1)
+    end = next((i for i, line in enumerate(lines) if i > starts[index] and line.strip().startswith("[")), len(lines))
+    span = tomlfile.locate("\n".join(lines[starts[index]:end]), ("runs", table, key))
+    return Span(span.line + starts[index], span.column, span.length)
+
+
 def group_variations(group: RunGroup, index: int, path: str, text: str) -> tuple[m.Vary | m.Sample, ...]:
-    """A run group's `vary` and `sample` tables as the statements a sequence would write."""
-    def err(key: str, message: str, hint: str | None = None) -> ConfigFileError:
-        return ConfigFileError(path, tomlfile.locate(text, ("runs", key)), message, hint, source=text)
+    """A run group's `vary` and `sample` tables as the statements a sequence would write; their
+    parameters are resolved here, so that a wrong name is an error of the matrix, at its line."""
+    def err(key: str, message: str, hint: str | None = None, table: str = "sample") -> ConfigFileError:
+        return ConfigFileError(path, _locate_in_group(text, index, table, key), message, hint, source=text)
 
     out: list[m.Vary | m.Sample] = []
     for key, values in group.vary.items():
         if not values:
-            raise err(key, f"runs[{index}].vary.{key}: give at least one value")
-        out.append(m.Vary(key, tuple(values), Span(1, 1, 1)))
+            raise err(key, f"runs[{index}].vary.{key}: give at least one value", table="vary")
+        out.append(m.Vary(key, tuple(values), _locate_in_group(text, index, "vary", key)))
     sample = dict(group.sample)
     if sample:
         n, seed = sample.pop("n", None), sample.pop("seed", 0)
         if not isinstance(n, int) or n < 1:
             raise err("sample", f"runs[{index}].sample needs n, the number of draws (1 or more)")
-        if not isinstance(seed, int):
-            raise err("sample", f"runs[{index}].sample.seed is a whole number")
+        if not isinstance(seed, int) or seed < 0:
+            raise err("seed", f"runs[{index}].sample.seed is a whole number, 0 or more")
         if not sample:
             raise err("sample", f"runs[{index}].sample names no parameter",
                       'e.g. sample = { n = 100, seed = 7, test_mass_kg = "normal(1600, 15)" }')
@@ -119,5 +133,9 @@ def group_variations(group: RunGroup, index: int, path: str, text: str) -> tuple
             if (mt.group(1) == "normal" and b <= 0.0) or (mt.group(1) == "uniform" and b <= a):
                 raise err(key, f"runs[{index}].sample.{key} = {dist!r}: the spread must be above zero")
             # each parameter draws from its own stream: the i-th of the table from seed + 1000 i
-            out.append(m.Sample(key, mt.group(1), a, b, n, seed + 1000 * i, Span(1, 1, 1)))
+            out.append(m.Sample(key, mt.group(1), a, b, n, seed + 1000 * i, _locate_in_group(text, index, "sample", key)))
+    try:
+        variation.expand(tuple(out))  # names resolve, none twice, the samples' n agree
+    except variation.VariationError as e:
+        raise ConfigFileError(path, e.span, e.message, e.hint, source=text) from None
     return tuple(out)

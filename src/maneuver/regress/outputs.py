@@ -40,7 +40,8 @@ def studies(runs: list[dict]) -> list[dict]:
             groups.setdefault(r["spec"]["study"], []).append(r)
     out = []
     for sid, members in groups.items():
-        judged = [r for r in members if r.get("figures")]
+        # a run that stopped half-way, or never started, has not the figures of a whole run
+        judged = [r for r in members if r.get("figures") and r["verdict"] in ("passed", "failed")]
         verdicts: dict[str, int] = {}
         for r in members:
             verdicts[r["verdict"]] = verdicts.get(r["verdict"], 0) + 1

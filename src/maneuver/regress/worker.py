@@ -23,7 +23,16 @@ def outcome(spec: RunSpec, verdict: str, message: str = "", files: dict | None =
             "duration_s": duration_s, "wall_s": wall_s}
 
 
-_STATE = {"in_run": False, "stopping": False}
+_STATE = {"in_run": False, "stopping": False, "reason": ""}
+
+
+def request_stop(reason: str) -> None:
+    """The batch is to stop (the CLI's signal handler says so): no run starts after this one."""
+    _STATE["stopping"], _STATE["reason"] = True, reason
+
+
+def stop_requested() -> str:
+    return _STATE["reason"] if _STATE["stopping"] else ""
 
 
 def install_stop_handler() -> None:
@@ -32,7 +41,7 @@ def install_stop_handler() -> None:
     def stop(signum, frame):
         from maneuver.errors import Interrupted
 
-        _STATE["stopping"] = True
+        request_stop("interrupted: the batch was stopped")
         if _STATE["in_run"]:
             _STATE["in_run"] = False
             raise Interrupted("interrupted: the batch was stopped")
