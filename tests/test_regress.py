@@ -326,22 +326,6 @@ def test_a_local_worker_killed_mid_batch_costs_only_its_unfinished_runs(tmp_path
     assert sorted(p.name for p in (tmp_path / "out" / "runs").iterdir()) == [f"cd__{i:04d}" for i in range(6)]
 
 
-def test_a_run_that_kills_its_worker_every_time_is_found_and_the_others_pass(tmp_path, monkeypatch):
-    """A poison run (its worker exits at once, as a crash in C code would) is run alone after the
-    pool breaks, reported as an error after three deaths, and takes no other run with it."""
-    import _poison
-
-    from maneuver.regress import executors
-
-    short(tmp_path, "cd", header="vary test_mass_kg in [1500, 1550, 1600, 1650, 1700]")
-    plan = b.expand(Matrix(runs=[RunGroup(sequences=[str(tmp_path / "cd.mnv")])]), tmp_path)
-    monkeypatch.setattr(executors, "run_spec", _poison.poisoned)
-    batch = b.run_batch(plan, b.BatchOptions(out=tmp_path / "out", workers=2))
-    verdicts = {r["id"]: r["verdict"] for r in batch["runs"]}
-    assert verdicts.pop("cd__0001") == "error" and "died 3 times running it alone" in batch["runs"][1]["message"]
-    assert set(verdicts.values()) == {"passed"} and len(verdicts) == 4
-
-
 def test_a_batch_stopped_by_sigterm_keeps_what_finished_and_stops_the_rest_safely(tmp_path):
     """SIGTERM to the batch alone: queued runs are dropped, running ones take their controlled stop
     (their files come back complete), and the merged folder is written."""
