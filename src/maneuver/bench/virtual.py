@@ -192,7 +192,7 @@ class VirtualBench(Bench):
         """`_substeps` in speed control with a car that only rolls (in neutral, no brake: a
         coastdown, or no car): the same arithmetic in the same order, with the dead branches left
         out (f_drive = m_coupled = 0 adds nothing) and the feed-forward's constant part, the first
-        two terms of the same sum, computed once. tests/test_virtual_bench.py holds the two equal."""
+        two terms of the same sum, computed once. tests/test_bench.py holds the two equal."""
         v, v_prev, a, integ = self._v, self._v_prev, self._a, self._integ
         c0, c1, c2 = self._cal
         l0, l1, l2 = loss

@@ -22,17 +22,24 @@ class BaselineError(ManeuverError):
     pass
 
 
-def load_baseline(folder: Path) -> dict[str, dict]:
-    path = folder / "baseline.json"
+def read_record(folder: Path, name: str, schema: str, missing: str) -> dict:
+    """A batch's own JSON file (baseline.json, batch.json), or a clear error: absent, unreadable,
+    or of another kind."""
+    path = folder / name
     if not path.is_file():
-        raise BaselineError(f"{folder} holds no baseline.json; write one with --update-baseline")
+        raise BaselineError(f"{folder} holds no {name}: {missing}")
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as e:
         raise BaselineError(f"cannot read {path}: {e}") from None
-    if data.get("schema") != SCHEMA:
-        raise BaselineError(f"{path} is not a maneuver baseline (schema {data.get('schema')!r}, expected {SCHEMA})")
-    return data["runs"]
+    if not isinstance(data, dict) or data.get("schema") != schema:
+        found = data.get("schema") if isinstance(data, dict) else None
+        raise BaselineError(f"{path} is not a maneuver {name} (schema {found!r}, expected {schema})")
+    return data
+
+
+def load_baseline(folder: Path) -> dict[str, dict]:
+    return read_record(folder, "baseline.json", SCHEMA, "write one with --update-baseline")["runs"]
 
 
 def write_baseline(folder: Path, runs: dict[str, dict]) -> Path:

@@ -293,13 +293,10 @@ def exit_code(batch: dict) -> int:
 
 def rerun_plan(folder: Path) -> tuple[Planned, dict]:
     """The runs of an earlier batch that did not pass, to run again exactly as they were."""
-    path = folder / "batch.json"
-    if not path.is_file():
-        raise BatchError(f"{folder} holds no batch.json: not a batch's output folder")
+    batch = baseline_m.read_record(folder, "batch.json", SCHEMA, "not a batch's output folder")
     try:
-        batch = json.loads(path.read_text(encoding="utf-8"))
         again = [r for r in batch["runs"] if r["verdict"] not in ("passed", "not applicable")]
         specs = [RunSpec.from_dict(r["spec"]) for r in again]
-    except (ValueError, KeyError, TypeError) as e:
-        raise BatchError(f"{path} is not a batch's record ({type(e).__name__}: {e})") from None
+    except (KeyError, TypeError) as e:
+        raise BatchError(f"{folder / 'batch.json'} is not a batch's record ({type(e).__name__}: {e})") from None
     return Planned([s.id for s in specs], specs, {}), batch
