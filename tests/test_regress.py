@@ -188,7 +188,7 @@ def test_the_merged_junit_has_one_suite_a_run_and_validates(batch_dir):
     path = d / "out" / "junit.xml"
     xmlschema.XMLSchema(str(ROOT / "tests" / "data" / "junit.xsd")).validate(str(path))
     suites = {s.name: s for s in JUnitXml.fromfile(str(path))}
-    assert "cornering__sedan" not in suites  # not applicable: not a test
+    assert suites["cornering__sedan"].skipped == 1  # not applicable: a skipped case with the reason
     assert suites["failing__van"].failures >= 1 and suites["passing__van"].failures == 0
     assert suites["broken"].errors == 1
 

@@ -65,7 +65,7 @@ def summary_rows(runs: list[dict]) -> list[tuple[str, str, str, str, str]]:
 
 def summary_text(batch: dict) -> str:
     rows = [("run", "vehicle", "parameters", "verdict", "why")] + summary_rows(batch["runs"])
-    widths = [min(60, max(len(r[i]) for r in rows)) for i in range(4)]
+    widths = [max(len(r[i]) for r in rows) if i == 0 else min(60, max(len(r[i]) for r in rows)) for i in range(4)]
     lines = ["  ".join(c.ljust(w)[:w] for c, w in zip(r[:4], widths)) + ("  " + r[4] if r[4] else "") for r in rows]
     counts = ", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))
     lines += ["", f"{len(batch['runs'])} runs: {counts}; verdict: {batch['verdict']}"]
@@ -104,7 +104,13 @@ def junit_batch(out: Path, batch: dict) -> str:
     totals = {"tests": 0, "failures": 0, "errors": 0, "skipped": 0}
     time_s = 0.0
     for r in batch["runs"]:
-        if r["verdict"] == "not applicable":
+        if r["verdict"] == "not applicable":  # a skipped case, with the reason
+            suite = ET.Element("testsuite", name=r["id"], tests="1", failures="0", errors="0", skipped="1", time="0")
+            case = ET.SubElement(suite, "testcase", classname=r["id"], name="run", time="0")
+            ET.SubElement(case, "skipped", message=r["message"].split("\n")[0])
+            root.append(suite)
+            totals["tests"] += 1
+            totals["skipped"] += 1
             continue
         path = out / r["folder"] / "junit.xml" if r["folder"] else None
         if path is not None and path.is_file():
