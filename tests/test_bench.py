@@ -120,22 +120,3 @@ def test_doubled_car_losses_fail_the_coastdown_and_say_where(tmp_path, sedan):
     assert all(b["error_pct"] < 0 for b in bands.values())
     assert bands["25-15"]["verdict"] == "failed" and bands["25-15"]["error_pct"] < -10.0
     assert any(d["v_high_kmh"] == 25.0 for d in low.details)
-
-
-def test_the_passive_car_loop_is_the_general_loop(sedan):
-    """The specialised physics loop of a car that only rolls gives the general loop's numbers, bit for
-    bit: from rest, accelerating, at the force limit, and braking to a standstill."""
-    params = load_bench(resolve_bench("single_roller_2wd"))
-    bench = bench_factory("virtual")(params, CarOnRollers(sedan), DT, seed=1, noise=False, physics_dt=0.001)
-    car, p = bench.car, bench._p
-    loss = (p[0] + car.c0, p[1] + car.c1, p[2] + car.c2)
-    m_static = bench._m_roller + car.mass_on_rollers_kg
-    set_points = [min(30.0, 0.05 * k) for k in range(800)] + [30.0 - 0.2 * k for k in range(200)] + [0.0] * 50
-    set_points[100] = 60.0  # a jump: the machine saturates
-    for k, sp in enumerate(set_points):
-        sp0 = bench._sp_prev
-        args = (bench.substeps, bench.physics_dt, sp0, (sp - sp0) / bench.substeps, 0.5 if k % 3 else -2.0)
-        passive = bench._substeps_passive(*args, loss, m_static)
-        general = bench._substeps(*args, None, loss, m_static, None)
-        assert passive == general
-        bench.step(sp, args[-1])

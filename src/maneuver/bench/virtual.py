@@ -118,12 +118,8 @@ class VirtualBench(Bench):
             m_static = self._m_roller + car.mass_on_rollers_kg
             if car.pt is not None or car.brake > 0.0:
                 drive = car.drive_fn()
-        if drive is None and force_cmd is None:
-            v, v_prev, a, integ, f_m, saturated, dist = self._substeps_passive(
-                n, h, sp0, (set_speed_mps - sp0) / n, set_accel_mps2, loss, m_static)
-        else:
-            v, v_prev, a, integ, f_m, saturated, dist = self._substeps(
-                n, h, sp0, (set_speed_mps - sp0) / n, set_accel_mps2, force_cmd, loss, m_static, drive)
+        v, v_prev, a, integ, f_m, saturated, dist = self._substeps(
+            n, h, sp0, (set_speed_mps - sp0) / n, set_accel_mps2, force_cmd, loss, m_static, drive)
         self._v, self._v_prev, self._a, self._integ = v, v_prev, a, integ
         self._sp_prev = set_speed_mps if force_cmd is None else v  # speed control takes over from here
         self.force_saturated = saturated
@@ -150,7 +146,8 @@ class VirtualBench(Bench):
         c0, c1, c2 = self._cal
         l0, l1, l2 = loss
         kp, ki, f_max = self._kp, self._ki, self._f_max
-        m_roller = self._m_roller
+        ff0 = self._m_roller * set_accel_mps2 + c0  # the feed-forward's part that is constant over the period
+        v_still = STANDSTILL_MPS
         saturated = False
         f_m = 0.0
         dist = 0.0
@@ -160,7 +157,7 @@ class VirtualBench(Bench):
             # error against its encoder (one physics step late)
             if force_cmd is None:
                 e = sp - v_prev
-                f_m = m_roller * set_accel_mps2 + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
+                f_m = ff0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
             else:
                 e = 0.0
                 f_m = force_cmd
@@ -173,50 +170,14 @@ class VirtualBench(Bench):
             # physics of roller + car (same surface speed: no slip on a 2WD single roller)
             if drive is not None:
                 f_drive, m_coupled = drive(v, a, h)
-            else:
-                f_drive = m_coupled = 0.0
-            if v > 0.0:
-                f0 = l0 if v >= STANDSTILL_MPS else l0 * v / STANDSTILL_MPS
-                f_loss = f0 + (l1 + l2 * v) * v
-            else:
-                f_loss = 0.0
-            a = (f_m + f_drive - f_loss) / (m_static + m_coupled)
-            v_prev = v
-            v = v + a * h
-            if v < 0.0:
-                v = 0.0
-            dist += v * h
-        return v, v_prev, a, integ, f_m, saturated, dist
-
-    def _substeps_passive(self, n, h, sp0, dsp, set_accel_mps2, loss, m_static):
-        """`_substeps` in speed control with a car that only rolls (in neutral, no brake: a
-        coastdown, or no car): the same arithmetic in the same order, with the dead branches left
-        out (f_drive = m_coupled = 0 adds nothing) and the feed-forward's constant part, the first
-        two terms of the same sum, computed once. tests/test_bench.py holds the two equal."""
-        v, v_prev, a, integ = self._v, self._v_prev, self._a, self._integ
-        c0, c1, c2 = self._cal
-        l0, l1, l2 = loss
-        kp, ki, f_max = self._kp, self._ki, self._f_max
-        ff0 = self._m_roller * set_accel_mps2 + c0
-        v_still = STANDSTILL_MPS
-        saturated = False
-        f_m = 0.0
-        dist = 0.0
-        for j in range(1, n + 1):
-            sp = sp0 + dsp * j
-            e = sp - v_prev
-            f_m = ff0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
-            if f_m > f_max:
-                f_m, saturated = f_max, True
-            elif f_m < -f_max:
-                f_m, saturated = -f_max, True
-            else:
-                integ += e * h
+                f_m_total, m_total = f_m + f_drive, m_static + m_coupled
+            else:  # the car only rolls (a coastdown, or no car): nothing to add
+                f_m_total, m_total = f_m, m_static
             if v > 0.0:
                 f0 = l0 if v >= v_still else l0 * v / v_still
-                a = (f_m - (f0 + (l1 + l2 * v) * v)) / m_static
+                a = (f_m_total - (f0 + (l1 + l2 * v) * v)) / m_total
             else:
-                a = f_m / m_static
+                a = f_m_total / m_total
             v_prev = v
             v = v + a * h
             if v < 0.0:

@@ -6,7 +6,7 @@ written into batch.json whole, so `--rerun-failed` and a baseline can name exact
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 
 @dataclass(frozen=True)
@@ -24,16 +24,14 @@ class RunSpec:
     physics_step_s: float | None = None
     mdf: bool = False
     html: str = "all"  # the run's report.html: "all" runs, or only those that did not pass ("failed")
-    extras: dict = field(default_factory=dict, compare=False)  # reserved for settings of later versions
 
     def as_dict(self) -> dict:
         d = asdict(self)
         d["variation"] = [list(kv) for kv in self.variation]
-        del d["extras"]
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "RunSpec":
-        known = {k: v for k, v in d.items() if k in cls.__dataclass_fields__ and k != "extras"}
+        known = {k: v for k, v in d.items() if k in cls.__dataclass_fields__}
         known["variation"] = tuple((str(k), float(v)) for k, v in known.get("variation", ()))
         return cls(**known)
