@@ -505,6 +505,15 @@ def _on_signal(signum, frame) -> None:
     raise Interrupted(reason)
 
 
+def _warn_stale_hot_loop(err: Console) -> None:
+    """In a checkout, an edit to a compiled module's source does nothing until it is built again."""
+    from maneuver import hot_loop
+
+    for src in hot_loop.stale():
+        err.file.write(f"warning: {src} changed after it was compiled; the old build runs until "
+                       f"`pip install -e .` builds it again\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     no_color = bool(os.environ.get("NO_COLOR"))
     out = Console(no_color=no_color, highlight=False)
@@ -512,6 +521,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
+    if args.command in ("run", "regress"):
+        _warn_stale_hot_loop(err)
     try:
         if args.command == "check":
             return cmd_check(args, err, out)

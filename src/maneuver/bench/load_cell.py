@@ -21,8 +21,6 @@ _BLOCK = 4096
 
 
 class _Cell:
-    __slots__ = ("sigma", "res", "limit", "rng", "noise", "i")
-
     def __init__(self, sigma: float, res: float, limit: float, rng: np.random.Generator):
         self.sigma, self.res, self.limit, self.rng = sigma, res, limit, rng
         self.noise = self._draw()
@@ -51,8 +49,6 @@ class _Cell:
 
 class LoadCell:
     """``read(force)`` -> what the bench's force measurement reports for that true force."""
-
-    __slots__ = ("low", "high", "f_from", "f_span")
 
     def __init__(self, params: LoadCellParams, rng: np.random.Generator, noise: bool = True):
         k = 1.0 if noise else 0.0

@@ -18,7 +18,6 @@ from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, CarOnRollers
 
 
-
 class VirtualBench(Bench):
     LAYOUTS = frozenset({"2wd_single_axle"})
     CAPABILITIES = frozenset({"speed_control", "force_control", "driver_robot", "change_car"})
@@ -105,21 +104,20 @@ class VirtualBench(Bench):
 
     def _advance(self, set_speed_mps: float, set_accel_mps2: float, force_cmd: float | None) -> None:
         n = self.substeps
-        h = self.dt / n
         sp0 = self._sp_prev
         car = self.car
-        drive = None
-        if car is None:  # unloaded rollers: the bench alone
-            loss = self._p
-            m_static = self._m_roller
-        else:
-            p0, p1, p2 = self._p
-            loss = (p0 + car.c0, p1 + car.c1, p2 + car.c2)
-            m_static = self._m_roller + car.mass_on_rollers_kg
-            if car.pt is not None or car.brake > 0.0:
-                drive = car.drive_fn()
-        v, v_prev, a, integ, f_m, saturated, dist = self._substeps(
-            n, h, sp0, (set_speed_mps - sp0) / n, set_accel_mps2, force_cmd, loss, m_static, drive)
+        p0, p1, p2 = self._p
+        m_static = self._m_roller
+        if car is not None:
+            p0, p1, p2 = p0 + car.c0, p1 + car.c1, p2 + car.c2
+            m_static += car.mass_on_rollers_kg
+            if car.pt is None and car.brake <= 0.0:
+                car = None  # the car only rolls: its losses and inertia are all there is
+        c0, c1, c2 = self._cal
+        v, v_prev, a, integ, f_m, saturated, dist = substeps(
+            n, self.dt / n, self._v, self._v_prev, self._a, self._integ, sp0, (set_speed_mps - sp0) / n,
+            self._m_roller * set_accel_mps2 + c0, c1, c2, self._kp, self._ki, self._f_max,
+            force_cmd is not None, 0.0 if force_cmd is None else force_cmd, p0, p1, p2, m_static, car)
         self._v, self._v_prev, self._a, self._integ = v, v_prev, a, integ
         self._sp_prev = set_speed_mps if force_cmd is None else v  # speed control takes over from here
         self.force_saturated = saturated
@@ -138,53 +136,6 @@ class VirtualBench(Bench):
         # load cell: machine force at the end of the period, braking positive, noise and resolution
         self.load_cell_N = self.cell.read(-f_m)
 
-    def _substeps(self, n, h, sp0, dsp, set_accel_mps2, force_cmd, loss, m_static, drive):
-        """The physics steps of one control period (BENCH-1..BENCH-4, BENCH-6): the drive's
-        controller, the machine's force limit, roller + car (`drive`: the car's drive minus brake
-        force and coupled inertia, None when it only rolls). -> the states at the end of the period."""
-        v, v_prev, a, integ = self._v, self._v_prev, self._a, self._integ
-        c0, c1, c2 = self._cal
-        l0, l1, l2 = loss
-        kp, ki, f_max = self._kp, self._ki, self._f_max
-        ff0 = self._m_roller * set_accel_mps2 + c0  # the feed-forward's part that is constant over the period
-        v_still = STANDSTILL_MPS
-        saturated = False
-        f_m = 0.0
-        dist = 0.0
-        for j in range(1, n + 1):
-            sp = sp0 + dsp * j
-            # drive controller: feed-forward of the bench's own inertia and calibrated loss, PI on the
-            # error against its encoder (one physics step late)
-            if force_cmd is None:
-                e = sp - v_prev
-                f_m = ff0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
-            else:
-                e = 0.0
-                f_m = force_cmd
-            if f_m > f_max:
-                f_m, saturated = f_max, True
-            elif f_m < -f_max:
-                f_m, saturated = -f_max, True
-            else:
-                integ += e * h  # anti-windup: integrate only while unsaturated
-            # physics of roller + car (same surface speed: no slip on a 2WD single roller)
-            if drive is not None:
-                f_drive, m_coupled = drive(v, a, h)
-                f_m_total, m_total = f_m + f_drive, m_static + m_coupled
-            else:  # the car only rolls (a coastdown, or no car): nothing to add
-                f_m_total, m_total = f_m, m_static
-            if v > 0.0:
-                f0 = l0 if v >= v_still else l0 * v / v_still
-                a = (f_m_total - (f0 + (l1 + l2 * v) * v)) / m_total
-            else:
-                a = f_m_total / m_total
-            v_prev = v
-            v = v + a * h
-            if v < 0.0:
-                v = 0.0
-            dist += v * h
-        return v, v_prev, a, integ, f_m, saturated, dist
-
     def close(self) -> None:
         """Rollers to rest. The virtual rig simply stops; a second call does nothing more."""
         if self._opened:
@@ -196,3 +147,49 @@ class VirtualBench(Bench):
     @property
     def true_speed_mps(self) -> float:
         return self._v
+
+
+def substeps(n, h, v, v_prev, a, integ, sp0, dsp, ff0, c1, c2, kp, ki, f_max, force_control, force_cmd,
+             l0, l1, l2, m_static, car):
+    """The physics steps of one control period (BENCH-1..BENCH-4, BENCH-6): the drive's controller,
+    the machine's force limit, roller + car. `ff0` is the feed-forward's part that is constant over
+    the period (the roller's inertia and the calibration's c0), `l0..l2` the bench's and the car's
+    losses together, `car` None when the car only rolls (its inertia is in `m_static`).
+    -> (v, v_prev, a, integ, f_m, saturated, dist) at the end of the period."""
+    v_still = STANDSTILL_MPS
+    saturated = False
+    f_m = 0.0
+    dist = 0.0
+    for j in range(1, n + 1):
+        sp = sp0 + dsp * j
+        # drive controller: feed-forward of the bench's own inertia and calibrated loss, PI on the
+        # error against its encoder (one physics step late)
+        if force_control:
+            e = 0.0
+            f_m = force_cmd
+        else:
+            e = sp - v_prev
+            f_m = ff0 + (c1 + c2 * sp) * sp + kp * e + ki * integ
+        if f_m > f_max:
+            f_m, saturated = f_max, True
+        elif f_m < -f_max:
+            f_m, saturated = -f_max, True
+        else:
+            integ += e * h  # anti-windup: integrate only while unsaturated
+        # physics of roller + car (same surface speed: no slip on a 2WD single roller)
+        if car is not None:
+            f_drive, m_coupled = car.drive(v, a, h)
+            f_m_total, m_total = f_m + f_drive, m_static + m_coupled
+        else:  # the car only rolls (a coastdown, or no car): nothing to add
+            f_m_total, m_total = f_m, m_static
+        if v > 0.0:
+            f0 = l0 if v >= v_still else l0 * v / v_still
+            a = (f_m_total - (f0 + (l1 + l2 * v) * v)) / m_total
+        else:
+            a = f_m_total / m_total
+        v_prev = v
+        v = v + a * h
+        if v < 0.0:
+            v = 0.0
+        dist += v * h
+    return v, v_prev, a, integ, f_m, saturated, dist

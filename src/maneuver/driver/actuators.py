@@ -8,8 +8,6 @@ from __future__ import annotations
 
 
 class Actuator:
-    __slots__ = ("position", "_step", "_ring", "_i")
-
     def __init__(self, rate_per_s: float, delay_s: float, dt: float, position: float = 0.0):
         self.position = position
         self._step = rate_per_s * dt
@@ -40,8 +38,6 @@ class Actuator:
 
 class GearLever:
     """Moves between gears in ``travel_s``, in neutral on the way; ``engaged`` is what the gearbox sees."""
-
-    __slots__ = ("engaged", "target", "_left", "_travel")
 
     def __init__(self, travel_s: float):
         self.engaged = 0

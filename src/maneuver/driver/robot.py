@@ -20,7 +20,7 @@ import math
 from maneuver.driver.actuators import Actuator, GearLever
 from maneuver.params.vehicle import Vehicle
 from maneuver.sim.car import CarOnRollers
-from maneuver.sim.powertrain import EngineMap, schedule_gear
+from maneuver.sim.powertrain import EngineMap, ShiftLines
 
 _MIN_SHIFT_INTERVAL_S = 1.5
 _STOPPED_MPS = 0.05
@@ -32,8 +32,6 @@ _HOLD_BRAKE = 0.3  # brake pedal that holds a standing car (against an automatic
 
 class Reference:
     """A speed reference sampled on a uniform grid (the trace resampled at 10 Hz)."""
-
-    __slots__ = ("v", "step", "n", "gear")
 
     def __init__(self, speeds: list[float], step_s: float, gears: list[int] | None = None):
         self.v = speeds
@@ -65,6 +63,8 @@ class DriverRobot:
         self.dt = dt
         d = vehicle.driver
         self.tuning = d
+        # the tuning the control step reads, once (the hot loop)
+        self._preview_s, self._kp, self._ki = d.preview_s, d.kp_per_s, d.ki_per_s2
         pt = vehicle.powertrain
         self.pt = pt
         self.kind = pt.type if pt else "none"
@@ -72,6 +72,7 @@ class DriverRobot:
         self.m_eff = vehicle.effective_mass_kg
         self.roadload = vehicle.road_load.coefficients().si()
         self.engine = EngineMap(pt.engine) if pt is not None and pt.engine is not None else None
+        self._lines = ShiftLines(pt.shift_schedule, len(pt.ratios)) if pt is not None and pt.shift_schedule else None
         self.brake_gain_N = car.brake_force_max_N
         self.pedal = Actuator(d.pedal_rate_per_s, d.actuator_delay_s, dt)
         self.brake = Actuator(d.brake_rate_per_s, d.actuator_delay_s, dt)
@@ -188,23 +189,22 @@ class DriverRobot:
         """The reference stands now and for the look-ahead plus the brake's release time."""
         tr = t - self.ref_t0
         ref = self.ref
-        return ref.at(tr) <= 0.0 and ref.at(tr + self.tuning.preview_s + 0.3) <= 0.0
+        return ref.at(tr) <= 0.0 and ref.at(tr + self._preview_s + 0.3) <= 0.0
 
     # ---- longitudinal control -----------------------------------------------------------------------
     def _force_request(self, t: float, v: float, gear: int) -> tuple[float, float]:
-        d = self.tuning
         ref = self.ref
         if ref is None:
             return 0.0, v
         tr = t - self.ref_t0
         v_ref = ref.at(tr)
-        tp = tr + d.preview_s
+        tp = tr + self._preview_s
         a_ref = (ref.at(tp + 0.25) - ref.at(tp - 0.25)) / 0.5
         e = v_ref - v
         m_ff = self.m_eff + self._coupled_mass(gear)
         a0, a1, a2 = self.roadload
         f_rl = a0 + (a1 + a2 * v) * v if v > _STOPPED_MPS else 0.0
-        a_cmd = a_ref + d.kp_per_s * e + d.ki_per_s2 * self._integ
+        a_cmd = a_ref + self._kp * e + self._ki * self._integ
         # anti-windup: integrate only while neither pedal nor brake is at its stop, and not shifting
         saturated = (self.pedal.position >= 0.99 and e > 0) or (self.brake.position >= 0.99 and e < 0)
         if not saturated and self._phase == "drive" and not (v_ref <= 0.0 and v < 0.3):
@@ -276,8 +276,7 @@ class DriverRobot:
         return self._schedule_gear(v)
 
     def _schedule_gear(self, v: float) -> int:
-        return schedule_gear(self.pt.shift_schedule, len(self.pt.ratios), self.lever.target, v * 3.6,
-                             self.pedal.position)
+        return self._lines.gear(self.lever.target, v * 3.6, self.pedal.position)
 
     def _manual(self, t: float, v: float, v_ref: float, wanted: int, pedal: float) -> tuple[float, float]:
         """Clutch and lever for a manual gearbox: move off, shift, and stop (a state machine)."""

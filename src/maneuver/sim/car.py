@@ -25,8 +25,7 @@ def brake_force_on_rollers_N(vehicle: Vehicle, all_wheels: bool) -> float:
 
 
 class CarOnRollers:
-    __slots__ = ("vehicle", "gear", "mass_on_rollers_kg", "c0", "c1", "c2", "pt", "brake",
-                 "brake_force_max_N", "brake_force_N", "_electric")
+    """The car as the single-axle bench carries it (compiled with car.pxd's C types: the hot loop)."""
 
     def __init__(self, vehicle: Vehicle, loss_scale: float = 1.0):
         self.vehicle = vehicle
@@ -57,16 +56,6 @@ class CarOnRollers:
         c0 = self.c0 if v_mps >= STANDSTILL_MPS else self.c0 * v_mps / STANDSTILL_MPS
         return c0 + (self.c1 + self.c2 * v_mps) * v_mps
 
-    def drive_fn(self):
-        """What the bench calls every physics step of the coming control period: ``drive``, or,
-        while no brake acts on a combustion car, the powertrain's own ``drive`` (what ``drive``
-        reduces to then, without a call more per step). The robot moves the brake only between
-        control periods."""
-        if self.pt is None or self.brake > 0.0 or self._electric:
-            return self.drive
-        self.brake_force_N = 0.0
-        return self.pt.drive
-
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
         """-> (drive minus brake force at the tyre N, inertia coupled to the wheels kg). CAR-2..4."""
         if self.pt is not None:
@@ -79,14 +68,16 @@ class CarOnRollers:
             if v < STANDSTILL_MPS:  # at a standstill the brake holds: static, up to its force
                 fb = min(fb, max(0.0, f))
             if self._electric:  # CAR-4: regeneration takes what it can of the driven axle's share
-                regen = min(fb, self.pt.regen_available_N(v))
-                self.pt.regen_force_N = regen
+                ept = self.pt
+                regen = min(fb, ept.regen_available_N(v))
+                ept.regen_force_N = regen
             self.brake_force_N = fb
             f -= fb
         else:
             self.brake_force_N = 0.0
             if self._electric:
-                self.pt.regen_force_N = 0.0
+                ept = self.pt
+                ept.regen_force_N = 0.0
         return f, m
 
 

@@ -3,13 +3,15 @@ automatic gearbox, and a single-ratio electric drive. Pure physics (docs/physics
 
 Each powertrain turns the actuator positions (pedal, clutch, gear or selector) and the wheel speed
 into a drive force at the tyre and the inertia that is rigidly coupled to the wheels, advancing its
-own states (engine speed, lock-up, shift progress) by one step. Everything is plain floats: this is
-the hot loop.
+own states (engine speed, lock-up, shift progress) by one step. This is the hot loop: the module
+is compiled by Cython where a C compiler is at hand, with the C types of powertrain.pxd beside it
+(docs/performance.md); interpreted, it gives the same numbers.
 """
 
 from __future__ import annotations
 
 import math
+from array import array
 
 from maneuver.params.powertrain import Engine, Powertrain, ShiftSchedule
 
@@ -21,19 +23,19 @@ _TABLE_STEP_RPM = 25.0
 class EngineMap:
     """Full-load and drag torque against speed, tabulated on a uniform grid for O(1) look-up."""
 
-    __slots__ = ("idle_w", "max_w", "inertia", "_full", "_drag", "_dfull", "_ddrag", "_n", "_k_gov", "_stall_w")
-
     def __init__(self, e: Engine):
         self.idle_w = e.idle_rpm / RPM_PER_RAD_S
         self.max_w = e.max_rpm / RPM_PER_RAD_S
         self.inertia = e.inertia_kg_m2
         n = int(e.max_rpm / _TABLE_STEP_RPM) + 2
         self._n = n
-        self._full = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.full_load_Nm) for i in range(n)]
-        self._drag = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.drag_Nm) for i in range(n)]
+        full = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.full_load_Nm) for i in range(n)]
+        drag = [_interp(i * _TABLE_STEP_RPM, e.full_load_rpm, e.drag_Nm) for i in range(n)]
+        self._full = array("d", full)
+        self._drag = array("d", drag)
         # each cell's rise, subtracted once here rather than at every look-up (the same numbers)
-        self._dfull = [b - a for a, b in zip(self._full, self._full[1:])]
-        self._ddrag = [b - a for a, b in zip(self._drag, self._drag[1:])]
+        self._dfull = array("d", [b - a for a, b in zip(full, full[1:])])
+        self._ddrag = array("d", [b - a for a, b in zip(drag, drag[1:])])
         self._stall_w = 0.5 * self.idle_w
         # idle governor: corrects a speed error in about 50 ms
         self._k_gov = self.inertia * 20.0
@@ -44,7 +46,7 @@ class EngineMap:
             return self._full[0], self._drag[0]
         i = int(x)
         if i >= self._n - 1:
-            return self._full[-1], self._drag[-1]
+            return self._full[self._n - 1], self._drag[self._n - 1]
         f = x - i
         return self._full[i] + f * self._dfull[i], self._drag[i] + f * self._ddrag[i]
 
@@ -79,17 +81,27 @@ def road_speed_at(engine_rpm: float, pt: Powertrain, gear: int, wheel_radius_m: 
     return engine_rpm / RPM_PER_RAD_S * wheel_radius_m / (pt.ratios[gear - 1] * pt.final_drive)
 
 
-def schedule_gear(s: ShiftSchedule, gears: int, gear: int, v_kmh: float, pedal: float) -> int:
-    """PT-6: the gear the shift lines want, from the present gear (hysteresis between the lines)."""
-    g = max(1, gear)
-    up, dn = s.upshift_kmh, s.downshift_kmh
-    upf = s.upshift_full_pedal_kmh or up
-    dnf = s.downshift_full_pedal_kmh or dn
-    while g < gears and v_kmh > up[g - 1] + pedal * (upf[g - 1] - up[g - 1]):
-        g += 1
-    while g > 1 and v_kmh < dn[g - 2] + pedal * (dnf[g - 2] - dn[g - 2]):
-        g -= 1
-    return g
+class ShiftLines:
+    """PT-6: a shift schedule's up- and downshift lines in vehicle speed, read once from the vehicle
+    file (the TCU consults them every physics step)."""
+
+    def __init__(self, s: ShiftSchedule, gears: int):
+        self.gears = gears
+        self._up = array("d", s.upshift_kmh)
+        self._dn = array("d", s.downshift_kmh)
+        self._upf = array("d", s.upshift_full_pedal_kmh or s.upshift_kmh)
+        self._dnf = array("d", s.downshift_full_pedal_kmh or s.downshift_kmh)
+
+    def gear(self, gear: int, v_kmh: float, pedal: float) -> int:
+        """The gear the lines want, from the present gear (hysteresis between the lines), each line
+        interpolated between light and full pedal."""
+        up, dn, upf, dnf = self._up, self._dn, self._upf, self._dnf
+        g = gear if gear > 1 else 1
+        while g < self.gears and v_kmh > up[g - 1] + pedal * (upf[g - 1] - up[g - 1]):
+            g += 1
+        while g > 1 and v_kmh < dn[g - 2] + pedal * (dnf[g - 2] - dn[g - 2]):
+            g -= 1
+        return g
 
 
 def _interp(x: float, xs: list[float], ys: list[float]) -> float:
@@ -115,10 +127,16 @@ class _Base:
         self.gear = 0
         self.engine_w = 0.0
         self.drive_torque_Nm = 0.0  # at the gearbox input (or motor shaft)
-        self._n = [0.0] + [g * pt.final_drive for g in pt.ratios]  # overall ratio by gear, 0 = neutral
+        self.locked = True  # the drive line is closed: a direct drive has no clutch or converter to open
+        self._n = array("d", [0.0] + [g * pt.final_drive for g in pt.ratios])  # overall ratio by gear, 0 = neutral
 
     def ratio(self, gear: int) -> float:
         return self._n[gear]
+
+    def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
+        """One physics step: -> (drive force at the tyre N, inertia rigidly coupled to the wheels
+        as a mass kg)."""
+        raise NotImplementedError
 
     def _force(self, torque: float, n: float) -> float:
         """PT-3: torque at the gearbox input -> force at the tyre, losses against the power flow."""
@@ -143,11 +161,10 @@ class ManualPowertrain(_Base):
         # the inertia coupled to the wheels in each gear, clutch locked and slipping (per gear once,
         # not per physics step: the same products)
         ie, r2 = self.engine.inertia, self.r * self.r
-        self._m_locked = [(ie + self._it) * n * n / r2 for n in self._n]
-        self._m_slip = [self._it * n * n / r2 for n in self._n]
+        self._m_locked = array("d", [(ie + self._it) * n * n / r2 for n in self._n])
+        self._m_slip = array("d", [self._it * n * n / r2 for n in self._n])
 
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
-        """-> (drive force at the tyre N, inertia rigidly coupled to the wheels as a mass kg)."""
         eng = self.engine
         ie = eng.inertia
         gear = self.gear
@@ -206,7 +223,7 @@ class AutomaticPowertrain(_Base):
         self.manual_gear: int | None = None  # set by tip signals
         self._shift_left = 0.0
         self._it = pt.gearbox_inertia_kg_m2
-        self._sched = pt.shift_schedule
+        self._lines = ShiftLines(pt.shift_schedule, len(pt.ratios))
         self._lu_cap = 0.0
         self._lu_max = 2.0 * max(pt.engine.full_load_Nm)
 
@@ -218,7 +235,7 @@ class AutomaticPowertrain(_Base):
         """PT-6: up- and downshift lines in vehicle speed, interpolated between light and full pedal."""
         if self.manual_gear is not None:
             return self.manual_gear
-        return schedule_gear(self._sched, len(self.pt.ratios), self.selected, v_kmh, self.pedal)
+        return self._lines.gear(self.selected, v_kmh, self.pedal)
 
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
         eng = self.engine

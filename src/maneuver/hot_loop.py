@@ -1,0 +1,53 @@
+"""The modules of the per-step path that setup.py compiles with Cython, and whether they are.
+
+Each is written in Cython's pure-Python mode: the .py file is the one source, the .pxd file beside
+it gives the C types. Compiled, a driven run at a 1 ms physics step goes about four times faster;
+interpreted (no C compiler at install), the same code gives the same bytes (docs/performance.md).
+This file imports nothing of maneuver: setup.py reads the list from it before anything is built.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.machinery
+import importlib.util
+from pathlib import Path
+
+MODULES = (
+    "maneuver.sim.powertrain",
+    "maneuver.sim.car",
+    "maneuver.bench.virtual",
+    "maneuver.bench.load_cell",
+    "maneuver.driver.actuators",
+    "maneuver.driver.robot",
+)
+
+# a source edited this long after its binary was built is newer than it (a wheel's files are written
+# within the same moment; an edit in a checkout comes later)
+_STALE_AFTER_S = 2.0
+
+
+def is_compiled(name: str) -> bool:
+    """Whether the module that imports under this name is the compiled one."""
+    return _is_extension(importlib.import_module(name).__file__)
+
+
+def stale() -> list[str]:
+    """Source files (.py, .pxd) changed after their module was compiled: the old binary still runs
+    until `pip install -e .` builds it again."""
+    out = []
+    for name in MODULES:
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None or not _is_extension(spec.origin):
+            continue
+        binary = Path(spec.origin)
+        built = binary.stat().st_mtime
+        stem = binary.name.split(".")[0]
+        for src in (binary.with_name(stem + ".py"), binary.with_name(stem + ".pxd")):
+            if src.exists() and src.stat().st_mtime > built + _STALE_AFTER_S:
+                out.append(str(src))
+    return out
+
+
+def _is_extension(path: str) -> bool:
+    return any(path.endswith(s) for s in importlib.machinery.EXTENSION_SUFFIXES)

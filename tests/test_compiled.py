@@ -1,0 +1,105 @@
+"""The compiled hot loop (setup.py, maneuver/hot_loop.py, docs/performance.md): it is the code that
+runs, and it gives the same bytes as its own source run interpreted."""
+
+from __future__ import annotations
+
+import importlib.machinery
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import maneuver
+from maneuver import hot_loop
+
+ROOT = Path(__file__).resolve().parent.parent
+VEHICLES = ROOT / "vehicles"
+OUTPUTS = ("result.json", "recording.csv", "events.jsonl")
+
+# a driven cycle at a 1 ms physics step for each kind of powertrain (the substep loop with clutch,
+# converter and motor, the robot's shifts, brakes and regeneration), the dual load cell, and the
+# bench alone in force control
+RUNS = {
+    "manual": ("hwfet.mnv", VEHICLES / "compact_1l0_mt.toml", ["--physics-step", "1ms"]),
+    "automatic": ("hwfet.mnv", VEHICLES / "compact_1l0_at.toml", ["--physics-step", "1ms"]),
+    "electric": ("hwfet.mnv", VEHICLES / "ev_compact.toml", ["--physics-step", "1ms"]),
+    "shifts_by_rpm": (ROOT / "sequences" / "shift_quality.mnv", None, []),
+    "dual_cell": (ROOT / "sequences" / "road_load_setting_van.mnv", None, []),
+    "force_control": (ROOT / "sequences" / "calibrate_bench.mnv", None, []),
+}
+HWFET = """sequence "HWFET"
+bench single_roller_2wd
+step drive:
+    shift auto
+    drive cycle HWFET
+    check rmsse < 1 km/h
+"""
+
+
+def _compiler() -> bool:
+    return shutil.which(os.environ.get("CC", "cc")) is not None
+
+
+@pytest.mark.skipif(not _compiler(), reason="no C compiler here: the hot loop runs interpreted")
+def test_the_hot_loop_runs_compiled_and_is_not_stale():
+    interpreted = [m for m in hot_loop.MODULES if not hot_loop.is_compiled(m)]
+    assert not interpreted, f"these run interpreted: {interpreted} (pip install -e . builds them)"
+    assert hot_loop.stale() == [], "sources changed after they were compiled: pip install -e . again"
+
+
+def test_a_source_newer_than_its_binary_is_stale(tmp_path, monkeypatch):
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    binary = pkg / f"mod{importlib.machinery.EXTENSION_SUFFIXES[0]}"
+    binary.write_bytes(b"")  # found by its name, never loaded
+    src = pkg / "mod.py"
+    src.write_text("")
+    os.utime(binary, (1000.0, 1000.0))
+    os.utime(src, (1010.0, 1010.0))
+    monkeypatch.setattr(hot_loop, "MODULES", ("pkg.mod",))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert hot_loop.stale() == [str(src)]
+    os.utime(src, (1001.0, 1001.0))  # written in the same moment, as a wheel's files are
+    assert hot_loop.stale() == []
+
+
+def _run(tmp_path: Path, name: str, pythonpath: str | None) -> Path:
+    seq, vehicle, extra = RUNS[name]
+    if isinstance(seq, str):
+        (tmp_path / seq).write_text(HWFET)
+        seq = tmp_path / seq
+    out = tmp_path / ("interpreted" if pythonpath else "compiled") / name
+    cmd = [sys.executable, "-m", "maneuver", "run", str(seq), "--out", str(out), "--quiet", "--no-realtime",
+           "--no-mdf", *extra] + (["--vehicle", str(vehicle)] if vehicle else [])
+    env = dict(os.environ)
+    if pythonpath:
+        env["PYTHONPATH"] = pythonpath
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def interpreted_package(tmp_path_factory) -> str:
+    """maneuver's sources without its compiled modules: what a machine without a C compiler runs."""
+    root = tmp_path_factory.mktemp("interpreted")
+    shutil.copytree(Path(maneuver.__file__).parent, root / "maneuver",
+                    ignore=shutil.ignore_patterns("*.so", "*.pyd", "*.c", "__pycache__"))
+    return str(root)
+
+
+@pytest.mark.parametrize("name", RUNS)
+def test_compiled_and_interpreted_give_the_same_bytes(name, tmp_path, interpreted_package):
+    check = subprocess.run([sys.executable, "-c", "from maneuver import hot_loop; "
+                            "print(sum(map(hot_loop.is_compiled, hot_loop.MODULES)))"],
+                           env={**os.environ, "PYTHONPATH": interpreted_package}, capture_output=True, text=True)
+    assert check.stdout.strip() == "0", check.stderr  # the copy really runs interpreted
+    a = _run(tmp_path, name, None)
+    b = _run(tmp_path, name, interpreted_package)
+    for f in OUTPUTS:
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f"{name}: {f} differs"
+    assert b"passed" in (a / "result.json").read_bytes()
