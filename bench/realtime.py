@@ -54,6 +54,15 @@ def bare_loop_steps_per_s(n: int = 2_000_000) -> float:
     return n / (time.perf_counter() - t0)
 
 
+def hot_loop_state() -> str:
+    """Whether the per-step modules run compiled (setup.py) or interpreted: the factor between them
+    is about four for a driven run."""
+    from maneuver import hot_loop
+
+    n = sum(map(hot_loop.is_compiled, hot_loop.MODULES))
+    return f"{n} of {len(hot_loop.MODULES)} modules compiled" + (" (stale: rebuild)" if hot_loop.stale() else "")
+
+
 def measure(seq: Path, step: float, phys: float, repeat: int) -> dict:
     out = subprocess.run([sys.executable, "-c", _CHILD, str(seq), str(step), str(phys), str(repeat)],
                          capture_output=True, text=True, check=True)
@@ -67,6 +76,7 @@ def main() -> None:
     args = ap.parse_args()
     seq = Path(args.sequence)
     print(f"sequence: {seq.relative_to(ROOT) if seq.is_relative_to(ROOT) else seq}")
+    print(f"hot loop: {hot_loop_state()}")
     print(f"reference: a bare Python 1-D vehicle loop does {bare_loop_steps_per_s() / 1e6:.1f} M steps/s")
     print(f"{'control':>8} {'physics':>8} {'sim s':>8} {'ctl steps':>10} {'x real time':>12} {'us/phys step':>13} "
           f"{'peak MiB':>9} verdict")

@@ -43,9 +43,10 @@ def line(what: str, workers: str, wall: float, n: int, sim: float, unit: str = "
 
 
 def main() -> None:
-    from realtime import bare_loop_steps_per_s  # bench/realtime.py: this machine's speed right now
+    from realtime import bare_loop_steps_per_s, hot_loop_state  # bench/realtime.py: this machine's speed now
 
     parts = set(sys.argv[1:]) or {"nightly", "study", "dask"}
+    print(f"hot loop: {hot_loop_state()}")
     print(f"reference: a bare Python 1-D vehicle loop does {bare_loop_steps_per_s() / 1e6:.1f} M steps/s\n")
     print("| batch | workers | runs | wall s | throughput | simulated s per wall s |")
     print("|---|---|---|---|---|---|")

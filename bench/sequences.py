@@ -2,8 +2,9 @@
 
     python bench/sequences.py [NAME ...]
 
-One run each, load-cell noise on; the recording and event log go to a temporary folder. Names
-(file names without .mnv, e.g. `mu_split`) run those sequences only.
+Each sequence runs twice, load-cell noise on: at its own steps, and with a 1 ms physics step under
+its control step (issue 8's target: 1000x real time). The recording and event log go to a
+temporary folder. Names (file names without .mnv, e.g. `mu_split`) run those sequences only.
 """
 
 from __future__ import annotations
@@ -19,21 +20,29 @@ from maneuver.scheduler.runner import RunOptions, Runner
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def timed(seq: Path, **steps):
+    plan = check_sequence(seq, **steps)
+    with tempfile.TemporaryDirectory() as out:
+        runner = Runner(plan, RunOptions(out_dir=Path(out), noise=True))
+        t0 = time.perf_counter()
+        res = runner.run()
+        return plan, res, time.perf_counter() - t0
+
+
 def main() -> None:
-    print("| sequence | bench | verdict | simulated s | wall s | x real time |")
-    print("|---|---|---|---|---|---|")
+    from realtime import hot_loop_state  # bench/realtime.py
+
+    print(f"hot loop: {hot_loop_state()}\n")
+    print("| sequence | bench | verdict | simulated s | wall s | x real time | x real time, 1 ms physics |")
+    print("|---|---|---|---|---|---|---|")
     only = set(sys.argv[1:])
     for seq in sorted((ROOT / "sequences").glob("*.mnv")):
         if only and seq.stem not in only:
             continue
-        plan = check_sequence(seq)
-        with tempfile.TemporaryDirectory() as out:
-            runner = Runner(plan, RunOptions(out_dir=Path(out), noise=True))
-            t0 = time.perf_counter()
-            res = runner.run()
-            wall = time.perf_counter() - t0
+        plan, res, wall = timed(seq)
+        _, res1, wall1 = timed(seq, physics_step_s=0.001)
         print(f"| {seq.stem} | {plan.bench_ref} | {res.verdict} | {res.duration_s:.0f} | {wall:.2f} | "
-              f"{res.duration_s / wall:.0f} |", flush=True)
+              f"{res.duration_s / wall:.0f} | {res1.duration_s / wall1:.0f} ({res1.verdict}) |", flush=True)
 
 
 if __name__ == "__main__":
