@@ -21,7 +21,19 @@ class BuildExt(build_ext):
                 # no fused multiply-add: the compiled arithmetic rounds as the interpreted one does, so
                 # both give the same bytes (GCC contracts a*b+c by default on targets with FMA)
                 ext.extra_compile_args += ["-O2", "-ffp-contract=off", "-Wno-maybe-uninitialized"]
+        self._failed = set()
         super().build_extensions()
+        # what was not built is not an output to install
+        self.extensions = [ext for ext in self.extensions if ext.name not in self._failed]
+
+    def build_extension(self, ext):
+        # setuptools' editable build does not honour `optional` itself: a module that cannot be
+        # compiled runs interpreted, with the same results (maneuver/hot_loop.py)
+        try:
+            super().build_extension(ext)
+        except Exception as e:  # noqa: BLE001 - any compiler failure
+            print(f"warning: {ext.name} not compiled ({e}); it runs interpreted, about four times slower")
+            self._failed.add(ext.name)
 
 
 extensions = [Extension(name, [f"src/{name.replace('.', '/')}.py"], optional=True) for name in HOT_LOOP]
