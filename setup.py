@@ -27,8 +27,8 @@ class BuildExt(build_ext):
         self.extensions = [ext for ext in self.extensions if ext.name not in self._failed]
 
     def build_extension(self, ext):
-        # setuptools' editable build does not honour `optional` itself: a module that cannot be
-        # compiled runs interpreted, with the same results (maneuver/hot_loop.py)
+        # (not Extension's `optional`: setuptools' editable build ignores it) a module that cannot
+        # be compiled runs interpreted, with the same results (maneuver/hot_loop.py)
         try:
             super().build_extension(ext)
         except Exception as e:  # noqa: BLE001 - any compiler failure
@@ -36,7 +36,7 @@ class BuildExt(build_ext):
             self._failed.add(ext.name)
 
 
-extensions = [Extension(name, [f"src/{name.replace('.', '/')}.py"], optional=True) for name in HOT_LOOP]
+extensions = [Extension(name, [f"src/{name.replace('.', '/')}.py"]) for name in HOT_LOOP]
 
 setup(
     ext_modules=cythonize(extensions, language_level=3, quiet=True,

@@ -115,7 +115,7 @@ class VirtualBench(Bench):
                 car = None  # the car only rolls: its losses and inertia are all there is
         c0, c1, c2 = self._cal
         v, v_prev, a, integ, f_m, saturated, dist = substeps(
-            n, self.dt / n, self._v, self._v_prev, self._a, self._integ, sp0, (set_speed_mps - sp0) / n,
+            n, self.physics_dt, self._v, self._v_prev, self._a, self._integ, sp0, (set_speed_mps - sp0) / n,
             self._m_roller * set_accel_mps2 + c0, c1, c2, self._kp, self._ki, self._f_max,
             force_cmd is not None, 0.0 if force_cmd is None else force_cmd, p0, p1, p2, m_static, car)
         self._v, self._v_prev, self._a, self._integ = v, v_prev, a, integ

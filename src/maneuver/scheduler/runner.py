@@ -373,7 +373,7 @@ class Runner:
     def vehicle_locked(self) -> bool:
         """Is the drive line closed again (clutch or lock-up locked, or a direct drive)?"""
         pt = self._car.pt if self._car else None
-        return pt is None or getattr(pt, "locked", True) or pt.kind == "automatic" and pt._shift_left <= 0.0
+        return pt is None or pt.locked or pt.kind == "automatic" and pt._shift_left <= 0.0
 
     def shift(self, gear: int | None) -> None:
         """Neutral (0), a fixed gear, or (None) the automatic gear choice of the robot or the TCU."""
