@@ -1,6 +1,6 @@
 """The figures of docs/procedures.md: how well each bench procedure does on the virtual bench.
 
-    python bench/procedures.py
+    python benchmarks/procedures.py
 
 Every run has the load-cell noise on and the default seed. The hidden truths (the rig's parasitic
 loss, the cars' own losses on the rollers) are read here only to score the procedures.

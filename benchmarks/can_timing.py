@@ -1,6 +1,6 @@
 """The CAN adapter's cost and the real-time pacer's timing on this machine (docs/can.md, performance.md).
 
-    python bench/can_timing.py
+    python benchmarks/can_timing.py
 
 1. One coastdown control step through the CAN adapter and the dyno peer on python-can's virtual bus
    (both in this process, unpaced): what cantools and the bus add to a step.

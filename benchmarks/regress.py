@@ -1,7 +1,7 @@
 """Batch throughput: the shipped nightly batch and a Monte Carlo study, on 1 and 2 local workers and
 on a Dask cluster of 2 worker processes on this machine (docs/performance.md, "Batches").
 
-    python bench/regress.py [nightly] [study] [dask]      # default: all three
+    python benchmarks/regress.py [nightly] [study] [dask]      # default: all three
 
 Each batch runs through `maneuver regress` into a temporary folder; the wall time is the command's
 own (start-up, checking, running, merging), and runs per hour count the runs that ran.
@@ -43,7 +43,7 @@ def line(what: str, workers: str, wall: float, n: int, sim: float, unit: str = "
 
 
 def main() -> None:
-    from realtime import bare_loop_steps_per_s, hot_loop_state  # bench/realtime.py: this machine's speed now
+    from realtime import bare_loop_steps_per_s, hot_loop_state  # benchmarks/realtime.py: this machine's speed now
 
     parts = set(sys.argv[1:]) or {"nightly", "study", "dask"}
     print(f"hot loop: {hot_loop_state()}")

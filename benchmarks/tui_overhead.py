@@ -1,6 +1,6 @@
 """What the live display costs a run (docs/performance.md, docs/reports.md).
 
-    python bench/tui_overhead.py
+    python benchmarks/tui_overhead.py
 
 The shipped coastdown, best of 3, without an observer and with the dashboard drawn by rich's Live
 at 4 Hz into a terminal console that writes to /dev/null (snapshots every 0.25 s of run time, as

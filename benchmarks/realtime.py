@@ -1,6 +1,6 @@
 """Real-time factor and peak memory of a sequence on the virtual bench.
 
-    python bench/realtime.py [SEQUENCE] [--repeat N]
+    python benchmarks/realtime.py [SEQUENCE] [--repeat N]
 
 Three configurations: the default (10 ms control step, physics integrated at the same step), a
 1 ms physics step under the default 10 ms control step (the bench's drive loop and the plant at

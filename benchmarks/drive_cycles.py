@@ -1,6 +1,6 @@
 """How well the driver robot drives every shipped cycle with every drivable shipped vehicle.
 
-    python bench/drive_cycles.py [--step 0.01] [--noise] [--vehicle STEM ...]
+    python benchmarks/drive_cycles.py [--step 0.01] [--noise] [--vehicle STEM ...]
 
 One run per vehicle and cycle on the virtual bench it stands on (an all-wheel-drive car on the 4x4
 bench, whose per-wheel road is simulated in physical form); prints the SAE J2951 indices, the EPA
@@ -32,7 +32,7 @@ def bench_header(vehicle: Path) -> str:
 
 def drive(vehicle: Path, cycle: str, step: float, noise: bool) -> dict:
     text = f'vehicle "{vehicle}"\n{bench_header(vehicle)}step drive:\n    shift auto\n    drive cycle {cycle}\n'
-    plan = check_model(parse(text, ROOT / "bench" / "cycle.mnv"), timestep_s=step)
+    plan = check_model(parse(text, ROOT / "benchmarks" / "cycle.mnv"), timestep_s=step)
     runner = Runner(plan, RunOptions(noise=noise))
     t0 = time.perf_counter()
     res = runner.run()

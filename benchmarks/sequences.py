@@ -1,6 +1,6 @@
 """Real-time factor of every shipped sequence on the virtual bench, at its own settings.
 
-    python bench/sequences.py [NAME ...]
+    python benchmarks/sequences.py [NAME ...]
 
 Each sequence runs twice, load-cell noise on: at its own steps, and with a 1 ms physics step under
 its control step (issue 8's target: 1000x real time). The recording and event log go to a
@@ -30,7 +30,7 @@ def timed(seq: Path, **steps):
 
 
 def main() -> None:
-    from realtime import hot_loop_state  # bench/realtime.py
+    from realtime import hot_loop_state  # benchmarks/realtime.py
 
     print(f"hot loop: {hot_loop_state()}\n")
     print("| sequence | bench | verdict | simulated s | wall s | x real time | x real time, 1 ms physics |")
