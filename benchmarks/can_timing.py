@@ -23,6 +23,7 @@ from maneuver.bench.dyno_sim import DynoPeer
 from maneuver.model.check import check_sequence
 from maneuver.scheduler.clock import RealTimePacer
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -70,7 +71,7 @@ def paced_run() -> None:
                        "    shift neutral\n    accelerate to 30 km/h\n    hold 30 km/h for 2 s\n")
         plan = check_sequence(seq)
         pacer = RealTimePacer(0.001, "warn")
-        res = Runner(plan, RunOptions(out_dir=Path(d) / "o", pacer=pacer)).run()
+        res = run_plan(plan, Path(d) / "o", RunOptions(pacer=pacer))
     st = res.timing
     lat = st["lateness_us"]
     print(f"runner paced at 1 kHz (sedan, {res.duration_s:.1f} s): {st['steps']} steps, lateness p50 {lat['p50']} us, "

@@ -17,6 +17,7 @@ import numpy as np
 from maneuver.model.check import check_sequence
 from maneuver.procedures.statistics import precision_pct
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 from maneuver.sim.roadload import Coefficients
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -25,7 +26,7 @@ SEQ = ROOT / "sequences"
 
 def run(path: Path, out: Path | None = None):
     plan = check_sequence(path)
-    return plan, Runner(plan, RunOptions(out_dir=out, noise=True)).run()
+    return plan, run_plan(plan, out, RunOptions(noise=True))
 
 
 def worst_N(c: dict, truth: Coefficients) -> float:

@@ -27,16 +27,19 @@ _CHILD = textwrap.dedent("""
     import json, resource, sys, tempfile, time
     from pathlib import Path
     from maneuver.model.check import check_sequence
+    from maneuver.report.sinks import close_sinks, open_sinks
     from maneuver.scheduler.runner import RunOptions, Runner
     seq, step, phys, repeat = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
     best = 0.0
     for _ in range(repeat):
         plan = check_sequence(seq, timestep_s=step, physics_step_s=phys)
         with tempfile.TemporaryDirectory() as out:
-            runner = Runner(plan, RunOptions(out_dir=Path(out), noise=True))
+            runner = Runner(plan, RunOptions(noise=True))
+            sinks = open_sinks(plan, Path(out))
             t0 = time.perf_counter()
-            res = runner.run()
+            res = runner.run(sinks)
             wall = time.perf_counter() - t0
+            close_sinks(sinks)
         best = max(best, res.duration_s / wall)
     print(json.dumps({"sim_s": res.duration_s, "steps": runner.k, "rtf": best, "verdict": res.verdict,
                       "peak_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from maneuver.model.check import check_sequence
+from maneuver.report.sinks import close_sinks, open_sinks
 from maneuver.scheduler.runner import RunOptions, Runner
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -23,10 +24,13 @@ ROOT = Path(__file__).resolve().parent.parent
 def timed(seq: Path, **steps):
     plan = check_sequence(seq, **steps)
     with tempfile.TemporaryDirectory() as out:
-        runner = Runner(plan, RunOptions(out_dir=Path(out), noise=True))
+        runner = Runner(plan, RunOptions(noise=True))
+        sinks = open_sinks(plan, Path(out))
         t0 = time.perf_counter()
-        res = runner.run()
-        return plan, res, time.perf_counter() - t0
+        res = runner.run(sinks)
+        wall = time.perf_counter() - t0
+        close_sinks(sinks)
+        return plan, res, wall
 
 
 def main() -> None:

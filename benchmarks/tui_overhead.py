@@ -16,7 +16,7 @@ from rich.console import Console
 from rich.live import Live
 
 from maneuver.model.check import check_sequence
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions, Runner, Sinks
 from maneuver.tui import Dashboard
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,21 +27,22 @@ def best(make_options, live: bool) -> float:
     times = []
     for _ in range(3):
         board = Dashboard(plan.sequence.name, plan.bench.name)
-        runner = Runner(plan, make_options(board))
+        options, sinks = make_options(board)
+        runner = Runner(plan, options)
         t0 = time.perf_counter()
         if live:
             console = Console(file=open("/dev/null", "w"), force_terminal=True, width=140)
             with Live(board, console=console, refresh_per_second=4):
-                runner.run()
+                runner.run(sinks)
         else:
-            runner.run()
+            runner.run(sinks)
         times.append(time.perf_counter() - t0)
     return min(times)
 
 
 if __name__ == "__main__":
-    plain = best(lambda b: RunOptions(), False)
+    plain = best(lambda b: (RunOptions(), Sinks()), False)
     for every in (1.0, 0.25):
-        tui = best(lambda b, e=every: RunOptions(observer=b.observe, publish_every_s=e), True)
+        tui = best(lambda b, e=every: (RunOptions(publish_every_s=e), Sinks(observer=b.observe)), True)
         print(f"coastdown (1058 s simulated): without display {plain:.3f} s, with the live dashboard "
               f"(snapshots every {every:g} s) {tui:.3f} s: {100 * (tui - plain) / plain:+.1f} %")

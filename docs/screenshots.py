@@ -20,6 +20,7 @@ from maneuver.model.check import check_sequence
 from maneuver.report.reports import write_reports
 from maneuver.report.result import write_result
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 from maneuver.tui import Dashboard
 
 HERE = Path(__file__).resolve().parent
@@ -41,7 +42,7 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "run"
-        res = Runner(plan, RunOptions(out_dir=out, observer=observe, publish_every_s=0.5)).run()
+        res = run_plan(plan, out, RunOptions(publish_every_s=0.5), observer=observe)
         write_result(res, out)
         write_reports(out, mdf=False)
         (HERE / "images" / "tui_warmup.svg").write_text(shot["svg"], encoding="utf-8")

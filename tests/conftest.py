@@ -9,6 +9,7 @@ from maneuver.model.check import Plan, check_model
 from maneuver.dsl.parser import parse
 from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 
 ROOT = Path(__file__).resolve().parent.parent
 # the vehicles that stand on the single-axle bench (all-wheel drive needs a 4x4: test_four_wheels)
@@ -27,7 +28,7 @@ def with_vehicle(plan: Plan, vehicle: Vehicle) -> Plan:
 
 
 def run(plan: Plan, noise: bool = False, out: Path | None = None):
-    return Runner(plan, RunOptions(out_dir=out, noise=noise)).run()
+    return run_plan(plan, out, RunOptions(noise=noise))
 
 
 COASTDOWN_ONLY = """

@@ -49,12 +49,11 @@ def cases() -> list[tuple[str, str, dict, dict | None]]:
 def run_case(rel: str, steps: dict, variation: dict | None, out: Path) -> dict[str, str]:
     """Run one case into `out` as `maneuver run` does (load-cell noise on); -> file name -> sha256."""
     from maneuver.model.check import check_sequence
-    from maneuver.report.result import write_result
-    from maneuver.scheduler.runner import RunOptions, Runner
+    from maneuver.scheduler.runner import RunOptions
+    from maneuver.session import run_plan
 
     plan = check_sequence(rel, variation=variation, **steps)
-    result = Runner(plan, RunOptions(out_dir=out, noise=True)).run()
-    write_result(result, out)
+    run_plan(plan, out, RunOptions(noise=True))  # result.json included
     return {name: hashlib.sha256((out / name).read_bytes()).hexdigest() for name in OUTPUTS}
 
 

@@ -30,7 +30,8 @@ from maneuver.model.check import check_sequence
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.report.result import result_dict, write_result
 from maneuver.scheduler.clock import RealTimePacer
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions, Runner, Sinks
+from maneuver.session import run_plan
 from maneuver.sim.car import CarOnRollers, FourWheelCar
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,7 +64,7 @@ def run_over_can(plan, bus, out=None, pacer=None):
     car = (CarOnRollers if plan.bench.layout == "2wd_single_axle" else FourWheelCar)(plan.vehicle) \
         if plan.vehicle else None
     bench = CanBench(plan.bench, car, plan.timestep_s, bus=bus)
-    res = Runner(plan, RunOptions(out_dir=out, noise=True, pacer=pacer), bench=bench).run()
+    res = run_plan(plan, out, RunOptions(noise=True, pacer=pacer), bench=bench)
     if out is not None:
         write_result(res, out)
     return res, bench
@@ -231,8 +232,8 @@ def test_the_peer_process_killed_ends_in_the_safe_state(tmp_path):
         killer = threading.Timer(3.0, lambda: os.kill(peer.pid, signal.SIGKILL))
         killer.start()
         bench_obj = CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s)
-        res = Runner(plan, RunOptions(out_dir=tmp_path / "out", pacer=RealTimePacer(plan.timestep_s)),
-                     bench=bench_obj).run()
+        res = run_plan(plan, tmp_path / "out", RunOptions(pacer=RealTimePacer(plan.timestep_s)),
+                     bench=bench_obj)
         write_result(res, tmp_path / "out")
         killer.join()
     finally:
@@ -347,8 +348,8 @@ def test_steps_longer_than_the_period_trigger_the_overrun_policy(tmp_path):
            "    accelerate to 20 km/h\n    hold 20 km/h for 5 s\n"
     plan = plan_of(tmp_path, text)
     pacer = RealTimePacer(plan.timestep_s, "stop", stop_after=20)
-    slow = RunOptions(pacer=pacer, observer=lambda snap: time.sleep(0.002), publish_every_s=0.001)
-    res = Runner(plan, slow).run()
+    slow = RunOptions(pacer=pacer, publish_every_s=0.001)
+    res = Runner(plan, slow).run(Sinks(observer=lambda snap: time.sleep(0.002)))
     assert res.verdict == "aborted"
     assert res.reason.startswith("real time lost: 20 control steps in a row overran their 1 ms period")
     assert res.timing["max_consecutive_overruns"] >= 20 and res.timing["overruns"] >= 20
@@ -382,7 +383,7 @@ def test_safety_limits_react_in_grades(tmp_path, limits, reaction, text):
     (tmp_path / "b.toml").write_text(bench)
     plan = plan_of(tmp_path, f'vehicle "{VEH / "sedan_1600.toml"}"\nbench "b.toml"\nstep s:\n    shift neutral\n'
                              "    accelerate to 80 km/h\n    hold 80 km/h for 5 s\n")
-    res = Runner(plan, RunOptions(out_dir=tmp_path / "o")).run()
+    res = run_plan(plan, tmp_path / "o", RunOptions())
     assert res.verdict == "aborted" and text in res.reason
     events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
     abort = next(e for e in events if e["event"] == "abort")
@@ -423,7 +424,7 @@ def test_a_bus_that_cannot_be_opened_aborts_with_complete_outputs(tmp_path, monk
 
     monkeypatch.setattr(cp, "open_bus", refuse)  # stands in for a missing adapter: no device here
     plan = plan_of(tmp_path)
-    res = Runner(plan, RunOptions(out_dir=tmp_path / "o")).run()
+    res = run_plan(plan, tmp_path / "o", RunOptions())
     write_result(res, tmp_path / "o")
     assert res.verdict == "aborted"
     assert res.reason == "bench fault: cannot open the CAN bus (udp_multicast, 239.74.163.2): no such device"
@@ -436,7 +437,7 @@ def test_a_warning_is_logged_again_on_the_next_excursion(tmp_path):
     (tmp_path / "b.toml").write_text(bench)
     plan = plan_of(tmp_path, f'vehicle "{VEH / "sedan_1600.toml"}"\nbench "b.toml"\nstep s:\n    shift neutral\n'
                              "    accelerate to 60 km/h\n    accelerate to 30 km/h\n    accelerate to 60 km/h\n")
-    res = Runner(plan, RunOptions(out_dir=tmp_path / "o")).run()
+    res = run_plan(plan, tmp_path / "o", RunOptions())
     assert res.verdict == "passed"
     events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
     assert sum(e["event"] == "safety" for e in events) == 2

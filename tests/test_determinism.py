@@ -6,11 +6,12 @@ from conftest import ROOT
 from maneuver.model.check import check_sequence
 from maneuver.report.result import write_result
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 
 
 def _run(out, seed=7):
     plan = check_sequence(ROOT / "sequences" / "coastdown.mnv", seed=seed)
-    res = Runner(plan, RunOptions(out_dir=out, noise=True)).run()
+    res = run_plan(plan, out, RunOptions(noise=True))
     write_result(res, out)
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from maneuver.params.vehicle import load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 
 from conftest import ROOT, plan_from_text
 
@@ -26,7 +27,7 @@ ON_ITS_BENCH = {p: ("" if _single_axle(load_vehicle(p)) else "road load physical
 
 def drive(tmp_path, vehicle, body, noise=True, out=None, header=""):
     plan = plan_from_text(header + "step s:\n" + body, tmp_path, vehicle=vehicle)
-    return Runner(plan, RunOptions(noise=noise, out_dir=out)).run()
+    return run_plan(plan, out, RunOptions(noise=noise))
 
 
 def test_there_are_three_drivable_vehicles():

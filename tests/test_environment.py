@@ -255,15 +255,18 @@ def test_raw_surface_c5_without_c4_and_readable_set_events(tmp_path):
     sequence does, never a Python repr of the parser's values."""
     import json
 
-    from maneuver.scheduler.runner import RunOptions, Runner
+    from maneuver.report.sinks import close_sinks, open_sinks
+    from maneuver.scheduler.runner import Runner
     from maneuver.sim.tyre import Surface
 
     text = ("road load physical\nbench awd_4x4\nstep s:\n    set surface rear c1 1.0 c2 25 c3 0.4 c5 0.0002\n"
             "    set rolling_resistance seed002_eq13\n    set brake rear_left 10 %\n    wait 1 s\n")
-    runner = Runner(plan_from_text(text, tmp_path, vehicle=ROOT / "vehicles" / "awd_suv_ev.toml"),
-                    RunOptions(out_dir=tmp_path / "o"))
-    assert runner.run().verdict == "passed"
-    rear = runner.env.surface[2]
+    plan = plan_from_text(text, tmp_path, vehicle=ROOT / "vehicles" / "awd_suv_ev.toml")
+    runner = Runner(plan)
+    sinks = open_sinks(plan, tmp_path / "o")
+    assert runner.run(sinks).verdict == "passed"
+    close_sinks(sinks)
+    rear = runner.world.env.surface[2]
     assert (rear.c1, rear.c2, rear.c3) == (1.0, 25.0, 0.4)
     assert (rear.c4_s_per_m, rear.c5_per_kN2) == (Surface(1.0, 1.0, 0.0).c4_s_per_m, 0.0002)
     events = [json.loads(x) for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]

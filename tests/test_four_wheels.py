@@ -12,6 +12,7 @@ from maneuver.errors import SourceErrors
 from maneuver.model.check import check_sequence
 from maneuver.params.vehicle import load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 from maneuver.sim import wheels as wh
 from maneuver.sim.environment import G
 
@@ -187,7 +188,7 @@ def test_road_profile_with_bend_and_surface_columns_on_a_4x4(tmp_path):
     (tmp_path / "bends.csv").write_text(f"distance_m,bend_radius_m,surface\n0,0,dry_asphalt\n"
                                         f"30,{radius:g},dry_asphalt\n180,0,ice\n")
     out = tmp_path / "o"
-    res = Runner(plan_from_text(PROFILE_RUN, tmp_path, vehicle=SUV), RunOptions(out_dir=out, noise=False)).run()
+    res = run_plan(plan_from_text(PROFILE_RUN, tmp_path, vehicle=SUV), out, RunOptions(noise=False))
     assert res.verdict == "passed"
     events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
     assert [e["text"] for e in events if e["event"] == "set"] == ['road profile "bends.csv"']

@@ -21,6 +21,7 @@ from maneuver.params.bench import LoadCell as LoadCellParams, load_bench
 from maneuver.procedures import corrections, statistics
 from maneuver.report.result import result_dict
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 from maneuver.sim.roadload import Coefficients
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,7 +31,7 @@ VEH = ROOT / "vehicles"
 
 def run_file(path: Path, out: Path | None = None, noise: bool = True):
     plan = check_sequence(path)
-    return plan, Runner(plan, RunOptions(out_dir=out, noise=noise)).run()
+    return plan, run_plan(plan, out, RunOptions(noise=noise))
 
 
 def bench_file(tmp_path: Path, name: str = "bench.toml", truth=(26.0, 0.07, 0.0013), cal=(0.0, 0.0, 0.0),

@@ -18,6 +18,7 @@ from maneuver.model.check import check_sequence
 from maneuver.report.reports import write_reports
 from maneuver.report.result import write_result
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 
 ROOT = Path(__file__).resolve().parent.parent
 VEH = ROOT / "vehicles"
@@ -40,7 +41,7 @@ def failing_run(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("run")
     (d / "s.mnv").write_text(FAILING)
     out = d / "out"
-    res = Runner(check_sequence(d / "s.mnv"), RunOptions(out_dir=out)).run()
+    res = run_plan(check_sequence(d / "s.mnv"), out, RunOptions())
     write_result(res, out)
     write_reports(out)
     return out
@@ -83,7 +84,7 @@ def test_junit_validates_against_the_format_schema(failing_run, tmp_path):
 def test_an_aborted_step_is_a_junit_error(tmp_path):
     (tmp_path / "s.mnv").write_text(f'vehicle "{VEH / "sedan_1600.toml"}"\nstep a:\n    shift neutral\n'
                                     "    accelerate to 80 km/h\nmonitor:\n    speed < 50 km/h else stop\n")
-    res = Runner(check_sequence(tmp_path / "s.mnv"), RunOptions(out_dir=tmp_path / "o")).run()
+    res = run_plan(check_sequence(tmp_path / "s.mnv"), tmp_path / "o", RunOptions())
     write_result(res, tmp_path / "o")
     write_reports(tmp_path / "o", mdf=False)
     case = next(c for c in next(iter(JUnitXml.fromfile(str(tmp_path / "o" / "junit.xml")))) if c.name == "step a")
@@ -172,7 +173,7 @@ def test_the_html_report_opens_in_chromium_and_shows_its_plots(tmp_path, name):
     import matplotlib.image
 
     out = tmp_path / "run"
-    res = Runner(check_sequence(ROOT / "sequences" / f"{name}.mnv"), RunOptions(out_dir=out)).run()
+    res = run_plan(check_sequence(ROOT / "sequences" / f"{name}.mnv"), out, RunOptions())
     write_result(res, out)
     write_reports(out, mdf=False)
     page = (out / "report.html").read_text()

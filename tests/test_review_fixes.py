@@ -10,6 +10,7 @@ from maneuver.analysis import trace as tr
 from maneuver.errors import SourceErrors
 from maneuver.params.vehicle import load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 from maneuver.sim.powertrain import RPM_PER_RAD_S, EngineMap
 
 from conftest import ROOT, plan_from_text
@@ -19,7 +20,7 @@ AT = ROOT / "vehicles" / "compact_1l0_at.toml"
 
 
 def run_text(tmp_path, text, vehicle, out=None, **kw):
-    return Runner(plan_from_text(text, tmp_path, vehicle=vehicle, **kw), RunOptions(noise=False, out_dir=out)).run()
+    return run_plan(plan_from_text(text, tmp_path, vehicle=vehicle, **kw), out, RunOptions(noise=False))
 
 
 def test_automatic_stands_still_on_the_brake_during_idle_phases(tmp_path):

@@ -11,6 +11,7 @@ from rich.console import Console
 
 from maneuver.model.check import check_sequence
 from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
 from maneuver.tui import Dashboard, PlainLines
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,7 +39,7 @@ def test_the_dashboard_renders_each_kind_of_step(name, step, expect):
         if snap.step == step and "mid" not in seen and snap.step_elapsed_s > 1.0:
             seen["mid"] = render(board)  # while the step runs
 
-    Runner(plan, RunOptions(observer=observe, publish_every_s=0.5)).run()
+    run_plan(plan, None, RunOptions(publish_every_s=0.5), observer=observe)
     mid, end = seen["mid"], render(board)
     assert plan.sequence.name in mid and "running" in mid and step in mid
     for text in expect:
@@ -50,7 +51,7 @@ def test_the_dashboard_renders_each_kind_of_step(name, step, expect):
 def test_the_chart_draws_the_target_band_when_driving():
     plan = check_sequence(ROOT / "sequences" / "warmup_hwfet.mnv")
     board = Dashboard(plan.sequence.name, plan.bench.name)
-    Runner(plan, RunOptions(observer=board.observe, publish_every_s=0.5)).run()
+    run_plan(plan, None, RunOptions(publish_every_s=0.5), observer=board.observe)
     text = render(board)
     assert "●" in text and "─" in text and "░" in text
 

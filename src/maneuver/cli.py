@@ -151,8 +151,9 @@ def cmd_check(args, err: Console, out: Console) -> int:
 
 def cmd_run(args, err: Console, out: Console) -> int:
     from maneuver.model.check import check_sequence
-    from maneuver.report.result import EXIT_CODES, write_result
-    from maneuver.scheduler.runner import RunOptions, Runner
+    from maneuver.report.result import EXIT_CODES
+    from maneuver.scheduler.runner import RunOptions
+    from maneuver.session import run_plan
 
     try:
         plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed, args.physics_step,
@@ -187,23 +188,19 @@ def cmd_run(args, err: Console, out: Console) -> int:
         from maneuver.tui import PlainLines
 
         observer = PlainLines(out).observe
-    options = RunOptions(out_dir=out_dir, noise=not args.no_noise, observer=observer, pacer=pacer,
-                         publish_every_s=0.25 if pacer else 1.0)
-    try:
-        runner = Runner(plan, options)
-    except ManeuverError as e:
-        _print_errors(e, err)
-        return EXIT_BAD
-    wall0 = time.perf_counter()
+    options = RunOptions(noise=not args.no_noise, pacer=pacer, publish_every_s=0.25 if pacer else 1.0)
+    live = None
     if dashboard is not None:
         from rich.live import Live
 
-        with Live(dashboard, console=out, refresh_per_second=4):
-            result = runner.run()
-    else:
-        result = runner.run()
+        live = Live(dashboard, console=out, refresh_per_second=4)
+    wall0 = time.perf_counter()
+    try:
+        result = run_plan(plan, out_dir, options, observer, live=live)
+    except ManeuverError as e:
+        _print_errors(e, err)
+        return EXIT_BAD
     wall = time.perf_counter() - wall0
-    write_result(result, out_dir)
     _reports(out_dir, err, not args.no_mdf)
     if show:
         _print_summary(result, out, out_dir, wall)

@@ -22,34 +22,26 @@ import can
 
 from maneuver.bench import can_protocol as cp
 from maneuver.bench.can_car import RemoteCar
-from maneuver.bench.contract import Bench, BenchInfo
-from maneuver.bench.virtual4 import GROUPS
+from maneuver.bench.contract import Bench, bench_info
 from maneuver.errors import BenchFault, BenchInitError
+from maneuver.model.benches import BENCH_KINDS
 from maneuver.params.bench import Bench as BenchParams
 
 
 class CanBench(Bench):
-    LAYOUTS = frozenset({"2wd_single_axle"}) | frozenset(GROUPS)
-    CAPABILITIES = frozenset({"speed_control", "force_control", "real_time", "driver_robot"})
+    KIND = BENCH_KINDS["can"]
 
     def __init__(self, params: BenchParams, car=None, dt: float = 0.01, seed: int = 0, noise: bool = True,
                  physics_dt: float | None = None, bus: can.BusABC | None = None, base: Path | None = None):
         if params.can is None:
             raise BenchInitError(f"the bench '{params.name}' has kind 'can' but no [can] table")
+        self._layout(params)  # a single axle has one roller; a 4x4 or 4x2 bench one per wheel or per axle
         self.params = params
         self.link = params.can
         self.dt = dt
-        # a single axle has one roller; a 4x4 or 4x2 bench one per wheel or per axle (as virtual4)
-        self.groups = GROUPS.get(params.layout, ((0, 1, 2, 3),))  # a single axle: one roller for all
-        self.roller_of = [next(j for j, g in enumerate(self.groups) if i in g) for i in range(4)]
-        n = self.n = len(self.groups)
+        n = self.n = self.layout.rollers
         self.proto = cp.Protocol(cp.dbc_path(self.link.dbc, base), rollers=n)
-        self.info = BenchInfo(
-            name=params.name, layout=params.layout, rollers=n, roller_mass_kg=params.roller_mass_kg,
-            calibration=params.calibration.coefficients(), force_limit_N=params.machine.force_limit_N,
-            speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
-            motoring_accel_mps2=params.machine.motoring_accel_mps2, stop_decel_mps2=params.machine.stop_decel_mps2,
-            capabilities=self.CAPABILITIES | ({"per_axle"} if n > 1 else set()) | ({"per_wheel"} if n == 4 else set()))
+        self.info = bench_info(params)
         self.bus = bus
         self._own_bus = bus is None
         # the car on a real bench is real: the host keeps only a mirror the driver robot works on

@@ -39,5 +39,5 @@ class RemoteCar:
         pt.locked = bool(v["Locked"])
         if hasattr(pt, "selected"):
             pt.selected = int(v["Selected"])
-            pt._shift_left = float(v["ShiftLeft"])
+            pt.shift_left_s = float(v["ShiftLeft"])
             pt.manual_gear = int(v["ManualGear"]) or None

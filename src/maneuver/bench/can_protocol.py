@@ -80,7 +80,7 @@ class Protocol:
     def vehicle_state(self, pt, alive: int) -> can.Message:
         return self.frame(self.vehicle, {
             "EngineSpeed": min(max(pt.engine_w, 0.0), 1310.7), "Selected": getattr(pt, "selected", 0),
-            "Locked": int(pt.locked), "ShiftLeft": min(max(getattr(pt, "_shift_left", 0.0), 0.0), 65.5),
+            "Locked": int(pt.locked), "ShiftLeft": min(max(getattr(pt, "shift_left_s", 0.0), 0.0), 65.5),
             "AliveCounter": alive % ALIVE_MOD, "ManualGear": getattr(pt, "manual_gear", None) or 0})
 
     def decode(self, msg: can.Message) -> tuple[object, dict] | None:

@@ -1,9 +1,11 @@
-"""The bench contract: what every bench adapter (virtual, CAN, ...) provides.
+"""The bench contract: everything the runner uses of a bench adapter (virtual, CAN, ...).
 
-A bench is driven, it never drives: the runner calls ``step`` once per control period with a
-roller speed set point and its acceleration, then reads the measurements from attributes (no
-allocation per step). A bench is a context manager; ``close()`` is safe to call twice and leaves
-the rollers at rest.
+A bench is driven, it never drives: the runner calls one of the `step` methods once per control
+period, then reads the measurements from attributes (no allocation per step). What an adapter can
+do is its KIND (maneuver/model/benches.py: capabilities, layouts), which the checker reads without
+importing the adapter; an optional capability is a method here that the adapter overrides, and
+that refuses clearly where it does not. A bench is a context manager; ``close()`` is safe to call
+twice and leaves the rollers at rest. tests/test_bench_contract.py runs one suite on every adapter.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 
+from maneuver.errors import BenchInitError
+from maneuver.model.benches import LAYOUTS, BenchKind, Layout
 from maneuver.sim.roadload import Coefficients
 
 
@@ -27,28 +31,63 @@ class BenchInfo:
     speed_limit_mps: float
     motoring_accel_mps2: float
     stop_decel_mps2: float
-    capabilities: frozenset[str]
+
+
+def bench_info(params) -> BenchInfo:
+    """A bench file's (params/bench.py) facts as the bench reports them."""
+    return BenchInfo(
+        name=params.name, layout=params.layout, rollers=LAYOUTS[params.layout].rollers,
+        roller_mass_kg=params.roller_mass_kg, calibration=params.calibration.coefficients(),
+        force_limit_N=params.machine.force_limit_N, speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
+        motoring_accel_mps2=params.machine.motoring_accel_mps2, stop_decel_mps2=params.machine.stop_decel_mps2)
 
 
 class Bench(ABC):
+    KIND: BenchKind  # what this adapter is and can do (model/benches.py)
     info: BenchInfo
-    #: measurements, valid after open() and after every step()
-    speed_mps: float = 0.0  # encoder: roller surface speed
-    load_cell_N: float = 0.0  # machine force, positive when braking the roller
+    layout: Layout  # how its rollers stand under the wheels
+    # measurements, valid after open() and after every step()
+    speed_mps: float = 0.0  # encoder: roller surface speed (the mean of the rollers)
+    load_cell_N: float = 0.0  # machine force, positive when braking the roller (the rollers' sum)
     distance_m: float = 0.0
+    speeds: list[float]  # per roller, encoder (one control step late)
+    cells: list[float]  # per roller, load cell
+    force_saturated: bool = False  # the machine was at its force limit in the last period
+    saturated_steps: int = 0  # control periods at the force limit since the bench was opened
     faulted: str | None = None  # why the adapter lost the bench; then only emergency_stop() and close()
+    frames: dict | None = None  # a bus bench's frame counts (sent, received, unknown)
+
+    groups: tuple[tuple[int, ...], ...]  # the wheels each roller carries (0 fl, 1 fr, 2 rl, 3 rr)
+    roller_of: tuple[int, ...]  # the roller under each wheel
+
+    def _layout(self, params) -> None:
+        """The layout of a bench file, which this adapter must offer."""
+        if params.layout not in self.KIND.layouts:
+            raise BenchInitError(f"the {self.KIND.name} bench has no layout '{params.layout}'")
+        self.layout = layout = LAYOUTS[params.layout]
+        self.groups = layout.groups
+        self.roller_of = tuple(next(j for j, g in enumerate(layout.groups) if i in g) for i in range(4))
+
+    @property
+    def vehicle(self):
+        """The car's actuators and readings as the driver robot reaches them, or None."""
+        return None
 
     @abstractmethod
     def open(self) -> None: ...
 
     @abstractmethod
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
-        """Advance one control period with this set point."""
+        """Advance one control period with this set point (every roller the same)."""
+
+    def step_each(self, set_speeds: list[float], set_accels: list[float]) -> None:
+        """Advance one control period, each roller its own set point (the per-wheel road model)."""
+        raise BenchInitError(f"the bench '{self.info.name}' has one roller, not one per wheel or axle")
 
     def step_force(self, brake_force_N: float) -> None:
         """Advance one control period in force control: the machine brakes the roller with this force
         (negative drives it). Benches with the 'force_control' capability implement it."""
-        raise NotImplementedError(f"the bench '{self.info.name}' has no force control")
+        raise BenchInitError(f"the bench '{self.info.name}' has no force control")
 
     def emergency_stop(self) -> bool:
         """Ask the bench for its emergency stop; -> True if the bench now brings its rollers to rest
@@ -62,6 +101,10 @@ class Bench(ABC):
     @abstractmethod
     def set_gear(self, gear: int) -> None:
         """The gear actuator of the car on the rollers (0 = neutral)."""
+
+    def mount(self, car) -> None:
+        """Another car on the rollers, at rest ('change car'): the capability 'change_car'."""
+        raise BenchInitError(f"the bench '{self.info.name}' cannot change the car during a run")
 
     @abstractmethod
     def close(self) -> None:

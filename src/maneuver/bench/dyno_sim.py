@@ -22,7 +22,8 @@ import can
 
 from maneuver.bench import can_protocol as cp
 from maneuver.bench.virtual import VirtualBench
-from maneuver.bench.virtual4 import GROUPS, VirtualMultiRollerBench
+from maneuver.bench.virtual4 import VirtualMultiRollerBench
+from maneuver.model.benches import LAYOUTS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import CarOnRollers, FourWheelCar
 
@@ -42,8 +43,8 @@ class DynoPeer:
     def __init__(self, params: BenchParams, vehicle, bus: can.BusABC, dt: float, seed: int = 0, noise: bool = True,
                  faults: dict[str, float] | None = None, dbc=None):
         link = params.can
-        multi = params.layout in GROUPS
-        self.n = len(GROUPS[params.layout]) if multi else 1
+        multi = LAYOUTS[params.layout].per_axle
+        self.n = LAYOUTS[params.layout].rollers
         self.proto = cp.Protocol(dbc or cp.dbc_path(link.dbc), rollers=self.n)
         if multi:  # a 4x4 or 4x2 bench: the multi-roller rig with the car's four wheels on it
             self.vb = VirtualMultiRollerBench(params, FourWheelCar(vehicle), dt, seed, noise)

@@ -11,21 +11,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from maneuver.bench.contract import Bench, BenchInfo
+from maneuver.bench.contract import Bench, bench_info
 from maneuver.bench.load_cell import LoadCell
-from maneuver.errors import BenchInitError
+from maneuver.model.benches import BENCH_KINDS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, CarOnRollers
 
 
 class VirtualBench(Bench):
-    LAYOUTS = frozenset({"2wd_single_axle"})
-    CAPABILITIES = frozenset({"speed_control", "force_control", "driver_robot", "change_car"})
+    KIND = BENCH_KINDS["virtual"]
 
     def __init__(self, params: BenchParams, car: CarOnRollers | None, dt: float, seed: int = 0,
                  noise: bool = True, physics_dt: float | None = None):
-        if params.layout != "2wd_single_axle":
-            raise BenchInitError(f"the virtual bench has no layout '{params.layout}' yet")
+        self._layout(params)
         self.params = params
         self.car = car
         self.dt = dt
@@ -33,18 +31,7 @@ class VirtualBench(Bench):
         # of the control period
         self.substeps = max(1, round(dt / physics_dt)) if physics_dt else 1
         self.physics_dt = dt / self.substeps
-        self.info = BenchInfo(
-            name=params.name,
-            layout=params.layout,
-            rollers=1,
-            roller_mass_kg=params.roller_mass_kg,
-            calibration=params.calibration.coefficients(),
-            force_limit_N=params.machine.force_limit_N,
-            speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
-            motoring_accel_mps2=params.machine.motoring_accel_mps2,
-            stop_decel_mps2=params.machine.stop_decel_mps2,
-            capabilities=self.CAPABILITIES,
-        )
+        self.info = bench_info(params)
         self._m_roller = params.roller_mass_kg
         self._p = params.parasitic_loss.coefficients().si()  # the truth, hidden from the procedures
         self._cal = self.info.calibration.si()
@@ -91,6 +78,14 @@ class VirtualBench(Bench):
     def vehicle(self) -> CarOnRollers | None:
         """The car's actuators and its own readings (engine speed), as the driver robot reaches them."""
         return self.car
+
+    @property
+    def speeds(self) -> list[float]:
+        return [self.speed_mps]  # one roller
+
+    @property
+    def cells(self) -> list[float]:
+        return [self.load_cell_N]
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """One control period: ``substeps`` physics steps of the drive's speed loop and the plant

@@ -8,36 +8,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from maneuver.bench.contract import Bench, BenchInfo
+from maneuver.bench.contract import Bench, bench_info
 from maneuver.bench.load_cell import LoadCell
-from maneuver.errors import BenchInitError
+from maneuver.model.benches import BENCH_KINDS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, FourWheelCar
 
-GROUPS = {"4x4": ((0,), (1,), (2,), (3,)), "4x2": ((0, 1), (2, 3))}
-
 
 class VirtualMultiRollerBench(Bench):
-    LAYOUTS = frozenset(GROUPS)
-    CAPABILITIES = frozenset({"speed_control", "per_axle", "per_wheel", "driver_robot", "wheel_brakes"})
+    KIND = BENCH_KINDS["virtual_multi"]
 
     def __init__(self, params: BenchParams, car: FourWheelCar, dt: float, seed: int = 0, noise: bool = True,
                  physics_dt: float | None = None):
-        if params.layout not in GROUPS:
-            raise BenchInitError(f"the multi-roller bench has no layout '{params.layout}'")
+        self._layout(params)
         self.params = params
         self.car = car
         self.dt = dt
         self.substeps = max(1, round(dt / physics_dt)) if physics_dt else 1
-        self.groups = GROUPS[params.layout]
-        self.roller_of = [next(j for j, g in enumerate(self.groups) if i in g) for i in range(4)]
-        n = len(self.groups)
-        self.info = BenchInfo(
-            name=params.name, layout=params.layout, rollers=n, roller_mass_kg=params.roller_mass_kg,
-            calibration=params.calibration.coefficients(), force_limit_N=params.machine.force_limit_N,
-            speed_limit_mps=params.machine.speed_limit_kmh / 3.6,
-            motoring_accel_mps2=params.machine.motoring_accel_mps2, stop_decel_mps2=params.machine.stop_decel_mps2,
-            capabilities=frozenset({"speed_control", "per_axle"} | ({"per_wheel"} if n == 4 else set())))
+        self.info = bench_info(params)
         self._m = params.roller_mass_kg
         self._p = params.parasitic_loss.coefficients().si()
         self._cal = self.info.calibration.si()

@@ -52,7 +52,7 @@ cdef class DriverRobot:
 
     cdef int _wanted_gear(self, double t, double v)
 
-    cpdef int _schedule_gear(self, double v)
+    cpdef int schedule_gear(self, double v)
 
     @cython.locals(lever=GearLever, engine=EngineMap, idle=double, moving_off=bint, n=double,
                    w_in=double, slowing=bint, frac=double, dw=double, slowing_to_stop=bint)

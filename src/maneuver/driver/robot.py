@@ -273,9 +273,9 @@ class DriverRobot:
             return 1  # D: the TCU chooses
         if self.ref is not None and self.ref.gear is not None:  # the trace's own gear table
             return self.ref.gear_at(t - self.ref_t0)
-        return self._schedule_gear(v)
+        return self.schedule_gear(v)
 
-    def _schedule_gear(self, v: float) -> int:
+    def schedule_gear(self, v: float) -> int:
         return self._lines.gear(self.lever.target, v * 3.6, self.pedal.position)
 
     def _manual(self, t: float, v: float, v_ref: float, wanted: int, pedal: float) -> tuple[float, float]:
@@ -298,7 +298,7 @@ class DriverRobot:
             # move off only when the reference pulls ahead of the car, not while it slows to a stop
             if moving_off and wanted > 0 and (v_ref >= v or self.open_loop_pedal):
                 # move off in first whatever gear comes next; if still rolling, in the gear that fits
-                lever.select(1 if v < 2.0 else self._schedule_gear(v))
+                lever.select(1 if v < 2.0 else self.schedule_gear(v))
                 if not lever.moving:
                     self._phase, self._phase_t = "launch", t
                 return 0.0, 0.0

@@ -8,6 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 
+from maneuver.errors import PluginNotFound
+
 WHEELS = ("front_left", "front_right", "rear_left", "rear_right")  # wheel indices 0..3
 
 
@@ -68,10 +70,6 @@ BENCH_KINDS: dict[str, BenchKind] = {k.name: k for k in (
 )}
 
 
-class UnknownBenchKind(LookupError):
-    pass
-
-
 def bench_kind(name: str) -> BenchKind:
     """A shipped kind, or one a third party adds with an entry point in the group `maneuver.benches`
     (its adapter class carries a `KIND`). An unknown name lists the known ones."""
@@ -82,4 +80,4 @@ def bench_kind(name: str) -> BenchKind:
         if ep.name == name:
             return ep.load().KIND
     known = sorted(set(BENCH_KINDS) | {ep.name for ep in entry_points(group="maneuver.benches")})
-    raise UnknownBenchKind(f"unknown bench kind '{name}'; known kinds: {', '.join(known)}")
+    raise PluginNotFound(f"unknown bench kind '{name}'; known kinds: {', '.join(known)}")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from maneuver import cycles, units
 from maneuver.dsl.parser import parse_file
-from maneuver.bench import bench_factory
+from maneuver.model.benches import bench_kind
 from maneuver.errors import ManeuverError, PluginNotFound, SequenceSemanticError, SourceError, SourceErrors, Span
 from maneuver.model import sequence as m
 from maneuver.model import variation as variation_m
@@ -23,11 +23,11 @@ from maneuver.sim import road_profile
 from maneuver.sim.environment import ROLLING_MODELS
 from maneuver.sim.powertrain import engine_rpm_at, road_speed_at
 from maneuver.sim.tyre import SURFACES
-from maneuver.sim.rls import max_inertia_ratio
+from maneuver.control.rls import max_inertia_ratio
 from maneuver.sim.roadload import Coefficients
 from maneuver.procedures import calibration as calibration_file
 from maneuver.procedures.corrections import REFERENCES
-from maneuver.scheduler.procedure_actions import RUN_UP_MPS
+from maneuver.model.constants import RUN_UP_MPS
 
 DEFAULT_BENCH = "single_roller_2wd"
 _CAR_SIGNALS = frozenset({"gear", "target_speed", "pedal", "brake", "clutch", "engine_speed"})
@@ -238,8 +238,8 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
         if not _is_file(bench_path):
             raise PluginNotFound(f"bench file not found: {bench_path}")
         bench_params = load_bench(bench_path)
-        layouts = getattr(bench_factory(bench_params.kind), "LAYOUTS", None)
-        if layouts is not None and bench_params.layout not in layouts:
+        layouts = bench_kind(bench_params.kind).layouts
+        if bench_params.layout not in layouts:
             raise PluginNotFound(f"the {bench_params.kind} bench has no layout '{bench_params.layout}'; "
                                  f"it offers: {', '.join(sorted(layouts))}")
     except PluginNotFound as e:
@@ -283,7 +283,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     c.bench = bench_params
     c.car = veh
     if bench_params is not None:
-        c.capabilities = getattr(bench_factory(bench_params.kind), "CAPABILITIES", frozenset())
+        c.capabilities = bench_kind(bench_params.kind).capabilities
     if c.unloaded and (physical or (bench_params is not None and bench_params.layout != "2wd_single_axle")):
         c.error(seq.vehicle.span, "unloaded rollers ('vehicle none') are calibrated on a single-axle bench with "
                                   "the road load in coefficients")

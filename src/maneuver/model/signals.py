@@ -1,7 +1,7 @@
 """The signals a sequence can name in conditions, checks and monitors.
 
 One table, shared by the checker (which validates names and dimensions before anything moves)
-and the runner (which reads the values). Each signal is a slot of ``maneuver.scheduler.signals.
+and the runner (which reads the values). Each signal is a slot of ``maneuver.record.signals.
 Signals``; ``attr`` names that slot.
 """
 

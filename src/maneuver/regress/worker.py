@@ -57,8 +57,8 @@ def run_spec(spec_dict: dict) -> dict:
     """Check and run one spec; never raises for anything the run itself does."""
     from maneuver.model.check import check_sequence
     from maneuver.report.reports import write_reports
-    from maneuver.report.result import write_result
-    from maneuver.scheduler.runner import RunOptions, Runner
+    from maneuver.scheduler.runner import RunOptions
+    from maneuver.session import run_plan
 
     spec = RunSpec.from_dict(spec_dict)
     if _STATE["stopping"]:
@@ -72,13 +72,11 @@ def run_spec(spec_dict: dict) -> dict:
     with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
         out = Path(tmp)
         try:
-            runner = Runner(plan, RunOptions(out_dir=out, noise=spec.noise))
             _STATE["in_run"] = True
             try:
-                result = runner.run()
+                result = run_plan(plan, out, RunOptions(noise=spec.noise))
             finally:
                 _STATE["in_run"] = False
-            write_result(result, out)
             write_reports(out, spec.mdf, html=spec.html == "all" or result.verdict != "passed")
             verdict, message, duration = result.verdict, result.reason or "", result.duration_s
         except ManeuverError as e:

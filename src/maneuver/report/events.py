@@ -9,11 +9,9 @@ from pathlib import Path
 class EventLog:
     def __init__(self, path: Path | None):
         self._f = open(path, "w", encoding="utf-8", newline="\n") if path else None
-        self.events: list[dict] = []
 
     def emit(self, t_s: float, event: str, **fields) -> None:
         rec = {"t_s": round(t_s, 6), "event": event, **fields}
-        self.events.append(rec)
         if self._f is not None:
             self._f.write(json.dumps(rec, sort_keys=True) + "\n")
             self._f.flush()

@@ -11,7 +11,7 @@ import io
 from pathlib import Path
 
 from maneuver.model.signals import RECORDED
-from maneuver.scheduler.signals import Signals
+from maneuver.record.signals import Signals
 
 FLUSH_EVERY_S = 1.0  # at most a second of samples is ever unwritten (a run killed with SIGKILL)
 
@@ -59,13 +59,3 @@ def read_recording(path: Path):
     header = rows[0]
     data = np.array([r for r in rows[1:] if len(r) == len(header)], dtype=float).reshape(-1, len(header))
     return header, data
-
-
-class NullRecorder:
-    rows = 0
-
-    def write(self, sig: Signals) -> None:
-        pass
-
-    def close(self) -> None:
-        pass

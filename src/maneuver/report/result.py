@@ -9,7 +9,7 @@ import json
 from pathlib import Path
 
 from maneuver import __version__
-from maneuver.scheduler.runner import RunResult
+from maneuver.record.results import RunResult
 
 SCHEMA = "maneuver.result/1"
 
@@ -66,7 +66,7 @@ def result_dict(res: RunResult) -> dict:
             for s in res.steps
         ],
         "monitors": [
-            {"condition": mon.text, "reaction": mon.monitor.reaction, "line": mon.monitor.span.line,
+            {"condition": mon.text, "reaction": mon.reaction, "line": mon.line,
              "triggered": mon.triggered, "first_time_s": mon.first_time_s}
             for mon in res.monitors
         ],

@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 from maneuver.model import sequence as m
 from maneuver.model.signals import SIGNALS
-from maneuver.scheduler.signals import Signals
+from maneuver.record.signals import Signals
 
 def reader(ref: m.SignalRef, sig: Signals, table=SIGNALS) -> Callable[[], float]:
     get = operator.attrgetter(table[ref.name].attr)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from maneuver.analysis import coastdown as cd
+from maneuver.criteria.coastdown import evaluate
 from maneuver.procedures import road_load_setting as rls
 from maneuver.procedures.statistics import precision_pct
 
@@ -34,7 +35,7 @@ class Figures:
         precision over those measured on the present setting (superseded ones left out)."""
         self.coastdowns = len(records)
         last = records[-1]
-        tt, self.fit = last.evaluated(target, mass_kg)
+        tt, self.fit = evaluate(last, target, mass_kg)
         bands = cd.judge_bands(last.edges, last.band_times_s, tt, rule)
         errs = [abs(b.error_pct) / 100.0 if b.error_pct is not None else math.inf for b in bands]
         self.band_error = max(errs) if errs else math.inf

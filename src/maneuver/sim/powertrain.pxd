@@ -25,7 +25,7 @@ cdef class ShiftLines:
 
 cdef class _Base:
     cdef public object pt
-    cdef public double r, eta, pedal, clutch, engine_w, drive_torque_Nm
+    cdef public double r, eta, pedal, clutch, engine_w
     cdef public int gear
     cdef public bint locked
     cdef double[:] _n
@@ -51,7 +51,7 @@ cdef class AutomaticPowertrain(_Base):
     cdef public EngineMap engine
     cdef public object tc, manual_gear
     cdef public int selected
-    cdef public double _shift_left
+    cdef public double shift_left_s  # the torque phase of a shift still to come (PT-7)
     cdef double _it, _lu_cap, _lu_max
     cdef ShiftLines _lines
 

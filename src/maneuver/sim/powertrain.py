@@ -126,7 +126,6 @@ class _Base:
         self.clutch = 1.0  # engagement: 1 = pedal released (engaged), 0 = pressed (open)
         self.gear = 0
         self.engine_w = 0.0
-        self.drive_torque_Nm = 0.0  # at the gearbox input (or motor shaft)
         self.locked = True  # the drive line is closed: a direct drive has no clutch or converter to open
         self._n = array("d", [0.0] + [g * pt.final_drive for g in pt.ratios])  # overall ratio by gear, 0 = neutral
 
@@ -173,7 +172,6 @@ class ManualPowertrain(_Base):
             self.locked = False
             w_e = self.engine_w
             self.engine_w = max(0.0, w_e + eng.torque(w_e, self.pedal) / ie * dt)
-            self.drive_torque_Nm = 0.0
             return 0.0, 0.0
         n = self._n[gear]
         r = self.r
@@ -188,7 +186,6 @@ class ManualPowertrain(_Base):
                 self.locked = False
             else:
                 self.engine_w = w_in
-                self.drive_torque_Nm = t_e
                 return self._force(t_e, n), self._m_locked[gear]
         # PT-2 slipping: the clutch passes its capacity, against the slip
         dw = w_e - w_in
@@ -200,7 +197,6 @@ class ManualPowertrain(_Base):
             self.locked = True
             w_new = w_in
         self.engine_w = max(0.0, w_new)
-        self.drive_torque_Nm = t_c
         return self._force(t_c, n), self._m_slip[gear]
 
 
@@ -221,7 +217,7 @@ class AutomaticPowertrain(_Base):
         self.selected = 0  # the gear the TCU has engaged
         self.locked = False
         self.manual_gear: int | None = None  # set by tip signals
-        self._shift_left = 0.0
+        self.shift_left_s = 0.0
         self._it = pt.gearbox_inertia_kg_m2
         self._lines = ShiftLines(pt.shift_schedule, len(pt.ratios))
         self._lu_cap = 0.0
@@ -246,25 +242,24 @@ class AutomaticPowertrain(_Base):
             self.locked = False
             self.manual_gear = None
             self.engine_w = max(0.0, w_e + eng.torque(w_e, self.pedal) / ie * dt)
-            self.drive_torque_Nm = 0.0
             return 0.0, 0.0
         g = self._tcu(v * 3.6)
         if g != self.selected:
             if self.selected != 0:
-                self._shift_left = self.pt.shift_time_s
+                self.shift_left_s = self.pt.shift_time_s
             self.selected = g
             self.locked = False
         n = self.ratio(self.selected)
         r2 = self.r * self.r
         w_t = v / self.r * n
         tc = self.tc
-        if self._shift_left > 0.0:
-            self._shift_left -= dt
+        if self.shift_left_s > 0.0:
+            self.shift_left_s -= dt
         # PT-5 lock-up clutch: its capacity ramps up over LOCKUP_RAMP_S once the TCU wants it (with
         # 5 km/h of hysteresis), it slips until the engine meets the turbine, then holds
         v_kmh = v * 3.6
         on_speed = tc.lockup_kmh - (5.0 if self._lu_cap > 0.0 else 0.0)
-        if self.selected >= tc.lockup_min_gear and v_kmh >= on_speed and self._shift_left <= 0.0:
+        if self.selected >= tc.lockup_min_gear and v_kmh >= on_speed and self.shift_left_s <= 0.0:
             self._lu_cap = min(self._lu_max, self._lu_cap + self._lu_max * dt / LOCKUP_RAMP_S)
         else:
             self._lu_cap = 0.0
@@ -274,7 +269,6 @@ class AutomaticPowertrain(_Base):
             t_e = eng.torque(w_t, self.pedal)
             if abs(t_e - ie * a_prev * n / self.r) <= cap:
                 self.engine_w = w_t
-                self.drive_torque_Nm = t_e
                 return self._force(t_e, n), (ie + self._it) * n * n / r2
             self.locked = False
         t_e = eng.torque(w_e, self.pedal)
@@ -284,14 +278,13 @@ class AutomaticPowertrain(_Base):
         t_lu = 0.0
         if cap > 0.0:
             t_lu = cap if dw > 0.0 or (dw == 0.0 and t_e >= 0.0) else -cap
-        if self._shift_left > 0.0:  # PT-7: torque phase of a shift, the output dips
+        if self.shift_left_s > 0.0:  # PT-7: torque phase of a shift, the output dips
             t_t *= 0.5
         w_new = w_e + (t_e - t_p - t_lu) / ie * dt
         if cap > 0.0 and (w_new - w_t) * dw <= 0.0 and abs(t_e) <= cap:
             self.locked = True
             w_new = w_t
         self.engine_w = max(0.0, w_new)
-        self.drive_torque_Nm = t_t + t_lu
         return self._force(t_t + t_lu, n), self._it * n * n / r2
 
     def converter_output_Nm(self, w_e: float, w_t: float) -> float:
@@ -338,7 +331,6 @@ class ElectricPowertrain(_Base):
         else:
             t_avail = self.t_max
         t = self.pedal * t_avail if self.gear != 0 else 0.0
-        self.drive_torque_Nm = t
         # the motor's inertia is always coupled: it is part of the car's neutral inertia (MASS-1)
         return self._force(t, self.n), 0.0
 

@@ -22,7 +22,7 @@ from maneuver.params.vehicle import Vehicle
 from maneuver.sim import wheels as wh
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
-from maneuver.sim.road_sim import tyre_force
+from maneuver.control.road_sim import tyre_force
 from maneuver.sim.roadload import Coefficients
 
 

@@ -3,19 +3,15 @@ the dyno setting, and another car on the rollers. Same lifecycle as every action
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from maneuver.analysis.coastdown import band_edges
 from maneuver.model import sequence as m
 from maneuver.procedures import calibration as cal
 from maneuver.procedures.road_load_setting import adjusted
-from maneuver.scheduler.actions import DEFAULT_MOTION_TIMEOUT_S, SPEED_REACHED_MPS, Action, BandTimer, Status
+from maneuver.model.constants import DEFAULT_BAND_WIDTH_MPS, RUN_UP_MPS
+from maneuver.scheduler.actions.base import DEFAULT_MOTION_TIMEOUT_S, SPEED_REACHED_MPS, Action, Status
+from maneuver.scheduler.actions.coastdown import BandTimer
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
-if TYPE_CHECKING:
-    from maneuver.scheduler.runner import Runner
-
-RUN_UP_MPS = 5.0 / KMH_PER_MPS  # mode 1 motors this far above V1 before it lets go
 SETTLE_S = 3.0  # after a speed change, before anything is measured
 
 
@@ -29,40 +25,40 @@ class CalibrateCoastdown(Action):
 
     def __init__(self, node: m.CalibrateCoastdown, label: str):
         self.node, self.label = node, label
-        width = node.band_width.value if node.band_width else 10.0 / KMH_PER_MPS
+        width = node.band_width.value if node.band_width else DEFAULT_BAND_WIDTH_MPS
         self.timer = BandTimer(band_edges(node.v_start.value, node.v_end.value, width))
         self.timeout_s = node.timeout.value if node.timeout else DEFAULT_MOTION_TIMEOUT_S
 
-    def start(self, run: "Runner") -> None:
+    def start(self, ctx) -> None:
         self._stage = "run-up"
         self._since = None
         self._cell_sum = 0.0
         self._cell_n = 0
-        run.motor_to(self.node.v_start.value + RUN_UP_MPS, run.bench.info.motoring_accel_mps2)
+        ctx.motor_to(self.node.v_start.value + RUN_UP_MPS, ctx.info.motoring_accel_mps2)
 
-    def update(self, run: "Runner") -> Status:
-        sig = run.sig
+    def update(self, ctx) -> Status:
+        sig = ctx.sig
         if self._stage == "run-up":
             if abs(sig.speed_mps - (self.node.v_start.value + RUN_UP_MPS)) <= SPEED_REACHED_MPS:
                 self._since = sig.t_s if self._since is None else self._since
                 if sig.t_s - self._since >= SETTLE_S:
                     self._stage = "coastdown"
                     self.timer.start(sig.speed_mps, sig.t_s)
-                    run.brake_with(self.node.brake_force.value)
+                    ctx.brake_with(self.node.brake_force.value)
             return Status.RUNNING
         if self.timer.i > 0:  # the imposed force as the load cell measures it, over the timed bands
             self._cell_sum += sig.load_cell_N
             self._cell_n += 1
         return Status.SUCCEEDED if self.timer.observe(sig.speed_mps, sig.t_s) else Status.RUNNING
 
-    def end(self, run: "Runner", status: Status) -> None:
-        run.motor_to(run.sig.speed_mps, run.bench.info.motoring_accel_mps2)  # speed control again
+    def end(self, ctx, status: Status) -> None:
+        ctx.motor_to(ctx.sig.speed_mps, ctx.info.motoring_accel_mps2)  # speed control again
         if status is not Status.SUCCEEDED:
             return
         f_b = self._cell_sum / self._cell_n
         n = self.node
-        run.set_calibration(cal.from_coastdown(
-            self.timer.edges, self.timer.band_times(), f_b, run.bench.info.roller_mass_kg,
+        ctx.set_calibration(cal.from_coastdown(
+            self.timer.edges, self.timer.band_times(), f_b, ctx.info.roller_mass_kg,
             f"mode 1: coastdown {n.v_start.text} to {n.v_end.text} against {n.brake_force.text} "
             f"(measured {f_b:.2f} N)"))
 
@@ -85,19 +81,19 @@ class CalibrateSpeeds(Action):
         else:
             self.timeout_s = len(self.speeds) * (self.dwell + SETTLE_S + 30.0) + hi / 0.5
 
-    def start(self, run: "Runner") -> None:
+    def start(self, ctx) -> None:
         self._i = 0
         self.points: list[tuple[float, float]] = []
-        self._go(run)
+        self._go(ctx)
 
-    def _go(self, run: "Runner") -> None:
+    def _go(self, ctx) -> None:
         self._since = None
         self._sum = 0.0
         self._n = 0
-        run.motor_to(self.speeds[self._i], run.bench.info.motoring_accel_mps2)
+        ctx.motor_to(self.speeds[self._i], ctx.info.motoring_accel_mps2)
 
-    def update(self, run: "Runner") -> Status:
-        sig = run.sig
+    def update(self, ctx) -> Status:
+        sig = ctx.sig
         v = self.speeds[self._i]
         if self._since is None:
             if abs(sig.speed_mps - v) <= SPEED_REACHED_MPS:
@@ -115,13 +111,13 @@ class CalibrateSpeeds(Action):
         self._i += 1
         if self._i == len(self.speeds):
             return Status.SUCCEEDED
-        self._go(run)
+        self._go(ctx)
         return Status.RUNNING
 
-    def end(self, run: "Runner", status: Status) -> None:
+    def end(self, ctx, status: Status) -> None:
         if status is Status.SUCCEEDED:
             n = self.node
-            run.set_calibration(cal.from_points(
+            ctx.set_calibration(cal.from_points(
                 self.points, f"mode 2: {len(self.points)} speeds from {n.v_low.text} to {n.v_high.text}, "
                              f"{self.dwell:g} s each"))
 
@@ -130,9 +126,9 @@ class SetDyno(Action):
     def __init__(self, node: m.SetDyno, label: str):
         self.node, self.label = node, label
 
-    def start(self, run: "Runner") -> None:
+    def start(self, ctx) -> None:
         node = self.node
-        target = run.plan.vehicle.road_load.coefficients()
+        target = ctx.target
         q = node.coefficients
         given = Coefficients(_lab(q[0], 1.0), _lab(q[1], KMH_PER_MPS), _lab(q[2], KMH_PER_MPS ** 2))
         if node.base == "target":
@@ -144,12 +140,12 @@ class SetDyno(Action):
         elif node.base == "target minus":
             c = target - given
         else:  # target minus measured: the last coastdown measured the car's own losses
-            fit = run.figures.fit
+            fit = ctx.figures.fit
             if fit is None:
                 self.failure = "no coastdown before it in the step has been fitted"
                 return
             c = target - fit.coefficients
-        run.set_dyno(c, self.label)
+        ctx.set_dyno(c, self.label)
 
 
 class AdjustDyno(Action):
@@ -158,12 +154,12 @@ class AdjustDyno(Action):
     def __init__(self, node: m.AdjustDyno, label: str):
         self.node, self.label = node, label
 
-    def start(self, run: "Runner") -> None:
-        fit = run.figures.fit
+    def start(self, ctx) -> None:
+        fit = ctx.figures.fit
         if fit is None:
             self.failure = "no coastdown before it in the step has been fitted"
             return
-        run.set_dyno(adjusted(run.dyno, fit.coefficients, run.plan.vehicle.road_load.coefficients()), self.label)
+        ctx.set_dyno(adjusted(ctx.dyno, fit.coefficients, ctx.target), self.label)
 
 
 class ChangeCar(Action):
@@ -173,16 +169,12 @@ class ChangeCar(Action):
         self.node, self.label = node, label
         self.timeout_s = node.timeout.value if node.timeout else 300.0
 
-    def start(self, run: "Runner") -> None:
-        run.shift(0)
-        run.motor_to(0.0, run.bench.info.stop_decel_mps2)
+    def start(self, ctx) -> None:
+        ctx.shift(0)
+        ctx.motor_to(0.0, ctx.info.stop_decel_mps2)
 
-    def update(self, run: "Runner") -> Status:
-        if run.sig.speed_mps > 1e-3 or run.sig.set_speed_mps > 0.0:
+    def update(self, ctx) -> Status:
+        if ctx.sig.speed_mps > 1e-3 or ctx.sig.set_speed_mps > 0.0:
             return Status.RUNNING
-        run.change_car(run.plan.cars[self.node.path], self.node.path)
+        ctx.change_car(ctx.car_for(self.node.path), self.node.path)
         return Status.SUCCEEDED
-
-
-SIMPLE = {m.CalibrateCoastdown: CalibrateCoastdown, m.CalibrateSpeeds: CalibrateSpeeds, m.SetDyno: SetDyno,
-          m.AdjustDyno: AdjustDyno, m.ChangeCar: ChangeCar}

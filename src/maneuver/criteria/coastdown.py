@@ -7,13 +7,13 @@ step with several coastdowns also reports the mean and standard deviation of ban
 from __future__ import annotations
 
 from maneuver.analysis import coastdown as cd
-from maneuver.criteria.signal_check import CriterionResult
+from maneuver.criteria.base import Judgement
 from maneuver.model import sequence as m
 from maneuver.params.vehicle import Vehicle
-from maneuver.scheduler.actions import CoastdownRecord
+from maneuver.record.measurements import CoastdownRecord
+from maneuver.record.results import CriterionResult
 from maneuver.procedures.corrections import K0_GTR15_PER_K, REFERENCES, absorb_f1, to_reference, two_term_equivalent
 from maneuver.procedures.statistics import monte_carlo, precision_pct, student_t
-from maneuver.procedures.variant import predict
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
 _UNITS = {"f0": ("f0_N", "N"), "f1": ("f1_N_per_kmh", "N/(km/h)"), "f2": ("f2_N_per_kmh2", "N/(km/h)^2")}
@@ -30,6 +30,18 @@ def rule_of(step: m.Step) -> cd.ToleranceRule:
         where = f" {op} {c.band_range.speed.text}" if c.band_range else ""
         clauses.append((op, speed, c.tolerance.value, f"band_time within {c.tolerance.text}{where}"))
     return cd.ToleranceRule(tuple(clauses))
+
+
+def evaluate(rec: CoastdownRecord, target: Coefficients, mass_kg: float):
+    """-> (target band times, fit or None) of a coastdown, computed once and kept on the record: the
+    step's figures after each coastdown and the step's judgement at its end read the same."""
+    if rec.evaluation is None:
+        tt = cd.target_band_times(target, mass_kg, rec.edges)
+        measured = [(e, t) for e, t in zip(rec.edges, rec.band_times_s) if t is not None]
+        fit = cd.fit_coefficients([e for e, _ in measured], [t for _, t in measured], mass_kg,
+                                  rec.fit_terms) if len(measured) >= len(rec.fit_terms) else None
+        rec.evaluation = (tt, fit)
+    return rec.evaluation
 
 
 def correction_of(step: m.Step):
@@ -53,7 +65,7 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
     fits: list[cd.Fit] = []
     corrected_fits: list[Coefficients] = []
     for rec in records:
-        tt, fit = rec.evaluated(target, mass)
+        tt, fit = evaluate(rec, target, mass)
         bands = cd.judge_bands(rec.edges, rec.band_times_s, tt, rule)
         corrected = None
         if fit is not None:
@@ -195,54 +207,11 @@ def _mean_std_of(coefs: list[Coefficients]) -> dict:
     return out
 
 
-def mean_fit(tables: list[dict]) -> Coefficients | None:
-    """The mean of a step's fitted coefficients, from its coastdown tables (superseded ones left out)."""
-    fits = [t["fit"] for t in tables if t.get("fit") and not t.get("superseded")]
-    if not fits:
-        return None
-    return Coefficients(*(sum(f[k] for f in fits) / len(fits) for k in ("f0_N", "f1_N_per_kmh", "f2_N_per_kmh2")))
-
-
-def judge_prediction(step: m.Step, results: dict, car_of_step: dict, vehicle: Vehicle | None):
-    """Seed 002's variant prediction from two earlier steps -> (criteria, the prediction table)."""
-    pred = next((c for c in step.checks if isinstance(c, m.Predict)), None)
-    if pred is None:
-        return [], None
-    ref, var = results[pred.reference_step], results[pred.variant_step]
-    ref_fit, var_fit = mean_fit(ref.coastdowns), mean_fit(var.coastdowns)
-    check = next((c for c in step.checks if isinstance(c, m.PredictionCheck)), None)
-    if ref_fit is None or var_fit is None:
-        crit = [] if check is None else [CriterionResult(
-            name="check prediction", kind="prediction", expected="", expected_value=None, actual=None, unit="%",
-            time_s=None, verdict="failed", message="a step to predict from has no fitted coastdown",
-            step=step.name)]
-        return crit, None
-    v_lo, v_hi = _first_range(ref.coastdowns)
-    lo, hi = (check.v_low.value * KMH_PER_MPS, check.v_high.value * KMH_PER_MPS) if check else (30.0, 100.0)
-    speeds = [round(lo + 10.0 * i, 6) for i in range(int((hi - lo) / 10.0 + 1e-9) + 1)]
-    if speeds[-1] < hi - 1e-9:
-        speeds.append(hi)
-    table = predict(ref_fit, var_fit, car_of_step[pred.reference_step].road_load.coefficients(),
-                    car_of_step[pred.variant_step].road_load.coefficients(), v_lo, v_hi, speeds)
-    table["reference_step"], table["variant_step"] = pred.reference_step, pred.variant_step
-    table["variant"] = car_of_step[pred.variant_step].name
-    if check is None:
-        return [], table
-    worst = max(table["speeds"], key=lambda r: abs(r["difference_pct"]))
-    ok = abs(worst["difference_pct"]) <= check.tolerance.value * 100.0 + 1e-12
-    return [CriterionResult(
-        name=f"check prediction within {check.tolerance.text} from {check.v_low.text} to {check.v_high.text}",
-        kind="prediction", expected=f"|difference| <= {check.tolerance.value * 100:g} %",
-        expected_value=check.tolerance.value * 100.0, actual=abs(worst["difference_pct"]), unit="%", time_s=None,
-        verdict="passed" if ok else "failed",
-        message=f"predicted road load of '{table['variant']}' differs from its road truth by at most "
-                f"{abs(worst['difference_pct']):.2f} % (at {worst['speed_kmh']:g} km/h)", step=step.name)], table
-
-
-def _first_range(tables: list[dict]) -> tuple[float, float]:
-    bands = tables[0]["bands"]
-    return min(b["v_low_kmh"] for b in bands), max(b["v_high_kmh"] for b in bands)
-
-
 def _r(x: float) -> float | None:
     return None if x != x else round(x, 6)
+
+
+def judge(step: m.Step, measured, ctx) -> Judgement:
+    """The band-time rule and the fitted coefficients of every coastdown, and their statistics."""
+    criteria, tables, stats = judge_coastdowns(step, measured.coastdowns, ctx.vehicle, ctx.seed)
+    return Judgement(criteria, {"coastdowns": tables, "statistics": stats})

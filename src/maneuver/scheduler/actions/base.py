@@ -1,0 +1,57 @@
+"""What every statement's action is: a lifecycle of start, update -> status, and end (which always
+runs), reading simulated time from the run's signals and never calling time.time().
+
+Actions say what the bench should do through the narrow control interface of scheduler/context.py
+(motor to a speed, simulate the road, drive a reference ...); the runner owns the loop.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+# Default timeouts, so every statement has one (docs/language.md, "Timeouts").
+DEFAULT_MOTION_TIMEOUT_S = 1800.0
+SPEED_REACHED_MPS = 0.2 / 3.6  # accelerate/hold count a speed as reached within 0.2 km/h
+REF_STEP_S = 0.1  # the driver's references are sampled at 10 Hz
+
+
+class Status(Enum):
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+    MET = "met"  # a body ended early: its `repeat until` condition holds
+
+
+def statement_text(source: str, node) -> str:
+    """The statement as written, comments dropped and continuation lines joined."""
+    lines = source.splitlines() if source else []
+    i = node.span.line - 1
+    parts = []
+    while 0 <= i < len(lines):
+        part = lines[i].split("#")[0].strip()
+        if part.endswith("\\"):
+            parts.append(part[:-1].strip())
+            i += 1
+            continue
+        parts.append(part)
+        break
+    return " ".join(p for p in parts if p)
+
+
+class Action:
+    label = "action"
+    timeout_s = DEFAULT_MOTION_TIMEOUT_S
+    failure = ""
+
+    def start(self, ctx) -> None:
+        pass
+
+    def update(self, ctx) -> Status:
+        """An instant action: done, or failed if start() said why."""
+        return Status.FAILED if self.failure else Status.SUCCEEDED
+
+    def end(self, ctx, status: Status) -> None:
+        pass
+
+    def timeout_message(self) -> str:
+        return f"timeout after {self.timeout_s:g} s"

@@ -1,0 +1,70 @@
+"""A drive cycle: the robot follows a speed trace while the bench simulates the road; the driven and
+target speeds are kept on the trace's exact 10 Hz grid for the trace checks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from maneuver import cycles
+from maneuver.driver.robot import reference_from_trace
+from maneuver.model import sequence as m
+from maneuver.record.measurements import TraceRecord
+from maneuver.scheduler.actions.base import REF_STEP_S, Action, Status
+
+
+class DriveCycle(Action):
+    """The robot drives a speed trace; the driven and target speeds are kept at 10 Hz."""
+
+    def __init__(self, node: m.DriveCycle, label: str, base: Path):
+        self.node, self.label = node, label
+        trace = load_trace(node, base)
+        self.trace = trace
+        self.duration = trace.duration_s
+        self.timeout_s = node.timeout.value if node.timeout else self.duration + 60.0
+        self.ref = reference_from_trace(trace.time_s, trace.speed_mps, trace.gear, REF_STEP_S)
+
+    def start(self, ctx) -> None:
+        self.record = TraceRecord(self.label, self.trace.name, ctx.sig.t_s, segments=self.segments())
+        self._t0 = ctx.sig.t_s
+        self._next = 0  # index of the next 10 Hz grid point
+        self._prev = (0.0, ctx.sig.speed_mps)
+        ctx.drive(self.ref)
+
+    def update(self, ctx) -> Status:
+        """Sample the driven speed on the trace's exact 10 Hz grid, interpolating between steps."""
+        sig = ctx.sig
+        tr = sig.t_s - self._t0
+        t_prev, v_prev = self._prev
+        rec = self.record
+        while self._next * REF_STEP_S <= tr + 1e-9:
+            tg = self._next * REF_STEP_S
+            f = (tg - t_prev) / (tr - t_prev) if tr > t_prev else 1.0
+            rec.t.append(tg)
+            rec.target.append(self.ref.at(tg))
+            rec.driven.append(v_prev + f * (sig.speed_mps - v_prev))
+            rec.full_pedal.append(sig.pedal >= 0.99)
+            self._next += 1
+        self._prev = (tr, sig.speed_mps)
+        return Status.SUCCEEDED if tr >= self.duration - 1e-9 else Status.RUNNING
+
+    def segments(self) -> list[tuple[str, float, float]]:
+        """The parts J2951 is also reported for: each repetition, or each phase of a whole cycle."""
+        node = self.node
+        if node.repeat > 1:
+            one = self.duration / node.repeat
+            return [(f"repetition {i + 1}", i * one, (i + 1) * one) for i in range(node.repeat)]
+        if node.phase is None and not node.is_file:
+            return [(name, a, b) for name, (a, b) in cycles.phases_of(node.cycle).items()]
+        return []
+
+    def end(self, ctx, status: Status) -> None:
+        self.record.complete = status is Status.SUCCEEDED
+        ctx.trace_done(self.record)
+
+
+def load_trace(node: m.DriveCycle, base: Path):
+    trace = cycles.load(base / node.cycle) if node.is_file else cycles.shipped(node.cycle)
+    if node.phase is not None:
+        start, end = cycles.phases_of(node.cycle)[node.phase]
+        trace = trace.phase(start, end, f"{trace.name} {node.phase}")
+    return trace.repeated(node.repeat)
