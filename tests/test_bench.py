@@ -21,30 +21,7 @@ def make_bench(sedan, kind="virtual", noise=False) -> Bench:
     return bench_factory(kind)(params, CarOnRollers(sedan), DT, seed=1, noise=noise)
 
 
-# ---- the contract, for every bench kind that can run here -----------------------------------------
-@pytest.mark.parametrize("kind", ["virtual"])
-class TestBenchContract:
-    def test_close_is_safe_twice_and_leaves_rollers_at_rest(self, sedan, kind):
-        bench = make_bench(sedan, kind)
-        with bench:
-            for _ in range(500):
-                bench.step(10.0, 0.0)
-            assert bench.speed_mps > 5.0
-        bench.close()
-        assert bench.speed_mps == 0.0
-
-    def test_tracks_a_speed_set_point(self, sedan, kind):
-        with make_bench(sedan, kind) as bench:
-            v = 0.0
-            for _ in range(3000):
-                v = min(20.0, v + 1.0 * DT)
-                bench.step(v, 1.0 if v < 20.0 else 0.0)
-            assert bench.speed_mps == pytest.approx(20.0, abs=0.01)
-
-    def test_info_describes_the_bench(self, sedan, kind):
-        info = make_bench(sedan, kind).info
-        assert info.rollers == 1 and info.layout == "2wd_single_axle"
-        assert info.force_limit_N > 0 and info.speed_limit_mps > 0
+# the contract itself, for every adapter: tests/test_bench_contract.py
 
 
 def test_encoder_reports_one_step_late(sedan):

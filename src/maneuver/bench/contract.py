@@ -81,8 +81,11 @@ class Bench(ABC):
         """Advance one control period with this set point (every roller the same)."""
 
     def step_each(self, set_speeds: list[float], set_accels: list[float]) -> None:
-        """Advance one control period, each roller its own set point (the per-wheel road model)."""
-        raise BenchInitError(f"the bench '{self.info.name}' has one roller, not one per wheel or axle")
+        """Advance one control period, each roller its own set point (the per-wheel road model of a
+        4x4 or 4x2 bench, which must implement it); one roller has one set point."""
+        if self.layout.rollers != 1:
+            raise NotImplementedError(f"{type(self).__name__} must step its {self.layout.rollers} rollers each")
+        self.step(set_speeds[0], set_accels[0])
 
     def step_force(self, brake_force_N: float) -> None:
         """Advance one control period in force control: the machine brakes the roller with this force

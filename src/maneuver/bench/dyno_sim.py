@@ -88,7 +88,7 @@ class DynoPeer:
                 data = bytes(self._rng.randrange(256) for _ in range(self._rng.randrange(0, 9)))
                 self._send(can.Message(arbitration_id=ident, data=data, is_extended_id=False))
         vb = self.vb
-        cells, speeds = (list(vb.cells), list(vb.speeds)) if self.n > 1 else ([vb.load_cell_N], [vb.speed_mps])
+        cells, speeds = list(vb.cells), list(vb.speeds)
         if self._due("nan_force"):
             cells[0] = math.nan
         elif self._due("range_force"):
@@ -96,7 +96,7 @@ class DynoPeer:
         if not self._due("stall_alive"):
             self.alive = (self.alive + 1) % cp.ALIVE_MOD
         fault = cp.FAULT_DRIVE if self._due("fault_bit") else self.fault
-        saturated = getattr(vb, "force_saturated", False)
+        saturated = vb.force_saturated
         for r in range(self.n):
             self._send(self.proto.measurement(r, cells[r], speeds[r], self.alive, saturated))
         car = self.vb.car
