@@ -16,7 +16,7 @@ import numpy as np
 
 from maneuver.model.check import check_sequence
 from maneuver.procedures.statistics import precision_pct
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
 from maneuver.sim.roadload import Coefficients
 

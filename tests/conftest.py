@@ -8,7 +8,7 @@ import pytest
 from maneuver.model.check import Plan, check_model
 from maneuver.dsl.parser import parse
 from maneuver.params.vehicle import Vehicle, load_vehicle
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from maneuver.params.vehicle import load_vehicle
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
 
 from conftest import ROOT, plan_from_text

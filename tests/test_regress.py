@@ -300,7 +300,6 @@ sample = { n = 3, seed = 11, tyre_pressure_bar = "normal(2.3, 0.1)" }
 def test_a_local_worker_killed_mid_batch_costs_only_its_unfinished_runs(tmp_path, monkeypatch):
     """A worker process dies after the first run came back: the pool breaks, and the runs not yet
     finished go again in a fresh pool."""
-    import os
     import signal
 
     from maneuver.regress import executors

@@ -17,7 +17,7 @@ from junitparser import Error, Failure, JUnitXml, Skipped
 from maneuver.model.check import check_sequence
 from maneuver.report.reports import write_reports
 from maneuver.report.result import write_result
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -9,9 +9,9 @@ import pytest
 from maneuver.analysis import trace as tr
 from maneuver.errors import SourceErrors
 from maneuver.params.vehicle import load_vehicle
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
-from maneuver.sim.powertrain import RPM_PER_RAD_S, EngineMap
+from maneuver.sim.powertrain import EngineMap
 
 from conftest import ROOT, plan_from_text
 

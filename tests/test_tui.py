@@ -10,9 +10,9 @@ import pytest
 from rich.console import Console
 
 from maneuver.model.check import check_sequence
-from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
-from maneuver.tui import Dashboard, PlainLines
+from maneuver.tui import Dashboard
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -20,10 +20,9 @@ from rich.table import Table
 from rich.text import Text
 
 from maneuver import __version__
-from maneuver.errors import ManeuverError, SequenceSemanticError, SourceError, SourceErrors
+from maneuver.errors import ManeuverError, SequenceSemanticError, render
+from maneuver.record.verdicts import EXIT_BAD, EXIT_CODES, EXIT_OK
 from maneuver.units import UNITS
-
-EXIT_OK, EXIT_FAILED, EXIT_BAD = 0, 1, 2
 
 
 def _parse_duration(text: str) -> float:
@@ -129,9 +128,8 @@ def _parser() -> argparse.ArgumentParser:
 
 def _print_errors(err: ManeuverError, console: Console) -> None:
     # plain text, never wrapped or styled: editors and CI parse path:line:col
-    text = err.render() if isinstance(err, (SourceError, SourceErrors)) else f"error: {err}"
     stream = console.file
-    stream.write(text + "\n")
+    stream.write(render(err) + "\n")
     stream.flush()
 
 
@@ -151,7 +149,6 @@ def cmd_check(args, err: Console, out: Console) -> int:
 
 def cmd_run(args, err: Console, out: Console) -> int:
     from maneuver.model.check import check_sequence
-    from maneuver.report.result import EXIT_CODES
     from maneuver.scheduler.runner import RunOptions
     from maneuver.session import run_plan
 

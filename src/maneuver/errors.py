@@ -8,13 +8,12 @@
     +-- SourceErrors           several SourceErrors found in one pass, reported together
     +-- PluginNotFound         a bench (or other plug-in) name nobody provides
     +-- BenchError             the bench misbehaved
-    |   +-- BenchInitError
-    |   +-- BenchOperationError
-    |   +-- BenchTimeoutError
-    +-- RunAborted             a monitor or the user stopped the run
+    |   +-- BenchInitError         it cannot start, or refuses what it cannot do
+    +-- RunAborted             a monitor, a limit or the user stopped the run
+        +-- BenchFault             the adapter lost the bench
 
 Foreign errors are wrapped with ``raise ... from e`` so their cause stays visible to developers,
-while the CLI shows users only the rendered message.
+while users see only `render(error)`: the one rendering of an error, in every command and record.
 """
 
 from __future__ import annotations
@@ -112,14 +111,6 @@ class BenchInitError(BenchError):
     pass
 
 
-class BenchOperationError(BenchError):
-    pass
-
-
-class BenchTimeoutError(BenchError):
-    pass
-
-
 class RunAborted(ManeuverError):
     """A run stopped before its end: a monitor tripped, the bench failed, or the user interrupted.
     `reaction` says how the bench is brought to rest: "stop" (the controlled stop), "hold" (hold
@@ -145,6 +136,14 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, reason: str):
         self.reason = reason
         super().__init__(reason)
+
+
+def render(e: BaseException) -> str:
+    """An error as a user reads it: a source error with path:line:col, its line and a caret (several,
+    each so); anything else as 'error: message'."""
+    if isinstance(e, (SourceError, SourceErrors)):
+        return e.render()
+    return f"error: {e}"
 
 
 def read_user_file(path, what: str) -> str:

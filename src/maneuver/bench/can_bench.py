@@ -170,57 +170,69 @@ class CanBench(Bench):
             self._send(mode, speed, accel, force)
         except (can.CanError, OSError) as e:
             self._fault(f"cannot send on the CAN bus: {e}")
-        # the dyno has watchdog_ms from this command to answer (a step longer than that is the host's
-        # own pace, not a silent dyno)
+        self._await_answers()
+        self.load_cell_N = sum(self.cells)
+        self.speed_mps = sum(self.speeds) / self.n
+        self.distance_m += self.speed_mps * self.dt
+
+    def _await_answers(self) -> None:
+        """Every roller's measurement (and the car's state) of this step, fresh, within the receive
+        watchdog: the dyno has watchdog_ms from the command to answer (a step longer than that is the
+        host's own pace, not a silent dyno)."""
         deadline = time.perf_counter() + self._watchdog_s
-        stale = None
+        self._stale = None
         need = set(range(self.n))  # the rollers still to answer this step
         need_vehicle = self.car is not None
         while need or need_vehicle:
-            remaining = deadline - time.perf_counter()
-            if remaining <= 0.0:
-                name = f"DYNO_MEAS_{min(need)}" if need else "VEHICLE_MEAS"
-                what = (f"the alive counter of {name} stalled at {stale}" if stale is not None else
-                        f"no valid {name}")
-                self._fault(f"{what} for {self.link.watchdog_ms:g} ms (receive watchdog)")
-            try:
-                msg = self.bus.recv(remaining)
-            except (can.CanError, OSError) as e:
-                self._fault(f"the CAN bus failed while receiving: {e}")
-            if msg is None:
-                continue
-            got = self._decode(msg)
+            msg = self._receive(deadline, f"DYNO_MEAS_{min(need)}" if need else "VEHICLE_MEAS")
+            got = self._decode(msg) if msg is not None else None
             if got is None:
                 continue
             m, v = got
             if m is self.proto.status:
                 self._check_status(v)
-                continue
-            if m is self.proto.vehicle and need_vehicle:
-                alive = int(v["AliveCounter"])
-                if alive == self._alive_vehicle:
-                    stale = alive
-                    continue
-                self._alive_vehicle = alive
-                self.car.update(v)
-                need_vehicle = False
-                continue
-            r = self.proto.meas_index.get(m.frame_id)
-            if r is None or r not in need:
-                continue
-            cell, v_roll = float(v["LoadCell"]), float(v["RollerSpeed"])
-            lo, hi = self.proto.load_cell_range
-            if not math.isfinite(cell) or not lo <= cell <= hi:
-                self._fault(f"implausible load-cell force {cell!r} N in {m.name} (the DBC allows {lo:g}..{hi:g})")
-            alive = int(v["AliveCounter"])
-            if alive == self._alive_rx[r]:
-                stale = alive  # the same frame again: not an answer
-                continue
-            self._alive_rx[r] = alive
-            self.cells[r] = cell
-            self.speeds[r] = v_roll
-            self.force_saturated = bool(v["Saturated"])
-            need.discard(r)
-        self.load_cell_N = sum(self.cells)
-        self.speed_mps = sum(self.speeds) / self.n
-        self.distance_m += self.speed_mps * self.dt
+            elif m is self.proto.vehicle:
+                if need_vehicle and self._vehicle_state(v):
+                    need_vehicle = False
+            else:
+                r = self.proto.meas_index.get(m.frame_id)
+                if r is not None and r in need and self._measurement(r, m, v):
+                    need.discard(r)
+
+    def _receive(self, deadline: float, awaited: str) -> can.Message | None:
+        """The next frame before the deadline; past it, the bench is faulted (receive watchdog)."""
+        remaining = deadline - time.perf_counter()
+        if remaining <= 0.0:
+            what = (f"the alive counter of {awaited} stalled at {self._stale}" if self._stale is not None else
+                    f"no valid {awaited}")
+            self._fault(f"{what} for {self.link.watchdog_ms:g} ms (receive watchdog)")
+        try:
+            return self.bus.recv(remaining)
+        except (can.CanError, OSError) as e:
+            self._fault(f"the CAN bus failed while receiving: {e}")
+
+    def _vehicle_state(self, v: dict) -> bool:
+        """A VEHICLE_MEAS; -> True if it is a new one (its alive counter moved)."""
+        alive = int(v["AliveCounter"])
+        if alive == self._alive_vehicle:
+            self._stale = alive
+            return False
+        self._alive_vehicle = alive
+        self.car.update(v)
+        return True
+
+    def _measurement(self, r: int, m, v: dict) -> bool:
+        """A roller's DYNO_MEAS; -> True if it is a new, plausible one (faulted if implausible)."""
+        cell, v_roll = float(v["LoadCell"]), float(v["RollerSpeed"])
+        lo, hi = self.proto.load_cell_range
+        if not math.isfinite(cell) or not lo <= cell <= hi:
+            self._fault(f"implausible load-cell force {cell!r} N in {m.name} (the DBC allows {lo:g}..{hi:g})")
+        alive = int(v["AliveCounter"])
+        if alive == self._alive_rx[r]:
+            self._stale = alive  # the same frame again: not an answer
+            return False
+        self._alive_rx[r] = alive
+        self.cells[r] = cell
+        self.speeds[r] = v_roll
+        self.force_saturated = bool(v["Saturated"])
+        return True

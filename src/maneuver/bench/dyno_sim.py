@@ -154,44 +154,55 @@ class DynoPeer:
             msg = self.bus.recv(self.dt if (self.estop or self.fault) else self.host_timeout_s)
             now = time.perf_counter()
             if msg is None:
-                if self.commands and not self.fault and now - silent_since >= self.host_timeout_s:
-                    self.fault = cp.FAULT_HOST_WATCHDOG  # the host is gone: bring the rollers to rest
-                if self.fault or self.estop:
-                    self._safe_step()
-                    self._reply()
-                elif not self.commands:
-                    self._send(self.proto.status_frame(True, cp.FAULT_NONE, False, True, cp.MODE_IDLE, self.alive))
+                self._on_silence(now - silent_since)
                 if idle_exit_s is not None and now - silent_since > idle_exit_s:
                     break
-                continue
-            try:
-                decoded = self.proto.decode(msg)
-            except ValueError:
-                continue
-            if decoded is not None and decoded[0] is self.proto.robot:
-                self._robot = True
-                self._actuate(decoded[1])
-                continue
-            r = self.proto.cmd_index.get(decoded[0].frame_id) if decoded is not None else None
-            if r is None:
-                continue
-            silent_since = now
-            self._pending[r] = decoded[1]
-            if len(self._pending) < self.n:  # every roller's command of this step first
-                continue
-            cmds = [self._pending[j] for j in range(self.n)]
-            self._pending = {}
-            self.commands += 1
-            v = cmds[0]
-            if any(c["EStop"] for c in cmds):
-                self.estop = True
-            if not self._robot:
-                self.vb.set_gear(int(v["Gear"]))  # no robot on the bus: the command's gear actuator
-            if self.estop or self.fault:
-                self._safe_step()
-            else:
-                self.mode = int(v["Mode"])
-                self._apply(cmds)
-                self.t += self.dt
-            self._reply()
+            elif self._on_frame(msg):
+                silent_since = now
         self.vb.close()
+
+    def _on_silence(self, silent_s: float) -> None:
+        """No frame within the wait: the host's watchdog, the ramp to rest, or 'ready' before a host."""
+        if self.commands and not self.fault and silent_s >= self.host_timeout_s:
+            self.fault = cp.FAULT_HOST_WATCHDOG  # the host is gone: bring the rollers to rest
+        if self.fault or self.estop:
+            self._safe_step()
+            self._reply()
+        elif not self.commands:
+            self._send(self.proto.status_frame(True, cp.FAULT_NONE, False, True, cp.MODE_IDLE, self.alive))
+
+    def _on_frame(self, msg: can.Message) -> bool:
+        """A frame from the bus; -> True if it was a roller command (the host is alive)."""
+        try:
+            decoded = self.proto.decode(msg)
+        except ValueError:
+            return False
+        if decoded is not None and decoded[0] is self.proto.robot:
+            self._robot = True
+            self._actuate(decoded[1])
+            return False
+        r = self.proto.cmd_index.get(decoded[0].frame_id) if decoded is not None else None
+        if r is None:
+            return False
+        self._pending[r] = decoded[1]
+        if len(self._pending) == self.n:  # every roller's command of this step first
+            self._serve_step()
+        return True
+
+    def _serve_step(self) -> None:
+        """Every roller's command of a step is in: step the rig (or its ramp to rest) and answer."""
+        cmds = [self._pending[j] for j in range(self.n)]
+        self._pending = {}
+        self.commands += 1
+        v = cmds[0]
+        if any(c["EStop"] for c in cmds):
+            self.estop = True
+        if not self._robot:
+            self.vb.set_gear(int(v["Gear"]))  # no robot on the bus: the command's gear actuator
+        if self.estop or self.fault:
+            self._safe_step()
+        else:
+            self.mode = int(v["Mode"])
+            self._apply(cmds)
+            self.t += self.dt
+        self._reply()

@@ -16,8 +16,6 @@ Each control step (docs/physics.md WH-5, XIL-4):
 
 from __future__ import annotations
 
-import math
-
 from maneuver.params.vehicle import Vehicle
 from maneuver.sim import wheels as wh
 from maneuver.sim.environment import Environment

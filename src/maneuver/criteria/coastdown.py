@@ -68,68 +68,78 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
         tt, fit = evaluate(rec, target, mass)
         bands = cd.judge_bands(rec.edges, rec.band_times_s, tt, rule)
         corrected = None
-        if fit is not None:
-            if correction is not None:
-                corrected = to_reference(fit.coefficients, rec.temperature_K, rec.pressure_Pa, *correction)
-            if not rec.superseded:
-                fits.append(fit)
-                if corrected is not None:
-                    corrected_fits.append(corrected)
+        if fit is not None and correction is not None:
+            corrected = to_reference(fit.coefficients, rec.temperature_K, rec.pressure_Pa, *correction)
+        if fit is not None and not rec.superseded:
+            fits.append(fit)
+            if corrected is not None:
+                corrected_fits.append(corrected)
         tables.append(_table(rec, bands, fit, corrected, correction))
         if rec.superseded:  # a road-load setting pass: reported, judged by its `repeat until` only
             continue
-        tag = f"coastdown {rec.index}"
-        for op, speed, tol, label in rule.clauses:
-            covered = [b for b in bands if b.rule == label]
-            if not covered:
-                continue
-            judged = [b for b in covered if b.error_pct is not None]
-            worst = max(judged, key=lambda b: abs(b.error_pct), default=None)
-            failing = [b for b in covered if b.verdict in ("failed", "missing")]
-            verdict = "failed" if failing else "passed"
-            if failing:
-                parts = [f"{b.v_high_kmh:.0f}-{b.v_low_kmh:.0f} km/h: " +
-                         (f"{b.error_pct:+.2f} %" if b.error_pct is not None else "not measured")
-                         for b in failing]
-                message = f"{tag}: {len(failing)} band(s) outside +-{tol * 100:g} %: " + ", ".join(parts)
-            else:
-                message = f"{tag}: every band within +-{tol * 100:g} % (worst {worst.error_pct:+.2f} % in " \
-                          f"{worst.v_high_kmh:.0f}-{worst.v_low_kmh:.0f} km/h)" if worst else f"{tag}: no band"
-            criteria.append(CriterionResult(
-                name=f"check {label}", kind="band_time", expected=f"|error| <= {tol * 100:g} %",
-                expected_value=tol * 100.0, actual=abs(worst.error_pct) if worst else None, unit="%",
-                time_s=rec.end_s, verdict=verdict, message=message, step=step.name,
-                details=tuple(b.as_dict() for b in failing) if failing else (),
-            ))
-        for c in step.checks:
-            if isinstance(c, m.CoefCheck) and fit is None:
-                criteria.append(CriterionResult(
-                    name=f"check {c.coef} within {c.tolerance.text} of target", kind="coefficient", expected="",
-                    expected_value=None, actual=None, unit=_UNITS[c.coef][1], time_s=rec.end_s,
-                    verdict="failed", message=f"{tag}: too few bands were measured to fit {c.coef}", step=step.name))
-            if isinstance(c, m.CoefCheck) and fit is not None:
-                key, unit = _UNITS[c.coef]
-                against, note = target, ""
-                if "f1" not in fit.terms and target.f1_N_per_kmh != 0.0:
-                    # a two-term fit is judged against the target in the same form, over this
-                    # coastdown's speed range (COR-4), not against the three-term f0
-                    lo, hi = speed_range_kmh(rec.edges)
-                    against = two_term_equivalent(target, lo, hi)
-                    note = f" (its f0-f2 form over {lo:g}-{hi:g} km/h)"
-                want = getattr(against, key)
-                got = getattr(corrected if corrected is not None else fit.coefficients, key)
-                err = abs(got - want) / abs(want) if want != 0 else abs(got)
-                ok = err <= c.tolerance.value + 1e-12
-                criteria.append(CriterionResult(
-                    name=f"check {c.coef} within {c.tolerance.text} of target", kind="coefficient",
-                    expected=f"{want:.6g} {unit} +- {c.tolerance.text}", expected_value=want, actual=got,
-                    unit=unit, time_s=rec.end_s, verdict="passed" if ok else "failed",
-                    message=f"{tag}: fitted {c.coef}{' corrected to ' + correction[0].name if correction else ''} = "
-                            f"{got:.6g} {unit}, target {want:.6g} {unit}{note} "
-                            f"({(got - want) / want * 100 if want else 0:+.2f} %)",
-                    step=step.name))
+        criteria += _band_criteria(step, rec, bands, rule)
+        criteria += [_coefficient_criterion(step, rec, c, fit, corrected, correction, target)
+                     for c in step.checks if isinstance(c, m.CoefCheck)]
     current = [r for r in records if not r.superseded]
     return criteria, tables, _statistics(current, fits, corrected_fits, mass, seed)
+
+
+def _band_criteria(step: m.Step, rec: CoastdownRecord, bands, rule: cd.ToleranceRule) -> list[CriterionResult]:
+    """One criterion per clause of the band rule (seed 001's 5 % / 10 %) for one coastdown."""
+    tag = f"coastdown {rec.index}"
+    out = []
+    for op, speed, tol, label in rule.clauses:
+        covered = [b for b in bands if b.rule == label]
+        if not covered:
+            continue
+        judged = [b for b in covered if b.error_pct is not None]
+        worst = max(judged, key=lambda b: abs(b.error_pct), default=None)
+        failing = [b for b in covered if b.verdict in ("failed", "missing")]
+        if failing:
+            parts = [f"{b.v_high_kmh:.0f}-{b.v_low_kmh:.0f} km/h: " +
+                     (f"{b.error_pct:+.2f} %" if b.error_pct is not None else "not measured")
+                     for b in failing]
+            message = f"{tag}: {len(failing)} band(s) outside +-{tol * 100:g} %: " + ", ".join(parts)
+        else:
+            message = f"{tag}: every band within +-{tol * 100:g} % (worst {worst.error_pct:+.2f} % in " \
+                      f"{worst.v_high_kmh:.0f}-{worst.v_low_kmh:.0f} km/h)" if worst else f"{tag}: no band"
+        out.append(CriterionResult(
+            name=f"check {label}", kind="band_time", expected=f"|error| <= {tol * 100:g} %",
+            expected_value=tol * 100.0, actual=abs(worst.error_pct) if worst else None, unit="%",
+            time_s=rec.end_s, verdict="failed" if failing else "passed", message=message, step=step.name,
+            details=tuple(b.as_dict() for b in failing) if failing else (),
+        ))
+    return out
+
+
+def _coefficient_criterion(step: m.Step, rec: CoastdownRecord, c: m.CoefCheck, fit, corrected, correction,
+                           target: Coefficients) -> CriterionResult:
+    """`check f0 within 5 % of target` for one coastdown: its fit (corrected, if the step corrects)."""
+    tag = f"coastdown {rec.index}"
+    name = f"check {c.coef} within {c.tolerance.text} of target"
+    key, unit = _UNITS[c.coef]
+    if fit is None:
+        return CriterionResult(name=name, kind="coefficient", expected="", expected_value=None, actual=None,
+                               unit=unit, time_s=rec.end_s, verdict="failed",
+                               message=f"{tag}: too few bands were measured to fit {c.coef}", step=step.name)
+    against, note = target, ""
+    if "f1" not in fit.terms and target.f1_N_per_kmh != 0.0:
+        # a two-term fit is judged against the target in the same form, over this
+        # coastdown's speed range (COR-4), not against the three-term f0
+        lo, hi = speed_range_kmh(rec.edges)
+        against = two_term_equivalent(target, lo, hi)
+        note = f" (its f0-f2 form over {lo:g}-{hi:g} km/h)"
+    want = getattr(against, key)
+    got = getattr(corrected if corrected is not None else fit.coefficients, key)
+    err = abs(got - want) / abs(want) if want != 0 else abs(got)
+    ok = err <= c.tolerance.value + 1e-12
+    return CriterionResult(
+        name=name, kind="coefficient", expected=f"{want:.6g} {unit} +- {c.tolerance.text}", expected_value=want,
+        actual=got, unit=unit, time_s=rec.end_s, verdict="passed" if ok else "failed",
+        message=f"{tag}: fitted {c.coef}{' corrected to ' + correction[0].name if correction else ''} = "
+                f"{got:.6g} {unit}, target {want:.6g} {unit}{note} "
+                f"({(got - want) / want * 100 if want else 0:+.2f} %)",
+        step=step.name)
 
 
 def _table(rec: CoastdownRecord, bands, fit, corrected, correction) -> dict:

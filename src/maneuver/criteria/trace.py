@@ -6,8 +6,6 @@ or over all the step's shifts (max, min, mean), and summarised with their statis
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from maneuver.analysis import trace as tr

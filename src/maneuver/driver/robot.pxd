@@ -54,6 +54,17 @@ cdef class DriverRobot:
 
     cpdef int schedule_gear(self, double v)
 
-    @cython.locals(lever=GearLever, engine=EngineMap, idle=double, moving_off=bint, n=double,
-                   w_in=double, slowing=bint, frac=double, dw=double, slowing_to_stop=bint)
+    @cython.locals(lever=GearLever, moving_off=bint, frac=double)
     cdef (double, double) _manual(self, double t, double v, double v_ref, int wanted, double pedal)
+
+    @cython.locals(lever=GearLever, n=double, w_in=double, idle=double, slowing=bint)
+    cdef str _stopping(self, double v, double v_ref, bint moving_off)
+
+    @cython.locals(lever=GearLever)
+    cdef (double, double) _stopped(self, double t, double v, double v_ref, int wanted, bint moving_off)
+
+    @cython.locals(lever=GearLever, slowing_to_stop=bint)
+    cdef bint _shift_begins(self, double t, double v, double v_ref, int wanted)
+
+    @cython.locals(n=double, dw=double)
+    cdef (double, double) _shift_close(self, double v, double pedal)

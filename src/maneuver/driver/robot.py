@@ -280,34 +280,13 @@ class DriverRobot:
 
     def _manual(self, t: float, v: float, v_ref: float, wanted: int, pedal: float) -> tuple[float, float]:
         """Clutch and lever for a manual gearbox: move off, shift, and stop (a state machine)."""
-        d = self.tuning
         lever = self.lever
-        phase = self._phase
-        engine = self.engine
-        idle = engine.idle_w
         moving_off = v_ref > 0.1 or (self.open_loop_pedal or 0.0) > 0.0
-        # stopping: below the speed where first gear would stall the engine, open the clutch
-        if lever.target > 0 and phase in ("drive", "launch"):
-            n = self._ratios[lever.target]
-            w_in = v / self.r * n
-            slowing = not moving_off or v_ref < v
-            if phase == "drive" and ((w_in < 1.05 * idle and slowing) or w_in < 0.6 * idle):
-                self._phase = "stopped"  # clutch in before the engine stalls; roll to a stop or move off
-                phase = "stopped"
+        phase = self._stopping(v, v_ref, moving_off)
         if phase == "stopped":
-            # move off only when the reference pulls ahead of the car, not while it slows to a stop
-            if moving_off and wanted > 0 and (v_ref >= v or self.open_loop_pedal):
-                # move off in first whatever gear comes next; if still rolling, in the gear that fits
-                lever.select(1 if v < 2.0 else self.schedule_gear(v))
-                if not lever.moving:
-                    self._phase, self._phase_t = "launch", t
-                return 0.0, 0.0
-            if v < _STOPPED_MPS and not moving_off:
-                lever.select(0)
-                return 0.0, 1.0 if lever.engaged == 0 else 0.0
-            return 0.0, 0.0
+            return self._stopped(t, v, v_ref, wanted, moving_off)
         if phase == "launch":
-            frac = (t - self._phase_t) / d.launch_time_s
+            frac = (t - self._phase_t) / self.tuning.launch_time_s
             if frac >= 1.0 or self.car.pt.locked:
                 self._phase = "drive"
                 return pedal, 1.0
@@ -320,14 +299,9 @@ class DriverRobot:
             if lever.target == 0:
                 self._phase = "stopped"
                 return 0.0, 0.0
-            slowing_to_stop = wanted == 1 and lever.target > 1 and v_ref < v and self.gear_mode != "fixed"
-            if wanted != lever.target and not slowing_to_stop and t - self._last_shift_t >= _MIN_SHIFT_INTERVAL_S:
-                self._next_gear = wanted
-                self._phase, self._phase_t = "shift_open", t
-                self._last_shift_t = t
-                phase = "shift_open"
-            else:
+            if not self._shift_begins(t, v, v_ref, wanted):
                 return pedal, 1.0
+            phase = "shift_open"
         if phase == "shift_open":
             # clutch down and pedal up, then move the lever
             if self.clutch.position <= 0.02:
@@ -338,9 +312,52 @@ class DriverRobot:
             if not lever.moving:
                 self._phase, self._phase_t = "shift_close", t
             return 0.0, 0.0
-        # shift_close: bring the engine to the new gear's speed on the clutch's bite point (a blip of
-        # the pedal on a downshift), then let the clutch in while the pedal comes back
-        n = self.pt.ratios[lever.engaged - 1] * self.pt.final_drive
+        return self._shift_close(v, pedal)
+
+    def _stopping(self, v: float, v_ref: float, moving_off: bool) -> str:
+        """-> the phase, "stopped" once the car is too slow for its gear: below the speed where first
+        gear would stall the engine, the clutch opens."""
+        lever = self.lever
+        phase = self._phase
+        if lever.target > 0 and phase in ("drive", "launch"):
+            n = self._ratios[lever.target]
+            w_in = v / self.r * n
+            idle = self.engine.idle_w
+            slowing = not moving_off or v_ref < v
+            if phase == "drive" and ((w_in < 1.05 * idle and slowing) or w_in < 0.6 * idle):
+                self._phase = "stopped"  # clutch in before the engine stalls; roll to a stop or move off
+                phase = "stopped"
+        return phase
+
+    def _stopped(self, t: float, v: float, v_ref: float, wanted: int, moving_off: bool) -> tuple[float, float]:
+        lever = self.lever
+        # move off only when the reference pulls ahead of the car, not while it slows to a stop
+        if moving_off and wanted > 0 and (v_ref >= v or self.open_loop_pedal):
+            # move off in first whatever gear comes next; if still rolling, in the gear that fits
+            lever.select(1 if v < 2.0 else self.schedule_gear(v))
+            if not lever.moving:
+                self._phase, self._phase_t = "launch", t
+            return 0.0, 0.0
+        if v < _STOPPED_MPS and not moving_off:
+            lever.select(0)
+            return 0.0, 1.0 if lever.engaged == 0 else 0.0
+        return 0.0, 0.0
+
+    def _shift_begins(self, t: float, v: float, v_ref: float, wanted: int) -> bool:
+        """In drive: does a shift to the wanted gear begin now (clutch down first)?"""
+        lever = self.lever
+        slowing_to_stop = wanted == 1 and lever.target > 1 and v_ref < v and self.gear_mode != "fixed"
+        if wanted != lever.target and not slowing_to_stop and t - self._last_shift_t >= _MIN_SHIFT_INTERVAL_S:
+            self._next_gear = wanted
+            self._phase, self._phase_t = "shift_open", t
+            self._last_shift_t = t
+            return True
+        return False
+
+    def _shift_close(self, v: float, pedal: float) -> tuple[float, float]:
+        """Bring the engine to the new gear's speed on the clutch's bite point (a blip of the pedal on
+        a downshift), then let the clutch in while the pedal comes back."""
+        n = self.pt.ratios[self.lever.engaged - 1] * self.pt.final_drive
         dw = self.car.pt.engine_w - v / self.r * n
         if abs(dw) > _SYNC_RAD_S and self.clutch.position < 0.9:
             if dw < 0.0:  # downshift: clutch open, blip the engine up to the new gear's speed

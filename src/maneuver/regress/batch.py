@@ -18,22 +18,19 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
-from maneuver.errors import ManeuverError, SourceError, SourceErrors
+from maneuver.errors import ManeuverError, SourceError, SourceErrors, render
 from maneuver.model import variation as variation_m
 from maneuver.regress import baseline as baseline_m
 from maneuver.regress import executors
 from maneuver.regress.figures import key_figures
 from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, tolerance_for
-from maneuver.regress.outputs import EXIT, SCHEMA, studies, write_outputs
+from maneuver.record.verdicts import EXIT_CODES, worst as worst_of
+from maneuver.regress.outputs import SCHEMA, studies, write_outputs
 from maneuver.regress.spec import RunSpec
 
 
 class BatchError(ManeuverError):
     pass
-
-
-def _render(e: ManeuverError) -> str:
-    return e.render() if isinstance(e, (SourceError, SourceErrors)) else str(e)
 
 
 def _bench_ref(bench: str | None, base: Path) -> str | None:
@@ -98,7 +95,7 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
             return None
         except (SourceError, SourceErrors) as e:
             first = e.errors[0] if isinstance(e, SourceErrors) else e
-            return f"{first.message} (line {first.span.line})" if short else _render(e)
+            return f"{first.message} (line {first.span.line})" if short else render(e)
         except ManeuverError as e:
             return str(e)
 
@@ -112,7 +109,7 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
             try:
                 seq = parse_file(sp)
             except ManeuverError as e:
-                add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", _render(e)))
+                add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", render(e)))
                 continue
             if seq.vehicle is None and group.vehicles:
                 # a sequence that names no vehicle is sound if one of the group's vehicles passes
@@ -134,7 +131,7 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
                     try:
                         load_vehicle(vp)
                     except ManeuverError as e:
-                        add(spec, _record(spec, "error", _render(e)))
+                        add(spec, _record(spec, "error", render(e)))
                         continue
                     why = refused(seq, vp, group, short=True)
                     if why is not None:
@@ -247,8 +244,7 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
     for r in runs:
         counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
     drifted = bool(batch["baseline"] and batch["baseline"]["drifts"] and not opt.update_baseline)
-    worst = max([r["verdict"] for r in runs] + (["drifted"] if drifted else []), key=EXIT.__getitem__,
-                default="passed")
+    worst = worst_of([r["verdict"] for r in runs] + (["drifted"] if drifted else []))
     batch["counts"] = counts
     batch["verdict"] = "passed" if worst == "not applicable" else worst
     deferring_signals(write_outputs)(out, batch)
@@ -288,7 +284,7 @@ def deferring_signals(fn):
 
 
 def exit_code(batch: dict) -> int:
-    return EXIT[batch["verdict"]]
+    return EXIT_CODES[batch["verdict"]]
 
 
 def rerun_plan(folder: Path) -> tuple[Planned, dict]:

@@ -17,7 +17,6 @@ from maneuver.report.html import _CSS, _e, _num, _png, _table, _verdict
 
 SCHEMA = "maneuver.batch/1"
 # worst first: the batch's exit code is the worst run's
-EXIT = {"passed": 0, "not applicable": 0, "failed": 1, "drifted": 1, "aborted": 2, "error": 2}
 PERCENTILES = (5, 50, 95)
 HIST_BINS = 12
 

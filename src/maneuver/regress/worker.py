@@ -12,7 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from maneuver.errors import ManeuverError, SourceError, SourceErrors
+from maneuver.errors import ManeuverError, render
 from maneuver.regress.spec import RunSpec
 
 
@@ -49,10 +49,6 @@ def install_stop_handler() -> None:
     signal.signal(signal.SIGINT, stop)
 
 
-def _render(e: ManeuverError) -> str:
-    return e.render() if isinstance(e, (SourceError, SourceErrors)) else f"error: {e}"
-
-
 def run_spec(spec_dict: dict) -> dict:
     """Check and run one spec; never raises for anything the run itself does."""
     from maneuver.model.check import check_sequence
@@ -68,7 +64,7 @@ def run_spec(spec_dict: dict) -> dict:
         plan = check_sequence(spec.sequence, spec.vehicle, spec.bench, spec.step_s, spec.seed, spec.physics_step_s,
                               variation=dict(spec.variation) or None)
     except ManeuverError as e:
-        return outcome(spec, "error", _render(e))
+        return outcome(spec, "error", render(e))
     with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
         out = Path(tmp)
         try:
@@ -80,7 +76,7 @@ def run_spec(spec_dict: dict) -> dict:
             write_reports(out, spec.mdf, html=spec.html == "all" or result.verdict != "passed")
             verdict, message, duration = result.verdict, result.reason or "", result.duration_s
         except ManeuverError as e:
-            verdict, message, duration = "error", _render(e), 0.0
+            verdict, message, duration = "error", render(e), 0.0
         except Exception as e:  # a bug; the files written so far still come back
             verdict, message, duration = "error", f"internal error: {type(e).__name__}: {e}", 0.0
         files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}

@@ -83,5 +83,3 @@ def write_result(res: RunResult, out_dir: Path) -> Path:
     tmp.replace(path)
     return path
 
-
-EXIT_CODES = {"passed": 0, "failed": 1, "aborted": 2}

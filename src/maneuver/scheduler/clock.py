@@ -18,11 +18,6 @@ class Pacer(Protocol):
     def wait_until(self, t_sim_s: float) -> None: ...
 
 
-class AsFastAsPossible:
-    def wait_until(self, t_sim_s: float) -> None:
-        pass
-
-
 class RealTimePacer:
     """Deadline scheduling: control step k is due at t0 + k dt on the wall clock.
 

@@ -25,8 +25,7 @@ from maneuver.scheduler.interpreter import Interpreter
 from maneuver.scheduler.modes import Modes
 from maneuver.scheduler.monitors import Monitors
 from maneuver.scheduler.world import build_world
-
-RPM_PER_RAD_S = 9.549296585513721
+from maneuver.sim.powertrain import RPM_PER_RAD_S
 
 
 class NullEvents:

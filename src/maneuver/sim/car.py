@@ -110,7 +110,6 @@ class FourWheelCar:
         ph = vehicle.physical
         self.driven = driven_wheels(vehicle)
         n = sum(self.driven)
-        r = vehicle.wheels.radius_m
         self.wheel_mass_kg = wheel_mass_kg(vehicle)
         # what else turns with the driven wheels in neutral (an electric motor), per driven wheel
         self.coupled_mass_kg = (vehicle.neutral_inertia_on_rollers_kg - n * self.wheel_mass_kg) / n
