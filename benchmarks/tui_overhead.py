@@ -16,7 +16,8 @@ from rich.console import Console
 from rich.live import Live
 
 from maneuver.model.check import check_sequence
-from maneuver.scheduler.runner import RunOptions, Runner, Sinks
+from maneuver.record.sinks import Sinks
+from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.tui import Dashboard
 
 ROOT = Path(__file__).resolve().parent.parent

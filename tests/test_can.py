@@ -30,7 +30,8 @@ from maneuver.model.check import check_sequence
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.report.result import result_dict, write_result
 from maneuver.scheduler.clock import RealTimePacer
-from maneuver.scheduler.runner import RunOptions, Runner, Sinks
+from maneuver.record.sinks import Sinks
+from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.session import run_plan
 from maneuver.sim.car import CarOnRollers, FourWheelCar
 

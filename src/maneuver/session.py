@@ -15,6 +15,8 @@ from maneuver.report.result import write_result
 from maneuver.report.sinks import close_sinks, open_sinks
 from maneuver.scheduler.runner import RunOptions, Runner
 
+__all__ = ["RunOptions", "run_plan", "write_calibration"]  # RunOptions: the run's settings, for callers
+
 
 def run_plan(plan, out_dir: Path | None = None, options: RunOptions | None = None, observer=None,
              bench=None, live=None) -> RunResult:

@@ -53,8 +53,7 @@ def run_spec(spec_dict: dict) -> dict:
     """Check and run one spec; never raises for anything the run itself does."""
     from maneuver.model.check import check_sequence
     from maneuver.report.reports import write_reports
-    from maneuver.scheduler.runner import RunOptions
-    from maneuver.session import run_plan
+    from maneuver.session import RunOptions, run_plan
 
     spec = RunSpec.from_dict(spec_dict)
     if _STATE["stopping"]:

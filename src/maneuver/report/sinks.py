@@ -9,7 +9,7 @@ from maneuver.model.benches import LAYOUTS
 from maneuver.model.signals import RECORDED_PER_WHEEL
 from maneuver.report.events import EventLog
 from maneuver.report.recording import CsvRecorder
-from maneuver.scheduler.runner import Sinks
+from maneuver.record.sinks import Sinks
 
 
 def open_sinks(plan, out_dir: Path | None, observer=None) -> Sinks:

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import math
 import traceback
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from maneuver.errors import RunAborted
 from maneuver.record.results import RunResult, StepResult
 from maneuver.record.signals import Signals
+from maneuver.record.sinks import Sinks
 from maneuver.scheduler.board import Board
 from maneuver.scheduler.clock import Pacer
 from maneuver.scheduler.context import RunControls
@@ -26,31 +26,6 @@ from maneuver.scheduler.modes import Modes
 from maneuver.scheduler.monitors import Monitors
 from maneuver.scheduler.world import build_world
 from maneuver.sim.powertrain import RPM_PER_RAD_S
-
-
-class NullEvents:
-    """An event log that keeps nothing (a run whose caller wants no files)."""
-
-    def emit(self, t_s: float, event: str, **fields) -> None:
-        pass
-
-
-class NullRecorder:
-    rows = 0
-
-    def write(self, sig: Signals) -> None:
-        pass
-
-
-@dataclass
-class Sinks:
-    """Where a run's facts go as it runs: the event log (``emit``), the recorder (``write`` of the
-    signals, ``rows``) and the observer that gets a Snapshot a few times per simulated second.
-    The caller opens them and closes them (report/sinks.py for the files of a run folder)."""
-
-    events: object = field(default_factory=NullEvents)
-    recorder: object = field(default_factory=NullRecorder)
-    observer: Callable | None = None
 
 
 @dataclass
@@ -365,4 +340,4 @@ class Runner:
         return verdict, reason
 
 
-__all__ = ["Runner", "RunOptions", "RunResult", "Sinks"]
+__all__ = ["Runner", "RunOptions", "RunResult"]

@@ -7,8 +7,12 @@ Its actuator inputs (pedal, brake, clutch, gear) are written by the driver robot
 
 from __future__ import annotations
 
-from maneuver.params.vehicle import Vehicle
+from typing import TYPE_CHECKING
+
 from maneuver.sim import powertrain as ptm
+
+if TYPE_CHECKING:  # parameter files are read, never imported, by the plant
+    from maneuver.params.vehicle import Vehicle
 
 # Below this speed the car's constant loss fades linearly to zero, so a car at rest feels no force,
 # and a brake holds the car statically: it takes up the drive force up to its own (CAR-3).

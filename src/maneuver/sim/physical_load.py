@@ -8,10 +8,14 @@ vehicle file's [physical] table, which is data-sheet knowledge, never the hidden
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import math
 
-from maneuver.params.vehicle import Vehicle
 from maneuver.sim import environment as envm
+
+if TYPE_CHECKING:  # parameter files are read, never imported, by the plant
+    from maneuver.params.vehicle import Vehicle
 
 
 class PhysicalRoadLoad:

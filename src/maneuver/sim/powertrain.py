@@ -10,10 +10,14 @@ is compiled by Cython where a C compiler is at hand, with the C types of powertr
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import math
 from array import array
 
-from maneuver.params.powertrain import Engine, Powertrain, ShiftSchedule
+if TYPE_CHECKING:  # parameter files are read, never imported, by the plant
+    from maneuver.params.powertrain import Engine, Powertrain, ShiftSchedule
+
 
 RPM_PER_RAD_S = 30.0 / math.pi
 LOCKUP_RAMP_S = 0.5
