@@ -1,4 +1,5 @@
-"""Issue 7 (in part): junit.xml and recording.mf4, written from a run folder's own files."""
+"""Issue 7 (in part): junit.xml and recording.mf4, written from a run folder's own files (report.html:
+tests/test_report_html.py)."""
 
 from __future__ import annotations
 
@@ -111,17 +112,19 @@ def test_the_mdf4_file_reads_back_with_the_samples_units_and_events(failing_run)
 
 
 def test_reports_are_byte_identical_when_written_again(failing_run):
-    before = {p: (failing_run / p).read_bytes() for p in ("junit.xml", "recording.mf4")}
+    before = {p: (failing_run / p).read_bytes() for p in ("junit.xml", "recording.mf4", "report.html")}
     write_reports(failing_run)
     assert before == {p: (failing_run / p).read_bytes() for p in before}
 
 
 def test_maneuver_report_writes_them_again(failing_run):
     (failing_run / "junit.xml").unlink()
+    (failing_run / "report.html").unlink()
     proc = subprocess.run([sys.executable, "-m", "maneuver", "report", str(failing_run)], capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert (failing_run / "junit.xml").is_file()
+    assert "<section id='failures'><h2>Failures</h2>" in (failing_run / "report.html").read_text()
     bad = subprocess.run([sys.executable, "-m", "maneuver", "report", str(failing_run / "nothing")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "holds no result.json" in bad.stderr and "Traceback" not in bad.stderr
@@ -142,50 +145,3 @@ def test_maneuver_plot_writes_a_png_of_the_channels_asked_for(failing_run):
     assert bad.returncode == 2 and "did you mean 'speed_kmh'?" in bad.stderr and "Traceback" not in bad.stderr
 
 
-# ---- report.html in a real browser ------------------------------------------------------------------
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--enable-logging=stderr", "--v=0"]
-
-
-def chromium() -> str:
-    """Debian's chromium, installed here if it is not there yet; the test skips only if it cannot be."""
-    import shutil
-
-    found = shutil.which("chromium")
-    if found:
-        return found
-    if shutil.which("apt-get") is None or os.geteuid() != 0:
-        pytest.skip("no chromium, and no apt-get run as root to install it")
-    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
-    try:
-        subprocess.run(["apt-get", "update", "-qq"], check=True, capture_output=True, timeout=300, env=env)
-        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], check=True, capture_output=True, timeout=600,
-                       env=env)
-    except (subprocess.CalledProcessError, subprocess.TimeoutExpired) as e:
-        pytest.skip(f"chromium cannot be installed here: {e}")
-    return shutil.which("chromium") or pytest.skip("apt-get installed no chromium")
-
-
-@pytest.mark.parametrize("name", ["coastdown", "warmup_hwfet"])
-def test_the_html_report_opens_in_chromium_and_shows_its_plots(tmp_path, name):
-    import matplotlib.image
-
-    out = tmp_path / "run"
-    res = Runner(check_sequence(ROOT / "sequences" / f"{name}.mnv"), RunOptions(out_dir=out)).run()
-    write_result(res, out)
-    write_reports(out, mdf=False)
-    page = (out / "report.html").read_text()
-    assert page.count("data:image/png;base64,") >= 1 and "<script" not in page  # self-contained, plots inside
-    shot = tmp_path / "shot.png"
-    proc = subprocess.run([chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
-                           "--window-size=1200,3000", f"--screenshot={shot}", (out / "report.html").as_uri()],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "CONSOLE" not in proc.stderr and "Uncaught" not in proc.stderr  # the page raised nothing
-    img = matplotlib.image.imread(str(shot))[:, :, :3]
-    # the plots drew: coloured pixels (the page's own text is black and grey), the driven speed's or
-    # the measured forces' orange among them
-    coloured = (img.max(axis=2) - img.min(axis=2) > 0.3).sum()
-    orange = ((img[:, :, 0] > 0.8) & (img[:, :, 1] > 0.25) & (img[:, :, 1] < 0.45) & (img[:, :, 2] < 0.2)).sum()
-    assert coloured > 3000 and orange > 200, (coloured, orange)

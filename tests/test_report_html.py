@@ -1,0 +1,251 @@
+"""Issue 17 (item 1) and issue 16 (item 2): report.html answers first, shows what was judged, stays
+small, imports nothing heavy, and opens in headless Chromium with its key figures and failures on the
+page and no JavaScript error (DevTools protocol over a pipe: tests/headless.py)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from headless import Browser
+from maneuver.model.check import check_sequence
+from maneuver.report.html import html_report
+from maneuver.report.html.data import COLUMNS, decimate
+from maneuver.report.reports import write_reports
+from maneuver.report.result import write_result
+from maneuver.scheduler.runner import RunOptions, Runner
+
+ROOT = Path(__file__).resolve().parent.parent
+VEH = ROOT / "vehicles"
+# a coastdown judged so tightly that bands fail, then a statement that times out and a step never run
+FAILING = f'sequence "tight"\nvehicle "{VEH / "sedan_1600.toml"}"\n' + """
+step cd:
+    shift neutral
+    repeat 2:
+        accelerate to 130 km/h
+        coastdown from 125 km/h to 15 km/h
+    check band_time within 0.02 %
+    check max speed < 135 km/h
+step after:
+    accelerate to 140 km/h timeout 2 s
+step never:
+    wait 1 s
+"""
+# UDDS judged by the EPA window only: the compact leaves the WLTP window once, which must not be drawn
+UDDS_EPA = f'sequence "UDDS, EPA window"\nvehicle "{VEH / "compact_1l0_mt.toml"}"\n' + """
+step udds:
+    shift auto
+    drive cycle UDDS
+    check trace within epa window
+    check rmsse < 0.8 km/h
+"""
+
+
+def _run(out: Path, seq: Path) -> Path:
+    res = Runner(check_sequence(seq), RunOptions(out_dir=out)).run()
+    write_result(res, out)
+    write_reports(out, mdf=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("runs")
+    (d / "failing.mnv").write_text(FAILING)
+    (d / "udds.mnv").write_text(UDDS_EPA)
+    return {"coastdown": _run(d / "coastdown", ROOT / "sequences" / "coastdown.mnv"),
+            "warmup_hwfet": _run(d / "warmup_hwfet", ROOT / "sequences" / "warmup_hwfet.mnv"),
+            "failing": _run(d / "failing", d / "failing.mnv"),
+            "udds": _run(d / "udds", d / "udds.mnv")}
+
+
+def _result(run: Path) -> dict:
+    return json.loads((run / "result.json").read_text())
+
+
+def _charts(run: Path) -> list[dict]:
+    page = (run / "report.html").read_text()
+    return json.loads(re.search(r"id='maneuver-chart-data'>(.*?)</script>", page, re.S).group(1).replace("<\\/", "</"))
+
+
+# ---- without a browser ------------------------------------------------------------------------
+def test_the_page_is_self_contained_and_written_again_byte_for_byte(runs):
+    page = (runs["coastdown"] / "report.html").read_text()
+    assert not re.search(r"""(src|href)=['"]?(https?:|//)""", page) and "<link" not in page  # nothing to fetch
+    assert "uPlot" in page and "MIT" in page  # the library is inside, with its licence notice
+    assert html_report(runs["coastdown"]) == page
+
+
+def test_decimation_keeps_every_bucket_s_extremes_and_bounds_the_points():
+    t = np.arange(0.0, 7200.0, 0.1)  # a two-hour run at 10 Hz
+    v = 50 + 30 * np.sin(t / 40.0)
+    v[43210] = 140.0  # one sample spikes
+    v[50000] = -5.0
+    dec = decimate(t, v)
+    assert len(dec.idx) <= 2 * COLUMNS + 2 < len(t) / 20
+    assert {43210, 50000, 0, len(t) - 1} <= set(dec.idx.tolist())
+    kept = dec.take(v)
+    assert kept.max() == 140.0 and kept.min() == -5.0
+    upper = dec.upper(v + 1.0)  # an upper bound is the bucket's largest, never less than a sample inside
+    b = np.searchsorted(dec.starts, 43210, side="right") - 1
+    assert upper[dec.bucket == b].min() == 141.0
+    short = decimate(t[:100], v[:100])
+    assert short.idx.tolist() == list(range(100))  # short traces keep every sample
+
+
+def test_every_chart_holds_a_bounded_number_of_points(runs):
+    for name, run in runs.items():
+        for spec in _charts(run):
+            assert len(spec["data"][0]) <= 2 * COLUMNS * 2 + 2, (name, spec["id"])
+            assert all(len(y) == len(spec["data"][0]) for y in spec["data"]), (name, spec["id"])
+
+
+def test_the_epa_window_is_drawn_as_the_regulation_draws_it():
+    """2 mph above the highest and below the lowest target point within +-1 s (40 CFR 86.115-78)."""
+    from maneuver.report.html.traces import envelope
+
+    t = np.arange(0.0, 20.0, 0.1)
+    target = np.where(t >= 10.0 - 1e-9, 50.0, 0.0)  # a step at 10 s
+    hi, lo = envelope(target, 1.0, 0.1)
+    at = {round(x, 1): i for i, x in enumerate(t)}
+    assert hi[at[8.9]] == 0.0 and hi[at[9.0]] == 50.0  # the step is within 1 s ahead
+    assert lo[at[10.9]] == 0.0 and lo[at[11.0]] == 50.0  # the standstill is within 1 s behind
+
+
+def test_a_drive_cycle_draws_only_the_windows_it_checks(runs):
+    r = _result(runs["udds"])
+    tr = r["steps"][0]["traces"][0]
+    assert tr["windows"]["wltp"]["violations"] >= 1 and tr["windows"]["epa"]["violations"] == 0  # the premise
+    speed = next(s for s in _charts(runs["udds"]) if any(x["label"] == "driven" for x in s["series"]))
+    labels = [x["label"] for x in speed["series"]]
+    assert "EPA window, upper" in labels and not any("WLTP" in x for x in labels)
+    assert not [m for m in speed["marks"] if m["kind"] == "xspan"]  # the WLTP excursion is not shaded
+    page = (runs["udds"] / "report.html").read_text()
+    assert "2 mph above the highest and below the lowest target within +-1 s" in page and "+- 2 km/h" not in page
+    target = np.array(speed["data"][labels.index("target") + 1])
+    upper = np.array(speed["data"][labels.index("EPA window, upper") + 1])
+    lower = np.array(speed["data"][labels.index("EPA window, lower") + 1])
+    assert (upper >= target + 2 * 1.609344 - 0.002).all() and (lower <= target - 2 * 1.609344 + 0.002).all()
+
+
+def test_html_report_imports_nothing_heavy(runs):
+    code = ("import sys; from pathlib import Path; from maneuver.report.html import html_report; "
+            f"html_report(Path({str(runs['warmup_hwfet'])!r})); "
+            "print(sorted(m for m in ('matplotlib', 'scipy', 'asammdf', 'pandas') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]"
+
+
+# ---- in headless Chromium ---------------------------------------------------------------------
+def chromium() -> str:
+    """Debian's chromium, installed here if it is not there yet; the test skips only if it cannot be."""
+    found = shutil.which("chromium")
+    if found:
+        return found
+    if shutil.which("apt-get") is None or os.geteuid() != 0:
+        pytest.skip("no chromium, and no apt-get run as root to install it")
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    try:
+        subprocess.run(["apt-get", "update", "-qq"], check=True, capture_output=True, timeout=300, env=env)
+        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], check=True, capture_output=True, timeout=600,
+                       env=env)
+    except (subprocess.CalledProcessError, subprocess.TimeoutExpired) as e:
+        pytest.skip(f"chromium cannot be installed here: {e}")
+    return shutil.which("chromium") or pytest.skip("apt-get installed no chromium")
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    with Browser(chromium(), tmp_path_factory.mktemp("chromium") / "profile") as b:
+        yield b
+
+
+_DRAWN = """[...document.querySelectorAll('.uplot canvas')].map(c => {
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let n = 0;
+  for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 0 && Math.max(d[i], d[i+1], d[i+2]) - Math.min(d[i], d[i+1], d[i+2]) > 60) n++;
+  return n; })"""
+
+
+def _open(browser: Browser, run: Path, shot: Path):
+    """-> the page's text; asserts that it raised nothing, fetched nothing and drew every chart."""
+    page = browser.open((run / "report.html").as_uri())
+    try:
+        assert page.errors == []
+        assert page.evaluate("performance.getEntriesByType('resource').length") == 0  # self-contained
+        n = len(_charts(run))
+        assert page.evaluate("document.documentElement.dataset.charts") == str(n)
+        assert page.evaluate("document.querySelectorAll('.chart .uplot').length") == n
+        drawn = page.evaluate(_DRAWN)
+        assert len(drawn) == n and min(drawn) > 200, drawn  # each canvas has coloured pixels: its series
+        page.screenshot(shot, 0, 1400)
+        assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        text = [page.evaluate(f"document.querySelector('{q}').innerText") for q in ("body", "#key-figures")]
+        return [re.sub(r"\n+", "\n", x) for x in text]
+    finally:
+        page.close()
+
+
+def test_a_coastdown_report_shows_its_fitted_coefficients_in_chromium(runs, browser, tmp_path):
+    text, key = _open(browser, runs["coastdown"], tmp_path / "coastdown.png")
+    r = _result(runs["coastdown"])
+    step = r["steps"][1]
+    assert text.startswith("Coastdown 125 -> 15 km/h\nPASSED")
+    for c in step["coastdowns"]:  # per coastdown, in the key figures
+        assert f"coastdown {c['index']}\t{c['fit']['f0_N']:.2f}\t{c['fit']['f1_N_per_kmh']:.4f}\t" \
+               f"{c['fit']['f2_N_per_kmh2']:.5f}" in key
+    st = step["statistics"]["fit"]
+    assert f"{st['f0_N']['mean']:.2f} ± {st['f0_N']['stdev']:.2g}" in key  # mean +- sd
+    target = r["vehicle"]["target"]
+    assert f"target\t{target['f0_N']:.2f}\t{target['f1_N_per_kmh']:.4f}\t{target['f2_N_per_kmh2']:.5f}" in key
+    err = st["f0_N"]["mean"] - target["f0_N"]
+    assert f"{err:+.2f} ({100 * err / target['f0_N']:+.2f} %)" in key  # the error of the mean
+    assert "Band-time error: what the band-time checks judged" in key and "Speed against time" in key
+    assert "None: every statement completed and every check passed." in text
+
+
+def test_a_drive_cycle_report_shows_every_j2951_rating_in_chromium(runs, browser, tmp_path):
+    for name in ("warmup_hwfet", "udds"):
+        text, key = _open(browser, runs[name], tmp_path / f"{name}.png")
+        tr = _result(runs[name])["steps"][0]["traces"][0]
+        for part in [tr] + tr["segments"]:
+            j = part["j2951"]
+            row = "\t".join(f"{j[k]:.3f}" for k in ("er_pct", "dr_pct", "eer_pct", "ascr_pct", "iwr_pct", "rmsse_kmh"))
+            assert row in key, (name, part.get("name"))
+        assert "EPA\n" in key and "WLTP" not in key  # only the window the step checks
+        assert "EPA window, upper" in text  # the chart's legend
+
+
+def test_the_failures_are_on_the_page_in_chromium(runs, browser, tmp_path):
+    text, _ = _open(browser, runs["failing"], tmp_path / "failing.png")
+    r = _result(runs["failing"])
+    assert text.startswith("tight\nFAILED\n" + r["reason"])
+    failures = text[text.index("\nFailures\n"):text.index("\nEvents that matter\n")]
+    failed = [c for s in r["steps"] for c in s["criteria"] if c["verdict"] == "failed"]
+    assert len(failed) >= 2
+    for c in failed:  # each with expected, actual, unit and time
+        assert f"{c['name']}\t{c['expected']}\t{c['actual']:.6g}\t{c['unit']}\t{c['time_s']:.2f}\t{c['message']}" \
+               in failures
+    after = next(s for s in r["steps"] if s["name"] == "after")
+    assert after["verdict"] == "failed" and f"after\tfailed\t{after['end_s']:.2f}\t{after['message']}" in failures
+    assert "Not run: never." in text
+
+
+def test_the_browser_check_sees_a_javascript_error(runs, browser, tmp_path):
+    """The check above can fail: a page whose chart data is broken raises, and the test sees it."""
+    page = (runs["coastdown"] / "report.html").read_text()
+    (tmp_path / "broken.html").write_text(page.replace('"series":[', '"series":null,"was":[', 1))
+    p = browser.open((tmp_path / "broken.html").as_uri())
+    try:
+        assert any("TypeError" in e for e in p.errors), p.errors
+        assert p.evaluate("document.documentElement.dataset.charts") == str(len(_charts(runs["coastdown"])) - 1)
+    finally:
+        p.close()
