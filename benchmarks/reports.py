@@ -6,8 +6,8 @@ For runs/coastdown and runs/warmup_hwfet (made in a temporary folder when `--run
 hold them), the median of `--repeat` writes of report.html:
 - in the process, with numpy already imported, as `maneuver run` writes it after a run;
 - in a fresh Python process, imports included, as `maneuver report DIR` writes it;
-and the page's size. `--before REV` times the report.html of a git revision (for example `main`
-before the uPlot report: its src/maneuver/report/html.py, loaded from git) on the same folders.
+and the page's size. `--before REV` times the report.html of a git revision (for example `383508e`,
+the last before the uPlot report: its src/maneuver/report/html.py, loaded from git) on the same folders.
 Unless `--no-long`, a 2.1-hour run (HWFET x10, made here) shows that the page stays small
 whatever the run's length. `--renderers` times the alternatives the report's renderer was chosen
 against: matplotlib's import and three decimated 3000-point PNG plots.

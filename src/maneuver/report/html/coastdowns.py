@@ -122,7 +122,8 @@ def coefficient_table(result: dict, step: dict) -> str:
         rows.append(["<b>target</b>", *[_num(target.get(k), f) for k, _, _, f in COEFS], "", "", ""])
         what, fit = _reference_fit(step)
         rows.append([f"<b>error</b> ({what} &minus; target)", *_error_cells(fit, target), "", "", ""])
-        rows.append(_checked_row(step))
+        if any(c["kind"] == "coefficient" for c in step["criteria"]):
+            rows.append(_checked_row(step))
     else:
         rows.append(["target", f"not in result.json: another car is on the rollers ({_e(other_car(result, step))})",
                      "", "", "", "", ""])
@@ -241,7 +242,7 @@ def _residual_chart(step: dict) -> Chart:
     mids = _speeds(step)
     ch = Chart("Band-time error: what the band-time checks judged", "band mid speed, km/h", "error, %", mids,
                height=200, note="100 (t_measured &minus; t_target) / t_target per band; the red dashes are the "
-               "tolerance each band was judged by")
+               "tolerance each band was judged by (drag up or down to zoom into the errors)")
     _per_band(ch, step, mids, lambda b: b["error_pct"])
     for c in step["coastdowns"]:
         for b in c["bands"]:
