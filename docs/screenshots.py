@@ -4,13 +4,20 @@
 
 - images/tui_warmup.svg: the live dashboard 900 s into sequences/warmup_hwfet.mnv, rendered by
   rich's own SVG export of a terminal;
-- images/report_warmup.png: that run's report.html in headless Chromium (Debian's package).
+- images/report_coastdown.png: the answer and the key figures of sequences/coastdown.mnv's
+  report.html;
+- images/report_warmup.png: the key figures of the warm-up's report.html (two HWFETs, EPA window);
+- images/report_failed.png: the failures of a coastdown judged at 0.02 % (bands fail), with a
+  statement that times out.
+
+The pages are opened in headless Chromium (Debian's package) through tests/headless.py, the same
+DevTools client the tests use (tests/test_report_html.py), which also checks that no JavaScript
+error occurred.
 """
 
 from __future__ import annotations
 
-import shutil
-import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -24,10 +31,30 @@ from maneuver.tui import Dashboard
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+sys.path.insert(0, str(ROOT / "tests"))
+from headless import Browser, find_chromium  # noqa: E402
+
+FAILING = f'sequence "Coastdown judged at 0.02 %"\nvehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\n' + """
+step coastdowns:
+    shift neutral
+    repeat 2:
+        accelerate to 130 km/h
+        coastdown from 125 km/h to 15 km/h
+    check band_time within 0.02 %
+    check f0 within 0.01 % of target
+step top_speed:
+    accelerate to 140 km/h timeout 2 s
+"""
 
 
-def main() -> None:
-    (HERE / "images").mkdir(exist_ok=True)
+def run(out: Path, seq: Path, **options) -> Path:
+    res = Runner(check_sequence(seq), RunOptions(out_dir=out, **options)).run()
+    write_result(res, out)
+    write_reports(out, mdf=False)
+    return out
+
+
+def tui_svg(out: Path) -> Path:
     plan = check_sequence(ROOT / "sequences" / "warmup_hwfet.mnv")
     board = Dashboard(plan.sequence.name, plan.bench.name)
     shot: dict[str, str] = {}
@@ -39,21 +66,38 @@ def main() -> None:
             console.print(board)
             shot["svg"] = console.export_svg(title="maneuver run sequences/warmup_hwfet.mnv")
 
+    res = Runner(plan, RunOptions(out_dir=out, observer=observe, publish_every_s=0.5)).run()
+    write_result(res, out)
+    write_reports(out, mdf=False)
+    (HERE / "images" / "tui_warmup.svg").write_text(shot["svg"], encoding="utf-8")
+    return out
+
+
+def shoot(browser: Browser, run_dir: Path, png: str, section: str | None, height: int) -> None:
+    page = browser.open((run_dir / "report.html").as_uri())
+    if page.errors:
+        raise SystemExit(f"{run_dir / 'report.html'}: {page.errors}")
+    top = page.evaluate(f"document.querySelector('{section}').getBoundingClientRect().top + scrollY") if section else 0
+    page.screenshot(HERE / "images" / png, top, height)
+    page.close()
+
+
+def main() -> None:
+    (HERE / "images").mkdir(exist_ok=True)
+    exe = find_chromium()
+    if exe is None:
+        raise SystemExit("no chromium: apt-get install chromium")
     with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / "run"
-        res = Runner(plan, RunOptions(out_dir=out, observer=observe, publish_every_s=0.5)).run()
-        write_result(res, out)
-        write_reports(out, mdf=False)
-        (HERE / "images" / "tui_warmup.svg").write_text(shot["svg"], encoding="utf-8")
-        browser = shutil.which("chromium")
-        if browser is None:
-            raise SystemExit("no chromium: apt-get install chromium")
-        subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                        f"--user-data-dir={Path(d) / 'profile'}", "--window-size=1100,1000",
-                        f"--screenshot={HERE / 'images' / 'report_warmup.png'}", (out / "report.html").as_uri()],
-                       check=True, capture_output=True, timeout=120)
-    print("docs/images/tui_warmup.svg, docs/images/report_warmup.png")
+        tmp = Path(d)
+        (tmp / "failing.mnv").write_text(FAILING)
+        warmup = tui_svg(tmp / "warmup")
+        coastdown = run(tmp / "coastdown", ROOT / "sequences" / "coastdown.mnv")
+        failing = run(tmp / "failing", tmp / "failing.mnv")
+        with Browser(exe, tmp / "profile") as b:
+            shoot(b, coastdown, "report_coastdown.png", None, 1500)
+            shoot(b, warmup, "report_warmup.png", "#key-figures", 1150)
+            shoot(b, failing, "report_failed.png", "#failures", 700)
+    print("docs/images/tui_warmup.svg, report_coastdown.png, report_warmup.png, report_failed.png")
 
 
 if __name__ == "__main__":
