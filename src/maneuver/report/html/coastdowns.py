@@ -255,6 +255,11 @@ def _residual_chart(step: dict) -> Chart:
            shape="dash")
     if any(m["kind"] == "ring" for m in ch.marks):
         ch.key(LIMIT, "ringed: a band outside its tolerance", shape="ring")
+    for c in step["coastdowns"]:
+        missing = [f"{b['v_high_kmh']:g}-{b['v_low_kmh']:g}" for b in c["bands"] if b["verdict"] == "missing"]
+        if missing:
+            ch.key(LIMIT, f"coastdown {c['index']}: {len(missing)} band(s) not measured, counted as failed: "
+                          f"{', '.join(missing)} km/h", shape="ring")
     return ch
 
 
