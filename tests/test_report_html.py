@@ -72,8 +72,7 @@ def _result(run: Path) -> dict:
 
 
 def _charts(run: Path) -> list[dict]:
-    page = (run / "report.html").read_text()
-    return json.loads(re.search(r"id='maneuver-chart-data'>(.*?)</script>", page, re.S).group(1).replace("<\\/", "</"))
+    return _charts_of((run / "report.html").read_text())
 
 
 # ---- without a browser ------------------------------------------------------------------------
@@ -82,6 +81,31 @@ def test_the_page_is_self_contained_and_written_again_byte_for_byte(runs):
     assert not re.search(r"""(src|href)=['"]?(https?:|//)""", page) and "<link" not in page  # nothing to fetch
     assert "uPlot" in page and "MIT" in page  # the library is inside, with its licence notice
     assert html_report(runs["coastdown"]) == page
+
+
+def test_text_of_the_run_cannot_inject_markup(runs, tmp_path):
+    """A sequence is untrusted input: its name, a trace's name and messages land in the page escaped,
+    in the HTML and in the charts' data."""
+    import html
+
+    evil = "</script><img src=x onerror=alert(1)><script>alert(2)</script>"
+    run = tmp_path / "run"
+    shutil.copytree(runs["udds"], run)
+    r = _result(run)
+    r["sequence"]["name"] = evil
+    r["steps"][0]["traces"][0]["cycle"] = evil
+    r["steps"][0]["traces"][0]["segments"][0]["name"] = evil  # a chart's mark label
+    r["steps"][0]["criteria"][0]["message"] = evil
+    (run / "result.json").write_text(json.dumps(r))
+    page = html_report(run)
+    assert "<img" not in page and "alert(2)</script>" not in page
+    assert page.count("<script") == (runs["udds"] / "report.html").read_text().count("<script")
+    assert html.escape(evil) in page  # shown, as text
+    assert evil in json.dumps([m.get("label") for c in _charts_of(page) for m in c["marks"]])
+
+
+def _charts_of(page: str) -> list[dict]:
+    return json.loads(re.search(r"id='maneuver-chart-data'>(.*?)</script>", page, re.S).group(1))
 
 
 def test_decimation_keeps_every_bucket_s_extremes_and_bounds_the_points():

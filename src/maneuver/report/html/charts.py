@@ -107,7 +107,8 @@ class Charts:
     def scripts(self) -> str:
         if not self.specs:
             return ""
-        data = json.dumps(self.specs, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+        # "<" as \u003c: no text of the run (a sequence's name, a trace file's) can end the script element
+        data = json.dumps(self.specs, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
         lib = (ASSETS / "uPlot.iife.min.js").read_text(encoding="utf-8")
         glue = (ASSETS / "charts.js").read_text(encoding="utf-8")
         return ("<script type='application/json' id='maneuver-chart-data'>" + data + "</script>\n"
