@@ -10,7 +10,6 @@ import argparse
 import glob
 from dataclasses import replace
 import os
-import signal
 import sys
 import time
 from pathlib import Path
@@ -19,7 +18,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from maneuver import __version__
+from maneuver import __version__, stopping
 from maneuver.errors import ManeuverError, SequenceSemanticError, render
 from maneuver.record.verdicts import EXIT_BAD, EXIT_CODES, EXIT_OK
 from maneuver.units import UNITS
@@ -485,20 +484,6 @@ def cmd_dyno_sim(args, err: Console, out: Console) -> int:
     return EXIT_OK
 
 
-def _on_signal(signum, frame) -> None:
-    """SIGINT and SIGTERM take the run's controlled stop; further signals wait for it to end."""
-    from maneuver.errors import Interrupted
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    name = signal.Signals(signum).name
-    reason = f"interrupted by {name}" + (" (Ctrl-C)" if signum == signal.SIGINT else "")
-    from maneuver.regress.worker import request_stop
-
-    request_stop(reason)  # a batch running in this process starts no run after this one
-    raise Interrupted(reason)
-
-
 def _warn_stale_hot_loop(err: Console) -> None:
     """In a checkout, an edit to a compiled module's source does nothing until it is built again."""
     from maneuver import hot_loop
@@ -513,8 +498,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Console(no_color=no_color, highlight=False)
     err = Console(stderr=True, no_color=no_color, highlight=False)
     args = _parser().parse_args(argv)
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
+    stopping.install()
     if args.command in ("run", "regress"):
         _warn_stale_hot_loop(err)
     try:

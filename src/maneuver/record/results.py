@@ -79,3 +79,4 @@ class RunResult:
     timing: dict | None = None  # a real-time pacer's lateness and overruns
     frames: dict | None = None  # a bus bench's frame counts
     calibrations: list = field(default_factory=list)  # parasitic-loss calibrations measured in the run
+    not_written: list = field(default_factory=list)  # the run's files that could not be written, and why

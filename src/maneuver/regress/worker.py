@@ -14,6 +14,7 @@ from pathlib import Path
 
 from maneuver.errors import ManeuverError, render
 from maneuver.regress.spec import RunSpec
+from maneuver.stopping import STOP
 
 
 def outcome(spec: RunSpec, verdict: str, message: str = "", files: dict | None = None, duration_s: float = 0.0,
@@ -23,28 +24,17 @@ def outcome(spec: RunSpec, verdict: str, message: str = "", files: dict | None =
             "duration_s": duration_s, "wall_s": wall_s}
 
 
-_STATE = {"in_run": False, "stopping": False, "reason": ""}
-
-
-def request_stop(reason: str) -> None:
-    """The batch is to stop (the CLI's signal handler says so): no run starts after this one."""
-    _STATE["stopping"], _STATE["reason"] = True, reason
-
-
 def stop_requested() -> str:
-    return _STATE["reason"] if _STATE["stopping"] else ""
+    """Why the batch is to stop (a signal asked), or ''."""
+    return STOP.reason or ""
 
 
 def install_stop_handler() -> None:
     """For a pool's worker process: SIGINT means the batch stops. A run in hand takes its controlled
-    stop (the runner ends it safely and writes its files); every run after it is not started."""
+    stop (the run looks at the request every control step, and writes its files); every run after
+    it is not started. The handler never raises: the pool's own loop must go on to send results."""
     def stop(signum, frame):
-        from maneuver.errors import Interrupted
-
-        request_stop("interrupted: the batch was stopped")
-        if _STATE["in_run"]:
-            _STATE["in_run"] = False
-            raise Interrupted("interrupted: the batch was stopped")
+        STOP.request("interrupted: the batch was stopped", raise_now=False)
 
     signal.signal(signal.SIGINT, stop)
 
@@ -56,7 +46,7 @@ def run_spec(spec_dict: dict) -> dict:
     from maneuver.session import RunOptions, run_plan
 
     spec = RunSpec.from_dict(spec_dict)
-    if _STATE["stopping"]:
+    if STOP.reason is not None:
         return outcome(spec, "aborted", "not run: the batch was stopped")
     wall0 = time.perf_counter()
     try:
@@ -67,11 +57,7 @@ def run_spec(spec_dict: dict) -> dict:
     with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
         out = Path(tmp)
         try:
-            _STATE["in_run"] = True
-            try:
-                result = run_plan(plan, out, RunOptions(noise=spec.noise))
-            finally:
-                _STATE["in_run"] = False
+            result = run_plan(plan, out, RunOptions(noise=spec.noise))
             write_reports(out, spec.mdf, html=spec.html == "all" or result.verdict != "passed")
             verdict, message, duration = result.verdict, result.reason or "", result.duration_s
         except ManeuverError as e:

@@ -6,9 +6,11 @@ No wall-clock time and no host names go in, so the same inputs and seed give the
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from maneuver import __version__
+from maneuver.errors import ManeuverError
 from maneuver.record.results import RunResult
 
 SCHEMA = "maneuver.result/1"
@@ -72,14 +74,26 @@ def result_dict(res: RunResult) -> dict:
         ],
         "timing": res.timing or {"paced": False},
         "bus": res.frames,
-        "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows},
+        "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows,
+                  **({"not_written": list(res.not_written)} if res.not_written else {})},
     }
 
 
 def write_result(res: RunResult, out_dir: Path) -> Path:
+    """result.json, atomically: whole in a temporary file, flushed to the disk, then renamed over the
+    old name, so that it is either the complete new record or not there. A write that fails says so
+    and leaves no temporary file."""
     path = out_dir / "result.json"
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result_dict(res), indent=2, sort_keys=False) + "\n", encoding="utf-8")
-    tmp.replace(path)
+    data = (json.dumps(result_dict(res), indent=2, sort_keys=False) + "\n").encode("utf-8")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        tmp.replace(path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise ManeuverError(f"{path}: cannot write the run's result: {e.strerror or e}") from None
     return path
 

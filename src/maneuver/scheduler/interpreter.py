@@ -10,6 +10,7 @@ from pathlib import Path
 
 from maneuver.criteria import JudgeContext, judge_step
 from maneuver.criteria.coastdown import rule_of
+from maneuver.errors import Interrupted
 from maneuver.model import sequence as m
 from maneuver.model.signals import FIGURES
 from maneuver.record.measurements import CoastdownRecord, StepMeasurements
@@ -19,6 +20,7 @@ from maneuver.scheduler import actions as act
 from maneuver.scheduler.actions import Status
 from maneuver.scheduler.conditions import compile_condition, describe, reader
 from maneuver.scheduler.figures import Figures
+from maneuver.stopping import STOP
 
 
 class Interpreter:
@@ -62,11 +64,13 @@ class Interpreter:
             deadline = run.k + math.ceil(a.timeout_s / run.dt - 1e-9)
             if step_deadline_k is not None:
                 deadline = min(deadline, step_deadline_k)
-            update, tick, running = a.update, run.tick, Status.RUNNING  # the hot loop's names, bound once
+            update, tick, running, stop = a.update, run.tick, Status.RUNNING, STOP  # bound once: the hot loop
             while True:
                 status = update(ctx)
                 if status is not running:
                     break
+                if stop.reason is not None:  # Ctrl-C or SIGTERM: the controlled stop, at a safe point
+                    raise Interrupted(stop.reason)
                 if run.k >= deadline:
                     status = Status.FAILED
                     message = a.timeout_message() if (step_deadline_k is None or deadline < step_deadline_k) \
