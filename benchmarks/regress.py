@@ -22,7 +22,7 @@ STUDY = ROOT / "sequences" / "studies" / "losses_monte_carlo.mnv"
 
 def regress(args: list[str], out: Path) -> tuple[float, dict]:
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "maneuver", "regress", *args, "--out", str(out), "--quiet"],
+    subprocess.run([sys.executable, "-m", "maneuver", "regress", *args, "--out", str(out), "--quiet", "--no-db"],
                    cwd=ROOT, check=False, stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
     return wall, json.loads((out / "batch.json").read_text())

@@ -10,6 +10,8 @@ from maneuver.dsl.parser import parse
 from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
 
+from history_backends import db_target, postgres_server  # noqa: F401  (the results database's backends)
+
 ROOT = Path(__file__).resolve().parent.parent
 # the vehicles that stand on the single-axle bench (all-wheel drive needs a 4x4: test_four_wheels)
 VEHICLES = [p for p in sorted((ROOT / "vehicles").glob("*.toml")) if 'driven_axle = "both"' not in p.read_text()]
@@ -48,3 +50,18 @@ def vehicle_path(request) -> Path:
 @pytest.fixture
 def sedan() -> Vehicle:
     return load_vehicle(ROOT / "vehicles" / "sedan_1600.toml")
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _private_data_folder(tmp_path_factory):
+    """Every `maneuver run` and `regress` records into the results database under the user's data
+    folder by default: the tests' go into a folder of their own, never the real user's."""
+    import os
+
+    old = os.environ.get("XDG_DATA_HOME")
+    os.environ["XDG_DATA_HOME"] = str(tmp_path_factory.mktemp("xdg-data"))
+    yield
+    if old is None:
+        os.environ.pop("XDG_DATA_HOME", None)
+    else:
+        os.environ["XDG_DATA_HOME"] = old

@@ -49,6 +49,8 @@ def _positive_int(text: str) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from maneuver.history.cli import add_db_options, add_parser as add_history_parser
+
     p = argparse.ArgumentParser(prog="maneuver", description="Test sequences for chassis dynamometers.")
     p.add_argument("--version", action="version", version=f"maneuver {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
@@ -81,6 +83,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --overrun stop: this many overruns in a row stop the run safely (default 10)")
 
     r.add_argument("--no-mdf", action="store_true", help="no recording.mf4 beside recording.csv")
+    add_db_options(r)
 
     g = sub.add_parser("regress", help="run a batch of sequences against vehicles, in parallel (docs/regression.md)")
     g.add_argument("inputs", nargs="*",
@@ -103,6 +106,8 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--quiet", action="store_true", help="no line per finished run")
     g.add_argument("--dry-run", action="store_true",
                    help="check every run and list them, with the pairs that do not apply; run nothing")
+    add_db_options(g, matrix=True)
+    add_history_parser(sub)
 
     rp = sub.add_parser("report", help="write a run folder's reports again (junit.xml, recording.mf4)")
     rp.add_argument("dir", type=Path)
@@ -194,7 +199,7 @@ def cmd_run(args, err: Console, out: Console) -> int:
     except ManeuverError as e:
         _print_errors(e, err)
         return EXIT_BAD
-    wall0 = time.perf_counter()
+    wall0, started = time.perf_counter(), time.time()
     if dashboard is not None:
         from rich.live import Live
 
@@ -207,6 +212,8 @@ def cmd_run(args, err: Console, out: Console) -> int:
     _reports(out_dir, err, not args.no_mdf)
     if show:
         _print_summary(result, out, out_dir, wall)
+    from maneuver.history.hook import record_run
+    record_run(args, out_dir, out, err, started, wall)  # after every file: it never changes the exit code
     return EXIT_CODES[result.verdict]
 
 
@@ -325,7 +332,7 @@ def cmd_regress(args, err: Console, out: Console) -> int:
     from maneuver.regress import batch as b
     from maneuver.regress.matrix import Matrix, RunGroup, load_matrix
 
-    tolerances = None
+    tolerances, matrix, mpath = None, None, ""
     if args.rerun_failed is not None:
         if args.inputs or args.vehicles:
             err.file.write("error: --rerun-failed DIR takes the runs from DIR/batch.json; give no inputs\n")
@@ -377,7 +384,7 @@ def cmd_regress(args, err: Console, out: Console) -> int:
     if not args.quiet:
         out.print(f"{name}: {len(plan.specs)} runs on {where}"
                   + (f"; {skipped} sequence-vehicle pairs not applicable" if skipped else ""), markup=False)
-    wall0 = time.perf_counter()
+    wall0, started = time.perf_counter(), time.time()
     result = b.run_batch(plan, b.BatchOptions(out=out_dir, name=name, workers=workers, cluster=args.cluster,
                                               baseline=args.baseline, update_baseline=args.update_baseline,
                                               tolerances=tolerances, progress=None if args.quiet else progress))
@@ -387,6 +394,8 @@ def cmd_regress(args, err: Console, out: Console) -> int:
         out.print(summary.rstrip(), markup=False, highlight=False, soft_wrap=True)
     out.print("verdict: ", _verdict(result["verdict"]), f"  {len(plan.specs)} runs in {wall:.1f} s  ->  "
               f"{out_dir}/index.html", sep="", soft_wrap=True, markup=False, highlight=False)
+    from maneuver.history.hook import record_batch
+    record_batch(args, out_dir, out, err, started, matrix, mpath)  # after batch.json: never changes the exit code
     return b.exit_code(result)
 
 
@@ -534,6 +543,9 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_plot(args, err, out)
         if args.command == "regress":
             return cmd_regress(args, err, out)
+        if args.command == "history":
+            from maneuver.history.cli import main as history_main
+            return history_main(args, out, err)
         return cmd_run(args, err, out)
     except ManeuverError as e:
         _print_errors(e, err)

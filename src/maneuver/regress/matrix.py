@@ -72,6 +72,7 @@ class Matrix(_Strict):
     workers: int | None = Field(default=None, ge=1, le=256)
     runs: list[RunGroup] = Field(min_length=1)
     tolerances: dict[str, Tolerance] = Field(default_factory=dict)
+    db: str | None = Field(default=None, description="results database: a SQLite file (relative) or a URL")
 
 
 
