@@ -63,6 +63,25 @@ def pg_bindir() -> Path | None:
                 None)
 
 
+def ensure_pg_bindir() -> Path:
+    """PostgreSQL's binaries, from Debian's postgresql-15 if they are not there yet (as tests/test_reports.py
+    installs chromium); the tests skip only if they cannot be had."""
+    found = pg_bindir()
+    if found is not None:
+        return found
+    if shutil.which("apt-get") is None or os.geteuid() != 0:
+        pytest.skip("PostgreSQL's initdb and pg_ctl are not installed (looked in /usr/lib/postgresql/*/bin and on "
+                    "PATH), and there is no apt-get run as root to install them")
+    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+    try:
+        subprocess.run(["apt-get", "update", "-qq"], check=True, capture_output=True, timeout=300, env=env)
+        subprocess.run(["apt-get", "install", "-y", "-qq", "postgresql-15"], check=True, capture_output=True,
+                       timeout=900, env=env)
+    except (subprocess.SubprocessError, OSError) as e:
+        pytest.skip(f"PostgreSQL's initdb and pg_ctl are not installed and cannot be installed here: {e}")
+    return pg_bindir() or pytest.skip("apt-get installed no initdb and pg_ctl")
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -124,11 +143,7 @@ class PgServer:
 
 @pytest.fixture(scope="session")
 def postgres_server():
-    bindir = pg_bindir()
-    if bindir is None:
-        pytest.skip("PostgreSQL's initdb and pg_ctl are not installed (looked in /usr/lib/postgresql/*/bin and "
-                    "on PATH): the PostgreSQL half of the history tests cannot run here")
-    server = PgServer(bindir)
+    server = PgServer(ensure_pg_bindir())
     try:
         server.start()
         yield server
