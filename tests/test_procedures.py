@@ -6,6 +6,7 @@ only to judge the procedures; the procedures themselves never see them.
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -432,7 +433,8 @@ def test_unloaded_rollers_only_motor_and_calibrate(tmp_path, body, where, messag
 def test_cli_runs_the_calibration_and_prints_it(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "maneuver", "run", str(ROOT / "sequences" / "calibrate_bench.mnv"),
                            "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=300,
-                          env={"NO_COLOR": "1", "COLUMNS": "200", "PATH": "/usr/bin:/bin"})
+                          env={"NO_COLOR": "1", "COLUMNS": "200", "PATH": "/usr/bin:/bin",
+                               "XDG_DATA_HOME": os.environ["XDG_DATA_HOME"]})  # the tests' results database
     assert proc.returncode == 0, proc.stderr
     assert "mode_1_constant_force: calibrated loss F_p(v): f0 17.98 N" in proc.stdout
     assert "vehicle: none (unloaded rollers)" in proc.stdout

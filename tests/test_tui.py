@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -68,6 +69,7 @@ def test_the_dashboard_on_a_terminal_does_not_get_in_the_way(tmp_path):
     # a real pseudo-terminal (script(1)): the live display draws, the run passes, the summary follows
     proc = subprocess.run(["script", "-qec", f"{sys.executable} -m maneuver run {ROOT / 'sequences' / 'coastdown.mnv'} "
                            f"--out {tmp_path / 'o'}", "/dev/null"], capture_output=True, text=True, timeout=300,
-                          env={"PATH": "/usr/bin:/bin", "TERM": "xterm", "COLUMNS": "140", "LINES": "50"})
+                          env={"PATH": "/usr/bin:/bin", "TERM": "xterm", "COLUMNS": "140", "LINES": "50",
+                               "XDG_DATA_HOME": os.environ["XDG_DATA_HOME"]})  # the tests' results database
     assert proc.returncode == 0, proc.stdout[-2000:]
     assert "criteria decided" in proc.stdout and "verdict: passed" in proc.stdout
