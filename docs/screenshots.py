@@ -49,7 +49,7 @@ step top_speed:
 
 def run(out: Path, seq: Path, **options) -> Path:
     run_plan(check_sequence(seq), out, RunOptions(**options))
-    write_reports(out, mdf=False)
+    write_reports(out, ("report.html", "junit.xml"))
     return out
 
 
@@ -66,7 +66,7 @@ def tui_svg(out: Path) -> Path:
             shot["svg"] = console.export_svg(title="maneuver run sequences/warmup_hwfet.mnv")
 
     run_plan(plan, out, RunOptions(publish_every_s=0.5), observer=observe)
-    write_reports(out, mdf=False)
+    write_reports(out, ("report.html", "junit.xml"))
     (HERE / "images" / "tui_warmup.svg").write_text(shot["svg"], encoding="utf-8")
     return out
 

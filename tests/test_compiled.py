@@ -74,7 +74,7 @@ def _run(tmp_path: Path, name: str, pythonpath: str | None) -> Path:
         seq = tmp_path / seq
     out = tmp_path / ("interpreted" if pythonpath else "compiled") / name
     cmd = [sys.executable, "-m", "maneuver", "run", str(seq), "--out", str(out), "--quiet", "--no-realtime",
-           "--no-mdf", *extra] + (["--vehicle", str(vehicle)] if vehicle else [])
+           *extra] + (["--vehicle", str(vehicle)] if vehicle else [])
     env = dict(os.environ)
     if pythonpath:
         env["PYTHONPATH"] = pythonpath

@@ -38,16 +38,16 @@ def test_run_records_into_db_default_or_nothing(tmp_path, monkeypatch, capsys):
     small_batch(folder)
     seq = str(folder / "short.mnv")
     db = tmp_path / "mine.sqlite"
-    assert main(["run", seq, "--out", str(tmp_path / "a"), "--no-mdf", "--no-tui", "--db", str(db)]) == 0
+    assert main(["run", seq, "--out", str(tmp_path / "a"), "--no-tui", "--db", str(db)]) == 0
     assert f"history: run 1 (short) in {db}" in capsys.readouterr().out
-    assert main(["run", seq, "--vehicle", str(folder / "van_3300.toml"), "--out", str(tmp_path / "b"), "--no-mdf",
+    assert main(["run", seq, "--vehicle", str(folder / "van_3300.toml"), "--out", str(tmp_path / "b"),
                  "--quiet", "--db", str(db)]) == 0
     assert _run_ids(db) == ["short", "short__van_3300"]
     # without --db: the user's data folder; with --no-db: nowhere
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "xdg"))
-    assert main(["run", seq, "--out", str(tmp_path / "c"), "--no-mdf", "--quiet", "--no-db"]) == 0
+    assert main(["run", seq, "--out", str(tmp_path / "c"), "--quiet", "--no-db"]) == 0
     assert not (tmp_path / "xdg").exists()
-    assert main(["run", seq, "--out", str(tmp_path / "c"), "--no-mdf", "--quiet"]) == 0
+    assert main(["run", seq, "--out", str(tmp_path / "c"), "--quiet"]) == 0
     assert _run_ids(tmp_path / "xdg" / "maneuver" / "results.sqlite") == ["short"]
 
 
@@ -67,7 +67,7 @@ def test_a_database_that_cannot_be_written_is_a_warning_not_a_failure(tmp_path, 
     db = str(tmp_path / "a_file" / "x.sqlite") if kind == "sqlite" else \
         f"postgresql://postgres@127.0.0.1:{_free_port()}/nothing_listens"
     out = tmp_path / "out"
-    assert main(["run", str(seq), "--out", str(out), "--no-mdf", "--quiet", "--db", db]) == 1
+    assert main(["run", str(seq), "--out", str(out), "--quiet", "--db", db]) == 1
     err = capsys.readouterr().err
     assert f"warning: results database {db}: the run is not recorded (" in err
     assert f"its files in {out} are complete" in err

@@ -51,7 +51,7 @@ step udds:
 
 def _run(out: Path, seq: Path) -> Path:
     run_plan(check_sequence(seq), out, RunOptions())
-    write_reports(out, mdf=False)
+    write_reports(out, ("report.html", "junit.xml"))
     return out
 
 

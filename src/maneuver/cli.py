@@ -80,7 +80,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--overrun-limit", type=int, default=10, metavar="N",
                    help="with --overrun stop: this many overruns in a row stop the run safely (default 10)")
 
-    r.add_argument("--no-mdf", action="store_true", help="no recording.mf4 beside recording.csv")
+    r.add_argument("--mdf", action="store_true", help="also write recording.mf4 (ASAM MDF4) beside recording.csv")
+    r.add_argument("--junit", action="store_true", help="also write junit.xml (`maneuver report DIR` writes both later)")
     add_db_options(r)
 
     g = sub.add_parser("regress", help="run a batch of sequences against vehicles, in parallel (docs/regression.md)")
@@ -202,7 +203,8 @@ def cmd_run(args, err: Console, out: Console) -> int:
         _print_errors(e, err)
         return EXIT_BAD
     wall = time.perf_counter() - wall0
-    _reports(out_dir, err, not args.no_mdf)
+    _reports(out_dir, err, ("report.html",) + (("junit.xml",) if args.junit else ())
+             + (("recording.mf4",) if args.mdf else ()))
     if show:
         _print_summary(result, out, out_dir, wall)
     from maneuver.history.hook import record_run
@@ -309,16 +311,17 @@ def _num(x, fmt: str) -> str:
     return "-" if x is None else format(x, fmt)
 
 
-def _reports(out_dir: Path, err: Console, mdf: bool) -> bool:
-    """junit.xml and recording.mf4 next to result.json; a failure here loses nothing already written."""
+def _reports(out_dir: Path, err: Console, wanted: tuple[str, ...]) -> bool:
+    """The reports after result.json, best effort (report/reports.py); -> whether all were written.
+    A report that was not is said on stderr; the exit code stays the one result.json implies."""
     from maneuver.report.reports import write_reports
 
-    try:
-        write_reports(out_dir, mdf)
-        return True
-    except Exception as e:  # a report is derived: the run's own files are complete whatever happens here
-        err.file.write(f"error: cannot write the reports in {out_dir}: {type(e).__name__}: {e}\n")
-        return False
+    with stopping.STOP.polled():
+        status = write_reports(out_dir, wanted, stopping.STOP)
+    for name, what in status.items():
+        if what != "written":
+            err.file.write(f"warning: {out_dir / name} {what}\n")
+    return all(what == "written" for what in status.values())
 
 
 def cmd_regress(args, err: Console, out: Console) -> int:
@@ -419,12 +422,14 @@ def _dry_run(plan, out: Console) -> int:
 
 
 def cmd_report(args, err: Console, out: Console) -> int:
+    from maneuver.report.reports import REPORTS
+
     if not (args.dir / "result.json").is_file():
         err.file.write(f"error: {args.dir} holds no result.json: not a run's output folder\n")
         return EXIT_BAD
-    if not _reports(args.dir, err, not args.no_mdf):
+    if not _reports(args.dir, err, REPORTS if not args.no_mdf else tuple(r for r in REPORTS if r != "recording.mf4")):
         return EXIT_BAD
-    out.print(f"{args.dir}: junit.xml" + ("" if args.no_mdf else ", recording.mf4"), markup=False, highlight=False,
+    out.print(f"{args.dir}: report.html, junit.xml" + ("" if args.no_mdf else ", recording.mf4"), markup=False, highlight=False,
               soft_wrap=True)
     return EXIT_OK
 
@@ -531,9 +536,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as e:
         err.file.write(f"{getattr(e, 'reason', 'interrupted')}\n")
         return EXIT_BAD
-    except Exception as e:  # a bug: a message, never a traceback
-        files = "; the run's result.json, recording and event log are complete" if args.command == "run" else ""
-        err.file.write(f"internal error: {type(e).__name__}: {e}\nthis is a bug in maneuver{files}\n")
+    except Exception as e:  # a bug: a message, never a traceback, and no claim about files it cannot know
+        err.file.write(f"internal error: {type(e).__name__}: {e}\nthis is a bug in maneuver\n")
         return EXIT_BAD
 
 

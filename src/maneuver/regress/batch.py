@@ -239,12 +239,16 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
     batch = {"schema": SCHEMA, "name": opt.name, "tolerances": opt.tolerances or {}, "runs": runs,
              "studies": studies(runs), "baseline": None, "interrupted": interrupted}
     if (opt.baseline is not None or opt.update_baseline) and interrupted is None:
-        _baseline(batch, opt)  # an interrupted batch neither judges nor replaces a baseline
+        _baseline(batch, opt)
+    elif opt.baseline is not None or opt.update_baseline:  # an interrupted batch neither judges nor replaces one
+        batch["baseline"] = {"skipped": f"the batch was {interrupted}: the baseline was neither compared nor written"}
     counts: dict[str, int] = {}
     for r in runs:
         counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
-    drifted = bool(batch["baseline"] and batch["baseline"]["drifts"] and not opt.update_baseline)
-    worst = worst_of([r["verdict"] for r in runs] + (["drifted"] if drifted else []))
+    drifted = bool(batch["baseline"] and batch["baseline"].get("drifts") and not opt.update_baseline)
+    # an interrupted batch is aborted, whatever its runs gave: it did not do what it was asked
+    worst = worst_of([r["verdict"] for r in runs] + (["drifted"] if drifted else [])
+                     + (["aborted"] if interrupted else []))
     batch["counts"] = counts
     batch["verdict"] = "passed" if worst == "not applicable" else worst
     deferring_signals(write_outputs)(out, batch)

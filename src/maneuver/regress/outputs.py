@@ -71,7 +71,9 @@ def summary_text(batch: dict) -> str:
     if batch.get("interrupted"):
         lines.append(f"the batch was {batch['interrupted']}: the runs it had not finished are aborted")
     base = batch.get("baseline")
-    if base:
+    if base and "skipped" in base:
+        lines.append(f"baseline: {base['skipped']}")
+    elif base:
         n = sum(len(d) for d in base["drifts"].values())
         lines.append(f"baseline {base['folder']}: {len(base['compared'])} runs compared, "
                      f"{len(base['drifts'])} drifted ({n} figures), {len(base['new_runs'])} new")
@@ -122,7 +124,7 @@ def junit_batch(out: Path, batch: dict) -> str:
         for k in totals:
             totals[k] += int(suite.get(k, "0"))
     base = batch.get("baseline")
-    if base:
+    if base and "compared" in base:
         suite = ET.SubElement(root, "testsuite", name="baseline", tests=str(len(base["compared"])),
                               failures=str(len(base["drifts"])), errors="0", skipped="0", time="0")
         for rid in base["compared"]:
@@ -164,7 +166,9 @@ def index_html(batch: dict) -> str:
              f"<style>{_CSS}</style></head><body><h1>{_e(batch['name'])}: {_verdict(batch['verdict'])}</h1>",
              "<p>" + _e(", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))) + "</p>"]
     base = batch.get("baseline")
-    if base:
+    if base and "skipped" in base:
+        parts.append(f"<h2>Baseline</h2><p>{_e(base['skipped'])}</p>")
+    elif base:
         parts.append(f"<h2>Baseline</h2><p>{_e(base['folder'])}: {len(base['compared'])} runs compared, "
                      f"{len(base['drifts'])} drifted, {len(base['new_runs'])} new</p>")
         drows = [[_e(rid), _e(d["figure"]), _e(d["old"]), _e(d["new"]), _e(d["why"]), _e(d["tolerance"])]

@@ -58,7 +58,8 @@ def run_spec(spec_dict: dict) -> dict:
         out = Path(tmp)
         try:
             result = run_plan(plan, out, RunOptions(noise=spec.noise))
-            write_reports(out, spec.mdf, html=spec.html == "all" or result.verdict != "passed")
+            html = spec.html == "all" or result.verdict != "passed"
+            write_reports(out, (("report.html",) if html else ()) + ("junit.xml",) + (("recording.mf4",) if spec.mdf else ()))
             verdict, message, duration = result.verdict, result.reason or "", result.duration_s
         except ManeuverError as e:
             verdict, message, duration = "error", render(e), 0.0
