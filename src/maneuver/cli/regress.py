@@ -1,0 +1,127 @@
+"""`maneuver regress`: a batch from a matrix or from files (docs/regression.md)."""
+
+from __future__ import annotations
+
+import glob
+import os
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from maneuver.cli.console import print_errors, verdict_text
+from maneuver.errors import ManeuverError
+from maneuver.record.verdicts import EXIT_BAD, EXIT_OK
+
+
+@dataclass
+class _Batch:
+    """What the command line asks to run: the planned runs and where their batch comes from."""
+
+    plan: object  # regress/batch.py Planned
+    name: str
+    tolerances: dict | None
+    workers: int | None
+    default_out: Path
+    matrix: object = None  # the matrix (regress/matrix.py), when a matrix or files were given
+    matrix_path: str = ""
+
+
+def _rerun(args) -> _Batch:
+    from maneuver.regress import batch as b
+
+    if args.inputs or args.vehicles:
+        raise b.BatchError("--rerun-failed DIR takes the runs from DIR/batch.json; give no inputs")
+    plan, earlier = b.rerun_plan(args.rerun_failed)
+    earlier_dir = args.rerun_failed.resolve()
+    return _Batch(plan, earlier["name"] + "-rerun", earlier.get("tolerances"), None,
+                  earlier_dir.with_name(earlier_dir.name + "-rerun"))
+
+
+def _from_inputs(args) -> _Batch:
+    from maneuver.regress import batch as b
+    from maneuver.regress.matrix import Matrix, RunGroup, load_matrix
+
+    inputs = args.inputs or (["regress.toml"] if Path("regress.toml").is_file() else [])
+    if not inputs:
+        raise b.BatchError("give a regress.toml matrix or sequence files (no ./regress.toml here)")
+    matrices = [i for i in inputs if i.endswith(".toml")]
+    if matrices and (len(inputs) > 1 or args.vehicles):
+        raise b.BatchError("a matrix names its sequences and vehicles itself: give it alone")
+    if matrices:
+        path = Path(matrices[0])
+        matrix, text = load_matrix(path)
+        base, mpath = path.parent, str(path)
+    else:
+        single = len(inputs) == 1 and not glob.has_magic(inputs[0])
+        matrix = Matrix(name=Path(inputs[0]).stem if single else "batch",
+                        runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
+        base, mpath, text = Path.cwd(), "", ""
+    if args.bench:
+        matrix = matrix.model_copy(update={"runs": [r.model_copy(update={"bench": args.bench}) for r in matrix.runs]})
+    return _Batch(b.expand(matrix, base, mpath, text), matrix.name,
+                  {k: t.model_dump() for k, t in matrix.tolerances.items()}, matrix.workers,
+                  Path("runs") / matrix.name, matrix, mpath)
+
+
+def cmd_regress(args, err, out) -> int:
+    from maneuver.regress import batch as b
+
+    batch = _rerun(args) if args.rerun_failed is not None else _from_inputs(args)
+    plan, name, tolerances, workers = batch.plan, batch.name, batch.tolerances, batch.workers
+    matrix, mpath, default_out = batch.matrix, batch.matrix_path, batch.default_out
+    plan.specs[:] = [replace(s, mdf=args.mdf or s.mdf, html=args.run_reports) for s in plan.specs]
+    out_dir = args.out or default_out
+    if args.rerun_failed is not None and out_dir.resolve() == args.rerun_failed.resolve():
+        raise b.BatchError("the rerun needs its own --out folder: DIR keeps the batch it reruns")
+    workers = args.workers or workers or os.cpu_count() or 1
+
+    def progress(i: int, n: int, rec: dict) -> None:
+        why = f"  {rec['message'].splitlines()[0][:100]}" if rec["message"] and rec["verdict"] != "passed" else ""
+        out.print(f"[{i}/{n}] {rec['id']}: ", verdict_text(rec["verdict"]), why, sep="", markup=False, soft_wrap=True)
+
+    if args.dry_run:
+        return _dry_run(plan, out)
+    where = args.cluster or f"{workers} local worker{'s' if workers != 1 else ''}"
+    skipped = sum(r["verdict"] == "not applicable" for r in plan.decided.values())
+    if not args.quiet:
+        out.print(f"{name}: {len(plan.specs)} runs on {where}"
+                  + (f"; {skipped} sequence-vehicle pairs not applicable" if skipped else ""), markup=False)
+    wall0, started = time.perf_counter(), time.time()
+    result = b.run_batch(plan, b.BatchOptions(out=out_dir, name=name, workers=workers, cluster=args.cluster,
+                                              baseline=args.baseline, update_baseline=args.update_baseline,
+                                              tolerances=tolerances, progress=None if args.quiet else progress))
+    wall = time.perf_counter() - wall0
+    summary = (out_dir / "summary.txt").read_text(encoding="utf-8")
+    if not args.quiet:
+        out.print(summary.rstrip(), markup=False, highlight=False, soft_wrap=True)
+    out.print("verdict: ", verdict_text(result["verdict"]), f"  {len(plan.specs)} runs in {wall:.1f} s  ->  "
+              f"{out_dir}/index.html", sep="", soft_wrap=True, markup=False, highlight=False)
+    from maneuver.history.hook import record_batch
+    record_batch(args, out_dir, out, err, started, matrix, mpath)  # after batch.json: never changes the exit code
+    return b.exit_code(result)
+
+
+def _dry_run(plan, out) -> int:
+    """The batch's runs as they would go, each checked with its parameters; nothing runs."""
+    from maneuver.model.check import check_sequence
+
+    worst = EXIT_OK
+    specs = {s.id: s for s in plan.specs}
+    for rid in plan.order:
+        if rid in plan.decided:
+            rec = plan.decided[rid]
+            worst = EXIT_BAD if rec["verdict"] == "error" else worst
+            out.print(f"{rid}: ", verdict_text(rec["verdict"]), f"  {rec['message'].splitlines()[0]}", sep="",
+                      soft_wrap=True, markup=False, highlight=False)
+            continue
+        s = specs[rid]
+        try:
+            check_sequence(s.sequence, s.vehicle, s.bench, s.step_s, s.seed, s.physics_step_s,
+                           variation=dict(s.variation) or None)
+            out.print(f"{rid}: ok", markup=False, highlight=False, soft_wrap=True)
+        except ManeuverError as e:
+            worst = EXIT_BAD
+            out.print(f"{rid}: ", verdict_text("error"), sep="", soft_wrap=True, markup=False)
+            print_errors(e, out)
+    out.print(f"{len(plan.specs)} runs, {len(plan.decided)} decided without running", markup=False)
+    return worst
