@@ -68,28 +68,42 @@ class Planned:
 
 
 def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str = "") -> Planned:
-    from maneuver.dsl.parser import parse_file
-    from maneuver.model.check import check_model
-    from maneuver.params.vehicle import load_vehicle
+    """Every run of the matrix in its order, each checked: to run, or decided without running."""
+    ex = _Expander(base, matrix_path)
+    for gi, group in enumerate(matrix.runs):
+        extra = group_variations(group, gi, matrix_path, matrix_text)
+        vehicles = _paths(group.vehicles, base, "vehicle file") if group.vehicles else [None]
+        group = group.model_copy(update={"bench": _bench_ref(group.bench, base)})
+        for sp in _paths(group.sequences, base, "sequence file"):
+            ex.sequence(sp, group, vehicles, extra)
+    return ex.plan
 
-    plan = Planned([], [], {})
-    seen: set[str] = set()
 
-    def add(spec: RunSpec, record: dict | None = None) -> None:
-        if spec.id in seen:
+class _Expander:
+    def __init__(self, base: Path, matrix_path: str):
+        self.base, self.matrix_path = base, matrix_path
+        self.plan = Planned([], [], {})
+        self.seen: set[str] = set()
+
+    def add(self, spec: RunSpec, record: dict | None = None) -> None:
+        plan = self.plan
+        if spec.id in self.seen:
             excluded = plan.decided.get(spec.id, {}).get("message", "").startswith("excluded by the matrix")
             if not excluded:
                 raise BatchError(f"the run '{spec.id}' is in the matrix twice")
             del plan.decided[spec.id]  # a later group runs what an earlier one excluded
             plan.order.remove(spec.id)
-        seen.add(spec.id)
+        self.seen.add(spec.id)
         plan.order.append(spec.id)
         if record is None:
             plan.specs.append(spec)
         else:
             plan.decided[spec.id] = record
 
+    @staticmethod
     def refused(seq, vehicle: str | None, group: RunGroup, short: bool = False, variation=None) -> str | None:
+        from maneuver.model.check import check_model
+
         try:
             check_model(seq, vehicle, group.bench, seed=group.seed, variation=variation)
             return None
@@ -99,63 +113,59 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
         except ManeuverError as e:
             return str(e)
 
-    for gi, group in enumerate(matrix.runs):
-        extra = group_variations(group, gi, matrix_path, matrix_text)
-        vehicles = _paths(group.vehicles, base, "vehicle file") if group.vehicles else [None]
-        group = group.model_copy(update={"bench": _bench_ref(group.bench, base)})
-        for sp in _paths(group.sequences, base, "sequence file"):
-            stem = Path(sp).stem
-            common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise)
+    def sequence(self, sp: str, group: RunGroup, vehicles: list, extra) -> None:
+        """One sequence of a group against each of its vehicles."""
+        from maneuver.dsl.parser import parse_file
+
+        stem = Path(sp).stem
+        common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise)
+        try:
+            seq = parse_file(sp)
+        except ManeuverError as e:
+            return self.add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", render(e)))
+        if seq.vehicle is None and group.vehicles:
+            # a sequence that names no vehicle is sound if one of the group's vehicles passes
+            tried = [self.refused(seq, vp, group) for vp in vehicles]
+            own = None if None in tried else tried[0]
+        else:
+            own = self.refused(seq, None, group)
+        if own is not None:
+            return self.add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", own))
+        unloaded = seq.vehicle is not None and seq.vehicle.value is None
+        for vp in [None] if unloaded else vehicles:
+            self.pair(RunSpec(stem + (f"__{Path(vp).stem}" if vp else ""), vehicle=vp, **common), seq, vp, group,
+                      extra)
+
+    def pair(self, spec: RunSpec, seq, vp: str | None, group: RunGroup, extra) -> None:
+        """A sequence-vehicle pair: excluded, not applicable, an error, one run, or a study's runs."""
+        from maneuver.params.vehicle import load_vehicle
+
+        why = group.excluded(spec.id)
+        if why is not None:
+            return self.add(spec, _record(spec, "not applicable", f"excluded by the matrix: {why}"))
+        if vp is not None:
             try:
-                seq = parse_file(sp)
+                load_vehicle(vp)
             except ManeuverError as e:
-                add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", render(e)))
-                continue
-            if seq.vehicle is None and group.vehicles:
-                # a sequence that names no vehicle is sound if one of the group's vehicles passes
-                tried = [refused(seq, vp, group) for vp in vehicles]
-                own = None if None in tried else tried[0]
-            else:
-                own = refused(seq, None, group)
-            if own is not None:
-                add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", own))
-                continue
-            unloaded = seq.vehicle is not None and seq.vehicle.value is None
-            for vp in [None] if unloaded else vehicles:
-                spec = RunSpec(stem + (f"__{Path(vp).stem}" if vp else ""), vehicle=vp, **common)
-                why = group.excluded(spec.id)
-                if why is not None:
-                    add(spec, _record(spec, "not applicable", f"excluded by the matrix: {why}"))
-                    continue
-                if vp is not None:
-                    try:
-                        load_vehicle(vp)
-                    except ManeuverError as e:
-                        add(spec, _record(spec, "error", render(e)))
-                        continue
-                    why = refused(seq, vp, group, short=True)
-                    if why is not None:
-                        add(spec, _record(spec, "not applicable", why))
-                        continue
-                variations = seq.variations + extra
-                try:
-                    sets = variation_m.expand(variations)
-                except variation_m.VariationError as e:
-                    add(spec, _record(spec, "error", f"{sp}: {e.message}"))
-                    continue
-                if not variations:
-                    add(spec)
-                    continue
-                # the matrix's parameters on this pair: a parameter that has no effect here, or a
-                # value out of range, is each run's error, kept with its parameters for a rerun
-                first = refused(seq, vp, group, short=True, variation=sets[0].as_dict()) if extra else None
-                car = load_vehicle(vp) if vp else None
-                for ps in sets:
-                    run = replace(spec, id=f"{spec.id}__{ps.index:04d}", variation=ps.values, study=spec.id,
-                                  sample=ps.sample)
-                    problem = first or (_out_of_range(car, ps) if extra and car is not None else None)
-                    add(run, None if problem is None else _record(run, "error", f"{matrix_path}: {problem}"))
-    return plan
+                return self.add(spec, _record(spec, "error", render(e)))
+            why = self.refused(seq, vp, group, short=True)
+            if why is not None:
+                return self.add(spec, _record(spec, "not applicable", why))
+        variations = seq.variations + extra
+        try:
+            sets = variation_m.expand(variations)
+        except variation_m.VariationError as e:
+            return self.add(spec, _record(spec, "error", f"{spec.sequence}: {e.message}"))
+        if not variations:
+            return self.add(spec)
+        # the matrix's parameters on this pair: a parameter that has no effect here, or a
+        # value out of range, is each run's error, kept with its parameters for a rerun
+        first = self.refused(seq, vp, group, short=True, variation=sets[0].as_dict()) if extra else None
+        car = load_vehicle(vp) if vp else None
+        for ps in sets:
+            run = replace(spec, id=f"{spec.id}__{ps.index:04d}", variation=ps.values, study=spec.id, sample=ps.sample)
+            problem = first or (_out_of_range(car, ps) if extra and car is not None else None)
+            self.add(run, None if problem is None else _record(run, "error", f"{self.matrix_path}: {problem}"))
 
 
 def _out_of_range(car, ps) -> str | None:
@@ -193,22 +203,54 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
         baseline_m.load_baseline(opt.baseline)
     if opt.cluster and "://" not in opt.cluster:
         raise BatchError(f"--cluster {opt.cluster}: give the scheduler's address as tcp://HOST:PORT")
-    if out.exists():  # an earlier batch in this folder: none of its files may be mistaken for this one's
+    _clear_folder(out)
+    merge = _Merge(plan, opt)
+    wall0 = time.perf_counter()
+    interrupted = None
+    try:
+        if opt.cluster:
+            executors.run_dask(plan.specs, opt.cluster, merge.done)
+        else:
+            executors.run_local(plan.specs, opt.workers, merge.done)
+    except KeyboardInterrupt as e:  # the batch stops; what finished is kept and merged
+        interrupted = getattr(e, "reason", "interrupted")
+        for s in plan.specs:
+            if s.id not in merge.records:
+                merge.records[s.id] = _record(s, "aborted", f"not run: the batch was {interrupted}")
+    wall = time.perf_counter() - wall0
+    batch = _conclude([merge.records[rid] for rid in plan.order], opt, interrupted)
+    deferring_signals(write_outputs)(out, batch)
+    (out / "timing.json").write_text(json.dumps({  # wall-clock figures: not part of the batch's result
+        "wall_s": round(wall, 3), "workers": opt.workers, "cluster": opt.cluster, "cpu_count": os.cpu_count(),
+        "runs": dict(sorted(merge.walls.items()))}, indent=1) + "\n", encoding="utf-8")
+    return batch
+
+
+def _clear_folder(out: Path) -> None:
+    """An earlier batch in this folder: none of its files may be mistaken for this one's."""
+    if out.exists():
         shutil.rmtree(out / "runs", ignore_errors=True)
         for name in ("batch.json", "summary.txt", "junit.xml", "index.html", "timing.json"):
             (out / name).unlink(missing_ok=True)
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    records = dict(plan.decided)
-    by_id = {s.id: s for s in plan.specs}
-    walls: dict[str, float] = {}
-    total = len(plan.specs)
 
-    @deferring_signals
-    def done(res: dict) -> None:
-        spec = by_id[res["id"]]
+
+class _Merge:
+    """The runs' outcomes as they come back: each run's files into its folder, its record kept."""
+
+    def __init__(self, plan: Planned, opt: BatchOptions):
+        self.opt = opt
+        self.records = dict(plan.decided)
+        self.by_id = {s.id: s for s in plan.specs}
+        self.walls: dict[str, float] = {}
+        self.total = len(plan.specs)
+        self.done = deferring_signals(self._done)
+
+    def _done(self, res: dict) -> None:
+        spec = self.by_id[res["id"]]
         rec = _record(spec, res["verdict"], res["message"])
         if res["files"]:
-            folder = out / "runs" / spec.id
+            folder = self.opt.out / "runs" / spec.id
             folder.mkdir(parents=True, exist_ok=True)
             for name, data in res["files"].items():
                 (folder / name).write_bytes(data)
@@ -216,26 +258,14 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
             rec["report"] = "report.html" in res["files"]
             if "result.json" in res["files"]:
                 rec["figures"] = key_figures(json.loads(res["files"]["result.json"]))
-        records[spec.id] = rec
-        walls[spec.id] = round(res["wall_s"], 3)
-        if opt.progress:
-            opt.progress(len(walls), total, rec)
+        self.records[spec.id] = rec
+        self.walls[spec.id] = round(res["wall_s"], 3)
+        if self.opt.progress:
+            self.opt.progress(len(self.walls), self.total, rec)
 
-    wall0 = time.perf_counter()
-    interrupted = None
-    try:
-        if opt.cluster:
-            executors.run_dask(plan.specs, opt.cluster, done)
-        else:
-            executors.run_local(plan.specs, opt.workers, done)
-    except KeyboardInterrupt as e:  # the batch stops; what finished is kept and merged
-        interrupted = getattr(e, "reason", "interrupted")
-        for s in plan.specs:
-            if s.id not in records:
-                records[s.id] = _record(s, "aborted", f"not run: the batch was {interrupted}")
-    wall = time.perf_counter() - wall0
 
-    runs = [records[rid] for rid in plan.order]
+def _conclude(runs: list[dict], opt: BatchOptions, interrupted: str | None) -> dict:
+    """batch.json's content: the runs, the studies, the baseline's judgement, counts and verdict."""
     batch = {"schema": SCHEMA, "name": opt.name, "tolerances": opt.tolerances or {}, "runs": runs,
              "studies": studies(runs), "baseline": None, "interrupted": interrupted}
     if (opt.baseline is not None or opt.update_baseline) and interrupted is None:
@@ -251,10 +281,6 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
                      + (["aborted"] if interrupted else []))
     batch["counts"] = counts
     batch["verdict"] = "passed" if worst == "not applicable" else worst
-    deferring_signals(write_outputs)(out, batch)
-    (out / "timing.json").write_text(json.dumps({  # wall-clock figures: not part of the batch's result
-        "wall_s": round(wall, 3), "workers": opt.workers, "cluster": opt.cluster, "cpu_count": os.cpu_count(),
-        "runs": dict(sorted(walls.items()))}, indent=1) + "\n", encoding="utf-8")
     return batch
 
 

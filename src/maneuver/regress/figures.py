@@ -18,32 +18,40 @@ def key_figures(result: dict) -> dict[str, float | str]:
             out[f"{name}/check{i}/verdict"] = c["verdict"]
             if isinstance(c.get("actual"), (int, float)):
                 out[f"{name}/check{i}/actual"] = c["actual"]
-        for cd in step.get("coastdowns") or []:
-            if cd.get("superseded"):
-                continue  # measured on a dyno setting that then changed: not judged, not compared
-            base = f"{name}/coastdown{cd['index']}"
-            for b in cd["bands"]:
-                if b["t_measured_s"] is not None:
-                    out[f"{base}/band{b['v_high_kmh']:g}-{b['v_low_kmh']:g}/t_s"] = b["t_measured_s"]
-            for k in _FIT:
-                if (cd.get("fit") or {}).get(k) is not None:
-                    out[f"{base}/fit/{k}"] = cd["fit"][k]
-        stats = (step.get("statistics") or {}).get("fit") or {}
-        for k in _FIT:
-            if k in stats:
-                out[f"{name}/statistics/{k}/mean"] = stats[k]["mean"]
-                out[f"{name}/statistics/{k}/stdev"] = stats[k]["stdev"]
-        for i, tr in enumerate(step.get("traces") or [], 1):
-            for k, v in (tr.get("j2951") or {}).items():
-                out[f"{name}/trace{i}/{k}"] = v
-            for w, win in (tr.get("windows") or {}).items():
-                out[f"{name}/trace{i}/{w}_violations"] = win["violations"]
-        shifts = step.get("shifts") or {}
-        if shifts:
-            out[f"{name}/shifts/count"] = shifts["count"]
-            for k, v in shifts["statistics"].items():
-                out[f"{name}/shifts/{k}/mean"] = v["mean"]
+        _coastdowns(out, name, step)
+        _traces_and_shifts(out, name, step)
     return out
+
+
+def _coastdowns(out: dict, name: str, step: dict) -> None:
+    for cd in step.get("coastdowns") or []:
+        if cd.get("superseded"):
+            continue  # measured on a dyno setting that then changed: not judged, not compared
+        base = f"{name}/coastdown{cd['index']}"
+        for b in cd["bands"]:
+            if b["t_measured_s"] is not None:
+                out[f"{base}/band{b['v_high_kmh']:g}-{b['v_low_kmh']:g}/t_s"] = b["t_measured_s"]
+        for k in _FIT:
+            if (cd.get("fit") or {}).get(k) is not None:
+                out[f"{base}/fit/{k}"] = cd["fit"][k]
+    stats = (step.get("statistics") or {}).get("fit") or {}
+    for k in _FIT:
+        if k in stats:
+            out[f"{name}/statistics/{k}/mean"] = stats[k]["mean"]
+            out[f"{name}/statistics/{k}/stdev"] = stats[k]["stdev"]
+
+
+def _traces_and_shifts(out: dict, name: str, step: dict) -> None:
+    for i, tr in enumerate(step.get("traces") or [], 1):
+        for k, v in (tr.get("j2951") or {}).items():
+            out[f"{name}/trace{i}/{k}"] = v
+        for w, win in (tr.get("windows") or {}).items():
+            out[f"{name}/trace{i}/{w}_violations"] = win["violations"]
+    shifts = step.get("shifts") or {}
+    if shifts:
+        out[f"{name}/shifts/count"] = shifts["count"]
+        for k, v in shifts["statistics"].items():
+            out[f"{name}/shifts/{k}/mean"] = v["mean"]
 
 
 def numeric(figures: dict) -> dict[str, float]:
