@@ -23,7 +23,7 @@ from maneuver.sim import road_profile
 from maneuver.sim.environment import ROLLING_MODELS
 from maneuver.sim.powertrain import engine_rpm_at, road_speed_at
 from maneuver.sim.tyre import SURFACES
-from maneuver.sim.rls import max_inertia_ratio
+from maneuver.control.rls import max_inertia_ratio
 from maneuver.sim.roadload import Coefficients
 from maneuver.procedures import calibration as calibration_file
 from maneuver.procedures.corrections import REFERENCES

@@ -40,7 +40,7 @@ from maneuver.sim.road4 import FourWheelRoadModel
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
 from maneuver.sim.road_sim import RoadLoadSimulator, tyre_force
-from maneuver.sim.rls import ForceControlLaw
+from maneuver.control.rls import ForceControlLaw
 from maneuver.sim.roadload import Coefficients
 from maneuver.scheduler.figures import Figures
 from maneuver.scheduler.safety import SafetyLayer
