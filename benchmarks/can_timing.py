@@ -20,7 +20,7 @@ import can
 
 from maneuver.bench.can_bench import CanBench
 from maneuver.bench.dyno_sim import DynoPeer
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.scheduler.clock import RealTimePacer
 from maneuver.scheduler.runner import RunOptions, Runner
 

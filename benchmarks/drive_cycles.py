@@ -16,7 +16,7 @@ from pathlib import Path
 
 from maneuver import cycles
 from maneuver.dsl.parser import parse
-from maneuver.model.check import check_model
+from maneuver.plan import check_model
 from maneuver.params.vehicle import load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.procedures.statistics import precision_pct
 from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.sim.roadload import Coefficients

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 _CHILD = textwrap.dedent("""
     import json, resource, sys, tempfile, time
     from pathlib import Path
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.scheduler.runner import RunOptions, Runner
     seq, step, phys, repeat = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
     best = 0.0

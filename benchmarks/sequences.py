@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.scheduler.runner import RunOptions, Runner
 
 ROOT = Path(__file__).resolve().parent.parent

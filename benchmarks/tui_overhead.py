@@ -15,7 +15,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.live import Live
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.tui import Dashboard
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.report.reports import write_reports
 from maneuver.report.result import write_result
 from maneuver.scheduler.runner import RunOptions, Runner

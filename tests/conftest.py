@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from maneuver.model.check import Plan, check_model
+from maneuver.plan import Plan, check_model
 from maneuver.dsl.parser import parse
 from maneuver.params.vehicle import Vehicle, load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner

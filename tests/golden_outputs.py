@@ -48,7 +48,7 @@ def cases() -> list[tuple[str, str, dict, dict | None]]:
 
 def run_case(rel: str, steps: dict, variation: dict | None, out: Path) -> dict[str, str]:
     """Run one case into `out` as `maneuver run` does (load-cell noise on); -> file name -> sha256."""
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.report.result import write_result
     from maneuver.scheduler.runner import RunOptions, Runner
 

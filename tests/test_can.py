@@ -26,7 +26,7 @@ import pytest
 from maneuver.bench.can_bench import CanBench
 from maneuver.bench.dyno_sim import DynoPeer
 from maneuver.errors import BenchInitError, RunAborted, SourceErrors
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.report.result import result_dict, write_result
 from maneuver.scheduler.clock import RealTimePacer

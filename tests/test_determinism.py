@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from conftest import ROOT
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.report.result import write_result
 from maneuver.scheduler.runner import RunOptions, Runner
 

@@ -275,7 +275,7 @@ def test_road_effects_sequence_shifts_the_band_times_each_way():
     """sequences/road_effects.mnv, whose checks cannot compare one step with another: against still
     air a head wind shortens every band (more resistance), a tail wind lengthens it, the 2 % grade
     shortens it most; the fit moves f1 by the wind's 1/2 rho Cd A 2 w and f0 by m g sin(atan 0.02)."""
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.scheduler.runner import RunOptions, Runner
 
     res = Runner(check_sequence(ROOT / "sequences" / "road_effects.mnv"), RunOptions(noise=False)).run()

@@ -9,7 +9,7 @@ import tomllib
 import pytest
 
 from maneuver.errors import SourceErrors
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.params.vehicle import load_vehicle
 from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.sim import wheels as wh

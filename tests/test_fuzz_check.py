@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from maneuver import units
 from maneuver.dsl.parser import parse
 from maneuver.errors import SourceError, SourceErrors
-from maneuver.model.check import Plan, check_model, check_sequence
+from maneuver.plan import Plan, check_model, check_sequence
 from maneuver.model.signals import SIGNALS
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -18,7 +18,7 @@ from maneuver.dsl.parser import parse, parse_file
 from maneuver.errors import (ConfigFileError, ManeuverError, SequenceSemanticError, SequenceSyntaxError, SourceError,
                              SourceErrors, Span)
 from maneuver.model import sequence as m
-from maneuver.model.check import check_model, check_sequence
+from maneuver.plan import check_model, check_sequence
 
 ROOT = Path(__file__).resolve().parent.parent
 SEQUENCES = ROOT / "sequences"
@@ -452,7 +452,10 @@ def _walk(obj, where="seq"):
             yield from _walk(v, f"{where}[{k!r}]")
 
 
-@pytest.mark.parametrize("path", ["all", "coastdown.mnv"])
+SHIPPED_SEQUENCES = sorted(str(p.relative_to(SEQUENCES)) for p in SEQUENCES.rglob("*.mnv"))
+
+
+@pytest.mark.parametrize("path", ["all"] + SHIPPED_SEQUENCES)
 def test_no_lark_tree_or_token_survives(path):
     seq = parse(ALL_STATEMENTS) if path == "all" else parse_file(SEQUENCES / path)
     seen = 0

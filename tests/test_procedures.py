@@ -16,7 +16,7 @@ import pytest
 
 from maneuver.bench.load_cell import LoadCell
 from maneuver.errors import SourceErrors
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.params.bench import LoadCell as LoadCellParams, load_bench
 from maneuver.procedures import corrections, statistics
 from maneuver.report.result import result_dict
@@ -212,7 +212,7 @@ def test_force_control_refuses_an_inertia_it_cannot_simulate_stably(tmp_path):
 
 def test_beyond_the_stability_limit_force_control_really_fails(tmp_path, monkeypatch):
     # the limit is not a guess: with it lifted, a car of 7.9 times the rollers' mass misses its bands
-    import maneuver.model.check as check
+    import maneuver.plan.context as check
 
     monkeypatch.setattr(check, "max_inertia_ratio", lambda dt: 100.0)
     heavy = tmp_path / "heavy.toml"

@@ -16,7 +16,7 @@ from maneuver.cli import main
 from maneuver.dsl.parser import parse
 from maneuver.errors import SourceError
 from maneuver.model import variation
-from maneuver.model.check import check_model
+from maneuver.plan import check_model
 from maneuver.params import overrides
 from maneuver.params.vehicle import load_vehicle
 from maneuver.regress import batch as b

@@ -14,7 +14,7 @@ import pytest
 from asammdf import MDF
 from junitparser import Error, Failure, JUnitXml, Skipped
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.report.reports import write_reports
 from maneuver.report.result import write_result
 from maneuver.scheduler.runner import RunOptions, Runner

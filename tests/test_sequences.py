@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.scheduler.runner import RunOptions, Runner
 
 from conftest import ROOT

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from rich.console import Console
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.tui import Dashboard, PlainLines
 

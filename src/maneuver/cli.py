@@ -136,7 +136,7 @@ def _print_errors(err: ManeuverError, console: Console) -> None:
 
 
 def cmd_check(args, err: Console, out: Console) -> int:
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
 
     worst = EXIT_OK
     for f in args.files:
@@ -150,7 +150,7 @@ def cmd_check(args, err: Console, out: Console) -> int:
 
 
 def cmd_run(args, err: Console, out: Console) -> int:
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.report.result import EXIT_CODES, write_result
     from maneuver.scheduler.runner import RunOptions, Runner
 
@@ -392,7 +392,7 @@ def cmd_regress(args, err: Console, out: Console) -> int:
 
 def _dry_run(plan, out: Console) -> int:
     """The batch's runs as they would go, each checked with its parameters; nothing runs."""
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
 
     worst = EXIT_OK
     specs = {s.id: s for s in plan.specs}

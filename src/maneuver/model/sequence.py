@@ -165,10 +165,9 @@ class DecelerateWith:
 
 @dataclass(frozen=True, slots=True)
 class SetEnv:
-    """Set part of the environment or a vehicle parameter: what, and its value(s)."""
+    """`set SETTING`: part of the environment or a vehicle parameter, from here on."""
 
-    what: str  # wind | grade | bend | straight | temperature | pressure | surface | cd | frontal_area | mass | trailer
-    values: tuple  # Quantities, and for surface ((wheels, name, span), ...), for bend the side
+    setting: object  # a maneuver.settings.Setting (wind, grade, surface, ...): its check and its effect
     span: Span
     timeout: None = None
 
@@ -178,7 +177,7 @@ class WhenSet:
     """From here to the end of the step: the first time the condition holds, apply the setting."""
 
     condition: "Condition"
-    setting: SetEnv
+    setting: object  # as in SetEnv; its span is the whole `when` statement's
     span: Span
     timeout: None = None
 

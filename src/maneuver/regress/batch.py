@@ -72,7 +72,7 @@ class Planned:
 
 def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str = "") -> Planned:
     from maneuver.dsl.parser import parse_file
-    from maneuver.model.check import check_model
+    from maneuver.plan import check_model
     from maneuver.params.vehicle import load_vehicle
 
     plan = Planned([], [], {})

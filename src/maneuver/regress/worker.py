@@ -55,7 +55,7 @@ def _render(e: ManeuverError) -> str:
 
 def run_spec(spec_dict: dict) -> dict:
     """Check and run one spec; never raises for anything the run itself does."""
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.report.reports import write_reports
     from maneuver.report.result import write_result
     from maneuver.scheduler.runner import RunOptions, Runner

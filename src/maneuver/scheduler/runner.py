@@ -23,9 +23,9 @@ from maneuver.model.signals import FIGURES
 from maneuver.procedures.calibration import to_toml as calibration_toml
 from maneuver.criteria.trace_checks import judge_shifts, judge_traces
 from maneuver.driver.robot import DriverRobot
-from maneuver.errors import BenchInitError, RunAborted, Span
+from maneuver.errors import BenchInitError, RunAborted
 from maneuver.model import sequence as m
-from maneuver.model.check import Plan
+from maneuver.plan import Plan
 from maneuver.report.events import EventLog
 from maneuver.report.recording import CsvRecorder, NullRecorder
 from maneuver.scheduler import actions as act
@@ -34,8 +34,6 @@ from maneuver.scheduler.conditions import compile_condition, describe, reader
 from maneuver.scheduler.signals import Signals
 from maneuver.model.signals import RECORDED_PER_WHEEL
 from maneuver.sim.car import CarOnRollers, FourWheelCar, wheel_mass_kg
-from maneuver.sim import road_profile
-from maneuver.sim.tyre import Surface
 from maneuver.sim.road4 import FourWheelRoadModel
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
@@ -301,48 +299,42 @@ class Runner:
         self.road.extra_N = 0.0
 
     def apply_setting(self, node) -> None:
-        """A `set` statement: the environment or a vehicle parameter, from now on."""
-        env, what, vals = self.env, node.what, node.values
-        if what == "wind":
-            env.wind_mps = vals[0].value
-            env.wind_from_rad = vals[1].value if vals[1] is not None else 0.0
-        elif what == "bend":
-            env.bend_radius_m, env.bend_left = vals[0].value, vals[1] == "left"
-        elif what == "straight":
-            env.bend_radius_m = 0.0
-        elif what == "surface":
-            for wheels, name, _ in vals:
-                if isinstance(name, tuple):  # raw coefficients of the tyre law
-                    c1, c2, c3, c4, c5 = (x.value if x is not None else None for x in name[1:])
-                    given = (("c4_s_per_m", c4), ("c5_per_kN2", c5))  # c5 may come without c4
-                    name = Surface(c1, c2, c3, **{k: x for k, x in given if x is not None})
-                for i in _WHEELS[wheels]:
-                    env.surface[i] = name
-        elif what == "rolling_resistance":
-            x = vals[0]
-            self.env.rolling = x.value if hasattr(x, "value") else x
-        elif what == "road_profile":  # from here on, the road changes with the distance driven
-            self._profile = road_profile.load(Path(self.plan.sequence.path).parent / vals[0])
-            self._profile_d0 = self.sig.distance_m
-            self._profile_i = -1
-        elif what == "control":  # speed control (vehicle in the loop) or force control (classic RLS)
-            force = vals[0] == "force"
-            if force != self._force_control and self._road_mode:
-                self._road_mode = False
-                self._force_control = force
-                self.simulate_road()  # restart the road model from the rollers' speed
+        """A setting (maneuver/settings/) of a `set` statement or of a `when`: from now on."""
+        setting = node.setting if isinstance(node, m.SetEnv) else node
+        setting.apply(self)
+        self.events.emit(self.sig.t_s, "set", what=setting.what, text=setting.text())
+
+    # ---- what a setting changes (settings.SettingTarget) ----------------------------------------
+    @property
+    def test_mass_kg(self) -> float:
+        return self.plan.vehicle.mass.test_mass_kg
+
+    def added_mass(self, kg: float) -> None:
+        """More (or less) mass for the road equation to move."""
+        self.road.set_added_mass(kg)
+
+    def follow_road_profile(self, profile) -> None:
+        """From here on, the road changes with the distance driven."""
+        self._profile = profile
+        self._profile_d0 = self.sig.distance_m
+        self._profile_i = -1
+
+    def set_road_control(self, force: bool) -> None:
+        """Speed control (vehicle in the loop) or force control (classic RLS)."""
+        if force != self._force_control and self._road_mode:
+            self._road_mode = False
             self._force_control = force
-        elif what == "brake":  # a pressure held on some wheels' brakes (a blocked wheel)
-            for i in _WHEELS[vals[1]]:
-                self._car.extra_brake[i] = vals[0].value
-        elif what in ("grade", "temperature", "pressure", "cd", "frontal_area", "mass", "trailer"):
-            attr = {"temperature": "temperature_K", "pressure": "pressure_Pa", "trailer": "trailer_kg",
-                    "mass": "mass_kg"}.get(what, what)
-            setattr(env, attr, vals[0].value)
-        if what in ("mass", "trailer"):  # more (or less) mass for the road equation to move
-            m0 = self.plan.vehicle.mass.test_mass_kg
-            self.road.set_added_mass((env.mass_kg if env.mass_kg is not None else m0) - m0 + env.trailer_kg)
-        self.events.emit(self.sig.t_s, "set", what=what, text=node_text(node))
+            self.simulate_road()  # restart the road model from the rollers' speed
+        self._force_control = force
+
+    def hold_brakes(self, wheels: tuple[int, ...], pressure: float) -> None:
+        """A pressure held on some wheels' brakes (a blocked wheel)."""
+        for i in wheels:
+            self._car.extra_brake[i] = pressure
+
+    def input_path(self, name: str) -> Path:
+        """A file the sequence names, relative to its folder."""
+        return Path(self.plan.sequence.path).parent / name
 
     def _follow_profile(self) -> None:
         prof = self._profile
@@ -834,32 +826,6 @@ class Runner:
 
 _WHEEL_SLOTS = tuple(tuple(f"{name}_{w}" for name in ("roller_speed", "wheel_speed", "slip", "tyre_force",
                                                        "normal_load")) for w in ("fl", "fr", "rl", "rr"))
-_WHEELS = {"all": (0, 1, 2, 3), "left": (0, 2), "right": (1, 3), "front": (0, 1), "rear": (2, 3),
-           "front_left": (0,), "front_right": (1,), "rear_left": (2,), "rear_right": (3,)}
-
-
-def node_text(node) -> str:
-    """A setting as the sequence writes it after `set` (events.jsonl `set` events): source spans and
-    the parser's tuples are rendered, never shown as Python reprs."""
-    what, values = node.what, node.values
-    if what == "road_profile":
-        return f'road profile "{values[0]}"'
-    if what == "wind" and values[1] is not None:
-        return f"wind {values[0].text} from {values[1].text}"
-    if what == "brake":  # stored as (pressure, wheels), written wheels first
-        return f"brake {values[1]} {values[0].text}"
-    parts = [what]
-    for v in values:
-        if v is None or isinstance(v, Span):
-            continue
-        if isinstance(v, tuple):  # one part of `set surface`: wheels, a name or raw c1..c5, span
-            wheels, name = v[0], v[1]
-            if isinstance(name, tuple):
-                name = " ".join(f"c{k} {q.text}" for k, q in enumerate(name[1:], start=1) if q is not None)
-            parts.append(f"{wheels} {name}")
-        else:
-            parts.append(getattr(v, "text", str(v)))
-    return " ".join(parts)
 
 
 def _rollers_below(bench, limit: float):

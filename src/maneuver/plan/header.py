@@ -1,0 +1,127 @@
+"""The header of a sequence (or the command line, which wins): the control and physics steps, the
+recording rate, the vehicle, the bench and a saved calibration.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from maneuver.errors import PluginNotFound, SourceError, SourceErrors, Span
+from maneuver.model import sequence as m
+from maneuver.model.benches import LAYOUTS, UnknownBenchKind, bench_kind
+from maneuver.model.constants import DEFAULT_BENCH, DEFAULT_RECORD_HZ, DEFAULT_TIMESTEP_S
+from maneuver.params.bench import Bench as BenchParams
+from maneuver.params.bench import load_bench, resolve_bench
+from maneuver.params.vehicle import Vehicle, load_vehicle
+from maneuver.plan.context import Context
+from maneuver.plan.files import is_file
+from maneuver.procedures import calibration as calibration_file
+from maneuver.sim.roadload import Coefficients
+
+_HEADER = Span(1, 1, 1)  # where an error about the command line, or a line the header lacks, points
+
+
+def _step_setting(c: Context, q: m.Quantity | None, override: float | None, default: float, what: str) -> float:
+    """A step from the file or the command line (which wins), between 0.1 ms and 100 ms."""
+    value = default
+    if q is not None and c.dim(q, "time", f"the {what}"):
+        if not 1e-4 <= q.value <= 0.1:
+            c.error(q.span, f"the {what} must lie between 0.1 ms and 100 ms, got {q.text}")
+        else:
+            value = q.value
+    if override is not None:
+        if not 1e-4 <= override <= 0.1:
+            c.error(_HEADER, f"the {what} must lie between 0.1 ms and 100 ms, got {override * 1e3:g} ms "
+                             "(from the command line)")
+        else:
+            value = override
+    return value
+
+
+def steps(c: Context, timestep_s: float | None, physics_step_s: float | None) -> tuple[float, float, float]:
+    """-> the control step, the physics step of the plant (a whole fraction of it), the recording rate."""
+    seq = c.seq
+    dt = _step_setting(c, seq.timestep, timestep_s, DEFAULT_TIMESTEP_S, "timestep")
+    c.dt = dt
+    h = _step_setting(c, seq.physics_step, physics_step_s, dt, "physics step")
+    if h > dt + 1e-12 or abs(dt / h - round(dt / h)) > 1e-6:
+        span = seq.physics_step.span if (seq.physics_step is not None and physics_step_s is None) else _HEADER
+        c.error(span, f"the physics step ({h * 1e3:g} ms) must divide the timestep ({dt * 1e3:g} ms) a whole "
+                      "number of times")
+        h = dt
+    record_hz = DEFAULT_RECORD_HZ
+    if seq.record_rate is not None and c.dim(seq.record_rate, "frequency", "the recording rate"):
+        if not 0.0 < seq.record_rate.value <= 1.0 / dt + 1e-9:
+            c.error(seq.record_rate.span, f"the recording rate must lie in (0, {1.0 / dt:g} Hz], "
+                                          f"the control rate; got {seq.record_rate.text}")
+        else:
+            record_hz = seq.record_rate.value
+    return dt, h, record_hz
+
+
+def vehicle(c: Context, override: str | Path | None) -> tuple[Vehicle | None, str | None]:
+    """-> the vehicle and its path: the command line's, the header's, or none ('vehicle none')."""
+    seq = c.seq
+    path = None
+    if override is not None:
+        path = str(override)
+    elif seq.vehicle is not None and seq.vehicle.value is None:
+        c.unloaded = True  # 'vehicle none'
+    elif seq.vehicle is not None:
+        path = str(c.base / seq.vehicle.value) if not Path(seq.vehicle.value).is_absolute() else seq.vehicle.value
+    else:
+        c.error(_HEADER, "the sequence names no vehicle",
+                'add a line such as: vehicle "../vehicles/sedan_1600.toml", or pass --vehicle FILE')
+    if path is None:
+        return None, None
+    if not is_file(path) and override is None and seq.vehicle is not None:
+        c.error(seq.vehicle.span, f"vehicle file not found: {path}", "paths are relative to the sequence file's folder")
+        return None, path
+    return c.collect(load_vehicle, path), path
+
+
+def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
+    """-> the bench file (by name or path) and the reference as given; its kind must offer its layout."""
+    seq = c.seq
+    ref = override or (seq.bench.value if seq.bench is not None else DEFAULT_BENCH)
+    params: BenchParams | None = None
+    try:
+        path = resolve_bench(ref, None if override else c.base)
+        if not is_file(path):
+            raise PluginNotFound(f"bench file not found: {path}")
+        params = load_bench(path)
+        try:
+            kind = bench_kind(params.kind)
+        except UnknownBenchKind as e:
+            raise PluginNotFound(str(e)) from None
+        c.capabilities = kind.capabilities
+        if params.layout not in kind.layouts:
+            raise PluginNotFound(f"the {params.kind} bench has no layout '{params.layout}'; "
+                                 f"it offers: {', '.join(sorted(kind.layouts))}")
+    except PluginNotFound as e:
+        c.error(seq.bench.span if (seq.bench is not None and not override) else _HEADER, str(e))
+    except SourceErrors as e:
+        c.errors.extend(e.errors)
+    except SourceError as e:
+        c.errors.append(e)
+    if params is not None:
+        c.bench, c.bench_name = params, params.name
+        c.layout_name, c.layout = params.layout, LAYOUTS.get(params.layout)
+    return params, ref
+
+
+def calibration(c: Context, override: str | Path | None) -> tuple[Coefficients | None, str | None]:
+    """-> a saved parasitic-loss calibration of this bench (replacing the bench file's), and its name
+    as written."""
+    seq = c.seq
+    name = str(override) if override is not None else (seq.calibration.value if seq.calibration is not None else None)
+    if name is None or c.bench is None:
+        return None, name
+    path = Path(override) if override is not None else c.base / seq.calibration.value
+    if not is_file(path):
+        c.error(seq.calibration.span if override is None else _HEADER,
+                f"calibration file not found: {path}" + (" (from the command line)" if override is not None else ""),
+                "paths are relative to the sequence file's folder (on the command line: to the current "
+                "folder); a calibration run writes calibration.toml")
+        return None, name
+    return c.collect(calibration_file.load, path, c.bench.name), name
