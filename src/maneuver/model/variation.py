@@ -50,25 +50,10 @@ def _draws(s: m.Sample) -> np.ndarray:
 
 def expand(variations: tuple[m.Vary | m.Sample, ...]) -> list[ParameterSet]:
     """Every parameter set of a study; one empty set when there is nothing to vary."""
-    keys: dict[str, m.Span] = {}
-    for v in variations:
-        try:
-            key = overrides.resolve(v.key)
-        except overrides.OverrideError as e:
-            raise VariationError(v.span, e.message, e.hint) from None
-        if key in keys:
-            raise VariationError(v.span, f"'{v.key}' is varied twice (line {keys[key].line} varies it too)")
-        keys[key] = v.span
+    _check_keys(variations)
     grid = [v for v in variations if isinstance(v, m.Vary)]
     samples = [v for v in variations if isinstance(v, m.Sample)]
-    if len({s.n for s in samples}) > 1:
-        raise VariationError(samples[1].span, f"the samples of a study are drawn together: n {samples[1].n} here, "
-                                              f"n {samples[0].n} on line {samples[0].span.line}",
-                             "give every sample line the same n")
-    runs = math.prod(len(v.values) for v in grid) * (samples[0].n if samples else 1)
-    if runs > MAX_RUNS:
-        raise VariationError(variations[0].span, f"a study of {runs} runs: at most {MAX_RUNS} can run",
-                             "vary fewer values or draw fewer samples")
+    _check_size(variations, grid, samples)
     grid_keys = [overrides.resolve(v.key) for v in grid]
     sample_keys = [overrides.resolve(s.key) for s in samples]
     draws = [_draws(s) for s in samples]
@@ -79,6 +64,31 @@ def expand(variations: tuple[m.Vary | m.Sample, ...]) -> list[ParameterSet]:
             values = tuple(zip(grid_keys, point)) + tuple((key, float(d[k])) for key, d in zip(sample_keys, draws))
             out.append(ParameterSet(len(out), values, k if n else None))
     return out
+
+
+def _check_keys(variations: tuple[m.Vary | m.Sample, ...]) -> None:
+    """Every varied parameter exists, and is varied once."""
+    keys: dict[str, m.Span] = {}
+    for v in variations:
+        try:
+            key = overrides.resolve(v.key)
+        except overrides.OverrideError as e:
+            raise VariationError(v.span, e.message, e.hint) from None
+        if key in keys:
+            raise VariationError(v.span, f"'{v.key}' is varied twice (line {keys[key].line} varies it too)")
+        keys[key] = v.span
+
+
+def _check_size(variations: tuple[m.Vary | m.Sample, ...], grid: list[m.Vary], samples: list[m.Sample]) -> None:
+    """The samples are drawn together (one n), and the study is not too big to run."""
+    if len({s.n for s in samples}) > 1:
+        raise VariationError(samples[1].span, f"the samples of a study are drawn together: n {samples[1].n} here, "
+                                              f"n {samples[0].n} on line {samples[0].span.line}",
+                             "give every sample line the same n")
+    runs = math.prod(len(v.values) for v in grid) * (samples[0].n if samples else 1)
+    if runs > MAX_RUNS:
+        raise VariationError(variations[0].span, f"a study of {runs} runs: at most {MAX_RUNS} can run",
+                             "vary fewer values or draw fewer samples")
 
 
 def spans(variations: tuple[m.Vary | m.Sample, ...]) -> dict[str, m.Span]:

@@ -42,21 +42,28 @@ def locate(text: str, loc: tuple) -> Span:
         path = table + [p.strip().strip('"') for p in m.group(1).split(".")]
         if not keys or path != keys[: len(path)]:
             continue
-        j = raw.index("=") + 1
-        if len(path) < len(keys):  # an inline table holding the key: mass = { test_mass_kg = -5 }
-            inner = re.search(r"[{,]\s*\"?" + re.escape(keys[-1]) + r"\"?\s*=\s*", raw[j:])
-            if inner is None:
-                if len(path) > best_len:
-                    best, best_len = Span(i, raw.index(m.group(1)) + 1, len(m.group(1))), len(path)
-                continue
-            j += inner.end()
-        else:
-            while j < len(raw) and raw[j] == " ":
-                j += 1
-        value_text = re.split(r"[#,}]" if len(path) < len(keys) else "#", raw[j:])[0].rstrip()
+        inline = len(path) < len(keys)  # an inline table holding the key: mass = { test_mass_kg = -5 }
+        j = _value_start(raw, inline, keys[-1])
+        if j is None:  # the inline table does not hold it: the key of the table is the best so far
+            if len(path) > best_len:
+                best, best_len = Span(i, raw.index(m.group(1)) + 1, len(m.group(1))), len(path)
+            continue
+        value_text = re.split(r"[#,}]" if inline else "#", raw[j:])[0].rstrip()
         return Span(i, j + 1, max(1, len(value_text)))
     # a missing key: point at its table's header
     return best
+
+
+def _value_start(raw: str, inline: bool, key: str) -> int | None:
+    """Where the value after a line's '=' starts; in an inline table, the value of `key` in it
+    (None when the table does not hold it)."""
+    j = raw.index("=") + 1
+    if inline:
+        inner = re.search(r"[{,]\s*\"?" + re.escape(key) + r"\"?\s*=\s*", raw[j:])
+        return j + inner.end() if inner is not None else None
+    while j < len(raw) and raw[j] == " ":
+        j += 1
+    return j
 
 
 def load(path: str | Path, model: type[M], what: str) -> M:
@@ -67,64 +74,79 @@ def loads(text: str, path: str, model: type[M], what: str) -> M:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        msg = str(e)
-        pos = _TOML_POS.search(msg)
-        line, col = (int(pos.group(1)), int(pos.group(2))) if pos else (1, 1)
-        msg = _TOML_POS.sub("", msg).strip()
-        hint = None
-        if msg.startswith("Expected newline or end of document"):
-            hint = "one 'key = value' a line; a value has no unit (the unit is in the key's name: test_mass_kg = 1600.0)"
-        elif msg.startswith("Cannot overwrite a value"):
-            hint = "this key is given twice"
-        elif msg.startswith("Cannot declare ("):  # "Cannot declare ('mass',) twice": say it in TOML's words
-            table = ".".join(re.findall(r"'([^']*)'", msg))
-            msg = f"the table [{table}] is declared twice"
-        if msg.startswith(("Cannot overwrite", "the table [")):
-            lines = text.split("\n")
-            if 1 <= line <= len(lines):  # tomllib points past the key or header; the culprit is its start
-                col = len(lines[line - 1]) - len(lines[line - 1].lstrip()) + 1
-        raise ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}", hint, source=text) from None
+        raise _decode_error(text, path, e) from None
     try:
         return model.model_validate(data)
     except ValidationError as e:
-        errors = []
-        # a misspelt key also makes the right one missing: report only the misspelling
-        misspelt = set()
-        for err in e.errors():
-            loc = tuple(err.get("loc", ()))
-            if err.get("type") == "extra_forbidden" and loc:
-                parent = _submodel(model, loc[:-1])
-                for close in difflib.get_close_matches(str(loc[-1]), list(parent.model_fields) if parent else [],
-                                                       n=1, cutoff=0.6):
-                    misspelt.add(loc[:-1] + (close,))
-        for err in e.errors():
-            loc = tuple(err.get("loc", ()))
-            keypath = ".".join(str(k) for k in loc) or "(file)"
-            kind = err.get("type", "")
-            msg = err.get("msg", "invalid value")
-            hint = None
-            if kind == "extra_forbidden":
-                parent = _submodel(model, loc[:-1])
-                known = list(parent.model_fields) if parent else []
-                close = difflib.get_close_matches(str(loc[-1]), known, n=1, cutoff=0.6)
-                msg = f"unknown {what} parameter '{keypath}'"
-                hint = f"did you mean '{close[0]}'?" if close else ("known here: " + ", ".join(known) if known else None)
-            elif kind == "missing":
-                if loc in misspelt:
-                    continue
-                msg = f"missing {what} parameter '{keypath}'"
-            elif kind in _BOUNDS and isinstance(err.get("input"), (int, float)):
-                word, limit = next((w, err["ctx"][k]) for k, w in _BOUNDS[kind].items())
-                msg = f"{keypath} = {err['input']!r} is out of range: it must be {word} {limit:g}"
-            elif kind == "value_error" and "ctx" in err:
-                msg = str(err["ctx"].get("error", msg))
-                msg = msg if not loc else f"{keypath}: {msg}"
-            else:
-                msg = f"{keypath}: {msg}"
-            errors.append(ConfigFileError(path, locate(text, loc), msg, hint, source=text))
+        errors = _validation_errors(text, path, model, what, e)
         if len(errors) == 1:
             raise errors[0] from None
         raise SourceErrors(errors) from None
+
+
+def _decode_error(text: str, path: str, e: tomllib.TOMLDecodeError) -> ConfigFileError:
+    """TOML that does not parse, at tomllib's position, in the words of the file's format."""
+    msg = str(e)
+    pos = _TOML_POS.search(msg)
+    line, col = (int(pos.group(1)), int(pos.group(2))) if pos else (1, 1)
+    msg = _TOML_POS.sub("", msg).strip()
+    hint = None
+    if msg.startswith("Expected newline or end of document"):
+        hint = "one 'key = value' a line; a value has no unit (the unit is in the key's name: test_mass_kg = 1600.0)"
+    elif msg.startswith("Cannot overwrite a value"):
+        hint = "this key is given twice"
+    elif msg.startswith("Cannot declare ("):  # "Cannot declare ('mass',) twice": say it in TOML's words
+        table = ".".join(re.findall(r"'([^']*)'", msg))
+        msg = f"the table [{table}] is declared twice"
+    if msg.startswith(("Cannot overwrite", "the table [")):
+        lines = text.split("\n")
+        if 1 <= line <= len(lines):  # tomllib points past the key or header; the culprit is its start
+            col = len(lines[line - 1]) - len(lines[line - 1].lstrip()) + 1
+    return ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}", hint, source=text)
+
+
+def _validation_errors(text: str, path: str, model: type[BaseModel], what: str,
+                       e: ValidationError) -> list[ConfigFileError]:
+    """Each of pydantic's errors at the key it is about; a misspelt key also makes the right one
+    missing: only the misspelling is reported."""
+    misspelt = set()
+    for err in e.errors():
+        loc = tuple(err.get("loc", ()))
+        if err.get("type") == "extra_forbidden" and loc:
+            parent = _submodel(model, loc[:-1])
+            for close in difflib.get_close_matches(str(loc[-1]), list(parent.model_fields) if parent else [],
+                                                   n=1, cutoff=0.6):
+                misspelt.add(loc[:-1] + (close,))
+    errors = []
+    for err in e.errors():
+        loc = tuple(err.get("loc", ()))
+        if err.get("type", "") == "missing" and loc in misspelt:
+            continue
+        msg, hint = _explain(err, loc, model, what)
+        errors.append(ConfigFileError(path, locate(text, loc), msg, hint, source=text))
+    return errors
+
+
+def _explain(err: dict, loc: tuple, model: type[BaseModel], what: str) -> tuple[str, str | None]:
+    """One validation error as a message and a hint."""
+    keypath = ".".join(str(k) for k in loc) or "(file)"
+    kind = err.get("type", "")
+    msg = err.get("msg", "invalid value")
+    if kind == "extra_forbidden":
+        parent = _submodel(model, loc[:-1])
+        known = list(parent.model_fields) if parent else []
+        close = difflib.get_close_matches(str(loc[-1]), known, n=1, cutoff=0.6)
+        return (f"unknown {what} parameter '{keypath}'",
+                f"did you mean '{close[0]}'?" if close else ("known here: " + ", ".join(known) if known else None))
+    if kind == "missing":
+        return f"missing {what} parameter '{keypath}'", None
+    if kind in _BOUNDS and isinstance(err.get("input"), (int, float)):
+        word, limit = next((w, err["ctx"][k]) for k, w in _BOUNDS[kind].items())
+        return f"{keypath} = {err['input']!r} is out of range: it must be {word} {limit:g}", None
+    if kind == "value_error" and "ctx" in err:
+        msg = str(err["ctx"].get("error", msg))
+        return (msg if not loc else f"{keypath}: {msg}"), None
+    return f"{keypath}: {msg}", None
 
 
 _BOUNDS = {
