@@ -36,7 +36,7 @@ step drive:
 
 
 def make_run(out: Path, seq: Path) -> Path:
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.scheduler.runner import RunOptions
     from maneuver.session import run_plan
 

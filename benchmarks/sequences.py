@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.report.sinks import close_sinks, open_sinks
 from maneuver.scheduler.runner import RunOptions, Runner
 

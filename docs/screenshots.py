@@ -23,7 +23,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.report.reports import write_reports
 from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan

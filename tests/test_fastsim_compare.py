@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from maneuver import cycles
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "benchmarks" / "fastsim_compare.py"

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from headless import Browser
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.report.html import html_report
 from maneuver.report.html.data import COLUMNS, decimate
 from maneuver.report.reports import write_reports

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from rich.console import Console
 
-from maneuver.model.check import check_sequence
+from maneuver.plan import check_sequence
 from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
 from maneuver.tui import Dashboard

@@ -103,7 +103,7 @@ def cmd_regress(args, err, out) -> int:
 
 def _dry_run(plan, out) -> int:
     """The batch's runs as they would go, each checked with its parameters; nothing runs."""
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
 
     worst = EXIT_OK
     specs = {s.id: s for s in plan.specs}

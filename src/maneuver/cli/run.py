@@ -12,7 +12,7 @@ from maneuver.record.verdicts import EXIT_BAD, EXIT_CODES
 
 
 def cmd_run(args, err, out) -> int:
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.scheduler.runner import RunOptions
     from maneuver.session import run_plan
 

@@ -10,7 +10,7 @@ from maneuver.record.verdicts import EXIT_BAD, EXIT_OK
 
 
 def cmd_check(args, err, out) -> int:
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
 
     worst = EXIT_OK
     for f in args.files:

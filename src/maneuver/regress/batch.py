@@ -102,7 +102,7 @@ class _Expander:
 
     @staticmethod
     def refused(seq, vehicle: str | None, group: RunGroup, short: bool = False, variation=None) -> str | None:
-        from maneuver.model.check import check_model
+        from maneuver.plan import check_model
 
         try:
             check_model(seq, vehicle, group.bench, seed=group.seed, variation=variation)

@@ -41,7 +41,7 @@ def install_stop_handler() -> None:
 
 def run_spec(spec_dict: dict) -> dict:
     """Check and run one spec; never raises for anything the run itself does."""
-    from maneuver.model.check import check_sequence
+    from maneuver.plan import check_sequence
     from maneuver.report.reports import write_reports
     from maneuver.session import RunOptions, run_plan
 

@@ -10,7 +10,6 @@ from pathlib import Path
 from maneuver.record.measurements import CoastdownRecord, ShiftRecord, TraceRecord
 from maneuver.record.signals import Signals
 from maneuver.scheduler.conditions import compile_condition
-from maneuver.sim import road_profile
 
 
 class RunControls:
@@ -120,9 +119,9 @@ class RunControls:
         self._run.events.emit(self.sig.t_s, "change_car", vehicle=vehicle.name, path=path)
 
     # ---- settings (maneuver/settings: the SettingTarget a setting's effect acts on)
-    def apply_setting(self, node) -> None:
-        """A `set` statement: the environment or a vehicle parameter, from now on."""
-        self._run.apply_setting(node)
+    def apply_setting(self, setting) -> None:
+        """A setting of a `set` statement: the environment or a vehicle parameter, from now on."""
+        self._run.apply_setting(setting)
 
     def watch(self, condition, setting, text: str) -> None:
         """`when CONDITION then set ...`: the setting the first time the condition holds in the step."""
@@ -144,9 +143,6 @@ class RunControls:
     def input_path(self, name: str) -> Path:
         """A file the sequence names, relative to its folder."""
         return Path(self._world.plan.sequence.path).parent / name
-
-    def load_road_profile(self, name: str):
-        return road_profile.load(self.input_path(name))
 
     def compile(self, condition):
         """A condition on the live signals, as a closure (scheduler/conditions.py)."""

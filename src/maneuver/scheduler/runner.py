@@ -125,16 +125,10 @@ class Runner:
             self.sig.gear = w.car.gear
         self.events.emit(self.sig.t_s, "shift", gear="auto" if gear is None else gear)
 
-    def apply_setting(self, node) -> None:
-        """A `set` statement: the environment or a vehicle parameter, from now on."""
-        from maneuver.scheduler import _legacy_settings as legacy  # TEMPORARY
-        if hasattr(node, "apply"):
-            node.apply(self.controls)
-            text = node.text()
-        else:
-            legacy.apply(node, self.controls)
-            text = legacy.text(node)
-        self.events.emit(self.sig.t_s, "set", what=node.what, text=text)
+    def apply_setting(self, setting) -> None:
+        """A setting (maneuver/settings) of a `set` or a `when`: its effect from now on, and its event."""
+        setting.apply(self.controls)
+        self.events.emit(self.sig.t_s, "set", what=setting.what, text=setting.text())
 
     def follow_profile(self, profile) -> None:
         """From here on, the road changes with the distance driven (sim/road_profile.py)."""

@@ -15,7 +15,7 @@ class SetEnv(Action):
         self.node, self.label = node, label
 
     def start(self, ctx) -> None:
-        ctx.apply_setting(self.node)
+        ctx.apply_setting(self.node.setting)
 
 
 class WhenSet(Action):
