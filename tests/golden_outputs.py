@@ -32,7 +32,7 @@ MODES = {"own": {}, "physics_1ms": {"physics_step_s": 0.001}}
 def cases() -> list[tuple[str, str, dict, dict | None]]:
     """(case id, sequence path relative to the repository, step settings, study variation)."""
     from maneuver.dsl.parser import parse_file
-    from maneuver.model.variation import expand
+    from maneuver.plan.variation import expand
 
     out = []
     for seq in sorted((ROOT / "sequences").rglob("*.mnv")):

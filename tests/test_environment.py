@@ -263,6 +263,7 @@ def test_raw_surface_c5_without_c4_and_readable_set_events(tmp_path):
             "    set rolling_resistance seed002_eq13\n    set brake rear_left 10 %\n    wait 1 s\n")
     plan = plan_from_text(text, tmp_path, vehicle=ROOT / "vehicles" / "awd_suv_ev.toml")
     runner = Runner(plan)
+    (tmp_path / "o").mkdir()
     sinks = open_sinks(plan, tmp_path / "o")
     assert runner.run(sinks).verdict == "passed"
     close_sinks(sinks)

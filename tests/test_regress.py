@@ -15,7 +15,7 @@ import pytest
 from maneuver.cli import main
 from maneuver.dsl.parser import parse
 from maneuver.errors import SourceError
-from maneuver.model import variation
+from maneuver.plan import variation
 from maneuver.plan import check_model
 from maneuver.params import overrides
 from maneuver.params.vehicle import load_vehicle

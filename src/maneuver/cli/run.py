@@ -23,7 +23,7 @@ def cmd_run(args, err, out) -> int:
         print_errors(e, err)
         return EXIT_BAD
     if plan.sequence.variations:
-        from maneuver.model.variation import expand
+        from maneuver.plan.variation import expand
 
         seq = plan.sequence
         print_errors(SequenceSemanticError(seq.path, seq.variations[0].span,

@@ -90,6 +90,7 @@ def _statement_files(body, folder: Path):
     'change car' vehicles, in repeats too."""
     from maneuver import cycles
     from maneuver.model import sequence as m
+    from maneuver.settings.road import RoadProfileFile
 
     for node in body:
         if isinstance(node, (m.Repeat, m.RepeatUntil)):
@@ -102,10 +103,8 @@ def _statement_files(body, folder: Path):
             yield "cycle", _abs(str(resources.files("maneuver.cycles").joinpath(cycles.SHIPPED[node.cycle])), folder)
         elif isinstance(node, m.ChangeCar):
             yield "change_car", _abs(node.path, folder)
-        else:
-            setting = node.setting if isinstance(node, m.WhenSet) else node
-            if isinstance(setting, m.SetEnv) and setting.what == "road_profile":
-                yield "road_profile", _abs(setting.values[0], folder)
+        elif isinstance(node, (m.SetEnv, m.WhenSet)) and isinstance(node.setting, RoadProfileFile):
+            yield "road_profile", _abs(node.setting.path, folder)
 
 
 def _vehicle(result: dict, seq, folder: Path, cwd: Path) -> list[tuple[str, str]]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from maneuver.errors import Span
 from maneuver.model import sequence as m
-from maneuver.model import variation as variation_m
+from maneuver.plan import variation as variation_m
 from maneuver.params import overrides
 from maneuver.params.vehicle import Vehicle
 from maneuver.plan.context import Context

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Callable
 
 from maneuver.errors import ManeuverError, SourceError, SourceErrors, render
-from maneuver.model import variation as variation_m
+from maneuver.plan import variation as variation_m
 from maneuver.regress import baseline as baseline_m
 from maneuver.regress import executors
 from maneuver.regress.figures import key_figures

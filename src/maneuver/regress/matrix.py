@@ -28,7 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.model import sequence as m
-from maneuver.model import variation
+from maneuver.plan import variation
 from maneuver.params import tomlfile
 
 

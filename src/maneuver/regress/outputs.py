@@ -70,17 +70,7 @@ def summary_text(batch: dict) -> str:
     lines += ["", f"{len(batch['runs'])} runs: {counts}; verdict: {batch['verdict']}"]
     if batch.get("interrupted"):
         lines.append(f"the batch was {batch['interrupted']}: the runs it had not finished are aborted")
-    base = batch.get("baseline")
-    if base and "skipped" in base:
-        lines.append(f"baseline: {base['skipped']}")
-    elif base:
-        n = sum(len(d) for d in base["drifts"].values())
-        lines.append(f"baseline {base['folder']}: {len(base['compared'])} runs compared, "
-                     f"{len(base['drifts'])} drifted ({n} figures), {len(base['new_runs'])} new")
-        for rid, ds in base["drifts"].items():
-            for d in ds:
-                lines.append(f"  drift {rid}: {d['figure']}: {d['old']} -> {d['new']} ({d['why']}; "
-                             f"tolerance {d['tolerance']})")
+    lines += _baseline_lines(batch.get("baseline"))
     for st in batch["studies"]:
         lines.append(f"study {st['study']}: {st['runs']} runs, varying {', '.join(st['parameters'])}: "
                      + ", ".join(f"{n} {v}" for v, n in sorted(st["verdicts"].items())))
@@ -90,6 +80,21 @@ def summary_text(batch: dict) -> str:
             lines.append(f"  {k}: mean {d['mean']:.6g}, sd {d['stdev']:.3g}, p5 {d['p5']:.6g}, "
                          f"p50 {d['p50']:.6g}, p95 {d['p95']:.6g}")
     return "\n".join(lines) + "\n"
+
+
+def _baseline_lines(base: dict | None) -> list[str]:
+    if not base:
+        return []
+    if "skipped" in base:
+        return [f"baseline: {base['skipped']}"]
+    n = sum(len(d) for d in base["drifts"].values())
+    lines = [f"baseline {base['folder']}: {len(base['compared'])} runs compared, "
+             f"{len(base['drifts'])} drifted ({n} figures), {len(base['new_runs'])} new"]
+    for rid, ds in base["drifts"].items():
+        for d in ds:
+            lines.append(f"  drift {rid}: {d['figure']}: {d['old']} -> {d['new']} ({d['why']}; "
+                         f"tolerance {d['tolerance']})")
+    return lines
 
 
 def _error_suite(r: dict) -> ET.Element:
@@ -165,16 +170,7 @@ def index_html(batch: dict) -> str:
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{_e(batch['name'])}</title>"
              f"<style>{_CSS}</style></head><body><h1>{_e(batch['name'])}: {_verdict(batch['verdict'])}</h1>",
              "<p>" + _e(", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))) + "</p>"]
-    base = batch.get("baseline")
-    if base and "skipped" in base:
-        parts.append(f"<h2>Baseline</h2><p>{_e(base['skipped'])}</p>")
-    elif base:
-        parts.append(f"<h2>Baseline</h2><p>{_e(base['folder'])}: {len(base['compared'])} runs compared, "
-                     f"{len(base['drifts'])} drifted, {len(base['new_runs'])} new</p>")
-        drows = [[_e(rid), _e(d["figure"]), _e(d["old"]), _e(d["new"]), _e(d["why"]), _e(d["tolerance"])]
-                 for rid, ds in base["drifts"].items() for d in ds]
-        if drows:
-            parts.append(_table(["run", "figure", "baseline", "now", "drift", "tolerance"], drows))
+    parts += _baseline_html(batch.get("baseline"))
     for st in batch["studies"]:
         parts.append(f"<h2>Study {_e(st['study'])}</h2><p>{st['runs']} runs varying "
                      f"{_e(', '.join(st['parameters']))}: "
@@ -193,6 +189,20 @@ def index_html(batch: dict) -> str:
     parts += ["<h2>Runs</h2>", _table(["run", "vehicle", "parameters", "verdict", "why"], rows)]
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
+
+
+def _baseline_html(base: dict | None) -> list[str]:
+    if not base:
+        return []
+    if "skipped" in base:
+        return [f"<h2>Baseline</h2><p>{_e(base['skipped'])}</p>"]
+    parts = [f"<h2>Baseline</h2><p>{_e(base['folder'])}: {len(base['compared'])} runs compared, "
+             f"{len(base['drifts'])} drifted, {len(base['new_runs'])} new</p>"]
+    drows = [[_e(rid), _e(d["figure"]), _e(d["old"]), _e(d["new"]), _e(d["why"]), _e(d["tolerance"])]
+             for rid, ds in base["drifts"].items() for d in ds]
+    if drows:
+        parts.append(_table(["run", "figure", "baseline", "now", "drift", "tolerance"], drows))
+    return parts
 
 
 def write_outputs(out: Path, batch: dict) -> None:

@@ -34,15 +34,7 @@ def load(path: str | Path) -> RoadProfile:
     p = Path(path)
     text = read_user_file(p, "road profile")
     rows = list(csv.reader(text.splitlines()))
-    header = [h.strip() for h in rows[0]] if rows else []
-    if "distance_m" not in header or not set(header) & set(COLUMNS[1:]):
-        raise ConfigFileError(str(p), Span(1, 1, 1), "a road profile needs a header with distance_m and any of "
-                              "grade_pct, bend_radius_m, surface", source=text)
-    unknown = [h for h in header if h not in COLUMNS]
-    if unknown:
-        raise ConfigFileError(str(p), Span(1, 1, 1), f"unknown column '{unknown[0]}'",
-                              "columns: " + ", ".join(COLUMNS), source=text)
-    col = {h: i for i, h in enumerate(header)}
+    col = _columns(rows, str(p), text)
     d, g, b, s = [], [], [], []
     for ln, row in enumerate(rows[1:], start=2):
         if not "".join(row).strip():
@@ -58,15 +50,35 @@ def load(path: str | Path) -> RoadProfile:
         except (ValueError, IndexError):
             raise ConfigFileError(str(p), Span(ln, 1, max(1, len(",".join(row)))), "not a number in this row",
                                   source=text) from None
-        if len(d) > 1 and d[-1] <= d[-2]:
-            raise ConfigFileError(str(p), Span(ln, 1, 1), "distance must increase from row to row", source=text)
-        if g and not -0.3 <= g[-1] <= 0.3:
-            raise ConfigFileError(str(p), Span(ln, 1, 1), "a grade lies within -30 % .. 30 %", source=text)
-        if b and b[-1] != 0.0 and abs(b[-1]) < 5.0:
-            raise ConfigFileError(str(p), Span(ln, 1, 1), "a bend radius is 0 (straight) or at least 5 m", source=text)
-        if s and s[-1] not in SURFACES:
-            raise ConfigFileError(str(p), Span(ln, 1, 1), f"unknown road surface '{s[-1]}'",
-                                  "surfaces: " + ", ".join(SURFACES), source=text)
+        problem = _row_problem(d, g, b, s)
+        if problem is not None:
+            raise ConfigFileError(str(p), Span(ln, 1, 1), *problem, source=text)
     if not d:
         raise ConfigFileError(str(p), Span(1, 1, 1), "the road profile has no rows", source=text)
     return RoadProfile(str(p), tuple(d), tuple(g) if g else None, tuple(b) if b else None, tuple(s) if s else None)
+
+
+def _columns(rows: list[list[str]], path: str, text: str) -> dict[str, int]:
+    """The header's columns by name: distance_m and at least one other known one."""
+    header = [h.strip() for h in rows[0]] if rows else []
+    if "distance_m" not in header or not set(header) & set(COLUMNS[1:]):
+        raise ConfigFileError(path, Span(1, 1, 1), "a road profile needs a header with distance_m and any of "
+                              "grade_pct, bend_radius_m, surface", source=text)
+    unknown = [h for h in header if h not in COLUMNS]
+    if unknown:
+        raise ConfigFileError(path, Span(1, 1, 1), f"unknown column '{unknown[0]}'",
+                              "columns: " + ", ".join(COLUMNS), source=text)
+    return {h: i for i, h in enumerate(header)}
+
+
+def _row_problem(d: list, g: list, b: list, s: list) -> tuple[str, ...] | None:
+    """What is wrong with the last row read, as (message[, hint]), or None."""
+    if len(d) > 1 and d[-1] <= d[-2]:
+        return ("distance must increase from row to row",)
+    if g and not -0.3 <= g[-1] <= 0.3:
+        return ("a grade lies within -30 % .. 30 %",)
+    if b and b[-1] != 0.0 and abs(b[-1]) < 5.0:
+        return ("a bend radius is 0 (straight) or at least 5 m",)
+    if s and s[-1] not in SURFACES:
+        return (f"unknown road surface '{s[-1]}'", "surfaces: " + ", ".join(SURFACES))
+    return None
