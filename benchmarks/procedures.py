@@ -122,15 +122,57 @@ def monte_carlo() -> None:
 
 def variant(tmp: Path) -> None:
     print("\n## Variant prediction, sequences/variant_prediction.mnv")
-    _, res = run(SEQ / "variant_prediction.mnv", tmp / "var")
+    plan, res = run(SEQ / "variant_prediction.mnv", tmp / "var")
     p = res.steps[-1].procedures["prediction"]
     print(f"contribution f0 {p['contribution']['f0_N']:+.2f} N, f2 {p['contribution']['f2_N_per_kmh2']:+.5f}; "
           f"predicted f0 {p['predicted']['f0_N']:.2f} N, f2 {p['predicted']['f2_N_per_kmh2']:.5f}; "
-          f"truth f0 {p['truth']['f0_N']:.2f} N, f2 {p['truth']['f2_N_per_kmh2']:.5f}")
-    print("| speed km/h | predicted N | truth N | difference % |")
-    print("|---|---|---|---|")
+          f"truth ({p['truth_from']}, two-term over 30..100 km/h) f0 {p['truth']['f0_N']:.2f} N, "
+          f"f2 {p['truth']['f2_N_per_kmh2']:.5f}; predicted - truth: f0 {p['coefficient_difference_pct']['f0']:+.2f} %, "
+          f"f2 {p['coefficient_difference_pct']['f2']:+.2f} % (the VW coastdown study: +6.8 %, +2 %)")
+    parts = variant_error_parts(plan)
+    print("| speed km/h | predicted N | truth N | difference % | the study's % | air N | tyres N | "
+          "two-term form N | bench N |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    study = {30.0: "+5.7", 100.0: "+3.2"}
     for r in p["speeds"]:
-        print(f"| {r['speed_kmh']:g} | {r['predicted_N']:.1f} | {r['truth_N']:.1f} | {r['difference_pct']:+.2f} |")
+        v = r["speed_kmh"]
+        air, tyres, form = (f(v) for f in parts)
+        bench = r["predicted_N"] - r["truth_N"] - air - tyres - form
+        print(f"| {v:g} | {r['predicted_N']:.1f} | {r['truth_N']:.1f} | {r['difference_pct']:+.2f} | "
+              f"{study.get(v, '')} | {air:+.2f} | {tyres:+.2f} | {form:+.2f} | {bench:+.2f} |")
+
+
+def variant_error_parts(plan):
+    """Where the prediction's error comes from, from the two cars' physics (PHY-2, 3, 5; the hidden
+    truths read only to score): the automatic's extra air drag, which the rollers never carry; its
+    tyres, all four on the road against the front ones on the drum; the two-term form, which puts
+    the automatic's drive-line f1 into f0 over 30..100 km/h. What is left is the bench's own (the
+    automatic's heavier driven axle on the manual's inertia setting, the load cell's noise)."""
+    from maneuver.sim.environment import Environment
+    from maneuver.sim.physical_load import PhysicalRoadLoad
+
+    mt, at = plan.vehicle, plan.cars["../vehicles/compact_1l0_at.toml"]
+    r = plan.bench.roller.radius_m
+    pm, pa = PhysicalRoadLoad(mt, Environment(), r), PhysicalRoadLoad(at, Environment(), r)
+    rho = Environment().rho()
+
+    def air(v):
+        return -0.5 * rho * (at.physical.cd * at.physical.frontal_area_m2 - mt.physical.cd * mt.physical.frontal_area_m2) \
+            * (v / 3.6) ** 2
+
+    def roll(load, v, drum):  # the tyres' part of the road (all four) or of the drum (the driven axle)
+        return (load.car_on_rollers_estimate(v / 3.6) - load.drive_line_N(v / 3.6)) if drum else \
+            (load.road_force(v / 3.6) - load.drive_line_N(v / 3.6)
+             - 0.5 * rho * load.ph.cd * load.ph.frontal_area_m2 * (v / 3.6) ** 2)
+
+    def tyres(v):
+        return (roll(pa, v, True) - roll(pm, v, True)) - (roll(pa, v, False) - roll(pm, v, False))
+
+    def form(v):
+        slope = at.physical.drive_line_drag_N_per_kmh - mt.physical.drive_line_drag_N_per_kmh
+        return slope * (65.0 - v)
+
+    return air, tyres, form
 
 
 def main() -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import socket
 from pathlib import Path
 
@@ -175,7 +176,8 @@ def test_a_new_failure_then_fixed_with_the_file_that_broke_it(tmp_path, capsys):
     van = tmp_path / "in" / "van_3300.toml"
     good = van.read_text()
     db = str(tmp_path / "r.sqlite")
-    for night, text in enumerate((good, good.replace("test_mass_kg = 3300.0", "test_mass_kg = -5.0"), good)):
+    broken = re.sub(r"(?m)^test_mass_kg = [0-9.]+", "test_mass_kg = -5.0", good)  # whatever the van's mass
+    for night, text in enumerate((good, broken, good)):
         assert text.count("test_mass_kg") and (night != 1 or text != good)
         van.write_text(text)
         want = 2 if night == 1 else 0  # a vehicle file out of range is an error of the batch

@@ -94,3 +94,24 @@ def test_default_band_width_is_10_kmh_at_run_time(tmp_path):
     assert text != COASTDOWN_ONLY
     bands = run(plan_from_text(text, tmp_path)).steps[0].coastdowns[0]["bands"]
     assert [(b["v_high_kmh"], b["v_low_kmh"]) for b in bands] == [(125.0 - 10 * i, 115.0 - 10 * i) for i in range(11)]
+
+
+@pytest.mark.parametrize("physics_step_s", [None, 0.001])
+def test_band_time_errors_are_the_two_discretisation_terms(tmp_path, physics_step_s):
+    """docs/physics.md CD-3: at a 10 ms control step the band times come out short of the integral by
+    F'/m_eff x (dt/2 + 2 h M_roll/m_eff) of the force (XIL-3's Euler step; the rollers' lead in XIL-1),
+    and by nothing else to 0.002 %. A change to the road model or the drive shows here first."""
+    from scipy import integrate
+
+    plan = plan_from_text(COASTDOWN_ONLY, tmp_path, physics_step_s=physics_step_s)
+    bands = run(plan).steps[0].coastdowns[0]["bands"]
+    veh, c = plan.vehicle, plan.vehicle.road_load.coefficients()
+    m = veh.effective_mass_kg
+    k = plan.timestep_s / 2 + 2 * plan.physics_step_s * (plan.bench.roller_mass_kg + veh.neutral_inertia_on_rollers_kg) / m
+    _, a1, a2 = c.si()
+    for b in bands:
+        hi, lo = b["v_high_kmh"] / 3.6, b["v_low_kmh"] / 3.6
+        exact = cd.band_time_exact(c, m, hi, lo)
+        short, _ = integrate.quad(lambda v: k * (a1 + 2 * a2 * v) / c.force(v), lo, hi)
+        measured_pct = (b["t_measured_s"] - exact) / exact * 100
+        assert measured_pct == pytest.approx(-short / exact * 100, abs=0.002), b

@@ -289,7 +289,10 @@ def test_gtr15_correction_formula_and_reference_sets():
     out = corrections.to_reference(c, 303.15, 95000.0, ref)
     assert out.f0_N == pytest.approx(100.0 * (1 + 8.6e-3 * 10))
     assert out.f1_N_per_kmh == pytest.approx(0.5 * (1 + 8.6e-3 * 10))
-    assert out.f2_N_per_kmh2 == pytest.approx(0.04 * (303.15 / 293.15) * (100.0 / 95.0))
+    # K2 = (T / 293 K)(100 kPa / p): GTR 15 prints 293 K, so even at 20 degC and 100 kPa f2 moves 0.05 %
+    assert out.f2_N_per_kmh2 == pytest.approx(0.04 * (303.15 / 293.0) * (100.0 / 95.0), rel=1e-12)
+    at_ref = corrections.to_reference(c, 293.15, 100000.0, ref)
+    assert at_ref.f0_N == 100.0 and at_ref.f2_N_per_kmh2 == pytest.approx(0.04 * 293.15 / 293.0, rel=1e-12)
     same = corrections.to_reference(c, 293.15, 98210.0, corrections.REFERENCES["j2263"])
     assert same == Coefficients(100.0, 0.5, 0.04)
     assert corrections.REFERENCES["nbr10312"].pressure_Pa == 101325.0
@@ -359,19 +362,7 @@ def test_monte_carlo_spread_matches_the_spread_of_the_fits(tmp_path):
         assert mc[key]["p2_5"] < mc[key]["mean"] < mc[key]["p97_5"]
 
 
-# ---- 7. variant prediction ----------------------------------------------------------------------------
-def test_variant_prediction_below_7_percent_from_30_to_100_kmh(tmp_path):
-    plan, res = run_file(ROOT / "sequences" / "variant_prediction.mnv", tmp_path / "out", noise=True)
-    assert res.verdict == "passed", res.reason
-    pred = res.steps[-1].procedures["prediction"]
-    assert [r["speed_kmh"] for r in pred["speeds"]] == [30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0]
-    assert max(abs(r["difference_pct"]) for r in pred["speeds"]) < 7.0
-    # the contribution is the AT's extra drag on the rollers as the bench measured it (about the
-    # hidden difference of the two cars' on-roller losses, f1 absorbed over 30..100 km/h)
-    mt, at = plan.vehicle.on_rollers, plan.cars["../vehicles/compact_1l0_at.toml"].on_rollers
-    hidden = (at.f0_N - mt.f0_N) + (at.f1_N_per_kmh - mt.f1_N_per_kmh) * 65.0
-    assert pred["contribution"]["f0_N"] == pytest.approx(hidden, abs=2.0)
-    assert res.steps[2].procedures["car"] == "Compact 1.0 L automatic (seed 002)"
+# ---- 7. variant prediction: tests/test_variant_prediction.py ----------------------------------------
 
 
 # ---- the language: errors before anything moves -----------------------------------------------------------

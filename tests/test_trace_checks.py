@@ -75,15 +75,27 @@ def test_j2951_of_a_trace_driven_exactly_is_zero():
         assert getattr(j, k) == pytest.approx(0.0, abs=1e-12), k
 
 
-def _reference_terms(v):
-    """The formulas of DOMAIN.md section 5, written out independently of the code."""
-    def smooth(x):
+def _smooth_twice(x):
+    for _ in range(2):
         y = np.zeros_like(x)
         for i in range(2, len(x) - 2):
             y[i] = x[i - 2:i + 3].mean()
-        return y
-    v = smooth(smooth(v))
-    v[v <= 0.03] = 0
+        x = y
+    return x
+
+
+def _reference_pair(target, driven):
+    """DOMAIN.md section 5 steps 2-3, written out as REVS_SAEJ2951.m has them: both traces smoothed,
+    then both zeroed where the *driven* speed is at or below 0.03 m/s."""
+    vt, vd = _smooth_twice(np.asarray(target, float)), _smooth_twice(np.asarray(driven, float))
+    still = vd <= 0.03
+    vd[still] = 0
+    vt[still] = 0
+    return vt, vd
+
+
+def _reference_terms(v):
+    """Steps 4-8 of DOMAIN.md section 5 on one processed trace, independently of the code."""
     a = np.zeros_like(v)
     a[1:-1] = (v[2:] - v[:-2]) / 0.2
     d = v * 0.1
@@ -96,8 +108,9 @@ def _reference_terms(v):
 def test_j2951_of_a_trace_scaled_by_1_02_is_what_the_formulas_give():
     _, v = _cycle()
     j = tr.j2951(v, 1.02 * v, RL, ETW)
-    ce_t, d_t, asc_t, iw_t, vt = _reference_terms(v)
-    ce_d, d_d, asc_d, iw_d, vd = _reference_terms(1.02 * v)
+    vt, vd = _reference_pair(v, 1.02 * v)
+    ce_t, d_t, asc_t, iw_t, vt = _reference_terms(vt)
+    ce_d, d_d, asc_d, iw_d, vd = _reference_terms(vd)
     er = 100 * (ce_d - ce_t) / ce_t
     dr = 100 * (d_d - d_t) / d_t
     assert j.dr_pct == pytest.approx(dr, rel=1e-9) and dr == pytest.approx(2.0, abs=0.01)
@@ -109,3 +122,40 @@ def test_j2951_of_a_trace_scaled_by_1_02_is_what_the_formulas_give():
     assert j.iwr_pct == pytest.approx(100 * (iw_d - iw_t) / iw_t, rel=1e-9)
     assert j.iwr_pct == pytest.approx(100 * (1.02**2 - 1), abs=0.02)
     assert j.rmsse_kmh == pytest.approx(np.sqrt(np.mean((vd - vt) ** 2)) * 3.6, rel=1e-9)
+
+
+def _lagged(lag_s):
+    t, v = _cycle()
+    return v, np.interp(t - lag_s, t, v)  # a driver who follows the trace late
+
+
+def test_j2951_zeroes_the_target_where_the_driven_speed_stands():
+    """EPA's mask (REVS_SAEJ2951.m: Vt(Vd<=0.03)=0): while the late driver still stands, the target's
+    samples count as standstill too, so its distance and energy come out smaller than its own."""
+    target, driven = _lagged(2.5)
+    j = tr.j2951(target, driven, RL, ETW)
+    vt, vd = _reference_pair(target, driven)
+    ce_t, d_t, asc_t, iw_t, _ = _reference_terms(vt)
+    ce_d, d_d, asc_d, iw_d, _ = _reference_terms(vd)
+    assert j.dr_pct == pytest.approx(100 * (d_d - d_t) / d_t, rel=1e-9)
+    assert j.er_pct == pytest.approx(100 * (ce_d - ce_t) / ce_t, rel=1e-9)
+    assert j.ascr_pct == pytest.approx(100 * (asc_d - asc_t) / asc_t, rel=1e-9)
+    assert j.iwr_pct == pytest.approx(100 * (iw_d - iw_t) / iw_t, rel=1e-9)
+    assert j.rmsse_kmh == pytest.approx(np.sqrt(np.mean((vd - vt) ** 2)) * 3.6, rel=1e-9)
+    # the mask really removed target samples the target's own speed would have kept
+    own = _smooth_twice(np.asarray(target, float))
+    assert np.any((own > 0.03) & (vt == 0.0))
+
+
+def test_j2951_each_trace_by_its_own_speed_is_the_named_other_form():
+    target, driven = _lagged(2.5)
+    epa = tr.j2951(target, driven, RL, ETW)
+    each = tr.j2951(target, driven, RL, ETW, zero_mask="each")
+    vt, vd = _smooth_twice(np.asarray(target, float)), _smooth_twice(np.asarray(driven, float))
+    vt[vt <= 0.03] = 0
+    vd[vd <= 0.03] = 0
+    d_t, d_d = _reference_terms(vt)[1], _reference_terms(vd)[1]
+    assert each.dr_pct == pytest.approx(100 * (d_d - d_t) / d_t, rel=1e-9)
+    assert epa.dr_pct > each.dr_pct  # EPA's target lost the distance it covered while the car stood
+    with pytest.raises(ValueError, match="zero mask"):
+        tr.j2951(target, driven, RL, ETW, zero_mask="target")

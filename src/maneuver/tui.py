@@ -15,8 +15,8 @@ from rich.panel import Panel
 from rich.text import Text
 
 _STYLE = {"passed": "green", "failed": "red", "aborted": "bold red", "skipped": "dim", "pending": "dim",
-          "running": "bold cyan", "not evaluated": "yellow"}
-_MARK = {"passed": "✔", "failed": "✘", "aborted": "✘", "skipped": "·", "pending": "·", "running": "▶"}
+          "running": "bold cyan", "not evaluated": "yellow", "stopping": "bold yellow"}
+_MARK = {"passed": "✔", "failed": "✘", "aborted": "✘", "skipped": "·", "pending": "·", "running": "▶", "stopping": "■"}
 CHART_W, CHART_H = 72, 9
 
 

@@ -9,7 +9,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import integrate, optimize
 
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
@@ -30,6 +29,8 @@ def band_edges(v_start: float, v_end: float, width: float) -> list[tuple[float, 
 
 def band_time_exact(c: Coefficients, mass_kg: float, v_high: float, v_low: float) -> float:
     """t = integral of m dv / F(v) from v_low to v_high (adaptive quadrature, no approximation)."""
+    from scipy import integrate  # here, not at import: `maneuver check` never needs scipy
+
     value, _ = integrate.quad(lambda v: mass_kg / c.force(v), v_low, v_high, epsabs=1e-12, epsrel=1e-12)
     return value
 
@@ -80,6 +81,8 @@ def fit_coefficients(edges: list[tuple[float, float]], times_s: list[float], mas
         return np.where(np.isfinite(model), (model - t) / t, 1e3)
 
     if len(t) >= len(x0):
+        from scipy import optimize
+
         sol = optimize.least_squares(residual, x0, method="lm", xtol=1e-14, ftol=1e-14, gtol=1e-14)
         x = sol.x
     else:

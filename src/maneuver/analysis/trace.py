@@ -89,10 +89,26 @@ def _smooth(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def _prepare(v: np.ndarray) -> np.ndarray:
-    v = _smooth(_smooth(v))
-    v[v <= 0.03] = 0.0
-    return v
+#: Where a speed counts as standstill after smoothing (m/s), and whose speed decides it: EPA's
+#: REVS_SAEJ2951.m zeroes both traces where the *driven* one is at or below it (`Vd(Vd<=0.03)=0;
+#: Vt(Vd<=0.03)=0`), the default; "each" zeroes each trace by its own speed (maneuver before issue 20).
+STANDSTILL_MPS = 0.03
+ZERO_MASKS = ("driven", "each")
+
+
+def _prepare(target: np.ndarray, driven: np.ndarray, zero_mask: str) -> tuple[np.ndarray, np.ndarray]:
+    """TR-3 steps 2-3: smooth both traces twice, then set the standstill samples to 0."""
+    vt, vd = _smooth(_smooth(target)), _smooth(_smooth(driven))
+    if zero_mask == "driven":
+        still = vd <= STANDSTILL_MPS
+        vt[still] = 0.0
+        vd[still] = 0.0
+    elif zero_mask == "each":
+        vt[vt <= STANDSTILL_MPS] = 0.0
+        vd[vd <= STANDSTILL_MPS] = 0.0
+    else:
+        raise ValueError(f"unknown J2951 zero mask '{zero_mask}'; known: {', '.join(ZERO_MASKS)}")
+    return vt, vd
 
 
 @dataclass(frozen=True)
@@ -128,9 +144,11 @@ def _rating(driven: float, target: float) -> float:
 
 
 def j2951(target: np.ndarray, driven: np.ndarray, roadload_si: tuple[float, float, float],
-          test_mass_kg: float) -> J2951:
-    """TR-3, as EPA computes it (REVS_SAEJ2951.m): 10 Hz, smoothed twice, Me = 1.015 ETW."""
-    vt, vd = _prepare(np.asarray(target, float)), _prepare(np.asarray(driven, float))
+          test_mass_kg: float, zero_mask: str = "driven") -> J2951:
+    """TR-3, as EPA computes it (REVS_SAEJ2951.m): 10 Hz, smoothed twice, both traces zeroed where
+    the driven speed stands still, Me = 1.015 ETW. `zero_mask="each"` zeroes each trace by its own
+    speed instead (not EPA's; kept to compare with results computed that way)."""
+    vt, vd = _prepare(np.asarray(target, float), np.asarray(driven, float), zero_mask)
     me = 1.015 * test_mass_kg
     ce_t, d_t, asc_t, iw_t = _terms(vt, roadload_si, me)
     ce_d, d_d, asc_d, iw_d = _terms(vd, roadload_si, me)

@@ -7,12 +7,24 @@ import os
 from maneuver.errors import render
 
 
+PIPE_WIDTH = 200  # the width tables are laid out to when the output is not a terminal
+
+
 def consoles():
-    """(stdout, stderr) consoles; NO_COLOR in the environment switches colour off."""
+    """(stdout, stderr) consoles; NO_COLOR in the environment switches colour off. Output that is not
+    a terminal (a pipe, a CI log) is never wrapped: a line is as long as it is."""
+    import sys
+
     from rich.console import Console
 
     no_color = bool(os.environ.get("NO_COLOR"))
-    return Console(no_color=no_color, highlight=False), Console(stderr=True, no_color=no_color, highlight=False)
+
+    def console(stream, stderr: bool):
+        tty = stream.isatty()
+        return Console(stderr=stderr, no_color=no_color, highlight=False, soft_wrap=not tty,
+                       width=None if tty else PIPE_WIDTH)
+
+    return console(sys.stdout, False), console(sys.stderr, True)
 
 
 def print_errors(err, console) -> None:

@@ -113,4 +113,11 @@ def parser() -> argparse.ArgumentParser:
                         "silence, stall_alive, fault_bit, nan_force, range_force, garbage, exit")
     d.add_argument("--idle-exit", type=float, metavar="SECONDS",
                    help="end once the host has been silent this long (default: run until stopped)")
+
+    f = sub.add_parser("fmt", help="rewrite sequences in the canonical layout (docs/language.md#formatting)")
+    f.add_argument("files", nargs="+", type=Path, metavar="FILE", help=".mnv files or folders of them; - for stdin")
+    f.add_argument("--check", action="store_true", help="write nothing; exit 1 if a file would change (for CI)")
+    f.add_argument("--diff", action="store_true", help="write nothing; print what would change")
+
+    sub.add_parser("lsp", help="the language server for editors, over stdin and stdout (editors/README.md)")
     return p

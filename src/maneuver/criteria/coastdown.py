@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from maneuver.analysis import coastdown as cd
 from maneuver.criteria.base import Judgement
+from maneuver.criteria.compare import not_evaluated
 from maneuver.model import sequence as m
 from maneuver.params.vehicle import Vehicle
 from maneuver.record.measurements import CoastdownRecord
@@ -222,6 +223,16 @@ def _r(x: float) -> float | None:
 
 
 def judge(step: m.Step, measured, ctx) -> Judgement:
-    """The band-time rule and the fitted coefficients of every coastdown, and their statistics."""
-    criteria, tables, stats = judge_coastdowns(step, measured.coastdowns, ctx.vehicle, ctx.seed)
+    """The band-time rule and the fitted coefficients of every coastdown, and their statistics; a
+    coastdown the step's early end cut short is reported, and its checks are not evaluated."""
+    records = measured.coastdowns
+    criteria, tables, stats = judge_coastdowns(step, records, ctx.vehicle, ctx.seed)
+    if measured.cut_short and records and not records[-1].complete and ctx.vehicle is not None:
+        criteria, _, stats = judge_coastdowns(step, records[:-1], ctx.vehicle, ctx.seed)
+        tag = f"coastdown {records[-1].index}"
+        criteria = criteria + [not_evaluated(f"check {label}", "band_time", "%", step.name, measured.cut_short, tag)
+                               for *_, label in rule_of(step).clauses]
+        criteria += [not_evaluated(f"check {c.coef} within {c.tolerance.text} of target", "coefficient",
+                                   _UNITS[c.coef][1], step.name, measured.cut_short, tag)
+                     for c in step.checks if isinstance(c, m.CoefCheck)]
     return Judgement(criteria, {"coastdowns": tables, "statistics": stats})

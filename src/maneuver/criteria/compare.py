@@ -73,3 +73,9 @@ def judge_value(c: m.MetricCheck, value: float, t: float, step: str, tag: str) -
                            "passed" if ok else "failed",
                            f"{tag}: {c.metric.name} {show(actual):.6g} {unit_name}; expected {expected}".replace("  ", " "),
                            step)
+
+
+def not_evaluated(name: str, kind: str, unit: str, step: str, cut_short: str, what: str = "its window") -> CriterionResult:
+    """A check the step's early end left without the data it judges: neither passed nor failed."""
+    return CriterionResult(name, kind, "", None, None, unit, None, "not evaluated",
+                           f"not evaluated: the step ended before {what} did ({cut_short})", step)

@@ -1,12 +1,12 @@
 """The variant prediction's check (the VW coastdown study): the road load of a variant predicted from
 a reference car's and the bench difference between them (procedures/variant.py), judged over a speed
-range against the variant's road truth."""
+range against the variant's road truth (its physics, where its file describes it)."""
 
 from __future__ import annotations
 
 from maneuver.criteria.base import Judgement
 from maneuver.model import sequence as m
-from maneuver.procedures.variant import predict
+from maneuver.procedures.variant import predict, road_truth
 from maneuver.record.results import CriterionResult
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
@@ -38,10 +38,12 @@ def judge_prediction(step: m.Step, results: dict, car_of_step: dict):
     speeds = [round(lo + 10.0 * i, 6) for i in range(int((hi - lo) / 10.0 + 1e-9) + 1)]
     if speeds[-1] < hi - 1e-9:
         speeds.append(hi)
-    table = predict(ref_fit, var_fit, car_of_step[pred.reference_step].road_load.coefficients(),
-                    car_of_step[pred.variant_step].road_load.coefficients(), v_lo, v_hi, speeds)
+    truth, source = road_truth(car_of_step[pred.variant_step])
+    table = predict(ref_fit, var_fit, car_of_step[pred.reference_step].road_load.coefficients(), truth,
+                    v_lo, v_hi, speeds)
     table["reference_step"], table["variant_step"] = pred.reference_step, pred.variant_step
     table["variant"] = car_of_step[pred.variant_step].name
+    table["truth_from"] = source
     if check is None:
         return [], table
     worst = max(table["speeds"], key=lambda r: abs(r["difference_pct"]))

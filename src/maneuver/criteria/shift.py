@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from maneuver.criteria.base import Judgement
-from maneuver.criteria.compare import check_text, decide, display, judge_value
+from maneuver.criteria.compare import check_text, decide, display, judge_value, not_evaluated
 from maneuver.model import sequence as m
 from maneuver.model.signals import METRICS
 from maneuver.record.measurements import ShiftRecord
@@ -70,5 +70,10 @@ def _r(x) -> float | None:
 
 
 def judge(step: m.Step, measured, ctx) -> Judgement:
+    """The step's shift checks and the campaign's statistics; a campaign the step's early end cut
+    short (its last shift unfinished) is reported, and its checks are not evaluated."""
     criteria, summary = judge_shifts(step, measured.shifts)
+    if measured.cut_short and measured.shifts and not measured.shifts[-1].complete:
+        criteria = [not_evaluated(c.name, c.kind, c.unit, step.name, measured.cut_short, "its shift campaign")
+                    for c in criteria]
     return Judgement(criteria, {"shifts": summary})

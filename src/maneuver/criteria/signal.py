@@ -4,7 +4,7 @@ step's end from the window statistics the run gathered (record/windows.py)."""
 from __future__ import annotations
 
 from maneuver.criteria.base import Judgement
-from maneuver.criteria.compare import check_text, decide, display
+from maneuver.criteria.compare import check_text, decide, display, not_evaluated
 from maneuver.model import sequence as m
 from maneuver.model.signals import SIGNALS
 from maneuver.record.results import CriterionResult
@@ -38,5 +38,20 @@ def judge_signal_check(c: m.SignalCheck, w: WindowStats, step: str) -> Criterion
 
 
 def judge(step: m.Step, measured, ctx):
-    """Every signal check of the step, from its window (in the order the step writes them)."""
-    return Judgement([judge_signal_check(c, w, step.name) for c, w in measured.windows])
+    """Every signal check of the step, from its window (in the order the step writes them); a window
+    the step's early end cut short is not evaluated."""
+    out = []
+    for c, w in measured.windows:
+        if _cut(c, measured):
+            unit_name, _ = display("count" if c.signal.op == "/" else SIGNALS[c.signal.name].dimension)
+            out.append(not_evaluated(check_text(c), "signal", unit_name, step.name, measured.cut_short))
+        else:
+            out.append(judge_signal_check(c, w, step.name))
+    return Judgement(out)
+
+
+def _cut(c: m.SignalCheck, measured) -> bool:
+    """Did the step end before the check's window? (a `during first T` window may be whole)"""
+    if measured.cut_short is None:
+        return False
+    return c.window.kind != "first" or measured.elapsed_s < c.window.duration.value - 1e-9

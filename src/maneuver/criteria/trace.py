@@ -10,7 +10,7 @@ import numpy as np
 
 from maneuver.analysis import trace as tr
 from maneuver.criteria.base import Judgement
-from maneuver.criteria.compare import check_text, judge_value
+from maneuver.criteria.compare import check_text, judge_value, not_evaluated
 from maneuver.model import sequence as m
 from maneuver.model.signals import METRICS
 from maneuver.params.vehicle import Vehicle
@@ -82,6 +82,17 @@ def judge_traces(step: m.Step, records: list[TraceRecord], vehicle: Vehicle):
 
 
 def judge(step: m.Step, measured, ctx) -> Judgement:
-    """Each drive cycle of the step: its speed windows and its SAE J2951 ratings."""
-    criteria, tables = judge_traces(step, measured.traces, ctx.vehicle)
+    """Each drive cycle of the step: its speed windows and its SAE J2951 ratings; a cycle the step's
+    early end cut short is reported, and its checks are not evaluated."""
+    records = measured.traces
+    criteria, tables = judge_traces(step, records, ctx.vehicle)
+    if measured.cut_short and records and not records[-1].complete:
+        criteria, _ = judge_traces(step, records[:-1], ctx.vehicle)
+        for c in step.checks:
+            if isinstance(c, m.TraceWindowCheck):
+                criteria.append(not_evaluated(f"check trace within {c.kind} window", "trace_window", "violations",
+                                              step.name, measured.cut_short, records[-1].label))
+            elif isinstance(c, m.MetricCheck) and METRICS[c.metric.name].source == "trace":
+                criteria.append(not_evaluated(check_text(c), "metric", "", step.name, measured.cut_short,
+                                              records[-1].label))
     return Judgement(criteria, {"traces": tables})

@@ -22,16 +22,16 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
+#: NBR 10312's estimate of the rotating parts' equivalent mass when it is not known: 3 % of M
+ROTATING_SHARE_ESTIMATE = 0.03
+
+
 class Mass(_Strict):
     test_mass_kg: float = Field(gt=100.0, le=60000.0, description="test mass (inertia class) M")
     rotating_mass_kg: float | None = Field(
         default=None, ge=0.0, le=5000.0,
-        description="equivalent mass of all rotating parts; default 3 % of M (NBR 10312, J2263)")
-
-    @property
-    def effective_kg(self) -> float:
-        rot = self.rotating_mass_kg if self.rotating_mass_kg is not None else 0.03 * self.test_mass_kg
-        return self.test_mass_kg + rot
+        description="equivalent mass of all rotating parts; default the larger of 3 % of M (NBR 10312, "
+                    "J2263) and the modelled rotating parts (MASS-1); never below those parts (checked)")
 
 
 class RoadLoadCoefficients(_Strict):
@@ -61,6 +61,10 @@ class Wheels(_Strict):
     radius_m: float = Field(gt=0.15, le=0.8, description="dynamic rolling radius of the driven wheels")
     driven_axle_inertia_kg_m2: float = Field(
         ge=0.0, le=50.0, description="inertia turning with the driven wheels on the rollers in neutral")
+    non_driven_axle_inertia_kg_m2: float | None = Field(
+        default=None, ge=0.0, le=50.0,
+        description="the other axle's wheels, hubs and brake discs; None: as the driven axle's (the same "
+                    "wheels); not used when both axles are driven (driven_axle_inertia_kg_m2 has all four)")
     tyre_pressure_bar: float | None = Field(
         default=None, gt=0.8, le=6.0, description="inflation pressure of the test; None: the nominal one")
     tyre_pressure_nominal_bar: float = Field(
@@ -77,7 +81,7 @@ class Wheels(_Strict):
 
 
 class Physical(_Strict):
-    """The road load in physical form (docs/physics.md PHY-1..6), beside or instead of coefficients."""
+    """The road load in physical form (docs/physics.md PHY-1..9), beside or instead of coefficients."""
 
     cd: float = Field(gt=0.05, le=2.0, description="aerodynamic drag coefficient")
     frontal_area_m2: float = Field(gt=0.5, le=15.0)
@@ -90,6 +94,8 @@ class Physical(_Strict):
     track_width_m: float = Field(default=1.55, gt=1.0, le=2.5)
     cornering_stiffness_N_per_rad: float = Field(default=80000.0, gt=5000.0, le=500000.0, description="per axle")
     drive_line_drag_N: float = Field(default=0.0, ge=0.0, le=500.0, description="neutral drive-line drag at the tyre")
+    drive_line_drag_N_per_kmh: float = Field(
+        default=0.0, ge=0.0, le=5.0, description="its rise with speed (oil shear in the gearbox), N per km/h")
     rolling_temperature_coefficient_per_K: float = Field(
         default=8.6e-3, ge=0.0, le=0.05,
         description="tyres' rolling resistance f_r(T) = f_r(20 degC) / (1 + k (T - 20 degC)); GTR 15's K0 by default")
@@ -122,11 +128,35 @@ class Vehicle(_Strict):
 
     @property
     def effective_mass_kg(self) -> float:
-        return self.mass.effective_kg
+        """MASS-1: m_eff = M + m_e; m_e the file's, else the larger of 3 % of M and the modelled
+        rotating parts."""
+        return self.mass.test_mass_kg + self.rotating_mass_kg
+
+    @property
+    def rotating_mass_kg(self) -> float:
+        given = self.mass.rotating_mass_kg
+        if given is not None:
+            return given
+        return max(ROTATING_SHARE_ESTIMATE * self.mass.test_mass_kg, sum(self.rotating_parts_kg().values()))
+
+    def rotating_parts_kg(self) -> dict[str, float]:
+        """MASS-1: the modelled parts that turn with the wheels in neutral, each as an equivalent mass
+        at the tyre, I / r^2: the driven axle, an electric motor (I N^2 / r^2: it stays coupled), the
+        other axle's wheels. A combustion engine and its gearbox input stand still in neutral."""
+        r2 = self.wheels.radius_m ** 2
+        parts = {"driven axle": self.wheels.driven_axle_inertia_kg_m2 / r2}
+        pt = self.powertrain
+        if pt is not None and pt.type == "electric":
+            n = pt.ratios[0] * pt.final_drive
+            parts["motor"] = pt.motor_inertia_kg_m2 * n * n / r2
+        if self.physical is None or self.physical.driven_axle != "both":
+            other = self.wheels.non_driven_axle_inertia_kg_m2
+            parts["non-driven axle"] = (other if other is not None else self.wheels.driven_axle_inertia_kg_m2) / r2
+        return parts
 
     def losses_on_rollers(self) -> Coefficients:
         """The car's own losses on the rollers at the test's tyre pressure (PHY-8): the tyres' part of
-        F0, which is F0 less the drive line's drag, scales with the pressure factor."""
+        F0, which is F0 less the drive line's constant drag, scales with the pressure factor."""
         c = self.on_rollers.coefficients()
         k = self.wheels.rolling_pressure_factor
         if k == 1.0:
@@ -144,13 +174,8 @@ class Vehicle(_Strict):
     def neutral_inertia_on_rollers_kg(self) -> float:
         """What turns with the driven wheels in neutral, as a mass at the tyre (MASS-1): the driven
         axle, and an electric motor, which stays coupled. Data-sheet values, not hidden truth."""
-        r = self.wheels.radius_m
-        inertia = self.wheels.driven_axle_inertia_kg_m2
-        pt = self.powertrain
-        if pt is not None and pt.type == "electric":
-            n = pt.ratios[0] * pt.final_drive
-            inertia += pt.motor_inertia_kg_m2 * n * n
-        return inertia / (r * r)
+        parts = self.rotating_parts_kg()
+        return parts["driven axle"] + parts.get("motor", 0.0)
 
     @property
     def gears(self) -> int:

@@ -46,6 +46,8 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     control = rig.control(c)
     cal, cal_name = header.calibration(c, calibration_override)
     _check_steps(c)
+    for name, car in c.cars.items():  # the cars 'change car' puts on the rollers
+        header.rotating_mass(c, car, c.base / name)
     for mon in seq.monitors:
         c.condition(mon.condition)
 

@@ -6,13 +6,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from maneuver.errors import PluginNotFound, SourceError, SourceErrors, Span
+from maneuver.errors import ConfigFileError, PluginNotFound, SourceError, SourceErrors, Span, read_user_file
 from maneuver.model import sequence as m
 from maneuver.model.benches import LAYOUTS, bench_kind
 from maneuver.model.constants import DEFAULT_BENCH, DEFAULT_RECORD_HZ, DEFAULT_TIMESTEP_S
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
-from maneuver.params.vehicle import Vehicle, load_vehicle
+from maneuver.params.tomlfile import locate
+from maneuver.params.vehicle import ROTATING_SHARE_ESTIMATE, Vehicle, load_vehicle
 from maneuver.plan.context import Context
 from maneuver.plan.files import is_file
 from maneuver.procedures import calibration as calibration_file
@@ -77,7 +78,36 @@ def vehicle(c: Context, override: str | Path | None) -> tuple[Vehicle | None, st
     if not is_file(path) and override is None and seq.vehicle is not None:
         c.error(seq.vehicle.span, f"vehicle file not found: {path}", "paths are relative to the sequence file's folder")
         return None, path
-    return c.collect(load_vehicle, path), path
+    veh = c.collect(load_vehicle, path)
+    rotating_mass(c, veh, path)
+    return veh, path
+
+
+def rotating_mass(c: Context, veh: Vehicle | None, path: str | Path | None) -> None:
+    """MASS-1: a rotating mass the file gives is never below the rotating parts it models (what turns
+    with the wheels in neutral); refused at its line of the vehicle file, with the figures."""
+    if veh is None or path is None or veh.mass.rotating_mass_kg is None:
+        return
+    parts = veh.rotating_parts_kg()
+    total = sum(parts.values())
+    given = veh.mass.rotating_mass_kg
+    if given >= total - 1e-9:
+        return
+    try:
+        text = read_user_file(path, "vehicle")
+    except SourceError as e:
+        c.errors.append(e)
+        return
+    detail = ", ".join(f"{name} {kg:.1f} kg" for name, kg in parts.items())
+    if "non-driven axle" in parts and veh.wheels.non_driven_axle_inertia_kg_m2 is None:
+        detail += " (as the driven axle: the file gives no non_driven_axle_inertia_kg_m2)"
+    estimate = ROTATING_SHARE_ESTIMATE * veh.mass.test_mass_kg
+    c.errors.append(ConfigFileError(
+        str(path), locate(text, ("mass", "rotating_mass_kg")),
+        f"mass.rotating_mass_kg = {given:g} kg is below the rotating parts the file models, {total:.1f} kg "
+        f"at the tyre: {detail}",
+        f"give at least {total:.1f} kg, or leave it out: the rotating mass is then the larger of 3 % of the test "
+        f"mass ({estimate:.1f} kg) and these parts", source=text))
 
 
 def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:

@@ -71,3 +71,5 @@ class StepMeasurements:
     traces: list[TraceRecord] = field(default_factory=list)
     shifts: list[ShiftRecord] = field(default_factory=list)
     windows: list = field(default_factory=list)  # (SignalCheck, WindowStats) of the step's signal checks
+    elapsed_s: float = 0.0  # how long the step ran
+    cut_short: str | None = None  # why the step ended before its statements did (a stop, a failed statement)

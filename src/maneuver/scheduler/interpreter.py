@@ -164,8 +164,14 @@ class Interpreter:
         msg = ""
         try:
             status, msg = self.run_body(step.body, deadline, act.Numbering())
+            if status is Status.FAILED:
+                measured.cut_short = msg  # a statement failed: the step's windows end early
+        except BaseException as e:  # the run stops (a monitor, a limit, Ctrl-C, the bench): judged as far as it got
+            measured.cut_short = getattr(e, "reason", None) or f"{type(e).__name__}: {e}"
+            raise
         finally:
             result.end_s = sig.t_s
+            measured.elapsed_s = sig.t_s - result.start_s
             run.checks = []
             run.watchers = []  # a `when` holds until the end of its step
             self.car_of_step[step.name] = run.world.vehicle

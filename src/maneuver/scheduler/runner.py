@@ -60,6 +60,8 @@ class Runner:
         self._step_t0 = 0.0
         self._decim = max(1, round(1.0 / (plan.record_hz * self.dt)))
         self._decim_left = self._decim  # control steps to the next recorded row (k % decim == 0)
+        self._publish_rows = max(1, round(self._publish_k / self._decim))  # recorded rows per snapshot
+        self._publish_left = self._publish_rows
         self._stopping = False
 
     def _attach(self, sinks: Sinks) -> None:
@@ -212,8 +214,12 @@ class Runner:
         if left == 0:
             left = self._decim
             self.recorder.write(sig)
-            if self._observer is not None and k % self._publish_k == 0:
-                self._publish()
+            if self._observer is not None:  # every few rows (counted: a tick cut short by a stop keeps the count)
+                p = self._publish_left - 1
+                if p == 0:
+                    p = self._publish_rows
+                    self._publish()
+                self._publish_left = p
         self._decim_left = left
         if self._pace is not None:
             self._pace(t)
@@ -308,15 +314,25 @@ class Runner:
                 running.verdict = "aborted"
                 running.message = reason or ""
                 self.events.emit(self.sig.t_s, "step_end", step=running.name, verdict="aborted")
+                self.board.step_state(running.name, "stopping")  # the display: the controlled stop is under way
             try:
                 verdict, reason = self._stop_safely(reaction, verdict, reason)
             finally:
                 bench.close()
                 self.events.emit(self.sig.t_s, "run_end", verdict=verdict)
+                self._final_snapshot(running)
         timing = self.options.pacer.statistics() if hasattr(self.options.pacer, "statistics") else None
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors.records,
                          self.recorder.rows, self.options.noise, self.world.dyno, bench.info.calibration, timing,
                          bench.frames, list(self.interpreter.calibrations))
+
+    def _final_snapshot(self, running: StepResult | None) -> None:
+        """The display's last picture: the stopped step with its verdict, the rollers at rest."""
+        if running is not None and running.verdict == "aborted":
+            self.board.step_state(running.name, "aborted")
+        self.board.statement = "rollers at rest"
+        if self._observer is not None:
+            self._publish()
 
     def _stop_safely(self, reaction: str, verdict: str, reason: str | None) -> tuple[str, str | None]:
         """The controlled stop; if it fails (the bench's own limit, or the bench lost during it), the
