@@ -31,6 +31,21 @@ def _positive_int(text: str) -> int:
     return n
 
 
+def add_lab_options(p: argparse.ArgumentParser) -> None:
+    """What the lab, not a sequence, decides (docs/security.md); beside the user's lab config file."""
+    p.add_argument("--allow-path", action="append", default=[], type=Path, metavar="DIR",
+                   help="a folder the sequences may read files from, beside their project folder (repeatable)")
+    p.add_argument("--benches", type=Path, metavar="DIR", help="the lab's bench files, which sequences may name")
+    p.add_argument("--limits", type=Path, metavar="FILE", help="the lab's limits, tightening every bench's")
+
+
+def lab_of(args):
+    """The lab from the user's config file and these options (params/lab.py)."""
+    from maneuver.params.lab import load_lab
+
+    return load_lab(args.allow_path, args.benches, args.limits)
+
+
 def parser() -> argparse.ArgumentParser:
     from maneuver.history.cli import add_db_options, add_parser as add_history_parser
 
@@ -43,6 +58,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--vehicle", type=Path, help="vehicle file instead of the one the sequence names")
     c.add_argument("--bench", help="bench name or file instead of the one the sequence names")
     c.add_argument("--calibration", type=Path, help="a saved parasitic-loss calibration to check against the bench")
+    add_lab_options(c)
 
     r = sub.add_parser("run", help="check, then run a sequence on its bench")
     r.add_argument("file", type=Path)
@@ -55,6 +71,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--calibration", type=Path,
                    help="a saved parasitic-loss calibration (calibration.toml of a calibration run)")
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
+    add_lab_options(r)
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
     r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
     r.add_argument("--no-tui", action="store_true", help="plain lines instead of the live display on a terminal")
@@ -78,7 +95,12 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--out", type=Path, help="the batch's folder (default: runs/<matrix or batch name>)")
     g.add_argument("--workers", type=_positive_int,
                    help="local worker processes (default: the matrix's, else the CPU count)")
-    g.add_argument("--cluster", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead of locally")
+    g.add_argument("--cluster", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead of locally "
+                                                                  "(tls://HOST:PORT with --tls-*)")
+    g.add_argument("--tls-ca", type=Path, metavar="FILE", help="the cluster's CA certificate (docs/regression.md)")
+    g.add_argument("--tls-cert", type=Path, metavar="FILE", help="this client's certificate, signed by that CA")
+    g.add_argument("--tls-key", type=Path, metavar="FILE", help="this client's private key")
+    add_lab_options(g)
     g.add_argument("--baseline", type=Path, metavar="DIR", help="compare key figures with DIR/baseline.json")
     g.add_argument("--update-baseline", action="store_true",
                    help="write this batch's figures as the baseline (into --baseline DIR, else the batch's folder)")

@@ -27,17 +27,19 @@ class _Batch:
 
 
 def _rerun(args) -> _Batch:
+    from maneuver.cli.parser import lab_of
     from maneuver.regress import batch as b
 
     if args.inputs or args.vehicles:
         raise b.BatchError("--rerun-failed DIR takes the runs from DIR/batch.json; give no inputs")
-    plan, earlier = b.rerun_plan(args.rerun_failed)
+    plan, earlier = b.rerun_plan(args.rerun_failed, lab_of(args))
     earlier_dir = args.rerun_failed.resolve()
     return _Batch(plan, earlier["name"] + "-rerun", earlier.get("tolerances"), None,
                   earlier_dir.with_name(earlier_dir.name + "-rerun"))
 
 
 def _from_inputs(args) -> _Batch:
+    from maneuver.cli.parser import lab_of
     from maneuver.regress import batch as b
     from maneuver.regress.matrix import Matrix, RunGroup, load_matrix
 
@@ -58,7 +60,7 @@ def _from_inputs(args) -> _Batch:
         base, mpath, text = Path.cwd(), "", ""
     if args.bench:
         matrix = matrix.model_copy(update={"runs": [r.model_copy(update={"bench": args.bench}) for r in matrix.runs]})
-    return _Batch(b.expand(matrix, base, mpath, text), matrix.name,
+    return _Batch(b.expand(matrix, base, mpath, text, lab_of(args), bench_given=bool(args.bench)), matrix.name,
                   {k: t.model_dump() for k, t in matrix.tolerances.items()}, matrix.workers,
                   Path("runs") / matrix.name, matrix, mpath)
 
@@ -117,7 +119,7 @@ def _dry_run(plan, out) -> int:
         s = specs[rid]
         try:
             check_sequence(s.sequence, s.vehicle, s.bench, s.step_s, s.seed, s.physics_step_s,
-                           variation=dict(s.variation) or None)
+                           variation=dict(s.variation) or None, lab=s.lab)
             out.print(f"{rid}: ok", markup=False, highlight=False, soft_wrap=True)
         except ManeuverError as e:
             worst = EXIT_BAD

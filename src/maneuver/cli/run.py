@@ -12,13 +12,14 @@ from maneuver.record.verdicts import EXIT_BAD, EXIT_CODES
 
 
 def cmd_run(args, err, out) -> int:
+    from maneuver.cli.parser import lab_of
     from maneuver.plan import check_sequence
     from maneuver.scheduler.runner import RunOptions
     from maneuver.session import run_plan
 
     try:
         plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed, args.physics_step,
-                              args.calibration)
+                              args.calibration, lab=lab_of(args))
     except ManeuverError as e:
         print_errors(e, err)
         return EXIT_BAD

@@ -10,12 +10,14 @@ from maneuver.record.verdicts import EXIT_BAD, EXIT_OK
 
 
 def cmd_check(args, err, out) -> int:
+    from maneuver.cli.parser import lab_of
     from maneuver.plan import check_sequence
 
     worst = EXIT_OK
+    lab = lab_of(args)
     for f in args.files:
         try:
-            check_sequence(f, args.vehicle, args.bench, calibration=args.calibration)
+            check_sequence(f, args.vehicle, args.bench, calibration=args.calibration, lab=lab)
             out.print(f"{f}: ok", markup=False, highlight=False, soft_wrap=True)  # one line per file, however long
         except ManeuverError as e:
             print_errors(e, err)

@@ -151,8 +151,14 @@ def shipped_benches() -> dict[str, Path]:
     return {Path(str(p)).stem: Path(str(p)) for p in folder.iterdir() if str(p).endswith(".toml")}
 
 
-def resolve_bench(name_or_path: str, base: Path | None = None) -> Path:
-    """A shipped bench by name, or a file path (relative to ``base``, the sequence's folder)."""
+def resolve_bench(name_or_path: str, base: Path | None = None, folders: tuple[str | Path, ...] = ()) -> Path:
+    """A bench by name (the lab's `folders` first, then the shipped ones), or a file path (relative
+    to ``base``, the naming file's folder). Whether a sequence may name that file is the checker's
+    question (plan/files.py gate)."""
+    for folder in folders:
+        own = Path(folder) / f"{name_or_path}.toml"
+        if "/" not in name_or_path and own.is_file():
+            return own
     shipped = shipped_benches()
     if name_or_path in shipped:
         return shipped[name_or_path]
@@ -161,7 +167,9 @@ def resolve_bench(name_or_path: str, base: Path | None = None) -> Path:
         if not p.is_absolute() and base is not None:
             p = base / p
         return p
-    raise PluginNotFound(f"unknown bench '{name_or_path}'; shipped benches: {', '.join(sorted(shipped))}")
+    known = sorted(set(shipped) | {q.stem for f in folders for q in Path(f).glob("*.toml")})
+    raise PluginNotFound(f"unknown bench '{name_or_path}'; {'benches' if folders else 'shipped benches'}: "
+                         f"{', '.join(known)}")
 
 
 def load_bench(path: str | Path) -> Bench:

@@ -9,6 +9,7 @@ from pathlib import Path
 from maneuver.dsl.parser import parse_file
 from maneuver.errors import SourceErrors
 from maneuver.model import sequence as m
+from maneuver.params.lab import Lab
 from maneuver.plan import header, rig, study
 from maneuver.plan.context import Context
 from maneuver.plan.plan import Plan
@@ -19,19 +20,21 @@ from maneuver.plan.rules.criteria import check_criterion, step_facts
 def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: str | None = None,
                    timestep_s: float | None = None, seed: int | None = None,
                    physics_step_s: float | None = None, calibration: str | Path | None = None,
-                   variation: dict[str, float] | None = None) -> Plan:
-    """Parse and check a sequence file; overrides come from the command line (or a batch)."""
+                   variation: dict[str, float] | None = None, lab: Lab | None = None) -> Plan:
+    """Parse and check a sequence file; overrides come from the command line (or a batch), and are
+    trusted: they are the operator's. `lab`: the lab's allowed folders, benches and limits
+    (params/lab.py); without it, only the sequence's project folder and the shipped data."""
     seq = parse_file(path)
-    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s, calibration, variation)
+    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s, calibration, variation, lab)
 
 
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
                 timestep_s: float | None = None, seed: int | None = None,
                 physics_step_s: float | None = None, calibration_override: str | Path | None = None,
-                variation: dict[str, float] | None = None) -> Plan:
+                variation: dict[str, float] | None = None, lab: Lab | None = None) -> Plan:
     """`variation`: vehicle parameters (table.key -> value) of one run of a study; without it, a
     study's own parameter sets are all checked."""
-    c = Context(seq)
+    c = Context(seq, lab)
     dt, h, record_hz = header.steps(c, timestep_s, physics_step_s)
     veh, vehicle_path = header.vehicle(c, vehicle_override)
     c.vehicle = c.car = study.varied_vehicle(c, veh, variation)

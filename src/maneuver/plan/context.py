@@ -21,8 +21,9 @@ from maneuver.model.benches import Layout
 from maneuver.model.constants import DEFAULT_TIMESTEP_S
 from maneuver.model.signals import FIGURES, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
+from maneuver.params.lab import Lab
 from maneuver.params.vehicle import Vehicle
-from maneuver.plan.files import is_file
+from maneuver.plan.files import OutsideRoots, Roots, gate, is_file
 from maneuver.sim import road_profile
 
 T = TypeVar("T")
@@ -36,9 +37,11 @@ def a(dimension: str) -> str:
 
 
 class Context:
-    def __init__(self, seq: m.Sequence):
+    def __init__(self, seq: m.Sequence, lab: Lab | None = None):
         self.seq = seq
         self.base = Path(seq.path).parent  # what the sequence names is relative to its folder
+        self.lab = lab or Lab()  # the operator's: allowed folders, benches, limits (params/lab.py)
+        self.roots = Roots.of(seq.path, self.lab.allow)  # where the files it names may lie
         self.errors: list[SourceError] = []
         self.dt = DEFAULT_TIMESTEP_S
         # the rig
@@ -221,8 +224,13 @@ class Context:
 
     # ---- files the sequence names ---------------------------------------------------------------
     def input_file(self, name: str, span: Span, what: str) -> Path | None:
-        """A file named relative to the sequence's folder, or None after saying it is not there."""
-        path = self.base / name
+        """A file named relative to the sequence's folder, inside the allowed roots (plan/files.py
+        gate), or None after saying it is not there or not allowed."""
+        try:
+            path = gate(name, self.base, self.roots, what)
+        except OutsideRoots as e:
+            self.error(span, str(e), "give the folder with --allow-path DIR, or put the file in the project")
+            return None
         if not is_file(path):
             self.error(span, f"{what} not found: {path}", "paths are relative to the sequence file's folder")
             return None

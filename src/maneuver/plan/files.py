@@ -1,8 +1,31 @@
-"""Files as the checker looks for them."""
+"""Files as the checker looks for them, and the one gate every file a sequence (or a matrix) names
+goes through (docs/security.md).
+
+A sequence is untrusted input: it may read a file only inside the allowed roots, which are
+- its project folder: the sequence's folder and its parents up to the first that holds a marker,
+  the lab's `regress.toml` or a `.maneuver` file (without a marker: the sequence's folder alone);
+- the shipped data: the package's benches and cycles, and the repository's vehicles/;
+- the folders the operator names with `--allow-path` (or `allow_paths` in the lab's config).
+Paths are resolved (symlinks followed, `..` folded) before the test, so neither `../` nor a
+symlink leads out.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+
+import maneuver
+
+MARKERS = ("regress.toml", ".maneuver")  # a folder holding one of these is a project's top
+PACKAGE = Path(maneuver.__file__).resolve().parent
+SHIPPED = tuple(p for p in (PACKAGE / "benches", PACKAGE / "cycles", PACKAGE.parent.parent / "vehicles") if p.is_dir())
+RULE = ("a sequence reads files only inside its project folder (its folder and the parents up to one holding "
+        "regress.toml or .maneuver), the shipped data, and the folders given with --allow-path")
+
+
+class OutsideRoots(ValueError):
+    """A named file resolves outside the allowed roots; the message names the file and the rule."""
 
 
 def is_file(path: str | Path) -> bool:
@@ -11,3 +34,63 @@ def is_file(path: str | Path) -> bool:
         return Path(path).is_file()
     except (OSError, ValueError):
         return False
+
+
+def _resolved(path: str | Path) -> Path:
+    try:
+        return Path(path).resolve()
+    except (OSError, RuntimeError, ValueError):  # a symlink loop, a name the OS refuses
+        return Path(path).absolute()
+
+
+def project_root(path: str | Path) -> Path:
+    """The project folder of a sequence (or matrix) file: its folder, or the nearest parent holding
+    a marker (regress.toml, .maneuver)."""
+    folder = _resolved(path).parent
+    for candidate in (folder, *folder.parents):
+        if any(is_file(candidate / marker) for marker in MARKERS):
+            return candidate
+    return folder
+
+
+BENCH_RULE = ("a sequence names a bench of the lab's: a shipped one, or one in the lab's benches folder "
+              "(--benches DIR, or benches in the lab's config); the bench and its limits are the lab's")
+
+
+@dataclass(frozen=True)
+class Roots:
+    """Folders the files may lie in, and the rule that says so (for the message)."""
+
+    folders: tuple[Path, ...]
+    rule: str = RULE
+
+    @classmethod
+    def of(cls, source: str | Path, allow: tuple[str | Path, ...] = ()) -> "Roots":
+        """What the sequence (or matrix) file `source` may read: its project folder, the shipped
+        data and the operator's `allow` folders."""
+        return cls((project_root(source), *SHIPPED, *(_resolved(a) for a in allow)))
+
+    @classmethod
+    def benches(cls, lab_folders: tuple[str | Path, ...] = ()) -> "Roots":
+        """Where a bench file a sequence (or matrix) names may lie: the shipped benches, the lab's."""
+        return cls((PACKAGE / "benches", *(_resolved(f) for f in lab_folders)), BENCH_RULE)
+
+    def holds(self, path: Path) -> bool:
+        return any(path == root or path.is_relative_to(root) for root in self.folders)
+
+
+def gate(name: str | Path, base: Path, roots: Roots, what: str) -> Path:
+    """THE gate for a file a sequence or a matrix names: `name` relative to `base` (the naming
+    file's folder) or absolute, is resolved (symlinks too) and tested; -> `base / name`, as the
+    messages and records show it, if it lies inside `roots`; else OutsideRoots with a message naming the file and the rule. It does not test that
+    the file exists (the caller says 'not found' in its own words).
+
+    Every reader of a named file calls this first, with the Roots of the file that names it
+    (Roots.of(that_file, allow)): the checker (plan/header.py, plan/context.py input_file), the
+    matrix (regress/batch.py) and `use "file.mnv"`.
+    """
+    joined = base / name
+    path = _resolved(joined)
+    if not roots.holds(path):
+        raise OutsideRoots(f"{what} '{name}' is outside the allowed folders ({path}): {roots.rule}")
+    return joined

@@ -12,10 +12,11 @@ from maneuver.model.benches import LAYOUTS, bench_kind
 from maneuver.model.constants import DEFAULT_BENCH, DEFAULT_RECORD_HZ, DEFAULT_TIMESTEP_S
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
+from maneuver.params.lab import load_limits, tighten
 from maneuver.params.tomlfile import locate
 from maneuver.params.vehicle import ROTATING_SHARE_ESTIMATE, Vehicle, load_vehicle
 from maneuver.plan.context import Context
-from maneuver.plan.files import is_file
+from maneuver.plan.files import OutsideRoots, Roots, gate, is_file
 from maneuver.procedures import calibration as calibration_file
 from maneuver.sim.roadload import Coefficients
 
@@ -69,15 +70,15 @@ def vehicle(c: Context, override: str | Path | None) -> tuple[Vehicle | None, st
     elif seq.vehicle is not None and seq.vehicle.value is None:
         c.unloaded = True  # 'vehicle none'
     elif seq.vehicle is not None:
-        path = str(c.base / seq.vehicle.value) if not Path(seq.vehicle.value).is_absolute() else seq.vehicle.value
+        found = c.input_file(seq.vehicle.value, seq.vehicle.span, "vehicle file")
+        if found is None:
+            return None, str(c.base / seq.vehicle.value)
+        path = str(found)
     else:
         c.error(_HEADER, "the sequence names no vehicle",
                 'add a line such as: vehicle "../vehicles/sedan_1600.toml", or pass --vehicle FILE')
     if path is None:
         return None, None
-    if not is_file(path) and override is None and seq.vehicle is not None:
-        c.error(seq.vehicle.span, f"vehicle file not found: {path}", "paths are relative to the sequence file's folder")
-        return None, path
     veh = c.collect(load_vehicle, path)
     rotating_mass(c, veh, path)
     return veh, path
@@ -111,12 +112,16 @@ def rotating_mass(c: Context, veh: Vehicle | None, path: str | Path | None) -> N
 
 
 def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
-    """-> the bench file (by name or path) and the reference as given; its kind must offer its layout."""
+    """-> the bench file (by name or path) and the reference as given; its kind must offer its layout.
+    The command line names any bench; a sequence only the lab's (plan/files.py Roots.benches), and a
+    real-time one only if the lab lists it. The lab's limits file tightens the bench's limits."""
     seq = c.seq
     ref = override or (seq.bench.value if seq.bench is not None else DEFAULT_BENCH)
     params: BenchParams | None = None
     try:
-        path = resolve_bench(ref, None if override else c.base)
+        path = resolve_bench(ref, None if override else c.base, c.lab.benches)
+        if not override:
+            path = gate(path, Path(), Roots.benches(c.lab.benches), "bench file")
         if not is_file(path):
             raise PluginNotFound(f"bench file not found: {path}")
         params = load_bench(path)
@@ -125,16 +130,28 @@ def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
         if params.layout not in kind.layouts:
             raise PluginNotFound(f"the {params.kind} bench has no layout '{params.layout}'; "
                                  f"it offers: {', '.join(sorted(kind.layouts))}")
-    except PluginNotFound as e:
+        if kind.real_time and not override and not _lab_real_bench(c, ref, path):
+            raise PluginNotFound(f"'{ref}' is a real bench ({params.kind}): it is used only when the command line "
+                                 f"names it (--bench {ref}) or the lab's configuration lists it (real_benches)")
+    except (PluginNotFound, OutsideRoots) as e:
         c.error(seq.bench.span if (seq.bench is not None and not override) else _HEADER, str(e))
     except SourceErrors as e:
         c.errors.extend(e.errors)
     except SourceError as e:
         c.errors.append(e)
+    if params is not None and c.lab.limits is not None:
+        limits = c.collect(load_limits, c.lab.limits)
+        params = tighten(params, limits) if limits is not None else None
     if params is not None:
         c.bench, c.bench_name = params, params.name
         c.layout_name, c.layout = params.layout, LAYOUTS.get(params.layout)
     return params, ref
+
+
+def _lab_real_bench(c: Context, ref: str, path: Path) -> bool:
+    """A real bench a sequence names is the lab's: listed in real_benches, or in its benches folder."""
+    return ref in c.lab.real_benches or Path(path).stem in c.lab.real_benches or \
+        Roots(Roots.benches(c.lab.benches).folders[1:]).holds(Path(path).resolve())
 
 
 def calibration(c: Context, override: str | Path | None) -> tuple[Coefficients | None, str | None]:
@@ -144,11 +161,15 @@ def calibration(c: Context, override: str | Path | None) -> tuple[Coefficients |
     name = str(override) if override is not None else (seq.calibration.value if seq.calibration is not None else None)
     if name is None or c.bench is None:
         return None, name
-    path = Path(override) if override is not None else c.base / seq.calibration.value
-    if not is_file(path):
-        c.error(seq.calibration.span if override is None else _HEADER,
-                f"calibration file not found: {path}" + (" (from the command line)" if override is not None else ""),
-                "paths are relative to the sequence file's folder (on the command line: to the current "
-                "folder); a calibration run writes calibration.toml")
-        return None, name
+    if override is None:
+        path = c.input_file(seq.calibration.value, seq.calibration.span, "calibration file")
+        if path is None:
+            return None, name
+    else:
+        path = Path(override)
+        if not is_file(path):
+            c.error(_HEADER, f"calibration file not found: {path} (from the command line)",
+                    "on the command line, paths are relative to the current folder; a calibration run writes "
+                    "calibration.toml")
+            return None, name
     return c.collect(calibration_file.load, path, c.bench.name), name

@@ -18,34 +18,58 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
-from maneuver.errors import ManeuverError, SourceError, SourceErrors, render
+from maneuver.errors import ConfigFileError, ManeuverError, SourceError, SourceErrors, render
+from maneuver.params.lab import Lab
+from maneuver.plan.files import OutsideRoots, Roots, gate
 from maneuver.plan import variation as variation_m
 from maneuver.regress import baseline as baseline_m
 from maneuver.regress import executors
 from maneuver.regress.figures import key_figures
-from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, tolerance_for
+from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, locate_key, tolerance_for
+from maneuver.regress.names import MARKER, UnsafeName, check_id, outcome_problem
 from maneuver.record.verdicts import EXIT_CODES, worst as worst_of
 from maneuver.regress.outputs import SCHEMA, studies, write_outputs
 from maneuver.regress.spec import RunSpec
+from maneuver.regress.worker import outcome
 
 
 class BatchError(ManeuverError):
     pass
 
 
-def _bench_ref(bench: str | None, base: Path) -> str | None:
-    """A bench file named in the matrix is relative to the matrix's folder; a name stays a name."""
-    if bench is None or not (bench.endswith(".toml") or "/" in bench) or Path(bench).is_absolute():
+def _bench_ref(bench: str | None, base: Path, lab: Lab, where: Callable[[str], ConfigFileError] | None) -> str | None:
+    """A bench file named in the matrix is relative to the matrix's folder; a name stays a name. A
+    matrix names a bench as a sequence does: one of the lab's, and a real one only if the lab lists
+    it (`where`: the matrix's located error; None: the bench is the command line's)."""
+    if bench is None:
+        return None
+    if where is not None:
+        from maneuver.params.bench import load_bench, resolve_bench
+        from maneuver.model.benches import bench_kind
+
+        try:
+            path = gate(resolve_bench(bench, base, lab.benches), Path(), Roots.benches(lab.benches), "bench file")
+            kind = bench_kind(load_bench(path).kind) if path.is_file() else None
+        except OutsideRoots as e:
+            raise where(str(e)) from None
+        except ManeuverError:
+            kind = None  # the checker says what is wrong with it, at the sequence's line
+        if kind is not None and kind.real_time and bench not in lab.real_benches and path.stem not in lab.real_benches:
+            raise where(f"'{bench}' is a real bench ({kind.name}): a matrix names it only if the lab's configuration "
+                        f"lists it (real_benches), else give --bench {bench}")
+    if not (bench.endswith(".toml") or "/" in bench) or Path(bench).is_absolute():
         return bench
     return str((base / bench).resolve())
 
 
 def _record(spec: RunSpec, verdict: str, message: str) -> dict:
-    return {"id": spec.id, "spec": spec.as_dict(), "verdict": verdict, "message": message, "folder": None,
+    return {"id": spec.id, "spec": spec.record(), "verdict": verdict, "message": message, "folder": None,
             "report": False, "figures": {}}
 
 
-def _paths(patterns: list[str], base: Path, what: str) -> list[str]:
+def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = None,
+           where: Callable[[str], ConfigFileError] | None = None) -> list[str]:
+    """The files the patterns name, absolute; with `roots` (a matrix's), each inside them."""
     out: list[str] = []
     for p in patterns:
         full = p if Path(p).is_absolute() else str(base / p)
@@ -54,8 +78,21 @@ def _paths(patterns: list[str], base: Path, what: str) -> list[str]:
                 (sorted(glob.glob(full)) if glob.has_magic(full) else ([full] if Path(full).exists() else []))]
         if not hits:
             raise BatchError(f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else ""))
+        for h in hits if roots is not None else ():
+            try:
+                gate(h, Path(), roots, what)
+            except OutsideRoots as e:
+                raise (where or BatchError)(str(e).replace(f"'{h}'", f"'{p}'", 1)) from None
         out += [h for h in hits if h not in out]
     return out
+
+
+def _run_id(stem: str, source: str) -> str:
+    """A run's id, made from file names: it must be able to name its folder."""
+    try:
+        return check_id(stem, source)
+    except UnsafeName as e:
+        raise BatchError(f"{e}; rename the file") from None
 
 
 @dataclass
@@ -67,21 +104,31 @@ class Planned:
     decided: dict[str, dict]
 
 
-def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str = "") -> Planned:
-    """Every run of the matrix in its order, each checked: to run, or decided without running."""
-    ex = _Expander(base, matrix_path)
+def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str = "", lab: Lab | None = None,
+           bench_given: bool = False) -> Planned:
+    """Every run of the matrix in its order, each checked: to run, or decided without running.
+    A matrix file (`matrix_path`) is untrusted as a sequence is: what it names lies inside its
+    project folder, the shipped data or the lab's allowed folders, and its bench is one of the lab's
+    (unless `bench_given`: the command line's --bench replaced it)."""
+    lab = lab or Lab()
+    roots = Roots.of(matrix_path, lab.allow) if matrix_path else None
+    ex = _Expander(base, matrix_path, lab)
     for gi, group in enumerate(matrix.runs):
+        def where(key: str, gi: int = gi) -> Callable[[str], ConfigFileError]:
+            return lambda msg: ConfigFileError(matrix_path, locate_key(matrix_text, gi, key), msg, source=matrix_text)
+
         extra = group_variations(group, gi, matrix_path, matrix_text)
-        vehicles = _paths(group.vehicles, base, "vehicle file") if group.vehicles else [None]
-        group = group.model_copy(update={"bench": _bench_ref(group.bench, base)})
-        for sp in _paths(group.sequences, base, "sequence file"):
+        vehicles = _paths(group.vehicles, base, "vehicle file", roots, where("vehicles")) if group.vehicles else [None]
+        bench_where = where("bench") if matrix_path and not bench_given else None
+        group = group.model_copy(update={"bench": _bench_ref(group.bench, base, lab, bench_where)})
+        for sp in _paths(group.sequences, base, "sequence file", roots, where("sequences")):
             ex.sequence(sp, group, vehicles, extra)
     return ex.plan
 
 
 class _Expander:
-    def __init__(self, base: Path, matrix_path: str):
-        self.base, self.matrix_path = base, matrix_path
+    def __init__(self, base: Path, matrix_path: str, lab: Lab):
+        self.base, self.matrix_path, self.lab = base, matrix_path, lab
         self.plan = Planned([], [], {})
         self.seen: set[str] = set()
 
@@ -100,12 +147,11 @@ class _Expander:
         else:
             plan.decided[spec.id] = record
 
-    @staticmethod
-    def refused(seq, vehicle: str | None, group: RunGroup, short: bool = False, variation=None) -> str | None:
+    def refused(self, seq, vehicle: str | None, group: RunGroup, short: bool = False, variation=None) -> str | None:
         from maneuver.plan import check_model
 
         try:
-            check_model(seq, vehicle, group.bench, seed=group.seed, variation=variation)
+            check_model(seq, vehicle, group.bench, seed=group.seed, variation=variation, lab=self.lab)
             return None
         except (SourceError, SourceErrors) as e:
             first = e.errors[0] if isinstance(e, SourceErrors) else e
@@ -117,8 +163,8 @@ class _Expander:
         """One sequence of a group against each of its vehicles."""
         from maneuver.dsl.parser import parse_file
 
-        stem = Path(sp).stem
-        common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise)
+        stem = _run_id(Path(sp).stem, sp)
+        common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise, lab=self.lab)
         try:
             seq = parse_file(sp)
         except ManeuverError as e:
@@ -133,8 +179,8 @@ class _Expander:
             return self.add(RunSpec(stem, **common), _record(RunSpec(stem, **common), "error", own))
         unloaded = seq.vehicle is not None and seq.vehicle.value is None
         for vp in [None] if unloaded else vehicles:
-            self.pair(RunSpec(stem + (f"__{Path(vp).stem}" if vp else ""), vehicle=vp, **common), seq, vp, group,
-                      extra)
+            rid = _run_id(stem + (f"__{Path(vp).stem}" if vp else ""), vp or sp)
+            self.pair(RunSpec(rid, vehicle=vp, **common), seq, vp, group, extra)
 
     def pair(self, spec: RunSpec, seq, vp: str | None, group: RunGroup, extra) -> None:
         """A sequence-vehicle pair: excluded, not applicable, an error, one run, or a study's runs."""
@@ -227,12 +273,20 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
 
 
 def _clear_folder(out: Path) -> None:
-    """An earlier batch in this folder: none of its files may be mistaken for this one's."""
-    if out.exists():
+    """An earlier batch in this folder: none of its files may be mistaken for this one's. Only a
+    folder maneuver made for a batch (it holds the marker) is cleared; any other that is not empty
+    is refused, so that `--out` on the wrong folder deletes nothing."""
+    if out.exists() and not out.is_dir():
+        raise BatchError(f"{out}: not a folder; give another --out")
+    if out.is_dir() and any(out.iterdir()):
+        if not (out / MARKER).is_file():
+            raise BatchError(f"{out} is not a batch folder maneuver made (it has no {MARKER} and is not empty): "
+                             "give a new or an empty --out folder")
         shutil.rmtree(out / "runs", ignore_errors=True)
         for name in ("batch.json", "summary.txt", "junit.xml", "index.html", "timing.json"):
             (out / name).unlink(missing_ok=True)
     (out / "runs").mkdir(parents=True, exist_ok=True)
+    (out / MARKER).write_text("a batch folder of maneuver regress: `regress --out` may clear it\n", encoding="utf-8")
 
 
 class _Merge:
@@ -246,8 +300,15 @@ class _Merge:
         self.total = len(plan.specs)
         self.done = deferring_signals(self._done)
 
-    def _done(self, res: dict) -> None:
-        spec = self.by_id[res["id"]]
+    def _done(self, res: dict, spec: RunSpec | None = None) -> None:
+        """One outcome; `spec`: the run it was asked for (a Dask worker's answer is checked against
+        it: a worker is not trusted to name the run or its files)."""
+        spec = spec if spec is not None else self.by_id.get(res.get("id") if isinstance(res, dict) else None)
+        if spec is None:
+            return  # an answer for no run of this batch
+        problem = outcome_problem(res, spec.id)
+        if problem is not None:
+            res = outcome(spec, "error", f"the worker's answer was refused: {problem}")
         rec = _record(spec, res["verdict"], res["message"])
         if res["files"]:
             folder = self.opt.out / "runs" / spec.id
@@ -259,7 +320,7 @@ class _Merge:
             if "result.json" in res["files"]:
                 rec["figures"] = key_figures(json.loads(res["files"]["result.json"]))
         self.records[spec.id] = rec
-        self.walls[spec.id] = round(res["wall_s"], 3)
+        self.walls[spec.id] = round(float(res.get("wall_s", 0.0)), 3)
         if self.opt.progress:
             self.opt.progress(len(self.walls), self.total, rec)
 
@@ -317,12 +378,35 @@ def exit_code(batch: dict) -> int:
     return EXIT_CODES[batch["verdict"]]
 
 
-def rerun_plan(folder: Path) -> tuple[Planned, dict]:
-    """The runs of an earlier batch that did not pass, to run again exactly as they were."""
+def rerun_plan(folder: Path, lab: Lab | None = None) -> tuple[Planned, dict]:
+    """The runs of an earlier batch that did not pass, to run again exactly as they were. batch.json
+    is read as untrusted: each id must name a folder, each sequence be a .mnv file, and its vehicle
+    and bench lie where the sequence itself could name them; the lab is this command's."""
+    lab = lab or Lab()
+    record = folder / "batch.json"
     batch = baseline_m.read_record(folder, "batch.json", SCHEMA, "not a batch's output folder")
     try:
         again = [r for r in batch["runs"] if r["verdict"] not in ("passed", "not applicable")]
-        specs = [RunSpec.from_dict(r["spec"]) for r in again]
-    except (KeyError, TypeError) as e:
-        raise BatchError(f"{folder / 'batch.json'} is not a batch's record ({type(e).__name__}: {e})") from None
+        specs = [replace(RunSpec.from_dict({k: v for k, v in r["spec"].items() if k != "lab"}), lab=lab) for r in again]
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
+        raise BatchError(f"{record} is not a batch's record ({type(e).__name__}: {e})") from None
+    for s in specs:
+        _trusted_again(s, record)
+    if len({s.id for s in specs}) != len(specs):
+        raise BatchError(f"{record}: a run id is there twice")
     return Planned([s.id for s in specs], specs, {}), batch
+
+
+def _trusted_again(spec: RunSpec, record: Path) -> None:
+    """A run read back from batch.json goes no further than the sequence could go itself."""
+    try:
+        check_id(spec.id, str(record))
+        if not isinstance(spec.sequence, str) or not spec.sequence.endswith(".mnv"):
+            raise BatchError(f"{record}: the run '{spec.id}' names no .mnv sequence")
+        roots = Roots.of(spec.sequence, spec.lab.allow)
+        if spec.vehicle is not None:
+            gate(spec.vehicle, Path(), roots, "vehicle file")
+        if spec.bench is not None and (spec.bench.endswith(".toml") or "/" in spec.bench):
+            gate(spec.bench, Path(), Roots.benches(spec.lab.benches), "bench file")
+    except (UnsafeName, OutsideRoots) as e:
+        raise BatchError(f"{record}: {e}") from None

@@ -18,7 +18,7 @@ from maneuver.errors import Interrupted, ManeuverError
 from maneuver.regress.spec import RunSpec
 from maneuver.regress.worker import install_stop_handler, outcome, run_spec, stop_requested
 
-Done = Callable[[dict], None]
+Done = Callable[..., None]  # done(outcome[, spec])
 MAX_ATTEMPTS = 3  # a run whose worker died this many times is reported as an error, not retried again
 CONNECT_TIMEOUT_S = 20.0  # how long to wait for the Dask scheduler to answer
 
@@ -137,9 +137,10 @@ def run_dask(specs: list[RunSpec], address: str, done: Done) -> None:
             for f in dask_completed([f for f, _ in futures.values()]):
                 spec = futures[f.key][1]
                 try:
-                    done(f.result())
+                    res = f.result()
                 except Exception as e:  # KilledWorker, a lost scheduler connection, ...
-                    done(outcome(spec, "error", f"lost on the cluster: {type(e).__name__}: {e}"))
+                    res = outcome(spec, "error", f"lost on the cluster: {type(e).__name__}: {e}")
+                done(res, spec)  # the answer is checked against the run it was asked for (regress/names.py)
         except KeyboardInterrupt:
             # a task running on a worker cannot be stopped from here: its result is dropped
             client.cancel([f for f, _ in futures.values()])

@@ -93,15 +93,21 @@ def load_matrix(path: str | Path) -> tuple[Matrix, str]:
     return tomlfile.loads(text, str(path), Matrix, "matrix"), text
 
 
-def _locate_in_group(text: str, index: int, table: str, key: str) -> Span:
-    """Where `key` of the `index`-th [[runs]] group's `table` (vary or sample) is written."""
+def _locate_in_group(text: str, index: int, table: str | None, key: str) -> Span:
+    """Where `key` of the `index`-th [[runs]] group's `table` (vary or sample; None: the group's
+    own key, e.g. sequences) is written."""
     lines = text.split("\n")
     starts = [i for i, line in enumerate(lines) if line.strip().startswith("[[runs]]")]
     if index >= len(starts):
         return Span(1, 1, 1)
     end = next((i for i, line in enumerate(lines) if i > starts[index] and line.strip().startswith("[")), len(lines))
-    span = tomlfile.locate("\n".join(lines[starts[index]:end]), ("runs", table, key))
+    span = tomlfile.locate("\n".join(lines[starts[index]:end]), ("runs", key) if table is None else ("runs", table, key))
     return Span(span.line + starts[index], span.column, span.length)
+
+
+def locate_key(text: str, index: int, key: str) -> Span:
+    """Where the `index`-th [[runs]] group writes `key` (sequences, vehicles, bench)."""
+    return _locate_in_group(text, index, None, key)
 
 
 def group_variations(group: RunGroup, index: int, path: str, text: str) -> tuple[m.Vary | m.Sample, ...]:

@@ -6,7 +6,9 @@ written into batch.json whole, so `--rerun-failed` and a baseline can name exact
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
+
+from maneuver.params.lab import Lab
 
 
 @dataclass(frozen=True)
@@ -24,9 +26,17 @@ class RunSpec:
     physics_step_s: float | None = None
     mdf: bool = False
     html: str = "all"  # the run's report.html: "all" runs, or only those that did not pass ("failed")
+    # the operator's, for the worker's checker: never written into batch.json, never read back from it
+    lab: Lab = field(default_factory=Lab, compare=False)
 
     def as_dict(self) -> dict:
+        """What a worker is sent: the record and the lab."""
+        return {**self.record(), "lab": self.lab.as_dict()}
+
+    def record(self) -> dict:
+        """What batch.json keeps of the run (the lab is not the batch's to keep)."""
         d = asdict(self)
+        d.pop("lab")
         d["variation"] = [list(kv) for kv in self.variation]
         return d
 
@@ -34,4 +44,5 @@ class RunSpec:
     def from_dict(cls, d: dict) -> "RunSpec":
         known = {k: v for k, v in d.items() if k in cls.__dataclass_fields__}
         known["variation"] = tuple((str(k), float(v)) for k, v in known.get("variation", ()))
+        known["lab"] = Lab.from_dict(known.get("lab"))
         return cls(**known)

@@ -51,7 +51,7 @@ def run_spec(spec_dict: dict) -> dict:
     wall0 = time.perf_counter()
     try:
         plan = check_sequence(spec.sequence, spec.vehicle, spec.bench, spec.step_s, spec.seed, spec.physics_step_s,
-                              variation=dict(spec.variation) or None)
+                              variation=dict(spec.variation) or None, lab=spec.lab)
     except ManeuverError as e:
         return outcome(spec, "error", render(e))
     with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
