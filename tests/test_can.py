@@ -26,6 +26,7 @@ import pytest
 from maneuver.bench.can_bench import CanBench
 from maneuver.bench.dyno_sim import DynoPeer
 from maneuver.errors import BenchInitError, RunAborted, SourceErrors
+from maneuver.params.lab import Lab
 from maneuver.plan import check_sequence
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.report.result import result_dict, write_result
@@ -71,10 +72,16 @@ def run_over_can(plan, bus, out=None, pacer=None):
     return res, bench
 
 
+def lab_for(tmp_path: Path) -> Lab:
+    """The lab of these tests: its bench files in tmp_path, and the shipped CAN benches listed (a
+    sequence may name a real bench only so: docs/security.md)."""
+    return Lab(benches=(str(tmp_path),), real_benches=("can_2wd", "can_4x4"))
+
+
 def plan_of(tmp_path: Path, text: str = HOLD):
     p = tmp_path / "s.mnv"
     p.write_text(text)
-    return check_sequence(p)
+    return check_sequence(p, lab=lab_for(tmp_path))
 
 
 def test_the_shipped_coastdown_over_can_matches_the_virtual_bench(tmp_path):
@@ -229,7 +236,7 @@ def test_the_peer_process_killed_ends_in_the_safe_state(tmp_path):
         assert peer.stdout.readline().startswith("dyno peer")  # its bus is open: it answers from now on
         seq = tmp_path / "s.mnv"
         seq.write_text(HOLD.replace("bench can_2wd", 'bench "bench.toml"'))
-        plan = check_sequence(seq)
+        plan = check_sequence(seq, lab=lab_for(tmp_path))
         killer = threading.Timer(3.0, lambda: os.kill(peer.pid, signal.SIGKILL))
         killer.start()
         bench_obj = CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s)
@@ -257,7 +264,7 @@ def test_dyno_sim_injects_a_fault_from_the_command_line(tmp_path):
         seq = tmp_path / "s.mnv"
         seq.write_text(HOLD.replace("bench can_2wd", 'bench "bench.toml"'))
         proc = subprocess.run([sys.executable, "-m", "maneuver", "run", str(seq), "--out", str(tmp_path / "o"),
-                               "--no-realtime", "--quiet"], capture_output=True, text=True, timeout=120)
+                               "--benches", str(tmp_path), "--no-realtime", "--quiet"], capture_output=True, text=True, timeout=120)
     finally:
         peer.kill()
         peer.wait(5)
@@ -412,7 +419,7 @@ def test_an_unknown_interface_is_a_located_error(tmp_path):
     (tmp_path / "b.toml").write_text(text)
     (tmp_path / "s.mnv").write_text(HOLD.replace("bench can_2wd", 'bench "b.toml"'))
     with pytest.raises(SourceErrors) as e:
-        check_sequence(tmp_path / "s.mnv")
+        check_sequence(tmp_path / "s.mnv", lab=lab_for(tmp_path))
     assert f"{tmp_path / 'b.toml'}:11:13: error: can.interface: unknown python-can interface 'udp_multicst'; " \
            "did you mean 'udp_multicast'?" in str(e.value)
 

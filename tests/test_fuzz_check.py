@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 from maneuver import units
 from maneuver.dsl.parser import parse
 from maneuver.errors import SourceError, SourceErrors
+from maneuver.params.lab import Lab
 from maneuver.plan import Plan, check_model, check_sequence
 from maneuver.model.signals import SIGNALS
 
@@ -403,7 +404,7 @@ def check_files(folder: Path, vehicle_text: str | None, bench_text: str | None) 
                    encoding="utf-8")
     with time_limit():
         try:
-            plan = check_sequence(seq)
+            plan = check_sequence(seq, lab=Lab(benches=(str(folder),)))  # the bench file is the lab's
         except Exception as err:  # noqa: BLE001
             assert_reported(err, {str(seq), str(vehicle), str(bench)})
             return None

@@ -913,7 +913,7 @@ def test_overlong_vehicle_file_name_is_not_found_not_a_crash():
     name = "a" * 300 + ".toml"  # longer than the OS allows a file name to be
     text = any_error(f'vehicle "{name}"\nbench "{name}"\nstep a:\n    wait 1 s\n')
     assert text.startswith(f"{SEQ}:1:9: error: vehicle file not found: ")
-    assert f"{SEQ}:2:7: error: bench file not found: " in text
+    assert f"{SEQ}:2:7: error: bench file '{name}' is outside the allowed folders" in text  # not one of the lab's
 
 
 def test_gear_compared_with_a_quantity_is_reported():

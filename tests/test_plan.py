@@ -9,6 +9,7 @@ import pytest
 
 from maneuver.errors import SourceErrors
 from maneuver.model import sequence as m
+from maneuver.params.lab import Lab
 from maneuver.plan import check_sequence
 from maneuver.plan.rules import RULES, UNLOADED_OK
 from maneuver.plan.rules.criteria import CRITERION_RULES
@@ -38,5 +39,5 @@ def test_an_unknown_bench_kind_is_reported_where_the_bench_is_named(tmp_path):
     seq = tmp_path / "s.mnv"
     seq.write_text(f'vehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nbench "warp.toml"\nstep a:\n    wait 1 s\n')
     with pytest.raises(SourceErrors) as e:
-        check_sequence(seq)
+        check_sequence(seq, lab=Lab(benches=(str(tmp_path),)))  # the lab's bench folder holds it
     assert f"{seq}:2:7: error: unknown bench kind 'warp'; known kinds: can, virtual, virtual_multi" in e.value.render()

@@ -17,6 +17,7 @@ import pytest
 
 from maneuver.bench.load_cell import LoadCell
 from maneuver.errors import SourceErrors
+from maneuver.params.lab import Lab
 from maneuver.plan import check_sequence
 from maneuver.params.bench import LoadCell as LoadCellParams, load_bench
 from maneuver.procedures import corrections, statistics
@@ -30,8 +31,13 @@ SHIPPED_BENCH = ROOT / "src" / "maneuver" / "benches" / "single_roller_2wd.toml"
 VEH = ROOT / "vehicles"
 
 
+def lab_of(folder: Path) -> Lab:
+    """The lab of a test whose bench file is in its folder (a sequence names only the lab's benches)."""
+    return Lab(benches=(str(folder),))
+
+
 def run_file(path: Path, out: Path | None = None, noise: bool = True):
-    plan = check_sequence(path)
+    plan = check_sequence(path, lab=lab_of(path.parent))
     return plan, run_plan(plan, out, RunOptions(noise=noise))
 
 
@@ -114,7 +120,7 @@ def test_a_calibration_from_another_bench_is_refused_where_it_says_so(tmp_path):
     (tmp_path / "s.mnv").write_text(f'vehicle "{VEH / "sedan_1600.toml"}"\nbench "bench.toml"\n'
                                     'calibration "cal.toml"\nstep a:\n    wait 1 s\n')
     with pytest.raises(SourceErrors) as e:
-        check_sequence(tmp_path / "s.mnv")
+        check_sequence(tmp_path / "s.mnv", lab=lab_of(tmp_path))
     text = str(e.value)
     assert f"{tmp_path / 'cal.toml'}:1:9: error: this calibration was measured on 'another bench'" in text
 

@@ -120,8 +120,9 @@ def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
     params: BenchParams | None = None
     try:
         path = resolve_bench(ref, None if override else c.base, c.lab.benches)
-        if not override:
-            path = gate(path, Path(), Roots.benches(c.lab.benches), "bench file")
+        if not override:  # a path as the sequence writes it, a name as the file it names
+            named = path == c.base / ref
+            path = gate(ref if named else path, c.base if named else Path(), Roots.benches(c.lab.benches), "bench file")
         if not is_file(path):
             raise PluginNotFound(f"bench file not found: {path}")
         params = load_bench(path)
