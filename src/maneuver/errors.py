@@ -63,17 +63,28 @@ class SourceError(ManeuverError):
 
     def render(self) -> str:
         head = f"{self.path}:{self.span.line}:{self.span.column}: {self.kind}: {self.message}"
-        out = [head]
+        out = [printable(head)]
         line = self.source_line()
         if line is not None:
             line = line.expandtabs(1)
-            out.append(f"    {line}")
             col = max(1, min(self.span.column, len(line) + 1))
             width = max(1, min(self.span.length, len(line) - col + 1))
-            out.append("    " + " " * (col - 1) + "^" + "~" * (width - 1))
+            # the caret stands under the escaped text: its column counts the escapes before it
+            before, marked = printable(line[:col - 1]), printable(line[col - 1:col - 1 + width])
+            out.append(f"    {before}{printable(line[col - 1:])}")
+            out.append("    " + " " * len(before) + "^" + "~" * (max(1, len(marked)) - 1))
         if self.hint:
-            out.append(f"    hint: {self.hint}")
+            out.append(printable(f"    hint: {self.hint}"))
         return "\n".join(out)
+
+
+def printable(text: str) -> str:
+    """Text for a terminal: control characters (an escape sequence could rewrite the screen) shown
+    escaped, as \\x1b; newlines stay, tabs are the caller's."""
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() or ch in "\n\t" else ch.encode("unicode_escape").decode("ascii")
+                   for ch in text)
 
 
 class SequenceSyntaxError(SourceError):
@@ -150,7 +161,7 @@ def read_user_file(path, what: str) -> str:
     """A file a user names (vehicle, bench, trace, road profile), or a located ConfigFileError."""
     p = Path(path)
     try:
-        return p.read_text(encoding="utf-8")
+        return p.read_text(encoding="utf-8-sig")  # a byte-order mark at the start is no character of the file
     except FileNotFoundError:
         raise ConfigFileError(str(path), Span(1, 1, 1), f"{what} file not found", source="") from None
     except (OSError, UnicodeDecodeError) as e:

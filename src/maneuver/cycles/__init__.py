@@ -96,8 +96,9 @@ def parse_csv(text: str, path: str, name: str) -> Trace:
         raise ConfigFileError(path, Span(1, 1, 1), "the trace is empty", source=text)
     header = [h.strip() for h in rows[0]]
     if "time_s" not in header or not ({"speed_kmh", "speed_mph"} & set(header)):
+        # not a trace: described, its lines never printed (it may be any file at all)
         raise ConfigFileError(path, Span(1, 1, 1), "a trace needs a header with time_s and speed_kmh or speed_mph",
-                              "e.g. time_s,speed_kmh", source=text)
+                              "e.g. time_s,speed_kmh", source="")
     it = header.index("time_s")
     unit = "speed_kmh" if "speed_kmh" in header else "speed_mph"
     iv = header.index(unit)

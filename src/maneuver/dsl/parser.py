@@ -25,6 +25,7 @@ _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calib
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
     """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError."""
     path = str(path)
+    text = text.removeprefix("\ufeff")  # a byte-order mark (some editors write one) is not part of the sequence
     src = text if text.endswith("\n") else text + "\n"
     try:
         tree = parser().parse(src)
@@ -83,7 +84,7 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
 def parse_file(path: str | Path) -> m.Sequence:
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise SequenceSyntaxError(str(path), Span(1, 1, 1), "no such file", source="") from None
     except (OSError, UnicodeDecodeError) as e:

@@ -102,7 +102,22 @@ def _decode_error(text: str, path: str, e: tomllib.TOMLDecodeError) -> ConfigFil
         lines = text.split("\n")
         if 1 <= line <= len(lines):  # tomllib points past the key or header; the culprit is its start
             col = len(lines[line - 1]) - len(lines[line - 1].lstrip()) + 1
+    if not _reads_as_toml(text, path, line):  # described, never printed: it may be any file at all
+        return ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}",
+                               "this file does not read as TOML: its lines are not shown", source="")
     return ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}", hint, source=text)
+
+
+def _reads_as_toml(text: str, path: str, line: int) -> bool:
+    """Whether a file whose TOML breaks at `line` is a TOML file with a mistake, whose line may be
+    quoted: its name ends in .toml and the lines before hold TOML (a key or a table at least). A
+    file that is not (a password file named as a vehicle) is only described (docs/security.md)."""
+    if not path.endswith(".toml"):
+        return False
+    try:
+        return bool(tomllib.loads("\n".join(text.split("\n")[: line - 1])))
+    except tomllib.TOMLDecodeError:
+        return False
 
 
 def _validation_errors(text: str, path: str, model: type[BaseModel], what: str,

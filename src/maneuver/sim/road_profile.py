@@ -62,8 +62,9 @@ def _columns(rows: list[list[str]], path: str, text: str) -> dict[str, int]:
     """The header's columns by name: distance_m and at least one other known one."""
     header = [h.strip() for h in rows[0]] if rows else []
     if "distance_m" not in header or not set(header) & set(COLUMNS[1:]):
+        # not a road profile: described, its lines never printed (it may be any file at all)
         raise ConfigFileError(path, Span(1, 1, 1), "a road profile needs a header with distance_m and any of "
-                              "grade_pct, bend_radius_m, surface", source=text)
+                              "grade_pct, bend_radius_m, surface", source="")
     unknown = [h for h in header if h not in COLUMNS]
     if unknown:
         raise ConfigFileError(path, Span(1, 1, 1), f"unknown column '{unknown[0]}'",
