@@ -90,6 +90,7 @@ def cmd_regress(args, err, out) -> int:
                   + (f"; {skipped} sequence-vehicle pairs not applicable" if skipped else ""), markup=False)
     wall0, started = time.perf_counter(), time.time()
     result = b.run_batch(plan, b.BatchOptions(out=out_dir, name=name, workers=workers, cluster=args.cluster,
+                                              tls=_tls(args, matrix, mpath),
                                               baseline=args.baseline, update_baseline=args.update_baseline,
                                               tolerances=tolerances, progress=None if args.quiet else progress))
     wall = time.perf_counter() - wall0
@@ -101,6 +102,23 @@ def cmd_regress(args, err, out) -> int:
     from maneuver.history.hook import record_batch
     record_batch(args, out_dir, out, err, started, matrix, mpath)  # after batch.json: never changes the exit code
     return b.exit_code(result)
+
+
+def _tls(args, matrix, mpath: str) -> dict:
+    """The certificate files for a tls:// cluster: the command line's, else the matrix's [cluster]
+    table (relative to the matrix, and inside its allowed folders like every file it names)."""
+    from maneuver.cli.parser import lab_of
+    from maneuver.plan.files import Roots, gate
+
+    given = {"ca": args.tls_ca, "cert": args.tls_cert, "key": args.tls_key}
+    conf = getattr(matrix, "cluster", None)
+    if conf is not None and mpath:
+        roots = Roots.of(mpath, lab_of(args).allow)
+        for k in given:
+            named = getattr(conf, f"tls_{k}")
+            if given[k] is None and named is not None:
+                given[k] = gate(named, Path(mpath).parent, roots, f"[cluster] tls_{k}")
+    return {k: str(v) for k, v in given.items() if v is not None}
 
 
 def _dry_run(plan, out) -> int:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import maneuver
+from maneuver.errors import ManeuverError
 
 MARKERS = ("regress.toml", ".maneuver")  # a folder holding one of these is a project's top
 PACKAGE = Path(maneuver.__file__).resolve().parent
@@ -24,7 +25,7 @@ RULE = ("a sequence reads files only inside its project folder (its folder and t
         "regress.toml or .maneuver), the shipped data, and the folders given with --allow-path")
 
 
-class OutsideRoots(ValueError):
+class OutsideRoots(ManeuverError, ValueError):
     """A named file resolves outside the allowed roots; the message names the file and the rule."""
 
 

@@ -229,7 +229,8 @@ class BatchOptions:
     out: Path
     name: str = "batch"
     workers: int = 1
-    cluster: str | None = None  # tcp://HOST:PORT of a Dask scheduler
+    cluster: str | None = None  # tcp://HOST:PORT (or tls://) of a Dask scheduler
+    tls: dict | None = None  # with tls://: the certificate files, {"ca", "cert", "key"} (executors.cluster_security)
     baseline: Path | None = None
     update_baseline: bool = False
     tolerances: dict | None = None  # matrix [tolerances], as plain data (it goes into batch.json)
@@ -249,13 +250,15 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
         baseline_m.load_baseline(opt.baseline)
     if opt.cluster and "://" not in opt.cluster:
         raise BatchError(f"--cluster {opt.cluster}: give the scheduler's address as tcp://HOST:PORT")
+    if opt.cluster:
+        executors.cluster_security(opt.cluster, opt.tls)  # wrong certificates refuse the batch before it starts
     _clear_folder(out)
     merge = _Merge(plan, opt)
     wall0 = time.perf_counter()
     interrupted = None
     try:
         if opt.cluster:
-            executors.run_dask(plan.specs, opt.cluster, merge.done)
+            executors.run_dask(plan.specs, opt.cluster, merge.done, opt.tls)
         else:
             executors.run_local(plan.specs, opt.workers, merge.done)
     except KeyboardInterrupt as e:  # the batch stops; what finished is kept and merged

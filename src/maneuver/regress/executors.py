@@ -112,7 +112,32 @@ def _stop(pool: ProcessPoolExecutor, futures: dict, done: Done) -> None:
         done(res)
 
 
-def run_dask(specs: list[RunSpec], address: str, done: Done) -> None:
+TLS_KEYS = ("ca", "cert", "key")  # the CA certificate, this client's certificate and its private key
+
+
+def cluster_security(address: str, tls: dict | None):
+    """distributed's Security for a tls:// address, from the certificate files (`tls`: ca, cert,
+    key); None for tcp:// (which trusts every machine that can reach the scheduler: docs/regression.md)."""
+    tls = {k: v for k, v in (tls or {}).items() if v}
+    if not address.startswith("tls://"):
+        if tls:
+            raise ManeuverError(f"--cluster {address}: certificates are given, but the address is not tls://; "
+                                "give the scheduler's tls://HOST:PORT")
+        return None
+    missing = [f"--tls-{k}" for k in TLS_KEYS if k not in tls]
+    if missing:
+        raise ManeuverError(f"--cluster {address} needs {', '.join(missing)} (or tls_{missing[0][6:]} in the "
+                            "matrix's [cluster] table)")
+    absent = [str(tls[k]) for k in TLS_KEYS if not os.path.isfile(tls[k])]
+    if absent:
+        raise ManeuverError(f"--cluster {address}: no such certificate file: {', '.join(absent)}")
+    from distributed.security import Security
+
+    return Security(tls_ca_file=str(tls["ca"]), tls_client_cert=str(tls["cert"]), tls_client_key=str(tls["key"]),
+                    require_encryption=True)
+
+
+def run_dask(specs: list[RunSpec], address: str, done: Done, tls: dict | None = None) -> None:
     """Submit every run to the Dask scheduler at `address`; results stream back as they finish.
 
     A worker lost mid-run is Dask's to handle: the scheduler gives its unfinished tasks to other
@@ -123,8 +148,9 @@ def run_dask(specs: list[RunSpec], address: str, done: Done) -> None:
         from distributed import Client, as_completed as dask_completed
     except ImportError:
         raise ManeuverError("--cluster needs Dask's distributed: pip install 'maneuver[cluster]'") from None
+    security = cluster_security(address, tls)
     try:
-        client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+        client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s", security=security)
     except (OSError, TimeoutError, ValueError) as e:
         raise ManeuverError(f"cannot reach the Dask scheduler at {address}: {e}") from None
     token = uuid.uuid4().hex[:8]  # task keys unique to this batch: nothing is taken from another's cache

@@ -67,12 +67,22 @@ class RunGroup(_Strict):
         return next((why for pattern, why in self.exclude.items() if fnmatchcase(run_id, pattern)), None)
 
 
+class ClusterTls(_Strict):
+    """The certificates for a tls:// Dask scheduler (relative to the matrix's folder); the command
+    line's --tls-ca, --tls-cert and --tls-key win."""
+
+    tls_ca: str | None = None
+    tls_cert: str | None = None
+    tls_key: str | None = None
+
+
 class Matrix(_Strict):
     name: str = "batch"
     workers: int | None = Field(default=None, ge=1, le=256)
     runs: list[RunGroup] = Field(min_length=1)
     tolerances: dict[str, Tolerance] = Field(default_factory=dict)
     db: str | None = Field(default=None, description="results database: a SQLite file (relative) or a URL")
+    cluster: ClusterTls | None = Field(default=None, description="[cluster]: TLS certificates for --cluster tls://")
 
 
 
