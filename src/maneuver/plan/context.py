@@ -120,11 +120,22 @@ class Context:
         """A speed the bench can reach."""
         if not self.dim(q, "speed", role):
             return
-        limit_kmh = self.bench.machine.speed_limit_kmh if self.bench is not None else None
+        limit_kmh, whose = self.speed_limit()
         if q.value < 0.0:
             self.error(q.span, f"{role} cannot be negative, got {q.text}")
         elif limit_kmh is not None and q.value > limit_kmh / 3.6 + 1e-9:
-            self.error(q.span, f"{role} {q.text} exceeds the bench's speed limit of {limit_kmh:g} km/h")
+            self.error(q.span, f"{role} {q.text} exceeds {whose} of {limit_kmh:g} km/h"
+                       + (f" (the lab's limits apply: {self.lab.limits})" if self.lab.limits else ""))
+
+    def speed_limit(self) -> tuple[float | None, str]:
+        """The lowest speed a set point may reach: the machine's limit, or a safety threshold that
+        would stop the run below it (the lab's limits already applied to both: params/lab.py)."""
+        if self.bench is None:
+            return None, ""
+        speed = self.bench.safety.speed_kmh
+        levels = [(v, f"the bench's safety limit ('{name}')") for name in ("hold", "stop", "emergency")
+                  if (v := getattr(speed, name)) is not None]
+        return min([(self.bench.machine.speed_limit_kmh, "the bench's speed limit")] + levels, key=lambda x: x[0])
 
     # ---- signals and conditions -----------------------------------------------------------------
     def signal(self, ref: m.SignalRef) -> str | None:
