@@ -66,3 +66,18 @@ def _private_data_folder(tmp_path_factory):
         os.environ.pop("XDG_DATA_HOME", None)
     else:
         os.environ["XDG_DATA_HOME"] = old
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _no_lab_config(tmp_path_factory):
+    """The user's lab config (params/lab.py) would change what the tests' sequences may name: the
+    tests read none (a test that wants one sets MANEUVER_CONFIG itself)."""
+    import os
+
+    old = os.environ.get("MANEUVER_CONFIG")
+    os.environ["MANEUVER_CONFIG"] = str(tmp_path_factory.mktemp("no-config") / "lab.toml")
+    yield
+    if old is None:
+        os.environ.pop("MANEUVER_CONFIG", None)
+    else:
+        os.environ["MANEUVER_CONFIG"] = old

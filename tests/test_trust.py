@@ -380,4 +380,3 @@ def test_certificates_for_a_plain_address_or_missing_files_are_refused(tmp_path)
         cluster_security("tls://h:1", {"ca": "a"})
     with pytest.raises(ManeuverError, match="no such certificate file"):
         cluster_security("tls://h:1", {"ca": "a", "cert": "b", "key": "c"})
-    os.environ.pop("MANEUVER_CONFIG", None)

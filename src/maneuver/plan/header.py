@@ -119,21 +119,7 @@ def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
     ref = override or (seq.bench.value if seq.bench is not None else DEFAULT_BENCH)
     params: BenchParams | None = None
     try:
-        path = resolve_bench(ref, None if override else c.base, c.lab.benches)
-        if not override:  # a path as the sequence writes it, a name as the file it names
-            named = path == c.base / ref
-            path = gate(ref if named else path, c.base if named else Path(), Roots.benches(c.lab.benches), "bench file")
-        if not is_file(path):
-            raise PluginNotFound(f"bench file not found: {path}")
-        params = load_bench(path)
-        kind = bench_kind(params.kind)  # an unknown kind: PluginNotFound, reported at the bench line
-        c.capabilities = kind.capabilities
-        if params.layout not in kind.layouts:
-            raise PluginNotFound(f"the {params.kind} bench has no layout '{params.layout}'; "
-                                 f"it offers: {', '.join(sorted(kind.layouts))}")
-        if kind.real_time and not override and not _lab_real_bench(c, ref, path):
-            raise PluginNotFound(f"'{ref}' is a real bench ({params.kind}): it is used only when the command line "
-                                 f"names it (--bench {ref}) or the lab's configuration lists it (real_benches)")
+        params = _bench_file(c, ref, override is not None)
     except (PluginNotFound, OutsideRoots) as e:
         c.error(seq.bench.span if (seq.bench is not None and not override) else _HEADER, str(e))
     except SourceErrors as e:
@@ -147,6 +133,26 @@ def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
         c.bench, c.bench_name = params, params.name
         c.layout_name, c.layout = params.layout, LAYOUTS.get(params.layout)
     return params, ref
+
+
+def _bench_file(c: Context, ref: str, overridden: bool) -> BenchParams:
+    """The bench `ref` names, if the one who names it may (raises what is wrong)."""
+    path = resolve_bench(ref, None if overridden else c.base, c.lab.benches)
+    if not overridden:  # a path as the sequence writes it, a name as the file it names
+        named = path == c.base / ref
+        path = gate(ref if named else path, c.base if named else Path(), Roots.benches(c.lab.benches), "bench file")
+    if not is_file(path):
+        raise PluginNotFound(f"bench file not found: {path}")
+    params = load_bench(path)
+    kind = bench_kind(params.kind)  # an unknown kind: PluginNotFound, reported at the bench line
+    c.capabilities = kind.capabilities
+    if params.layout not in kind.layouts:
+        raise PluginNotFound(f"the {params.kind} bench has no layout '{params.layout}'; "
+                             f"it offers: {', '.join(sorted(kind.layouts))}")
+    if kind.real_time and not overridden and not _lab_real_bench(c, ref, path):
+        raise PluginNotFound(f"'{ref}' is a real bench ({params.kind}): it is used only when the command line "
+                             f"names it (--bench {ref}) or the lab's configuration lists it (real_benches)")
+    return params
 
 
 def _lab_real_bench(c: Context, ref: str, path: Path) -> bool:
