@@ -241,6 +241,14 @@ def test_a_crafted_batch_json_cannot_lead_a_rerun_outside(tmp_path, rid):
     assert not (tmp_path / "escaped").exists() and not (tmp_path / "again").exists()
 
 
+def test_a_matrix_named_to_climb_out_is_refused(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "regress.toml").write_text('name = "../../escaped"\n\n[[runs]]\nsequences = ["s.mnv"]\n')
+    (tmp_path / "s.mnv").write_text(f'vehicle "{SEDAN}"\nbench single_roller_2wd\n' + SHORT)
+    assert main(["regress", "regress.toml", "--quiet"]) == 2
+    assert not (tmp_path.parent.parent / "escaped").exists() and not (tmp_path / "runs").exists()
+
+
 def test_a_crafted_batch_json_cannot_name_a_file_outside_as_a_vehicle(tmp_path, outside):
     folder = tmp_path / "batch"
     folder.mkdir()

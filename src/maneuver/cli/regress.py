@@ -58,6 +58,10 @@ def _from_inputs(args) -> _Batch:
         matrix = Matrix(name=Path(inputs[0]).stem if single else "batch",
                         runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
         base, mpath, text = Path.cwd(), "", ""
+    if matrix.name != "batch":  # the default folder is runs/<name>: a matrix's name cannot lead elsewhere
+        from maneuver.regress.names import check_id
+
+        check_id(matrix.name, f"{mpath or inputs[0]}: name")
     if args.bench:
         matrix = matrix.model_copy(update={"runs": [r.model_copy(update={"bench": args.bench}) for r in matrix.runs]})
     return _Batch(b.expand(matrix, base, mpath, text, lab_of(args), bench_given=bool(args.bench)), matrix.name,
