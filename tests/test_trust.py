@@ -142,6 +142,12 @@ def test_a_matrix_names_files_only_inside_its_project(project, outside, tmp_path
     with pytest.raises(Exception) as e:
         b.expand(m, project, str(matrix), text)
     assert render(e.value).startswith(f"{matrix}:4:13: error: sequence file '../outside/c.mnv' is outside")
+    (project / "notes.txt").write_text(f"{SECRET}\n")  # inside, but not a sequence: never parsed, never quoted
+    matrix.write_text('name = "m"\n\n[[runs]]\nsequences = ["notes.txt"]\n')
+    m, text = load_matrix(matrix)
+    with pytest.raises(Exception) as e:
+        b.expand(m, project, str(matrix), text)
+    assert "does not end in .mnv" in render(e.value) and SECRET not in render(e.value)
 
 
 # ---- 2. safety is the lab's ----------------------------------------------------------------------

@@ -87,8 +87,10 @@ def gate(name: str | Path, base: Path, roots: Roots, what: str) -> Path:
     the file exists (the caller says 'not found' in its own words).
 
     Every reader of a named file calls this first, with the Roots of the file that names it
-    (Roots.of(that_file, allow)): the checker (plan/header.py, plan/context.py input_file), the
-    matrix (regress/batch.py) and `use "file.mnv"`.
+    (Roots.of(that_file, lab.allow)): the checker (plan/header.py, and Context.input_file, which
+    also reports at the name's span; Context.roots are the sequence's roots), the matrix
+    (regress/batch.py) and `use "file.mnv"` (a used file's own names then go through Roots.of the
+    sequence that uses it: one project, one set of roots).
     """
     joined = base / name
     path = _resolved(joined)

@@ -68,8 +68,9 @@ def _record(spec: RunSpec, verdict: str, message: str) -> dict:
 
 
 def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = None,
-           where: Callable[[str], ConfigFileError] | None = None) -> list[str]:
-    """The files the patterns name, absolute; with `roots` (a matrix's), each inside them."""
+           where: Callable[[str], ConfigFileError] | None = None, suffix: str = "") -> list[str]:
+    """The files the patterns name, absolute; with `roots` (a matrix's), each inside them and of
+    its kind (`suffix`)."""
     out: list[str] = []
     for p in patterns:
         full = p if Path(p).is_absolute() else str(base / p)
@@ -83,6 +84,8 @@ def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = Non
                 gate(h, Path(), roots, what)
             except OutsideRoots as e:
                 raise (where or BatchError)(str(e).replace(f"'{h}'", f"'{p}'", 1)) from None
+            if not h.endswith(suffix):  # any other file would be read as one, and its lines quoted
+                raise (where or BatchError)(f"{what} '{h}' does not end in {suffix}")
         out += [h for h in hits if h not in out]
     return out
 
@@ -118,10 +121,11 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
             return lambda msg: ConfigFileError(matrix_path, locate_key(matrix_text, gi, key), msg, source=matrix_text)
 
         extra = group_variations(group, gi, matrix_path, matrix_text)
-        vehicles = _paths(group.vehicles, base, "vehicle file", roots, where("vehicles")) if group.vehicles else [None]
+        vehicles = _paths(group.vehicles, base, "vehicle file", roots, where("vehicles"), ".toml") if group.vehicles \
+            else [None]
         bench_where = where("bench") if matrix_path and not bench_given else None
         group = group.model_copy(update={"bench": _bench_ref(group.bench, base, lab, bench_where)})
-        for sp in _paths(group.sequences, base, "sequence file", roots, where("sequences")):
+        for sp in _paths(group.sequences, base, "sequence file", roots, where("sequences"), ".mnv"):
             ex.sequence(sp, group, vehicles, extra)
     return ex.plan
 
@@ -282,14 +286,22 @@ def _clear_folder(out: Path) -> None:
     if out.exists() and not out.is_dir():
         raise BatchError(f"{out}: not a folder; give another --out")
     if out.is_dir() and any(out.iterdir()):
-        if not (out / MARKER).is_file():
-            raise BatchError(f"{out} is not a batch folder maneuver made (it has no {MARKER} and is not empty): "
-                             "give a new or an empty --out folder")
+        if not (out / MARKER).is_file() and not _earlier_batch(out):
+            raise BatchError(f"{out} is not a batch folder maneuver made (it is not empty, and has no {MARKER} "
+                             "nor batch.json): give a new or an empty --out folder")
         shutil.rmtree(out / "runs", ignore_errors=True)
         for name in ("batch.json", "summary.txt", "junit.xml", "index.html", "timing.json"):
             (out / name).unlink(missing_ok=True)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     (out / MARKER).write_text("a batch folder of maneuver regress: `regress --out` may clear it\n", encoding="utf-8")
+
+
+def _earlier_batch(out: Path) -> bool:
+    """A batch folder of a maneuver from before the marker: its batch.json says so."""
+    try:
+        return json.loads((out / "batch.json").read_text(encoding="utf-8")).get("schema") == SCHEMA
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 class _Merge:
