@@ -232,6 +232,15 @@ def test_a_sequence_named_dots_gets_no_run_id(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_run_gives_a_sequence_named_dots_no_default_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs").mkdir()
+    (tmp_path / "result.json").write_text("mine")  # what runs/.. would have cleared
+    (tmp_path / "...mnv").write_text(f'vehicle "{SEDAN}"\nbench single_roller_2wd\n' + BODY)
+    assert main(["run", "...mnv", "--quiet"]) == 2
+    assert (tmp_path / "result.json").read_text() == "mine"
+
+
 @pytest.mark.parametrize("rid", ["../../escaped", "..", "a/b", "x\x1b[2Jy", ""])
 def test_a_crafted_batch_json_cannot_lead_a_rerun_outside(tmp_path, rid):
     folder = tmp_path / "batch" / "deep"
@@ -253,6 +262,16 @@ def test_a_matrix_named_to_climb_out_is_refused(tmp_path, monkeypatch):
     (tmp_path / "s.mnv").write_text(f'vehicle "{SEDAN}"\nbench single_roller_2wd\n' + SHORT)
     assert main(["regress", "regress.toml", "--quiet"]) == 2
     assert not (tmp_path.parent.parent / "escaped").exists() and not (tmp_path / "runs").exists()
+
+
+def test_a_matrix_cannot_write_its_database_outside(tmp_path, capsys):
+    (tmp_path / "p").mkdir()
+    matrix = tmp_path / "p" / "regress.toml"
+    matrix.write_text('name = "m"\ndb = "../elsewhere.sqlite"\n\n[[runs]]\nsequences = ["s.mnv"]\n')
+    (tmp_path / "p" / "s.mnv").write_text(f'vehicle "{SEDAN}"\nbench single_roller_2wd\n' + SHORT)
+    assert main(["regress", str(matrix), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert f"{matrix}:2:6: error: results database '../elsewhere.sqlite' is outside" in capsys.readouterr().err
+    assert not (tmp_path / "elsewhere.sqlite").exists() and not (tmp_path / "out").exists()
 
 
 def test_a_crafted_batch_json_cannot_name_a_file_outside_as_a_vehicle(tmp_path, outside):

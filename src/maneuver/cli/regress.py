@@ -58,6 +58,8 @@ def _from_inputs(args) -> _Batch:
         matrix = Matrix(name=Path(inputs[0]).stem if single else "batch",
                         runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
         base, mpath, text = Path.cwd(), "", ""
+    if matrix.db and "://" not in matrix.db and mpath and not (args.db or args.no_db):
+        _gate_db(matrix.db, base, mpath, text, lab_of(args))
     if matrix.name != "batch":  # the default folder is runs/<name>: a matrix's name cannot lead elsewhere
         from maneuver.regress.names import check_id
 
@@ -106,6 +108,18 @@ def cmd_regress(args, err, out) -> int:
     from maneuver.history.hook import record_batch
     record_batch(args, out_dir, out, err, started, matrix, mpath)  # after batch.json: never changes the exit code
     return b.exit_code(result)
+
+
+def _gate_db(db: str, base: Path, mpath: str, text: str, lab) -> None:
+    """A matrix's SQLite file is written where the matrix names it: inside its allowed folders."""
+    from maneuver.errors import ConfigFileError
+    from maneuver.params.tomlfile import locate
+    from maneuver.plan.files import OutsideRoots, Roots, gate
+
+    try:
+        gate(db, base, Roots.of(mpath, lab.allow), "results database")
+    except OutsideRoots as e:
+        raise ConfigFileError(mpath, locate(text, ("db",)), str(e), "or give --db PATH|URL", source=text) from None
 
 
 def _tls(args, matrix, mpath: str) -> dict:

@@ -31,6 +31,10 @@ def cmd_run(args, err, out) -> int:
                                             f"this sequence is a study of {len(expand(seq.variations))} runs",
                                             f"run it with: maneuver regress {args.file}", source=seq.source), err)
         return EXIT_BAD
+    if args.out is None:  # runs/<file name>: a name such as '...mnv' would lead out of runs/
+        from maneuver.regress.names import check_id
+
+        check_id(args.file.stem, f"{args.file}: the default --out runs/<name>")
     out_dir = args.out or Path("runs") / args.file.stem
     show = not args.quiet
     realtime = args.realtime if args.realtime is not None else plan.bench.kind == "can"
