@@ -222,6 +222,21 @@ def test_the_lab_comes_from_the_users_config_file(tmp_path, monkeypatch):
     assert cli.allow == ("/data/traces", str(tmp_path)) and cli.benches == (str(tmp_path / "b"),)
 
 
+def test_the_command_line_reads_the_lab_config_and_its_flags(tmp_path, monkeypatch):
+    seq = tmp_path / "s.mnv"
+    seq.write_text(f'vehicle "{SEDAN}"\nbench can_2wd\n' + BODY)
+    assert main(["check", str(seq)]) == 2
+    conf = tmp_path / "lab.toml"
+    conf.write_text('real_benches = ["can_2wd"]\n')
+    monkeypatch.setenv("MANEUVER_CONFIG", str(conf))
+    assert main(["check", str(seq)]) == 0
+    (tmp_path / "lab").mkdir()
+    shutil.copy(ROOT / "src" / "maneuver" / "benches" / "single_roller_2wd.toml", tmp_path / "lab" / "rig3.toml")
+    seq.write_text(f'vehicle "{SEDAN}"\nbench rig3\n' + BODY)
+    assert main(["check", str(seq)]) == 2
+    assert main(["check", str(seq), "--benches", str(tmp_path / "lab")]) == 0
+
+
 # ---- 3. batch folders ----------------------------------------------------------------------------
 def test_a_sequence_named_dots_gets_no_run_id(tmp_path):
     seq = tmp_path / "...mnv"

@@ -58,12 +58,7 @@ def _from_inputs(args) -> _Batch:
         matrix = Matrix(name=Path(inputs[0]).stem if single else "batch",
                         runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
         base, mpath, text = Path.cwd(), "", ""
-    if matrix.db and "://" not in matrix.db and mpath and not (args.db or args.no_db):
-        _gate_db(matrix.db, base, mpath, text, lab_of(args))
-    if matrix.name != "batch":  # the default folder is runs/<name>: a matrix's name cannot lead elsewhere
-        from maneuver.regress.names import check_id
-
-        check_id(matrix.name, f"{mpath or inputs[0]}: name")
+    _untrusted_matrix(args, matrix, base, mpath or inputs[0], text)
     if args.bench:
         matrix = matrix.model_copy(update={"runs": [r.model_copy(update={"bench": args.bench}) for r in matrix.runs]})
     return _Batch(b.expand(matrix, base, mpath, text, lab_of(args), bench_given=bool(args.bench)), matrix.name,
@@ -110,16 +105,22 @@ def cmd_regress(args, err, out) -> int:
     return b.exit_code(result)
 
 
-def _gate_db(db: str, base: Path, mpath: str, text: str, lab) -> None:
-    """A matrix's SQLite file is written where the matrix names it: inside its allowed folders."""
+def _untrusted_matrix(args, matrix, base: Path, mpath: str, text: str) -> None:
+    """What a matrix names that becomes a path here: its SQLite file lies inside its allowed folders
+    (it is written where the matrix says), and its name names a folder (the default runs/<name>)."""
+    from maneuver.cli.parser import lab_of
     from maneuver.errors import ConfigFileError
     from maneuver.params.tomlfile import locate
     from maneuver.plan.files import OutsideRoots, Roots, gate
+    from maneuver.regress.names import check_id
 
-    try:
-        gate(db, base, Roots.of(mpath, lab.allow), "results database")
-    except OutsideRoots as e:
-        raise ConfigFileError(mpath, locate(text, ("db",)), str(e), "or give --db PATH|URL", source=text) from None
+    if matrix.db and "://" not in matrix.db and text and not (args.db or args.no_db):
+        try:
+            gate(matrix.db, base, Roots.of(mpath, lab_of(args).allow), "results database")
+        except OutsideRoots as e:
+            raise ConfigFileError(mpath, locate(text, ("db",)), str(e), "or give --db PATH|URL", source=text) from None
+    if matrix.name != "batch":
+        check_id(matrix.name, f"{mpath}: name")
 
 
 def _tls(args, matrix, mpath: str) -> dict:
