@@ -191,8 +191,11 @@ def test_the_labs_limits_tighten_and_never_loosen(project, tmp_path):
     limits = tmp_path / "limits.toml"
     limits.write_text("speed_limit_kmh = 100.0\n\n[safety]\nspeed_kmh = { stop = 90.0 }\n")
     text = errors_of(seq, lab=Lab(limits=str(limits)))
-    assert f"{seq}:5:19: error: the target speed 120 km/h exceeds the bench's safety limit ('stop') of 90 km/h " \
-           f"(the lab's limits apply: {limits})" in text
+    assert f"{seq}:5:19: error: the target speed 120 km/h exceeds the lab's safety limit ('stop', {limits}) of " \
+           "90 km/h" in text
+    limits.write_text("speed_limit_kmh = 100.0\n")
+    text = errors_of(seq, lab=Lab(limits=str(limits)))
+    assert f"{seq}:5:19: error: the target speed 120 km/h exceeds the lab's speed limit ({limits}) of 100 km/h" in text
     assert main(["check", str(seq), "--limits", str(limits)]) == 2
     limits.write_text("speed_limit_kmh = 400.0\n\n[safety]\nspeed_kmh = { stop = 399.0 }\n")  # looser: no effect
     plan = check_sequence(seq, lab=Lab(limits=str(limits)))

@@ -21,7 +21,7 @@ from maneuver.model.benches import Layout
 from maneuver.model.constants import DEFAULT_TIMESTEP_S
 from maneuver.model.signals import FIGURES, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
-from maneuver.params.lab import Lab
+from maneuver.params.lab import Lab, Limits
 from maneuver.params.vehicle import Vehicle
 from maneuver.plan.files import OutsideRoots, Roots, gate, is_file
 from maneuver.sim import road_profile
@@ -42,6 +42,7 @@ class Context:
         self.base = Path(seq.path).parent  # what the sequence names is relative to its folder
         self.lab = lab or Lab()  # the operator's: allowed folders, benches, limits (params/lab.py)
         self.roots = Roots.of(seq.path, self.lab.allow)  # where the files it names may lie
+        self.lab_limits: Limits | None = None  # the lab's limits file, once read
         self.errors: list[SourceError] = []
         self.dt = DEFAULT_TIMESTEP_S
         # the rig
@@ -124,18 +125,23 @@ class Context:
         if q.value < 0.0:
             self.error(q.span, f"{role} cannot be negative, got {q.text}")
         elif limit_kmh is not None and q.value > limit_kmh / 3.6 + 1e-9:
-            self.error(q.span, f"{role} {q.text} exceeds {whose} of {limit_kmh:g} km/h"
-                       + (f" (the lab's limits apply: {self.lab.limits})" if self.lab.limits else ""))
+            self.error(q.span, f"{role} {q.text} exceeds {whose} of {limit_kmh:g} km/h")
 
     def speed_limit(self) -> tuple[float | None, str]:
-        """The lowest speed a set point may reach: the machine's limit, or a safety threshold that
-        would stop the run below it (the lab's limits already applied to both: params/lab.py)."""
+        """The highest speed a set point may ask for, and whose limit it is: the bench's speed limit
+        (the lab's, if lower), or a speed threshold of the lab's limits file that would stop the run
+        below it. The bench file's own [safety] thresholds stay the run's backstop, not checked here."""
         if self.bench is None:
             return None, ""
-        speed = self.bench.safety.speed_kmh
-        levels = [(v, f"the bench's safety limit ('{name}')") for name in ("hold", "stop", "emergency")
-                  if (v := getattr(speed, name)) is not None]
-        return min([(self.bench.machine.speed_limit_kmh, "the bench's speed limit")] + levels, key=lambda x: x[0])
+        machine = self.bench.machine.speed_limit_kmh  # the lab's limits already applied (params/lab.py)
+        lab = self.lab_limits
+        if lab is None:
+            return machine, "the bench's speed limit"
+        whose = f"the lab's speed limit ({self.lab.limits})" if lab.speed_limit_kmh == machine else \
+            "the bench's speed limit"
+        levels = [(v, f"the lab's safety limit ('{name}', {self.lab.limits})") for name in ("hold", "stop", "emergency")
+                  if (v := getattr(lab.safety.speed_kmh, name)) is not None]
+        return min([(machine, whose)] + levels, key=lambda x: x[0])
 
     # ---- signals and conditions -----------------------------------------------------------------
     def signal(self, ref: m.SignalRef) -> str | None:

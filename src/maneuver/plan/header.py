@@ -127,7 +127,7 @@ def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
     except SourceError as e:
         c.errors.append(e)
     if params is not None and c.lab.limits is not None:
-        limits = c.collect(load_limits, c.lab.limits)
+        c.lab_limits = limits = c.collect(load_limits, c.lab.limits)
         params = tighten(params, limits) if limits is not None else None
     if params is not None:
         c.bench, c.bench_name = params, params.name
