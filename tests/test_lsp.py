@@ -332,6 +332,7 @@ def test_formatting_through_the_server(tmp_path):
         assert edit.new_text == CANONICAL and edit.range.start == lsp.Position(0, 0)
         broken = ed.open(tmp_path / "broken.mnv", "step s:\n    hodl 80 km/h for 5 s\n")
         assert await ed.format(broken) is None  # left as it is; its diagnostics say why
-        assert (await ed.diagnostics(broken))[0].message.startswith("unknown keyword 'hodl'")
+        messages = [d.message for d in await ed.diagnostics(broken)]  # every error at once, by position
+        assert any(msg.startswith("unknown keyword 'hodl'") for msg in messages), messages
 
     session(body)

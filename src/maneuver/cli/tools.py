@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from maneuver.cli.console import print_errors
-from maneuver.errors import ManeuverError
+from maneuver.errors import ManeuverError, SourceErrors
 from maneuver.record.verdicts import EXIT_BAD, EXIT_OK
 
 
@@ -19,6 +19,8 @@ def cmd_check(args, err, out) -> int:
             out.print(f"{f}: ok", markup=False, highlight=False, soft_wrap=True)  # one line per file, however long
         except ManeuverError as e:
             print_errors(e, err)
+            n = len(e.errors) if isinstance(e, SourceErrors) else 1
+            err.file.write(f"{f}: {n} error{'s' if n != 1 else ''}\n")
             worst = EXIT_BAD
     return worst
 

@@ -23,7 +23,8 @@ _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calib
 
 
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
-    """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError."""
+    """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError: the
+    first error; dsl/recover.py goes on to find them all."""
     path = str(path)
     src = text if text.endswith("\n") else text + "\n"
     try:
@@ -80,12 +81,15 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
     )
 
 
-def parse_file(path: str | Path) -> m.Sequence:
-    p = Path(path)
+def read_source(path: str | Path) -> str:
+    """A sequence file's text, or a located SequenceSyntaxError."""
     try:
-        text = p.read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SequenceSyntaxError(str(path), Span(1, 1, 1), "no such file", source="") from None
     except (OSError, UnicodeDecodeError) as e:
         raise SequenceSyntaxError(str(path), Span(1, 1, 1), f"cannot read the file: {e}", source="") from None
-    return parse(text, path)
+
+
+def parse_file(path: str | Path) -> m.Sequence:
+    return parse(read_source(path), path)

@@ -99,13 +99,57 @@ def syntax_error(path: str, text: str, err: UnexpectedInput | IndentError) -> Se
     """The one error a user sees for a parse that failed."""
     if isinstance(err, IndentError):
         tok = err.token
-        found = (Span(tok.end_line or tok.line or 1, 1, 1), err.message,
-                 "indent each block consistently (4 spaces is usual)")
+        line = tok.end_line or tok.line or 1
+        found = _tab(text, line) or (Span(line, 1, 1), err.message,
+                                     "indent each block consistently (4 spaces is usual)")
     else:
         expected = _expected(err)
         found = _unit_problem(err, expected) or _describe_error(text, err, expected)
     span, message, hint = found
     return SequenceSyntaxError(path, span, message, hint=hint, source=text)
+
+
+def _tab(text: str, line: int) -> tuple[Span, str, str] | None:
+    """An indentation error on a line indented with a tab is most often the tab itself."""
+    lines = text.split("\n")
+    if not 0 < line <= len(lines):
+        return None
+    row = lines[line - 1]
+    indent = row[:len(row) - len(row.lstrip(" \t"))]
+    if "\t" not in indent:
+        return None
+    col = indent.index("\t") + 1
+    return (Span(line, col, 1), f"tab at column {col}: indent with spaces",
+            "a tab counts as 8 spaces, which rarely matches the block's indentation (4 spaces is usual)")
+
+
+def enclosing(lines: list[str], n: int) -> str | None:
+    """The first word of the block opener that line n (1-based) stands in, or None at the top level."""
+    row = lines[n - 1] if 0 < n <= len(lines) else ""
+    own = len(row) - len(row.lstrip(" \t"))
+    for k in range(n - 2, -1, -1):
+        prev = lines[k].expandtabs(8)
+        code = prev.strip()
+        if not code or code.startswith("#"):
+            continue
+        if len(prev) - len(prev.lstrip(" ")) < len(row[:own].expandtabs(8)):
+            return code.split()[0].rstrip(":")
+    return None
+
+
+def _misplaced_check(text: str, tok: Token) -> tuple[Span, str, str] | None:
+    """A `check` line outside a step's statements: in a monitor block, or at the top level."""
+    lines = text.split("\n")
+    line = tok.line or 1
+    row = lines[line - 1] if 0 < line <= len(lines) else ""
+    if row.split()[:1] != ["check"] or enclosing(lines, line) in ("step", "repeat"):
+        return None
+    col = len(row) - len(row.lstrip(" \t")) + 1
+    if enclosing(lines, line) == "monitor":
+        hint = "a monitor block holds conditions, 'speed < 140 km/h else stop'; move the check under a step"
+    else:
+        hint = "indent the check under the step whose measurements it judges"
+    return Span(line, col, 5), "checks belong to a step", hint
 
 
 def _describe_error(text: str, err: UnexpectedInput, expected: set[str]) -> tuple[Span, str, str | None]:
@@ -138,8 +182,12 @@ def _bad_token(text: str, tok: Token, expected: set[str]) -> tuple[Span, str, st
     value = str(tok)
     span = token_span(tok)
     if tok.type == "_INDENT":
-        return (Span(tok.end_line or span.line, 1, 1), "unexpected indentation",
-                "only the statements of a step, a repeat or a monitor block are indented")
+        line = tok.end_line or span.line
+        return _tab(text, line) or (Span(line, 1, 1), "unexpected indentation",
+                                    "only the statements of a step, a repeat or a monitor block are indented")
+    misplaced = _misplaced_check(text, tok)
+    if misplaced is not None:
+        return misplaced
     if tok.type in ("_NL", "_DEDENT"):
         line = tok.line or 1
         lines = text.split("\n")

@@ -1,5 +1,5 @@
 """The checker's errors on an editor's buffer: the unsaved text is parsed and checked as
-`maneuver check` checks a file (dsl.parser.parse, then plan.check_model), and every error becomes an
+`maneuver check` checks a file (plan.check_source: every error at once), and every error becomes an
 LSP diagnostic with a 0-based range and its hint.
 
 An error in a file the sequence names (a vehicle, a trace, a used .mnv file) is shown on the string
@@ -13,10 +13,9 @@ from pathlib import Path
 from lsprotocol import types as lsp
 from pygls import uris
 
-from maneuver.dsl.parser import parse
 from maneuver.errors import ManeuverError, SourceError, SourceErrors, Span
 from maneuver.lang.tokens import pattern
-from maneuver.plan import check_model
+from maneuver.plan import check_source
 
 SOURCE = "maneuver"
 
@@ -24,7 +23,7 @@ SOURCE = "maneuver"
 def check_text(text: str, path: Path) -> list[SourceError | ManeuverError]:
     """Every error of a sequence's text as the checker reports it; [] when it is fine."""
     try:
-        check_model(parse(text, str(path)))
+        check_source(text, str(path))
     except SourceErrors as e:
         return list(e.errors)
     except ManeuverError as e:

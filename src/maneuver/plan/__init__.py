@@ -4,7 +4,7 @@ the bench read as data (model/benches.py) and every statement checked by its rul
 
 from __future__ import annotations
 
-from maneuver.plan.check import check_model, check_sequence
+from maneuver.plan.check import check_model, check_sequence, check_source
 from maneuver.plan.plan import Plan
 
-__all__ = ["Plan", "check_sequence", "check_model"]
+__all__ = ["Plan", "check_sequence", "check_model", "check_source"]

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from maneuver.dsl.parser import parse_file
-from maneuver.errors import SourceErrors
+from maneuver.dsl.parser import read_source
+from maneuver.dsl.recover import Parsed, parse_all
+from maneuver.errors import SourceError, SourceErrors
 from maneuver.model import sequence as m
 from maneuver.plan import header, rig, study
 from maneuver.plan.context import Context
@@ -21,8 +22,42 @@ def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: s
                    physics_step_s: float | None = None, calibration: str | Path | None = None,
                    variation: dict[str, float] | None = None) -> Plan:
     """Parse and check a sequence file; overrides come from the command line (or a batch)."""
-    seq = parse_file(path)
-    return check_model(seq, vehicle, bench, timestep_s, seed, physics_step_s, calibration, variation)
+    return check_source(read_source(path), path, vehicle, bench, timestep_s, seed, physics_step_s, calibration,
+                        variation)
+
+
+def check_source(text: str, path: str | Path, *overrides, **named) -> Plan:
+    """Parse and check a sequence's text (check_model's overrides after it). Raises every error of
+    the text at once: the syntax errors, and the checker's errors in the blocks they leave intact."""
+    parsed = parse_all(text, path)
+    if not parsed.errors:
+        return check_model(parsed.sequence, *overrides, **named)
+    errors = list(parsed.errors)
+    if parsed.sequence is not None:
+        try:
+            check_model(parsed.sequence, *overrides, **named)
+        except SourceErrors as e:
+            errors += independent(e.errors, parsed, text, str(path))
+    raise SourceErrors(in_order(errors, str(path)))
+
+
+def independent(errors: list[SourceError], parsed: Parsed, text: str, path: str) -> list[SourceError]:
+    """The checker's errors but those after a line in error in its top-level block (a header line,
+    a step, a monitor block): what the checker says there may be the echo of the line's stand-in."""
+    starts = [n for n, row in enumerate(text.split("\n"), 1) if row[:1] not in ("", " ", "\t", "#")]
+
+    def block(line: int) -> int:
+        return max((s for s in starts if s <= line), default=0)
+
+    first: dict[int, int] = {}  # a block -> its first line in error
+    for h in sorted(parsed.holes):
+        first.setdefault(block(h), h)
+    return [e for e in errors if e.path != path or e.span.line < first.get(block(e.span.line), e.span.line + 1)]
+
+
+def in_order(errors: list[SourceError], path: str) -> list[SourceError]:
+    """The sequence's own errors by position; errors in other files after them, as found."""
+    return sorted(errors, key=lambda e: (0, e.span.line, e.span.column) if e.path == path else (1, 0, 0))
 
 
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,

@@ -22,7 +22,7 @@ from maneuver.model.constants import DEFAULT_TIMESTEP_S
 from maneuver.model.signals import FIGURES, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.vehicle import Vehicle
-from maneuver.plan.files import is_file
+from maneuver.plan.files import is_file, missing_hint, shown
 from maneuver.sim import road_profile
 
 T = TypeVar("T")
@@ -224,7 +224,8 @@ class Context:
         """A file named relative to the sequence's folder, or None after saying it is not there."""
         path = self.base / name
         if not is_file(path):
-            self.error(span, f"{what} not found: {path}", "paths are relative to the sequence file's folder")
+            self.error(span, f"{what} not found: {shown(path)}",
+                       missing_hint(path, "paths are relative to the sequence file's folder"))
             return None
         return path
 

@@ -15,7 +15,7 @@ from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.tomlfile import locate
 from maneuver.params.vehicle import ROTATING_SHARE_ESTIMATE, Vehicle, load_vehicle
 from maneuver.plan.context import Context
-from maneuver.plan.files import is_file
+from maneuver.plan.files import is_file, missing_hint, shown
 from maneuver.procedures import calibration as calibration_file
 from maneuver.sim.roadload import Coefficients
 
@@ -76,7 +76,8 @@ def vehicle(c: Context, override: str | Path | None) -> tuple[Vehicle | None, st
     if path is None:
         return None, None
     if not is_file(path) and override is None and seq.vehicle is not None:
-        c.error(seq.vehicle.span, f"vehicle file not found: {path}", "paths are relative to the sequence file's folder")
+        c.error(seq.vehicle.span, f"vehicle file not found: {shown(path)}",
+                missing_hint(path, "paths are relative to the sequence file's folder"))
         return None, path
     veh = c.collect(load_vehicle, path)
     rotating_mass(c, veh, path)
@@ -118,7 +119,7 @@ def bench(c: Context, override: str | None) -> tuple[BenchParams | None, str]:
     try:
         path = resolve_bench(ref, None if override else c.base)
         if not is_file(path):
-            raise PluginNotFound(f"bench file not found: {path}")
+            raise PluginNotFound(f"bench file not found: {shown(path)}")
         params = load_bench(path)
         kind = bench_kind(params.kind)  # an unknown kind: PluginNotFound, reported at the bench line
         c.capabilities = kind.capabilities
@@ -147,8 +148,8 @@ def calibration(c: Context, override: str | Path | None) -> tuple[Coefficients |
     path = Path(override) if override is not None else c.base / seq.calibration.value
     if not is_file(path):
         c.error(seq.calibration.span if override is None else _HEADER,
-                f"calibration file not found: {path}" + (" (from the command line)" if override is not None else ""),
-                "paths are relative to the sequence file's folder (on the command line: to the current "
-                "folder); a calibration run writes calibration.toml")
+                f"calibration file not found: {shown(path)}" + (" (from the command line)" if override is not None else ""),
+                missing_hint(path, "paths are relative to the sequence file's folder (on the command line: to the "
+                                   "current folder); a calibration run writes calibration.toml"))
         return None, name
     return c.collect(calibration_file.load, path, c.bench.name), name
