@@ -206,7 +206,7 @@ def test_hover_tells_statements_signals_units_and_benches():
     async def body(ed: Editor):
         uri = ed.open(SEQUENCES / "coastdown.mnv", coastdown)
         hold = await ed.hover(uri, 9, 5)  # `hold` in `hold 80 km/h for 5 min`
-        assert "hold V for D [timeout T]" in hold
+        assert "hold V for D [until CONDITION] [timeout T]" in hold
         assert await ed.hover(uri, 9, 19) == hold  # `for`: the same statement
         assert await ed.hover(uri, 10, 12) == f"**speed** (signal): speed, in km/h\n\n{SIGNALS['speed'].description}"
         assert await ed.hover(uri, 9, 10) == "**80 km/h**: a speed, 22.2222 in SI units (80 km/h)"

@@ -148,11 +148,14 @@ class ToModel(Transformer):
     def fit(self, meta, *coefs):
         return tuple(coefs)
 
-    def accelerate(self, meta, speed, rate, timeout):
-        return m.Accelerate(speed, rate, timeout, _span(meta))
+    def until(self, meta, cond):
+        return cond
 
-    def hold(self, meta, speed, duration, timeout):
-        return m.Hold(speed, duration, timeout, _span(meta))
+    def accelerate(self, meta, speed, rate, until, timeout):
+        return m.Accelerate(speed, rate, timeout, _span(meta), until)
+
+    def hold(self, meta, speed, duration, until, timeout):
+        return m.Hold(speed, duration, timeout, _span(meta), until)
 
     def shift_neutral(self, meta):
         return m.ShiftNeutral(_span(meta))
@@ -320,6 +323,9 @@ class ToModel(Transformer):
 
     def all_of(self, meta, *terms):
         return terms[0] if len(terms) == 1 else m.AllOf(tuple(terms), _span(meta))
+
+    def negate(self, meta, term):
+        return m.Not(term, _span(meta))
 
     def _against(self, meta, sig: m.SignalRef, q):
         """`A > B` is `A - B > 0`: a signal on the right becomes a difference on the left."""

@@ -66,12 +66,13 @@ STATEMENTS: dict[str, Doc] = {
                          "(precision, force_error, band_error, coastdowns, band_time within tolerance), "
                          "at most N times."),
     # ---- actions
-    "accelerate": _doc("accelerate to V [at A] [timeout T]",
+    "accelerate": _doc("accelerate to V [at A] [until CONDITION] [timeout T]",
                        "Ramps to V at A (default: the bench's motoring acceleration), motored or driven by the robot; "
-                       "done within 0.2 km/h of V, then holds V. Default timeout 60 s + 2 |V - v| / A."),
-    "hold": _doc("hold V for D [timeout T]",
+                       "done within 0.2 km/h of V (or when the condition holds), then holds V. Default timeout "
+                       "60 s + 2 |V - v| / A."),
+    "hold": _doc("hold V for D [until CONDITION] [timeout T]",
                  "Reaches V at the bench's motoring acceleration, then holds it for D (counted once within "
-                 "0.2 km/h). Default timeout 60 s + D + 2 |V - v| / a."),
+                 "0.2 km/h), or until the condition holds. Default timeout 60 s + D + 2 |V - v| / a."),
     "shift": _doc("shift [to] neutral\nshift [to] gear N\nshift [to] auto",
                   "Neutral (accelerate and hold are then motored), a fixed gear, or the robot's own gear choice. "
                   "Takes no time."),

@@ -64,13 +64,19 @@ class AnyOf:
 
 
 @dataclass(frozen=True, slots=True)
+class Not:
+    term: "Condition"
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
 class InTolerance:
     """`band_time within tolerance`: every band of the last coastdown inside the step's band rule."""
 
     span: Span
 
 
-Condition = Compare | Between | AllOf | AnyOf | InTolerance
+Condition = Compare | Between | AllOf | AnyOf | Not | InTolerance
 
 
 # ---- actions ------------------------------------------------------------------------------------
@@ -80,6 +86,7 @@ class Accelerate:
     rate: Quantity | None
     timeout: Quantity | None
     span: Span
+    until: "Condition | None" = None  # ends the statement early when it holds
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,6 +95,7 @@ class Hold:
     duration: Quantity
     timeout: Quantity | None
     span: Span
+    until: "Condition | None" = None  # ends the statement early when it holds
 
 
 @dataclass(frozen=True, slots=True)

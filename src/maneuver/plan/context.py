@@ -167,6 +167,9 @@ class Context:
             for t in cond.terms:
                 self.condition(t, figures)
             return
+        if isinstance(cond, m.Not):
+            self.condition(cond.term, figures)
+            return
         if isinstance(cond, m.InTolerance):
             if not figures:
                 self.error(cond.span, "'band_time within tolerance' is judged on coastdowns: it ends a "

@@ -45,6 +45,9 @@ def compile_condition(cond: m.Condition, sig: Signals, table=SIGNALS) -> Callabl
     if isinstance(cond, m.Between):
         read, lo, hi = reader(cond.signal, sig, table), cond.low.value, cond.high.value
         return lambda: lo <= read() <= hi
+    if isinstance(cond, m.Not):
+        inner = compile_condition(cond.term, sig, table)
+        return lambda: not inner()
     parts = [compile_condition(t, sig, table) for t in cond.terms]
     if isinstance(cond, m.AllOf):
         return conjunction(parts)
@@ -73,5 +76,13 @@ def describe(cond: m.Condition) -> str:
         return f"{cond.signal.label()} {cond.op} {cond.value.text}"
     if isinstance(cond, m.Between):
         return f"{cond.signal.label()} between {cond.low.text} and {cond.high.text}"
+    if isinstance(cond, m.Not):
+        return f"not {_grouped(cond.term)}"
     joiner = " and " if isinstance(cond, m.AllOf) else " or "
-    return joiner.join(describe(t) for t in cond.terms)
+    return joiner.join(_grouped(t) if isinstance(cond, m.AllOf) else describe(t) for t in cond.terms)
+
+
+def _grouped(cond: m.Condition) -> str:
+    """A condition as a term of `not` or `and`: in parentheses if it is an `or` (or an `and`)."""
+    text = describe(cond)
+    return f"({text})" if isinstance(cond, (m.AnyOf, m.AllOf)) else text

@@ -11,6 +11,8 @@ def accelerate(c: Context, node: m.Accelerate) -> None:
     c.speed_ok(node.speed, "the target speed")
     if c.dim(node.rate, "acceleration", "the acceleration"):
         c.positive(node.rate, "the acceleration")
+    if node.until is not None:
+        c.condition(node.until)
     c.last_speed = node.speed
 
 
@@ -19,6 +21,8 @@ def hold(c: Context, node: m.Hold) -> None:
     c.speed_ok(node.speed, "the hold speed")
     if c.dim(node.duration, "time", "the hold duration"):
         c.positive(node.duration, "the hold duration")
+    if node.until is not None:
+        c.condition(node.until)
     c.last_speed = node.speed
 
 

@@ -28,11 +28,12 @@ class Accelerate(Action):
         rate = self.rate or ctx.info.motoring_accel_mps2
         if self.timeout_s is None:
             self.timeout_s = 60.0 + 2.0 * abs(self.target - ctx.sig.speed_mps) / rate
+        self._until = until(self.node, ctx)
         go_to_speed(ctx, self.target, rate, 0.0)
 
     def update(self, ctx) -> Status:
         v = ctx.sig.speed_mps
-        return Status.SUCCEEDED if abs(v - self.target) <= SPEED_REACHED_MPS else Status.RUNNING
+        return Status.SUCCEEDED if abs(v - self.target) <= SPEED_REACHED_MPS or self._until() else Status.RUNNING
 
     def timeout_message(self) -> str:
         return f"timeout after {self.timeout_s:g} s: {self.node.speed.text} not reached"
@@ -53,10 +54,13 @@ class Hold(Action):
         if self.timeout_s is None:
             self.timeout_s = 60.0 + self.duration + 2.0 * abs(self.target - ctx.sig.speed_mps) / rate
         self._since = None
+        self._until = until(self.node, ctx)
         go_to_speed(ctx, self.target, rate, self.timeout_s)
 
     def update(self, ctx) -> Status:
         sig = ctx.sig
+        if self._until():
+            return Status.SUCCEEDED
         if self._since is None:
             if abs(sig.speed_mps - self.target) <= SPEED_REACHED_MPS:
                 self._since = sig.t_s
@@ -107,6 +111,15 @@ class Coast(Action):
 
     def timeout_message(self) -> str:
         return f"timeout after {self.timeout_s:g} s waiting for {describe(self.node.until)}"
+
+
+def _never() -> bool:
+    return False
+
+
+def until(node: m.Accelerate | m.Hold, ctx):
+    """The statement's `until` condition over the live signals (never true without one)."""
+    return compile_condition(node.until, ctx.sig) if node.until is not None else _never
 
 
 def ramp_reference(v0: float, v1: float, rate: float, hold_s: float) -> Reference:
