@@ -49,6 +49,18 @@ EXPECTED = {
         (5, 22, "road profile not found: tests/data/broken/profiles/hill.csv"),
         (6, 17, "trace file not found: sequences/wltc.csvv"),
     ],
+    "params.mnv": [
+        (6, 7, "'speed' is a signal's name; a parameter needs a name of its own"),
+        (9, 19, "the target speed 225 km/h exceeds the bench's speed limit of 200 km/h"),
+        (10, 22, "unknown parameter 'settl'"),
+        (11, 12, "'passes' = 2 s stands where a count stands"),
+        (13, 10, "the hold speed must be a speed (km/h, mph, m/s), got 30 s (a time)"),
+    ],
+}
+
+#: file -> {an error's line: the (line, column) of each of its notes (where a value came from, a call)}
+NOTES = {
+    "params.mnv": {9: [(3, 7)], 11: [(5, 7)], 13: [(4, 7)]},
 }
 
 
@@ -64,6 +76,8 @@ def test_every_error_of_a_broken_file_at_its_line_and_column(name):
     assert [(e.span.line, e.span.column) for e in found] == [(line, col) for line, col, _ in EXPECTED[name]]
     for e, (_, _, start) in zip(found, EXPECTED[name]):
         assert e.message.startswith(start), (e.message, start)
+        notes = NOTES.get(name, {}).get(e.span.line, [])
+        assert [(n.span.line, n.span.column) for n in e.notes] == notes, e.render()
 
 
 def test_the_corpus_is_all_here():

@@ -676,7 +676,7 @@ def test_error_end_of_line_inside_a_statement():
 {SEQ}:2:21: error: unexpected end of line
         hold 80 km/h for
                         ^
-    hint: expected a number"""
+    hint: expected a name, a number"""
 
 
 def test_error_unclosed_string():

@@ -18,7 +18,7 @@ while users see only `render(error)`: the one rendering of an error, in every co
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 
@@ -33,6 +33,16 @@ class Span:
     line: int
     column: int
     length: int = 1
+    # text from elsewhere than the sequence's own file (a used file, a parameter's value): where it
+    # is, and the notes an error there adds (the call, the value's origin). Not part of equality.
+    origin: "Origin | None" = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True, slots=True)
+class Origin:
+    path: str | None  # the file the span is in; None: the sequence's own
+    source: str | None  # that file's text
+    notes: tuple["SourceError", ...] = ()  # rendered after an error at the span (kind 'note')
 
 
 class SourceError(ManeuverError):
@@ -45,6 +55,7 @@ class SourceError(ManeuverError):
         self.message = message
         self.hint = hint
         self.source = source
+        self.notes: tuple[SourceError, ...] = ()
         super().__init__(self.render())
 
     def source_line(self) -> str | None:
@@ -73,6 +84,7 @@ class SourceError(ManeuverError):
             out.append("    " + " " * (col - 1) + "^" + "~" * (width - 1))
         if self.hint:
             out.append(f"    hint: {self.hint}")
+        out.extend(n.render() for n in self.notes)
         return "\n".join(out)
 
 
@@ -86,6 +98,12 @@ class SequenceSemanticError(SourceError):
 
 class ConfigFileError(SourceError):
     pass
+
+
+class SourceNote(SourceError):
+    """Where an error came from: the call of the procedure it is in, the origin of a value."""
+
+    kind = "note"
 
 
 class SourceErrors(ManeuverError):

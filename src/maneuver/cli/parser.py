@@ -31,6 +31,14 @@ def _positive_int(text: str) -> int:
     return n
 
 
+def _assignment(text: str) -> tuple[str, str]:
+    """`--set NAME=VALUE`: a parameter of the sequence and its value with its unit (130km/h)."""
+    name, eq, value = text.partition("=")
+    if not eq or not name.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"'{text}': write NAME=VALUE, e.g. v_high=130km/h")
+    return name.strip(), value.strip()
+
+
 def parser() -> argparse.ArgumentParser:
     from maneuver.history.cli import add_db_options, add_parser as add_history_parser
 
@@ -43,6 +51,8 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--vehicle", type=Path, help="vehicle file instead of the one the sequence names")
     c.add_argument("--bench", help="bench name or file instead of the one the sequence names")
     c.add_argument("--calibration", type=Path, help="a saved parasitic-loss calibration to check against the bench")
+    c.add_argument("--set", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="a value for one of the sequence's parameters (param lines), e.g. v_high=130km/h")
 
     r = sub.add_parser("run", help="check, then run a sequence on its bench")
     r.add_argument("file", type=Path)
@@ -55,6 +65,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--calibration", type=Path,
                    help="a saved parasitic-loss calibration (calibration.toml of a calibration run)")
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
+    r.add_argument("--set", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="a value for one of the sequence's parameters (param lines), e.g. v_high=130km/h")
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
     r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
     r.add_argument("--no-tui", action="store_true", help="plain lines instead of the live display on a terminal")

@@ -18,7 +18,7 @@ def cmd_run(args, err, out) -> int:
 
     try:
         plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed, args.physics_step,
-                              args.calibration)
+                              args.calibration, params=dict(args.set))
     except ManeuverError as e:
         print_errors(e, err)
         return EXIT_BAD

@@ -15,7 +15,7 @@ def cmd_check(args, err, out) -> int:
     worst = EXIT_OK
     for f in args.files:
         try:
-            check_sequence(f, args.vehicle, args.bench, calibration=args.calibration)
+            check_sequence(f, args.vehicle, args.bench, calibration=args.calibration, params=dict(args.set))
             out.print(f"{f}: ok", markup=False, highlight=False, soft_wrap=True)  # one line per file, however long
         except ManeuverError as e:
             print_errors(e, err)

@@ -46,7 +46,7 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
 def _sequence(path: str, text: str, items: list) -> m.Sequence:
     """The sequence from the transformed top-level items: header lines, steps and monitor blocks."""
     fields: dict[str, object] = {}
-    blocks: dict[str, list] = {"step": [], "monitors": [], "vary": []}
+    blocks: dict[str, list] = {"step": [], "monitors": [], "vary": [], "param": []}
     for item in items:
         if isinstance(item, m.Step):
             blocks["step"].append(item)
@@ -54,8 +54,8 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
         key, value = item
         if key == "monitors":
             blocks["monitors"].extend(value)
-        elif key == "vary":
-            blocks["vary"].append(value)
+        elif key in ("vary", "param"):
+            blocks[key].append(value)
         elif key in fields:
             raise SequenceSemanticError(path, value.span, f"'{_HEADER_WORDS.get(key, key)}' is given twice",
                                         hint="a sequence's header names each setting once", source=text)
@@ -78,6 +78,7 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
         monitors=tuple(blocks["monitors"]),
         source=text,
         variations=tuple(blocks["vary"]),
+        params=tuple(blocks["param"]),
     )
 
 

@@ -55,6 +55,22 @@ class ToModel(Transformer):
     def plain_number(self, meta, number: Token) -> m.Quantity:
         return m.Quantity(float(number), "count", str(number), _token_span(number))
 
+    # ---- parameters: a name where a quantity or a count stands (plan/parameters.py gives its value)
+    def param_ref(self, meta, name: Token) -> m.ParamRef:
+        return m.ParamRef(str(name), _token_span(name))
+
+    def count(self, meta, n: Token) -> int:
+        return int(n)
+
+    def count_ref(self, meta, name: Token) -> m.ParamRef:
+        return m.ParamRef(str(name), _token_span(name), "count")
+
+    def h_param(self, meta, name: Token, default):
+        if isinstance(default, m.ParamRef):
+            raise SemanticError(default.span, "a parameter's default is a quantity or a number, not a name",
+                                "e.g. param v_high = 125 km/h, or param repeats = 3")
+        return ("param", m.Param(str(name), default, _token_span(name)))
+
     # ---- header
     def h_sequence(self, meta, s):
         return ("name", m.Setting(str(s)[1:-1], _token_span(s)))
@@ -118,13 +134,13 @@ class ToModel(Transformer):
             if isinstance(s, _CRITERIA):
                 raise SemanticError(s.span, "checks belong to the step, not inside a repeat",
                                     "move the check out of the repeat block; it is judged for every repetition")
-        return m.Repeat(int(count), tuple(stmts), _span(meta))
+        return m.Repeat(count, tuple(stmts), _span(meta))
 
     def repeat_until(self, meta, cond, count, *stmts):
         self.repeat(meta, count, *stmts)  # the same rule on checks
-        if int(count) < 1:
+        if isinstance(count, int) and count < 1:
             raise SemanticError(_span(meta), "a repeat until needs at least one pass ('at most 1' or more)")
-        return m.RepeatUntil(cond, int(count), tuple(stmts), _span(meta))
+        return m.RepeatUntil(cond, count, tuple(stmts), _span(meta))
 
     def monitors(self, meta, *mons):
         return ("monitors", tuple(mons))
@@ -213,8 +229,8 @@ class ToModel(Transformer):
         return settings.SurfacePart(wheels or "all", settings.TyreLaw(c1, c2, c3, c4, c5), _span(meta))
 
     def set_rolling_resistance(self, meta, x):
-        span = _span(meta)
-        return settings.RollingResistance(x if isinstance(x, m.Quantity) else str(x), span, span)
+        span = _span(meta)  # a name there is a rolling-resistance model's, never a parameter's
+        return settings.RollingResistance(x if isinstance(x, m.Quantity) else x.name, span, span)
 
     def wheels(self, meta, tok):
         return str(tok)
@@ -256,7 +272,7 @@ class ToModel(Transformer):
         return str(tok)
 
     def cycle_repeat(self, meta, n):
-        return int(n)
+        return n
 
     def drive_cycle(self, meta, ref, phase, repeat, timeout):
         name, is_file, span = ref

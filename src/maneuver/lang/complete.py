@@ -50,6 +50,7 @@ _BY_RULE = {
     "predict": lambda ip, doc: step_names(doc[0]),
     "call": lambda ip, doc: _defined(doc, "procedure"),  # `warm_up(...)`: the procedures here and used
     "param_ref": lambda ip, doc: _defined(doc, "param"),  # a parameter where a quantity stands
+    "count_ref": lambda ip, doc: _defined(doc, "param"),  # ... or a count (`repeat passes:`)
 }
 
 

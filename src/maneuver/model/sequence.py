@@ -19,6 +19,25 @@ class Quantity:
     span: Span
 
 
+@dataclass(frozen=True, slots=True)
+class ParamRef:
+    """A parameter's name where a quantity (kind 'quantity') or a count (kind 'count') stands; the
+    checker puts the parameter's value in its place (plan/parameters.py)."""
+
+    name: str
+    span: Span
+    kind: str = "quantity"
+
+
+@dataclass(frozen=True, slots=True)
+class Param:
+    """`param NAME = DEFAULT`: a quantity (or a plain number, dimension 'count') a run may set."""
+
+    name: str
+    default: Quantity
+    span: Span  # the name
+
+
 # ---- conditions ---------------------------------------------------------------------------------
 @dataclass(frozen=True, slots=True)
 class SignalRef:
@@ -434,3 +453,4 @@ class Sequence:
     control: Setting | None = None  # "speed" | "force": how the bench simulates the road
     calibration: Setting | None = None  # a saved parasitic-loss calibration (file path)
     variations: tuple[Vary | Sample, ...] = ()  # a study: the runs of maneuver regress (docs/regression.md)
+    params: tuple[Param, ...] = ()  # `param` lines: the values a run may set (plan/parameters.py)

@@ -10,7 +10,8 @@ from maneuver.dsl.parser import read_source
 from maneuver.dsl.recover import Parsed, parse_all
 from maneuver.errors import SourceError, SourceErrors
 from maneuver.model import sequence as m
-from maneuver.plan import header, rig, study
+from maneuver.plan import header, parameters, rig, study
+from maneuver.plan import variation as variation_m
 from maneuver.plan.context import Context
 from maneuver.plan.plan import Plan
 from maneuver.plan.rules import check_body
@@ -20,10 +21,11 @@ from maneuver.plan.rules.criteria import check_criterion, step_facts
 def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: str | None = None,
                    timestep_s: float | None = None, seed: int | None = None,
                    physics_step_s: float | None = None, calibration: str | Path | None = None,
-                   variation: dict[str, float] | None = None) -> Plan:
-    """Parse and check a sequence file; overrides come from the command line (or a batch)."""
+                   variation: dict[str, float] | None = None, params: dict[str, str] | None = None) -> Plan:
+    """Parse and check a sequence file; overrides come from the command line (or a batch), `params`
+    the parameters' values as written after --set."""
     return check_source(read_source(path), path, vehicle, bench, timestep_s, seed, physics_step_s, calibration,
-                        variation)
+                        variation, params=params)
 
 
 def check_source(text: str, path: str | Path, *overrides, **named) -> Plan:
@@ -31,7 +33,10 @@ def check_source(text: str, path: str | Path, *overrides, **named) -> Plan:
     the text at once: the syntax errors, and the checker's errors in the blocks they leave intact."""
     parsed = parse_all(text, path)
     if not parsed.errors:
-        return check_model(parsed.sequence, *overrides, **named)
+        try:
+            return check_model(parsed.sequence, *overrides, **named)
+        except SourceErrors as e:
+            raise SourceErrors(in_order(e.errors, str(path))) from None
     errors = list(parsed.errors)
     if parsed.sequence is not None:
         try:
@@ -63,10 +68,15 @@ def in_order(errors: list[SourceError], path: str) -> list[SourceError]:
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
                 timestep_s: float | None = None, seed: int | None = None,
                 physics_step_s: float | None = None, calibration_override: str | Path | None = None,
-                variation: dict[str, float] | None = None) -> Plan:
-    """`variation`: vehicle parameters (table.key -> value) of one run of a study; without it, a
-    study's own parameter sets are all checked."""
+                variation: dict[str, float] | None = None, params: dict[str, str] | None = None) -> Plan:
+    """`variation`: vehicle parameters (table.key -> value) and the sequence's own parameters (name
+    -> value in its default's unit) of one run of a study; without it, a study's own parameter sets
+    are all checked. `params`: the parameters' values from the command line (`--set`), as written."""
+    names = frozenset(p.name for p in seq.params)
+    written = seq
+    seq, bind_errors = parameters.bind(seq, params, {k: v for k, v in (variation or {}).items() if k in names})
     c = Context(seq)
+    c.errors.extend(bind_errors)
     dt, h, record_hz = header.steps(c, timestep_s, physics_step_s)
     veh, vehicle_path = header.vehicle(c, vehicle_override)
     c.vehicle = c.car = study.varied_vehicle(c, veh, variation)
@@ -86,6 +96,9 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     for mon in seq.monitors:
         c.condition(mon.condition)
 
+    if variation is None and seq.variations:
+        c.errors += _study_extremes(written, names, (vehicle_override, bench_override, timestep_s, seed,
+                                                     physics_step_s, calibration_override), params, c.errors)
     if c.errors:
         raise SourceErrors(c.errors)
     assert (c.vehicle is not None or c.unloaded) and bench is not None
@@ -94,6 +107,28 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
                 seq.road_load.value if seq.road_load is not None else "coefficients",
                 control, cal, dict(c.cars), cal_name if cal is not None else None, checked=True,
                 variation=dict(variation or {}))
+
+
+def _study_extremes(seq: m.Sequence, names: frozenset[str], overrides: tuple, params: dict[str, str] | None,
+                    found: list[SourceError]) -> list[SourceError]:
+    """A study that varies the sequence's parameters is checked at each one's lowest and highest
+    value too: the uses' ranges (a set point within the bench's limit) hold for every run."""
+    try:
+        sets = variation_m.expand(seq.variations, names)
+    except variation_m.VariationError:
+        return []  # reported with the study's check
+    values = [{k: v for k, v in ps.values if k in names} for ps in sets]
+    if not values or not values[0]:
+        return []
+    seen = {e.render() for e in found}
+    out: list[SourceError] = []
+    for pick in (min, max):
+        one = {k: pick(v[k] for v in values) for k in values[0]}
+        try:
+            check_model(seq, *overrides, variation=one, params=params)
+        except SourceErrors as e:
+            out += [err for err in e.errors if err.render() not in seen and not seen.add(err.render())]
+    return out
 
 
 def _check_steps(c: Context) -> None:

@@ -62,7 +62,16 @@ class Context:
 
     # ---- reporting ------------------------------------------------------------------------------
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
-        self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
+        """An error at a span: in the sequence's file, or where the span's origin says (a used file),
+        with the origin's notes (the call, where a parameter's value was given)."""
+        origin = span.origin
+        if origin is None:
+            self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
+            return
+        err = SequenceSemanticError(origin.path or self.seq.path, span, message, hint,
+                                    source=origin.source if origin.path else self.seq.source)
+        err.notes = origin.notes
+        self.errors.append(err)
 
     def collect(self, load: Callable[..., T], *args) -> T | None:
         """load(*args), or None with its errors (in a file the sequence names) kept."""

@@ -14,32 +14,38 @@ def varied_vehicle(c: Context, veh: Vehicle | None, variation: dict[str, float] 
     """Every parameter set of the sequence's study leaves a valid vehicle. With `variation` (one run
     of a study, from maneuver regress): the vehicle of that run."""
     seq = c.seq
+    names = frozenset(p.name for p in seq.params)
     try:
-        sets = variation_m.expand(seq.variations)
+        sets = variation_m.expand(seq.variations, names)
     except variation_m.VariationError as e:
         c.error(e.span, e.message, e.hint)
         return veh
-    if seq.variations and veh is None:
+    if any(variation_m.resolve(v.key, names) not in names for v in seq.variations) and veh is None:
         c.error(seq.variations[0].span, "a study varies the car's parameters: it needs a vehicle")
         return veh
     if veh is None:
         return veh
     if variation is not None:
         try:
-            return overrides.apply(veh, variation)
+            return overrides.apply(veh, vehicle_part(variation, names))
         except overrides.OverrideError as e:
             c.error(Span(1, 1, 1), f"{e.message} (a varied parameter of this run)", e.hint)
             return veh
-    where = variation_m.spans(seq.variations)
+    where = variation_m.spans(seq.variations, names)
     for ps in sets:
         try:
-            overrides.apply(veh, ps.as_dict())
+            overrides.apply(veh, vehicle_part(ps.as_dict(), names))
         except overrides.OverrideError as e:
             n = next((v.n for v in seq.variations if isinstance(v, m.Sample)), 0)
             which = f"sample {ps.sample + 1} of {n}: " if ps.sample is not None else ""
             c.error(where.get(e.key, seq.variations[0].span), which + e.message, e.hint)
             break  # one bad set is enough to see the problem
     return veh
+
+
+def vehicle_part(values: dict[str, float], params: frozenset[str]) -> dict[str, float]:
+    """The vehicle's parameters of a run's set (the rest are the sequence's own `param`s)."""
+    return {k: v for k, v in values.items() if k not in params}
 
 
 def refuse_idle_parameters(c: Context, variation: dict[str, float] | None) -> None:

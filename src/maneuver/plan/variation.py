@@ -48,14 +48,29 @@ def _draws(s: m.Sample) -> np.ndarray:
     return rng.uniform(s.a, s.b, s.n)
 
 
-def expand(variations: tuple[m.Vary | m.Sample, ...]) -> list[ParameterSet]:
-    """Every parameter set of a study; one empty set when there is nothing to vary."""
-    _check_keys(variations)
+def resolve(key: str, params: frozenset[str] | None) -> str:
+    """A varied key as a study keeps it: a vehicle parameter's `table.key`, or the name of one of
+    the sequence's parameters (`params`; None: any name that is no vehicle parameter's, for a
+    regress matrix, whose sequences' parameters are checked with each sequence)."""
+    if params is not None and key in params:
+        return key
+    try:
+        return overrides.resolve(key)
+    except overrides.OverrideError:
+        if params is None and "." not in key:
+            return key
+        raise
+
+
+def expand(variations: tuple[m.Vary | m.Sample, ...], params: frozenset[str] | None = frozenset()) -> list[ParameterSet]:
+    """Every parameter set of a study; one empty set when there is nothing to vary. `params`: the
+    sequence's own parameters, which a study may vary too (a key without a dot in the sets)."""
+    _check_keys(variations, params)
     grid = [v for v in variations if isinstance(v, m.Vary)]
     samples = [v for v in variations if isinstance(v, m.Sample)]
     _check_size(variations, grid, samples)
-    grid_keys = [overrides.resolve(v.key) for v in grid]
-    sample_keys = [overrides.resolve(s.key) for s in samples]
+    grid_keys = [resolve(v.key, params) for v in grid]
+    sample_keys = [resolve(s.key, params) for s in samples]
     draws = [_draws(s) for s in samples]
     n = samples[0].n if samples else None
     out = []
@@ -66,12 +81,12 @@ def expand(variations: tuple[m.Vary | m.Sample, ...]) -> list[ParameterSet]:
     return out
 
 
-def _check_keys(variations: tuple[m.Vary | m.Sample, ...]) -> None:
+def _check_keys(variations: tuple[m.Vary | m.Sample, ...], params: frozenset[str] | None) -> None:
     """Every varied parameter exists, and is varied once."""
     keys: dict[str, m.Span] = {}
     for v in variations:
         try:
-            key = overrides.resolve(v.key)
+            key = resolve(v.key, params)
         except overrides.OverrideError as e:
             raise VariationError(v.span, e.message, e.hint) from None
         if key in keys:
@@ -91,6 +106,6 @@ def _check_size(variations: tuple[m.Vary | m.Sample, ...], grid: list[m.Vary], s
                              "vary fewer values or draw fewer samples")
 
 
-def spans(variations: tuple[m.Vary | m.Sample, ...]) -> dict[str, m.Span]:
+def spans(variations: tuple[m.Vary | m.Sample, ...], params: frozenset[str] = frozenset()) -> dict[str, m.Span]:
     """Where each varied parameter (table.key) is declared, for errors about its values."""
-    return {overrides.resolve(v.key): v.span for v in variations}
+    return {resolve(v.key, params): v.span for v in variations}

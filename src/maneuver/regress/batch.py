@@ -153,7 +153,7 @@ class _Expander:
                 return self.add(spec, _record(spec, "not applicable", why))
         variations = seq.variations + extra
         try:
-            sets = variation_m.expand(variations)
+            sets = variation_m.expand(variations, frozenset(p.name for p in seq.params))
         except variation_m.VariationError as e:
             return self.add(spec, _record(spec, "error", f"{spec.sequence}: {e.message}"))
         if not variations:
@@ -172,7 +172,7 @@ def _out_of_range(car, ps) -> str | None:
     from maneuver.params import overrides
 
     try:
-        overrides.apply(car, ps.as_dict())
+        overrides.apply(car, {k: v for k, v in ps.as_dict().items() if "." in k})  # a sequence's `param`s have no dot
         return None
     except overrides.OverrideError as e:
         return (f"sample {ps.sample + 1}: " if ps.sample is not None else "") + e.message

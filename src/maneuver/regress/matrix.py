@@ -136,7 +136,8 @@ def group_variations(group: RunGroup, index: int, path: str, text: str) -> tuple
             # each parameter draws from its own stream: the i-th of the table from seed + 1000 i
             out.append(m.Sample(key, mt.group(1), a, b, n, seed + 1000 * i, _locate_in_group(text, index, "sample", key)))
     try:
-        variation.expand(tuple(out))  # names resolve, none twice, the samples' n agree
+        # names resolve (a sequence's own parameter is checked with the sequence), none twice, the samples' n agree
+        variation.expand(tuple(out), params=None)
     except variation.VariationError as e:
         raise ConfigFileError(path, e.span, e.message, e.hint, source=text) from None
     return tuple(out)
