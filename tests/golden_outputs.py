@@ -37,6 +37,8 @@ def cases() -> list[tuple[str, str, dict, dict | None]]:
     out = []
     for seq in sorted((ROOT / "sequences").rglob("*.mnv")):
         rel = seq.relative_to(ROOT).as_posix()
+        if rel.startswith("sequences/library/"):
+            continue  # the worked example of shared procedures: tests/test_library.py holds it to the originals' bytes
         variations = parse_file(seq).variations
         sets = [None] if not variations else [expand(variations)[0], expand(variations)[-1]]
         for mode, steps in MODES.items():

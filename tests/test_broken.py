@@ -63,6 +63,26 @@ NOTES = {
     "params.mnv": {9: [(3, 7)], 11: [(5, 7)], 13: [(4, 7)]},
 }
 
+LIB = "tests/data/broken/lib/"
+#: a sequence whose errors are partly in the files it uses: (file, line, column, message's start,
+#: [(file, line, column) of each note])
+USE_ERRORS = [
+    (LIB + "cycle_b.mnv", 1, 5, "a cycle of use: tests/data/broken/lib/cycle_a.mnv -> tests/data/broken/lib/"
+                                "cycle_b.mnv -> tests/data/broken/lib/cycle_a.mnv",
+     [(LIB + "cycle_a.mnv", 1, 5), ("use_errors.mnv", 2, 5)]),
+    ("use_errors.mnv", 3, 5, "used file not found: tests/data/broken/lib/warmup.mnv", []),
+    (LIB + "warmups.mnv", 5, 19, "the target speed 250 km/h exceeds the bench's speed limit", [("use_errors.mnv", 7, 5)]),
+    ("use_errors.mnv", 8, 5, "unknown procedure 'warm_upp'", []),
+    ("use_errors.mnv", 9, 5, "the procedure 'needs' needs a value for 'speed'", []),
+    (LIB + "warmups.mnv", 5, 19, "the target speed 250 km/h exceeds the bench's speed limit",
+     [("use_errors.mnv", 10, 5)]),
+    ("use_errors.mnv", 10, 13, "the procedure 'warm_up' has no parameter 'sped'", []),
+    ("use_errors.mnv", 10, 35, "the hold duration must be a time (s, min, h), got 5 kg (a mass)",
+     [(LIB + "warmups.mnv", 4, 20)]),
+    (LIB + "warmups.mnv", 11, 5, "the procedure 'again' calls itself", [("use_errors.mnv", 11, 5)]),
+    ("use_errors.mnv", 13, 9, "the procedure 'checked' has checks, and checks belong to the step", []),
+]
+
 
 def errors_of(name: str) -> list:
     with pytest.raises(SourceErrors) as info:
@@ -81,7 +101,20 @@ def test_every_error_of_a_broken_file_at_its_line_and_column(name):
 
 
 def test_the_corpus_is_all_here():
-    assert {p.name for p in BROKEN.glob("*.mnv")} == set(EXPECTED)
+    assert {p.name for p in BROKEN.glob("*.mnv")} == set(EXPECTED) | {"use_errors.mnv"}
+
+
+def test_errors_in_used_files_point_at_their_line_and_at_the_call():
+    main = os.path.relpath(BROKEN / "use_errors.mnv")
+    found = errors_of("use_errors.mnv")
+
+    def name(path: str) -> str:
+        return "use_errors.mnv" if path == main else path
+
+    assert [(name(e.path), e.span.line, e.span.column) for e in found] == [x[:3] for x in USE_ERRORS]
+    for e, (_, _, _, start, notes) in zip(found, USE_ERRORS):
+        assert e.message.startswith(start), (e.message, start)
+        assert [(name(n.path), n.span.line, n.span.column) for n in e.notes] == notes, e.render()
 
 
 def test_a_misplaced_check_says_checks_belong_to_a_step():

@@ -5,6 +5,7 @@
     |   +-- SequenceSyntaxError    the .mnv text does not parse
     |   +-- SequenceSemanticError  it parses but means something impossible (wrong unit, V2 >= V1)
     |   +-- ConfigFileError        a vehicle or bench file (TOML) is malformed or out of range
+    |   +-- SourceNote             not an error: where one came from (a call, a value's origin)
     +-- SourceErrors           several SourceErrors found in one pass, reported together
     +-- PluginNotFound         a bench (or other plug-in) name nobody provides
     +-- BenchError             the bench misbehaved
@@ -43,6 +44,10 @@ class Origin:
     path: str | None  # the file the span is in; None: the sequence's own
     source: str | None  # that file's text
     notes: tuple["SourceError", ...] = ()  # rendered after an error at the span (kind 'note')
+    calls: tuple[tuple[str, str | None, int], ...] = ()  # (procedure, file of the call, its line), innermost first
+    # the procedure's parameters as the call gives them: (line, column, length, the value's text),
+    # so that a statement's text reads as it runs ('hold 100 km/h for 5 min', not 'hold speed for time')
+    values: tuple[tuple[int, int, int, str], ...] = ()
 
 
 class SourceError(ManeuverError):
@@ -104,6 +109,18 @@ class SourceNote(SourceError):
     """Where an error came from: the call of the procedure it is in, the origin of a value."""
 
     kind = "note"
+
+
+def located(span: Span, path: str, source: str | None, message: str, hint: str | None = None) -> SourceError:
+    """An error at a span of the sequence `path` (text `source`), or of the file its origin names,
+    with the origin's notes."""
+    origin = span.origin
+    if origin is None:
+        return SequenceSemanticError(path, span, message, hint, source=source)
+    err = SequenceSemanticError(origin.path or path, span, message, hint,
+                                source=origin.source if origin.path else source)
+    err.notes = origin.notes
+    return err
 
 
 class SourceErrors(ManeuverError):

@@ -22,6 +22,9 @@ def cmd_run(args, err, out) -> int:
     except ManeuverError as e:
         print_errors(e, err)
         return EXIT_BAD
+    if plan is None:
+        err.file.write(f"error: {args.file} holds procedures only: it runs in a sequence that uses it\n")
+        return EXIT_BAD
     if plan.sequence.variations:
         from maneuver.plan.variation import expand
 

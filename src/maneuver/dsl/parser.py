@@ -46,15 +46,15 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
 def _sequence(path: str, text: str, items: list) -> m.Sequence:
     """The sequence from the transformed top-level items: header lines, steps and monitor blocks."""
     fields: dict[str, object] = {}
-    blocks: dict[str, list] = {"step": [], "monitors": [], "vary": [], "param": []}
+    blocks: dict[str, list] = {"step": [], "monitors": [], "vary": [], "param": [], "use": [], "procedure": []}
     for item in items:
-        if isinstance(item, m.Step):
-            blocks["step"].append(item)
+        if isinstance(item, (m.Step, m.Procedure)):
+            blocks["step" if isinstance(item, m.Step) else "procedure"].append(item)
             continue
         key, value = item
         if key == "monitors":
             blocks["monitors"].extend(value)
-        elif key in ("vary", "param"):
+        elif key in ("vary", "param", "use"):
             blocks[key].append(value)
         elif key in fields:
             raise SequenceSemanticError(path, value.span, f"'{_HEADER_WORDS.get(key, key)}' is given twice",
@@ -79,6 +79,8 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
         source=text,
         variations=tuple(blocks["vary"]),
         params=tuple(blocks["param"]),
+        uses=tuple(blocks["use"]),
+        procedures=tuple(blocks["procedure"]),
     )
 
 

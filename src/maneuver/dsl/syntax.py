@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import difflib
 import re
+from functools import lru_cache
 
 from lark import Lark, Token
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
@@ -152,7 +153,34 @@ def _misplaced_check(text: str, tok: Token) -> tuple[Span, str, str] | None:
     return Span(line, col, 5), "checks belong to a step", hint
 
 
+@lru_cache(maxsize=1)
+def statement_start() -> frozenset[str]:
+    """The terminals a statement can start with (its keywords, and NAME: a procedure's call)."""
+    ip = parser().parse_interactive("step a:\n    wait 1 s\n")
+    for tok in ip.iter_parse():
+        if tok.type == "_INDENT":  # yielded before it is fed
+            ip.feed_token(tok)
+            break
+    return frozenset(ip.accepts())
+
+
+def _not_a_call(text: str, err: UnexpectedInput) -> Token | None:
+    """A statement that starts with a name not followed by '(' is a misspelt keyword ('hodl 80 km/h'),
+    not a call: the error is the name's."""
+    ip = getattr(err, "interactive_parser", None)
+    stack = list(ip.parser_state.value_stack) if ip is not None else []
+    last = stack[-1] if stack else None
+    if not (isinstance(last, Token) and last.type == "NAME" and "LPAR" in _expected(err)):
+        return None
+    lines = text.split("\n")
+    row = lines[last.line - 1] if last.line and 0 < last.line <= len(lines) else ""
+    return last if len(row) - len(row.lstrip(" \t")) + 1 == last.column else None
+
+
 def _describe_error(text: str, err: UnexpectedInput, expected: set[str]) -> tuple[Span, str, str | None]:
+    name = _not_a_call(text, err)
+    if name is not None:
+        return _bad_token(text, name, set(statement_start()) - {"NAME"})
     if isinstance(err, UnexpectedCharacters):
         return _bad_character(text, err, expected)
     if isinstance(err, UnexpectedEOF) or (isinstance(err, UnexpectedToken) and err.token.type == "$END"):

@@ -123,6 +123,26 @@ class ToModel(Transformer):
             raise SemanticError(_span(meta), f"uniform(low, high) needs high above low, got {a:g} and {b:g}")
         return ("vary", m.Sample(key.value, str(dist), a, b, int(n), int(seed), key.span))
 
+    # ---- procedures and `use`
+    def h_use(self, meta, s):
+        return ("use", m.Use(str(s)[1:-1], _token_span(s)))
+
+    def formal(self, meta, name, default):
+        return m.Formal(str(name), default, _token_span(name))
+
+    def argument(self, meta, name, value):
+        return m.Argument(str(name), value, _token_span(name))
+
+    def call(self, meta, name, *arguments):
+        return m.Call(str(name), tuple(a for a in arguments if a is not None), _span(meta), _token_span(name))
+
+    def procedure(self, meta, name, *parts):
+        formals = tuple(p for p in parts if isinstance(p, m.Formal))
+        stmts = [p for p in parts if p is not None and not isinstance(p, m.Formal)]
+        body = tuple(s for s in stmts if not isinstance(s, _CRITERIA))
+        checks = tuple(s for s in stmts if isinstance(s, _CRITERIA))
+        return m.Procedure(str(name), formals, body, checks, _span(meta), _token_span(name))
+
     # ---- blocks
     def step(self, meta, name, timeout, *stmts):
         body = tuple(s for s in stmts if not isinstance(s, _CRITERIA))

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from maneuver.errors import Span
+from maneuver.model.reuse import Argument, Call, Formal, Param, ParamRef, Procedure, Use  # noqa: F401 (re-exported)
 
 
 @dataclass(frozen=True, slots=True)
@@ -17,25 +18,6 @@ class Quantity:
     dimension: str
     text: str  # as written, for messages
     span: Span
-
-
-@dataclass(frozen=True, slots=True)
-class ParamRef:
-    """A parameter's name where a quantity (kind 'quantity') or a count (kind 'count') stands; the
-    checker puts the parameter's value in its place (plan/parameters.py)."""
-
-    name: str
-    span: Span
-    kind: str = "quantity"
-
-
-@dataclass(frozen=True, slots=True)
-class Param:
-    """`param NAME = DEFAULT`: a quantity (or a plain number, dimension 'count') a run may set."""
-
-    name: str
-    default: Quantity
-    span: Span  # the name
 
 
 # ---- conditions ---------------------------------------------------------------------------------
@@ -399,6 +381,7 @@ class Step:
     checks: tuple[Criterion, ...]
     timeout: Quantity | None
     span: Span
+    calls: tuple[tuple[str, int], ...] = ()  # the procedures called in it: (name, line of the call)
 
 
 @dataclass(frozen=True, slots=True)
@@ -454,3 +437,5 @@ class Sequence:
     calibration: Setting | None = None  # a saved parasitic-loss calibration (file path)
     variations: tuple[Vary | Sample, ...] = ()  # a study: the runs of maneuver regress (docs/regression.md)
     params: tuple[Param, ...] = ()  # `param` lines: the values a run may set (plan/parameters.py)
+    uses: tuple[Use, ...] = ()  # `use` lines: files of procedures (plan/library.py)
+    procedures: tuple[Procedure, ...] = ()

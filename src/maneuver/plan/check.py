@@ -10,7 +10,7 @@ from maneuver.dsl.parser import read_source
 from maneuver.dsl.recover import Parsed, parse_all
 from maneuver.errors import SourceError, SourceErrors
 from maneuver.model import sequence as m
-from maneuver.plan import header, parameters, rig, study
+from maneuver.plan import header, library, parameters, rig, study
 from maneuver.plan import variation as variation_m
 from maneuver.plan.context import Context
 from maneuver.plan.plan import Plan
@@ -21,17 +21,23 @@ from maneuver.plan.rules.criteria import check_criterion, step_facts
 def check_sequence(path: str | Path, vehicle: str | Path | None = None, bench: str | None = None,
                    timestep_s: float | None = None, seed: int | None = None,
                    physics_step_s: float | None = None, calibration: str | Path | None = None,
-                   variation: dict[str, float] | None = None, params: dict[str, str] | None = None) -> Plan:
+                   variation: dict[str, float] | None = None, params: dict[str, str] | None = None) -> Plan | None:
     """Parse and check a sequence file; overrides come from the command line (or a batch), `params`
     the parameters' values as written after --set."""
     return check_source(read_source(path), path, vehicle, bench, timestep_s, seed, physics_step_s, calibration,
                         variation, params=params)
 
 
-def check_source(text: str, path: str | Path, *overrides, **named) -> Plan:
+def check_source(text: str, path: str | Path, *overrides, **named) -> Plan | None:
     """Parse and check a sequence's text (check_model's overrides after it). Raises every error of
-    the text at once: the syntax errors, and the checker's errors in the blocks they leave intact."""
+    the text at once: the syntax errors, and the checker's errors in the blocks they leave intact.
+    None for a file of procedures only (a library a sequence uses), which cannot run by itself."""
     parsed = parse_all(text, path)
+    if not parsed.errors and library.holds_procedures_only(parsed.sequence):
+        _, errors = library.expand(parsed.sequence)  # its `use` lines; its procedures are checked at each call
+        if errors:
+            raise SourceErrors(in_order(errors, str(path)))
+        return None
     if not parsed.errors:
         try:
             return check_model(parsed.sequence, *overrides, **named)
@@ -61,8 +67,14 @@ def independent(errors: list[SourceError], parsed: Parsed, text: str, path: str)
 
 
 def in_order(errors: list[SourceError], path: str) -> list[SourceError]:
-    """The sequence's own errors by position; errors in other files after them, as found."""
-    return sorted(errors, key=lambda e: (0, e.span.line, e.span.column) if e.path == path else (1, 0, 0))
+    """The sequence's errors by position; an error in a used file at its call (its note in the
+    sequence), after the sequence's own there; errors in other files last, as found."""
+    def key(e: SourceError):
+        if e.path == path:
+            return (0, e.span.line, e.span.column, 0)
+        at = next((n.span for n in e.notes if n.path == path), None)
+        return (0, at.line, at.column, 1) if at is not None else (1, 0, 0, 0)
+    return sorted(errors, key=key)
 
 
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
@@ -74,9 +86,10 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     are all checked. `params`: the parameters' values from the command line (`--set`), as written."""
     names = frozenset(p.name for p in seq.params)
     written = seq
+    seq, use_errors = library.expand(seq)
     seq, bind_errors = parameters.bind(seq, params, {k: v for k, v in (variation or {}).items() if k in names})
     c = Context(seq)
-    c.errors.extend(bind_errors)
+    c.errors.extend(use_errors + bind_errors)
     dt, h, record_hz = header.steps(c, timestep_s, physics_step_s)
     veh, vehicle_path = header.vehicle(c, vehicle_override)
     c.vehicle = c.car = study.varied_vehicle(c, veh, variation)

@@ -15,7 +15,7 @@ from typing import TypeVar
 
 from maneuver import units
 from maneuver.control.rls import max_inertia_ratio
-from maneuver.errors import SequenceSemanticError, SourceError, SourceErrors, Span
+from maneuver.errors import SourceError, SourceErrors, Span, located
 from maneuver.model import sequence as m
 from maneuver.model.benches import Layout
 from maneuver.model.constants import DEFAULT_TIMESTEP_S
@@ -64,14 +64,7 @@ class Context:
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
         """An error at a span: in the sequence's file, or where the span's origin says (a used file),
         with the origin's notes (the call, where a parameter's value was given)."""
-        origin = span.origin
-        if origin is None:
-            self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
-            return
-        err = SequenceSemanticError(origin.path or self.seq.path, span, message, hint,
-                                    source=origin.source if origin.path else self.seq.source)
-        err.notes = origin.notes
-        self.errors.append(err)
+        self.errors.append(located(span, self.seq.path, self.seq.source, message, hint))
 
     def collect(self, load: Callable[..., T], *args) -> T | None:
         """load(*args), or None with its errors (in a file the sequence names) kept."""

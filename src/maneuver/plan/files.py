@@ -38,3 +38,10 @@ def nearest(path: str | Path, n: int = 3) -> list[str]:
 def missing_hint(path: str | Path, base_hint: str) -> str:
     close = nearest(path)
     return (f"did you mean {' or '.join(repr(c) for c in close)}? " if close else "") + base_hint
+
+
+def relative(base: str | Path, name: str) -> Path:
+    """A file a sequence names (`use "common/warmup.mnv"`), relative to the folder of the file that
+    names it unless absolute."""
+    p = Path(name)
+    return p if p.is_absolute() else Path(base) / p

@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, fields, is_dataclass, replace
 
 from maneuver import units
-from maneuver.errors import Origin, SequenceSemanticError, SourceError, SourceNote, Span
+from maneuver.errors import Origin, SourceError, SourceNote, Span, located
 from maneuver.model import sequence as m
 from maneuver.model.signals import SIGNALS
 
@@ -77,8 +77,8 @@ class Binder:
             self._given(name, text)
 
     def error(self, span: Span, message: str, hint: str | None = None, notes: tuple = ()) -> None:
-        err = SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source)
-        err.notes = notes
+        err = located(span, self.seq.path, self.seq.source, message, hint)
+        err.notes = err.notes + notes
         self.errors.append(err)
 
     def _declare(self) -> None:
@@ -125,7 +125,9 @@ class Binder:
         if value is None:
             return None
         q = value.quantity
-        span = Span(ref.span.line, ref.span.column, ref.span.length, Origin(None, None, (value.note,)))
+        o = ref.span.origin or Origin(None, None)  # a use in a procedure: its file's, and the calls'
+        span = Span(ref.span.line, ref.span.column, ref.span.length,
+                    Origin(o.path, o.source, (value.note,) + o.notes, o.calls))
         if ref.kind == "count":
             if q.dimension != "count" or q.value != int(q.value) or q.value < 1:
                 self.error(ref.span, f"'{ref.name}' = {q.text} stands where a count stands: a whole number, 1 or "

@@ -64,6 +64,7 @@ def result_dict(res: RunResult) -> dict:
                 "traces": s.traces,
                 "shifts": s.shifts,
                 "procedures": s.procedures,
+                **_calls(seq, s.name),
             }
             for s in res.steps
         ],
@@ -77,6 +78,14 @@ def result_dict(res: RunResult) -> dict:
         "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows,
                   **({"not_written": list(res.not_written)} if res.not_written else {})},
     }
+
+
+def _calls(seq, step: str) -> dict:
+    """The procedures a step calls, with the lines of the calls (only for a step that calls one)."""
+    found = next((st for st in seq.steps if st.name == step), None)
+    if found is None or not found.calls:
+        return {}
+    return {"calls": [{"procedure": name, "line": line} for name, line in found.calls]}
 
 
 def write_result(res: RunResult, out_dir: Path) -> Path:

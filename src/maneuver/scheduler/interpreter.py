@@ -99,10 +99,10 @@ class Interpreter:
                     return status, msg
                 continue
             action = act.build(node, self._source, numbering, self._base)
-            run.statement_started(action.label, node.span.line)
+            run.statement_started(action.label, node.span.line, **called(node))
             status, msg = self.run_action(action, step_deadline_k)
             if status is Status.FAILED:
-                return status, f"line {node.span.line}: {action.label}: {msg}"
+                return status, f"{where(node)}: {action.label}: {msg}"
             if isinstance(node, m.Coastdown) and self._untils and self._judge_until():
                 return Status.MET, ""
         return Status.SUCCEEDED, ""
@@ -209,3 +209,26 @@ class Interpreter:
         if self.run.world.vehicle is not self.plan.vehicle:
             out["car"] = self.run.world.vehicle.name
         return out
+
+
+def called(node) -> dict:
+    """A statement of a procedure: the procedure, the file it is written in (when not the
+    sequence's) and the line of the sequence's call; {} for a statement of the sequence's own."""
+    origin = node.span.origin
+    if origin is None or not origin.calls:
+        return {}
+    proc, _, _ = origin.calls[0]
+    out = {"procedure": proc, "called_at": origin.calls[-1][2]}
+    if origin.path is not None:
+        out["file"] = origin.path
+    return out
+
+
+def where(node) -> str:
+    """'line 12', or for a statement of a procedure 'line 4 of common/warmup.mnv (warm_up, called on
+    line 12)'."""
+    info = called(node)
+    if not info:
+        return f"line {node.span.line}"
+    of = f" of {info['file']}" if "file" in info else ""
+    return f"line {node.span.line}{of} ({info['procedure']}, called on line {info['called_at']})"

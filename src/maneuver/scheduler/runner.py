@@ -72,9 +72,10 @@ class Runner:
         self._action_t0 = self.sig.t_s
         self.sig.step_time_s = 0.0
 
-    def statement_started(self, label: str, line: int) -> None:
+    def statement_started(self, label: str, line: int, **procedure) -> None:
+        """`procedure`: for a statement of a procedure, its name, file and the call's line."""
         self.board.statement = label
-        self.events.emit(self.sig.t_s, "statement", text=label, line=line)
+        self.events.emit(self.sig.t_s, "statement", text=label, line=line, **procedure)
         if self._observer is not None:
             self._publish()
 

@@ -56,10 +56,14 @@ BUILDERS = {
 
 
 def build(node, source: str, numbering: Numbering, base: Path) -> Action:
-    """The action for a statement, labelled with its text as written."""
+    """The action for a statement, labelled with its text as written (in a used file, if it comes
+    from a procedure there)."""
     make = BUILDERS.get(type(node))
     if make is None:
         raise TypeError(f"no action for {type(node).__name__}")
+    origin = node.span.origin
+    if origin is not None and origin.path is not None:
+        source = origin.source or ""
     return make(node, statement_text(source, node), numbering, base)
 
 

@@ -23,8 +23,14 @@ class Status(Enum):
 
 
 def statement_text(source: str, node) -> str:
-    """The statement as written, comments dropped and continuation lines joined."""
+    """The statement as written, comments dropped and continuation lines joined; in a procedure,
+    with the values its call gives in place of the parameters' names."""
     lines = source.splitlines() if source else []
+    origin = node.span.origin
+    for line, col, length, text in sorted(origin.values if origin is not None else (), reverse=True):
+        if 0 < line <= len(lines):
+            row = lines[line - 1]
+            lines[line - 1] = row[:col - 1] + text + row[col - 1 + length:]
     i = node.span.line - 1
     parts = []
     while 0 <= i < len(lines):
