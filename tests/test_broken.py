@@ -56,11 +56,21 @@ EXPECTED = {
         (11, 12, "'passes' = 2 s stands where a count stands"),
         (13, 10, "the hold speed must be a speed (km/h, mph, m/s), got 30 s (a time)"),
     ],
+    "foresight.mnv": [
+        (6, 19, "145 km/h cannot pass: a monitor stops the run at 140 km/h"),
+        (8, 20, "142 km/h (a coastdown starts above V1) cannot pass: a monitor stops the run at 140 km/h"),
+        (10, 20, "the step's timeout of 1 min is shorter than the 202.7 s its statements take at the least"),
+        (13, 36, "a timeout of 1 min is shorter than the 122.7 s the statement takes at the least"),
+        (17, 17, "129.2 km/h (the top of US06) cannot pass: a monitor stops the run at 125 km/h"),
+        (17, 30, "a timeout of 5 min is shorter than the 600.0 s the statement takes at the least"),
+    ],
 }
 
-#: file -> {an error's line: the (line, column) of each of its notes (where a value came from, a call)}
+#: file -> {an error's line: the (line, column) of each of its notes (where a value came from, a call,
+#: the monitor that forbids a set point, the statement a timeout cannot cover)}
 NOTES = {
     "params.mnv": {9: [(3, 7)], 11: [(5, 7)], 13: [(4, 7)]},
+    "foresight.mnv": {6: [(20, 5)], 8: [(20, 5)], 10: [(13, 5)], 13: [(13, 5)], 17: [(21, 5)]},
 }
 
 LIB = "tests/data/broken/lib/"
@@ -97,6 +107,8 @@ def test_every_error_of_a_broken_file_at_its_line_and_column(name):
     for e, (_, _, start) in zip(found, EXPECTED[name]):
         assert e.message.startswith(start), (e.message, start)
         notes = NOTES.get(name, {}).get(e.span.line, [])
+        if name == "foresight.mnv" and e.span.line == 17:  # two errors on the line: the monitor's, the timeout's
+            notes = [(21, 5)] if "monitor" in e.message else [(17, 5)]
         assert [(n.span.line, n.span.column) for n in e.notes] == notes, e.render()
 
 

@@ -15,6 +15,7 @@ from maneuver.plan import variation as variation_m
 from maneuver.plan.context import Context
 from maneuver.plan.plan import Plan
 from maneuver.plan.rules import check_body
+from maneuver.plan.rules import foresight
 from maneuver.plan.rules.criteria import check_criterion, step_facts
 
 
@@ -104,6 +105,8 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     control = rig.control(c)
     cal, cal_name = header.calibration(c, calibration_override)
     _check_steps(c)
+    foresight.monitor_limits(c)
+    foresight.timeouts(c)
     for name, car in c.cars.items():  # the cars 'change car' puts on the rollers
         header.rotating_mass(c, car, c.base / name)
     for mon in seq.monitors:
