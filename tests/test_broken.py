@@ -62,6 +62,7 @@ EXPECTED = {
         (10, 20, "the step's timeout of 1 min is shorter than the 202.7 s its statements take at the least"),
         (13, 36, "a timeout of 1 min is shorter than the 122.7 s the statement takes at the least"),
         (17, 17, "129.2 km/h (the top of US06) cannot pass: a monitor stops the run at 125 km/h"),
+        (17, 17, "US06 asks 57 kW at the wheels at 577 s (72 km/h, 2.15 m/s^2), more than the 53 kW"),
         (17, 30, "a timeout of 5 min is shorter than the 600.0 s the statement takes at the least"),
     ],
 }
@@ -70,7 +71,10 @@ EXPECTED = {
 #: the monitor that forbids a set point, the statement a timeout cannot cover)}
 NOTES = {
     "params.mnv": {9: [(3, 7)], 11: [(5, 7)], 13: [(4, 7)]},
-    "foresight.mnv": {6: [(20, 5)], 8: [(20, 5)], 10: [(13, 5)], 13: [(13, 5)], 17: [(21, 5)]},
+}
+#: ... or, for a file with several errors on a line, a list of each error's notes in order
+NOTES_IN_ORDER = {
+    "foresight.mnv": [[(21, 5)], [(21, 5)], [(13, 5)], [(13, 5)], [(22, 5)], [(2, 9)], [(17, 5)]],
 }
 
 LIB = "tests/data/broken/lib/"
@@ -104,11 +108,10 @@ def errors_of(name: str) -> list:
 def test_every_error_of_a_broken_file_at_its_line_and_column(name):
     found = errors_of(name)
     assert [(e.span.line, e.span.column) for e in found] == [(line, col) for line, col, _ in EXPECTED[name]]
-    for e, (_, _, start) in zip(found, EXPECTED[name]):
+    in_order = NOTES_IN_ORDER.get(name)
+    for k, (e, (_, _, start)) in enumerate(zip(found, EXPECTED[name])):
         assert e.message.startswith(start), (e.message, start)
-        notes = NOTES.get(name, {}).get(e.span.line, [])
-        if name == "foresight.mnv" and e.span.line == 17:  # two errors on the line: the monitor's, the timeout's
-            notes = [(21, 5)] if "monitor" in e.message else [(17, 5)]
+        notes = in_order[k] if in_order else NOTES.get(name, {}).get(e.span.line, [])
         assert [(n.span.line, n.span.column) for n in e.notes] == notes, e.render()
 
 

@@ -53,9 +53,11 @@ def test_robot_drives_the_cycle_inside_the_epa_window(tmp_path, vehicle, cycle):
 
 def test_trace_checks_fail_when_the_car_cannot_follow(tmp_path):
     """US06 needs more power than the 1.0 L has: RMSSE and IWR show it (slow at full power is
-    excused by the EPA window, not by the J2951 indices)."""
+    excused by the EPA window, not by the J2951 indices). `check` refuses the shipped US06 on this
+    car (docs/language.md, "Foresight"); its trace as a user's file is not foreseen, and runs."""
+    us06 = ROOT / "src" / "maneuver" / "cycles" / "us06.csv"
     res = drive(tmp_path, ROOT / "vehicles" / "compact_1l0_mt.toml",
-                "    shift auto\n    drive cycle US06\n    check rmsse < 0.8 km/h\n    check iwr between -2 % and 4 %\n")
+                f'    shift auto\n    drive cycle "{us06}"\n    check rmsse < 0.8 km/h\n    check iwr between -2 % and 4 %\n')
     assert res.verdict == "failed"
     failed = {c.name for c in res.steps[0].criteria if c.verdict == "failed"}
     assert failed == {"check rmsse < 0.8 km/h", "check iwr between -2 % and 4 %"}

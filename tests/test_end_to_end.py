@@ -149,7 +149,7 @@ def test_bad_input_exits_2_without_traceback(tmp_path):
 
 MONITOR_STOP = """
 step up:
-    accelerate to 120 km/h
+    accelerate to 120 km/h until time > 1 h
 monitor:
     speed < 100 km/h else stop
 """

@@ -81,7 +81,7 @@ def test_junit_validates_against_the_format_schema(failing_run, tmp_path):
 
 def test_an_aborted_step_is_a_junit_error(tmp_path):
     (tmp_path / "s.mnv").write_text(f'vehicle "{VEH / "sedan_1600.toml"}"\nstep a:\n    shift neutral\n'
-                                    "    accelerate to 80 km/h\nmonitor:\n    speed < 50 km/h else stop\n")
+                                    "    accelerate to 80 km/h until time > 1 h\nmonitor:\n    speed < 50 km/h else stop\n")
     run_plan(check_sequence(tmp_path / "s.mnv"), tmp_path / "o", RunOptions())
     write_reports(tmp_path / "o", ("report.html", "junit.xml"))
     case = next(c for c in next(iter(JUnitXml.fromfile(str(tmp_path / "o" / "junit.xml")))) if c.name == "step a")

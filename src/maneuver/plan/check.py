@@ -107,6 +107,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     _check_steps(c)
     foresight.monitor_limits(c)
     foresight.timeouts(c)
+    foresight.cycle_power(c)
     for name, car in c.cars.items():  # the cars 'change car' puts on the rollers
         header.rotating_mass(c, car, c.base / name)
     for mon in seq.monitors:

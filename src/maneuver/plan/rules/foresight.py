@@ -1,11 +1,13 @@
-"""What cannot pass, seen before the run: a set point a `stop` monitor forbids, and a timeout
-shorter than what its statements take at the least (docs/language.md, "What `maneuver check`
-verifies"). Each error stands at the statement (or the timeout) with a note at what forbids it.
+"""What cannot pass, seen before the run: a set point a `stop` monitor forbids, a timeout shorter
+than what its statements take at the least, a drive cycle that asks more power than the car has
+(docs/language.md, "Foresight"). Each error stands at the statement (or the timeout) with a note at what forbids it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 from maneuver import cycles
 from maneuver.errors import SourceError, SourceNote, Span, located
@@ -149,3 +151,53 @@ def timeouts(c: Context) -> None:
                               source=c.seq.source)
             _error(c, t.span, f"the step's timeout of {t.text} is shorter than the {total:.1f} s its statements take "
                               "at the least", "give the step a longer timeout", note)
+
+
+# ---- a drive cycle's power ------------------------------------------------------------------------
+def peak_power_W(veh, trace) -> tuple[float, float, float, float]:
+    """FS-1 (docs/physics.md): the most power the trace asks at the wheels, (F_RL(v) + m_eff a) v,
+    with a by central differences; -> (watts, time s, speed m/s, acceleration m/s^2)."""
+    v = np.asarray(trace.speed_mps, dtype=float)
+    t = np.asarray(trace.time_s, dtype=float)
+    acc = np.gradient(v, t)
+    road = veh.road_load.coefficients()
+    kmh = v * 3.6
+    power = (road.f0_N + road.f1_N_per_kmh * kmh + road.f2_N_per_kmh2 * kmh * kmh + veh.effective_mass_kg * acc) * v
+    k = int(np.argmax(power))
+    return float(power[k]), float(t[k]), float(v[k]), float(acc[k])
+
+
+def rated_power_W(veh) -> float | None:
+    """FS-1: the most the powertrain gives: the full-load curve's largest T(n) 2 pi n / 60 (up to
+    max_rpm), or an electric motor's motor_power_kW; None without a powertrain."""
+    pt = veh.powertrain
+    if pt is None:
+        return None
+    if pt.type == "electric":
+        return pt.motor_power_kW * 1e3 if pt.motor_power_kW else None
+    e = pt.engine
+    n = np.linspace(e.full_load_rpm[0], min(e.full_load_rpm[-1], e.max_rpm), 400)
+    return float(np.max(np.interp(n, e.full_load_rpm, e.full_load_Nm) * n * 2.0 * np.pi / 60.0))
+
+
+def cycle_power(c: Context) -> None:
+    """A shipped drive cycle that asks more power at the wheels than the car's powertrain gives at
+    all cannot be followed."""
+    for step in c.seq.steps:
+        veh = c.step_car.get(step.name)
+        rated = rated_power_W(veh) if veh is not None else None
+        if rated is None:
+            continue
+        for node in m.actions(step.body):
+            if not (isinstance(node, m.DriveCycle) and not node.is_file and node.cycle in cycles.SHIPPED):
+                continue
+            need, t, v, acc = peak_power_W(veh, cycles.shipped(node.cycle))
+            if need <= rated:
+                continue
+            span = c.seq.vehicle.span if c.seq.vehicle is not None else Span(1, 1, 1)
+            note = SourceNote(c.seq.path, span, f"the vehicle '{veh.name}': {rated / 1e3:.0f} kW at most",
+                              source=c.seq.source)
+            _error(c, node.cycle_span, f"{node.cycle} asks {need / 1e3:.0f} kW at the wheels at {t:.0f} s "
+                                       f"({v * 3.6:.0f} km/h, {acc:.2f} m/s^2), more than the "
+                                       f"{rated / 1e3:.0f} kW the car's powertrain gives",
+                   "drive a cycle the car can follow, or a car that can follow it", note)
