@@ -111,3 +111,13 @@ def test_events_and_result_name_the_procedure_and_the_call(tmp_path):
     result = json.loads((tmp_path / "out" / "result.json").read_text())
     assert result["verdict"] == "passed"
     assert result["steps"][0]["calls"] == [{"procedure": "warm_up", "line": 4}]
+
+
+def test_an_editor_sees_an_error_of_a_used_file_at_the_call(tmp_path):
+    from maneuver.lang.diagnose import diagnostics
+
+    path = files(tmp_path, "step a:\n    settle()\n", COMMON.replace("wait 1 s", "accelerate to 220 km/h"))
+    (d,) = diagnostics(path.read_text(encoding="utf-8"), path)
+    assert (d.range.start.line, d.range.start.character) == (3, 4)  # the call, 0-based
+    assert d.message.split(": ", 1)[0].endswith("common/warmup.mnv:9:19")
+    assert d.related_information[0].location.range.start.line == 8  # the statement in the used file

@@ -50,15 +50,25 @@ def diagnostic(err: ManeuverError, text: str, path: Path) -> lsp.Diagnostic:
         return lsp.Diagnostic(range=span_range(Span(1, 1, 1)), message=str(err),
                               severity=lsp.DiagnosticSeverity.Error, source=SOURCE)
     message = err.message + (f"\nhint: {err.hint}" if err.hint else "")
+    notes = [lsp.DiagnosticRelatedInformation(_location(n), n.message) for n in err.notes]
     if _same_file(err.path, path):
         return lsp.Diagnostic(range=span_range(err.span), message=message, severity=lsp.DiagnosticSeverity.Error,
-                              source=SOURCE)
-    where = lsp.Location(uri=uris.from_fs_path(str(Path(err.path).resolve())) or err.path,
-                         range=span_range(err.span))
+                              source=SOURCE, related_information=notes or None)
+    where = _location(err)
+    here = next((n for n in err.notes if _same_file(n.path, path)), None)
+    if here is not None:  # an error in a used file: at the call (or the `use`) in this file
+        return lsp.Diagnostic(range=span_range(here.span),
+                              message=f"{err.path}:{err.span.line}:{err.span.column}: {message}",
+                              severity=lsp.DiagnosticSeverity.Error, source=SOURCE,
+                              related_information=[lsp.DiagnosticRelatedInformation(where, err.message)] + notes)
     return lsp.Diagnostic(range=naming(text, path, err.path),
                           message=f"{err.path}:{err.span.line}:{err.span.column}: {message}",
                           severity=lsp.DiagnosticSeverity.Error, source=SOURCE,
                           related_information=[lsp.DiagnosticRelatedInformation(where, err.message)])
+
+
+def _location(err: SourceError) -> lsp.Location:
+    return lsp.Location(uri=uris.from_fs_path(str(Path(err.path).resolve())) or err.path, range=span_range(err.span))
 
 
 def _same_file(a: str, b: Path) -> bool:
