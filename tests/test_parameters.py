@@ -146,3 +146,17 @@ def test_cli_set_on_check(tmp_path):
                          capture_output=True, text=True, env=env, timeout=120)
     assert bad.returncode == 2 and "v1 = 20 kg from --set v1=20 kg: 20 kg is a mass" in bad.stderr
     assert bad.stderr.rstrip().endswith(": 1 error")
+
+
+def test_a_regress_matrix_varies_a_sequences_parameter(tmp_path):
+    (tmp_path / "s.mnv").write_text(f'vehicle "{ROOT}/vehicles/sedan_1600.toml"\nparam v_high = 125 km/h\n'
+                                    "step a:\n    accelerate to v_high\n", encoding="utf-8")
+    (tmp_path / "m.toml").write_text('name = "p"\n[[runs]]\nsequences = ["s.mnv"]\nvary = { v_high = [100, 210] }\n',
+                                     encoding="utf-8")
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "regress", str(tmp_path / "m.toml"), "--dry-run",
+                           "--out", str(tmp_path / "b")], capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, NO_COLOR="1"), cwd=tmp_path)
+    out = proc.stdout + proc.stderr
+    assert "s__0000: ok" in out and "s__0001: error" in out, out
+    assert "s.mnv:4:19: error: the target speed 210 km/h exceeds the bench's speed limit of 200 km/h" in out
+    assert "note: v_high = 210 km/h in this run of the study" in out
