@@ -121,3 +121,11 @@ def test_an_editor_sees_an_error_of_a_used_file_at_the_call(tmp_path):
     assert (d.range.start.line, d.range.start.character) == (3, 4)  # the call, 0-based
     assert d.message.split(": ", 1)[0].endswith("common/warmup.mnv:9:19")
     assert d.related_information[0].location.range.start.line == 8  # the statement in the used file
+
+
+def test_the_results_database_records_the_used_files_as_inputs(tmp_path):
+    from maneuver.history.inputs import input_paths
+
+    path = files(tmp_path, "step a:\n    warm_up()\n")
+    roles = input_paths({"sequence": {"path": str(path)}, "vehicle": {"path": str(SEDAN)}}, tmp_path)
+    assert ("use", str(tmp_path / "common" / "warmup.mnv")) in roles

@@ -140,7 +140,22 @@ def input_paths(result: dict, cwd: Path) -> list[tuple[str, str]]:
         out.append(("calibration", _abs(cal, folder if cal == _header(seq, "calibration") else cwd)))
     for step in seq.steps if seq is not None else ():
         out += _statement_files(step.body, folder)
+    out += _used_files(seq, folder)
     return list(dict.fromkeys(out))  # once each, in order
+
+
+def _used_files(seq, folder: Path) -> list[tuple[str, str]]:
+    """("use", path) of every file of procedures the sequence uses, and those they use, each once."""
+    out: list[tuple[str, str]] = []
+    todo = [(seq, folder)] if seq is not None else []
+    while todo:
+        here, base = todo.pop(0)
+        for use in here.uses if here is not None else ():
+            path = _abs(use.path, base)
+            if ("use", path) not in out:
+                out.append(("use", path))
+                todo.append((_parse(path), Path(path).parent))
+    return [entry for entry in out if entry[1]]
 
 
 def run_inputs(result: dict, cwd: Path) -> list[dict]:
