@@ -18,7 +18,7 @@ from maneuver.dsl.syntax import enclosing
 from maneuver.errors import SourceError
 from maneuver.model import sequence as m
 
-MAX_ERRORS = 100  # a file this broken has shown what is wrong with it
+MAX_ERRORS = 50  # a file this broken has shown what is wrong with it (each error costs a parse)
 
 
 @dataclass
