@@ -129,3 +129,17 @@ def test_the_results_database_records_the_used_files_as_inputs(tmp_path):
     path = files(tmp_path, "step a:\n    warm_up()\n")
     roles = input_paths({"sequence": {"path": str(path)}, "vehicle": {"path": str(SEDAN)}}, tmp_path)
     assert ("use", str(tmp_path / "common" / "warmup.mnv")) in roles
+
+
+def test_a_procedures_count_takes_a_whole_number(tmp_path):
+    path = tmp_path / "n.mnv"
+    path.write_text(f'vehicle "{SEDAN}"\nprocedure again(n = 2):\n    repeat n:\n        wait 1 s\n\n'
+                    "step a:\n    again()\n    again(n = 3)\n    again(n = 2 s)\n", encoding="utf-8")
+    with pytest.raises(SourceErrors) as info:
+        check_sequence(path)
+    (e,) = info.value.errors
+    assert (e.span.line, e.span.column, e.message) == (9, 15, "'n' = 2 s stands where a count stands: a whole "
+                                                              "number, 1 or more")
+    good = tmp_path / "g.mnv"
+    good.write_text(path.read_text().replace("    again(n = 2 s)\n", ""), encoding="utf-8")
+    assert [n.count for n in check_sequence(good).sequence.steps[0].body] == [2, 3]

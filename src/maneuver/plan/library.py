@@ -183,8 +183,16 @@ class Library:
         origin = Origin(found.path, found.source, (note,), ((proc.name, caller.path, call.span.line),),
                         tuple(_uses(body + checks, values)))
         body, checks = _respan(body, origin), _respan(checks, origin)
-        def noted(ref: m.ParamRef, q: m.Quantity) -> m.Quantity:
-            """The value at its use: its own span (the argument), with a note at the use."""
+        def noted(ref: m.ParamRef, q: m.Quantity) -> m.Quantity | int:
+            """The value at its use: its own span (the argument), with a note at the use; a count
+            where a count stands."""
+            if ref.kind == "count":
+                if q.dimension == "count" and q.value == int(q.value) and q.value >= 1:
+                    return int(q.value)
+                self.errors.append(located(q.span, self.seq.path, self.seq.source,
+                                           f"'{ref.name}' = {q.text} stands where a count stands: a whole number, "
+                                           "1 or more"))
+                return 1
             o, use = q.span.origin, ref.span.origin
             path = use.path if use is not None and use.path else self.seq.path
             text = use.source if use is not None and use.path else self.seq.source
@@ -268,8 +276,6 @@ def _substitute(node, values: dict[str, m.Quantity], noted):
         q = values[node.name]
         if not isinstance(q, m.Quantity):
             return q  # a parameter passed on from an outer call: replaced there
-        if node.kind == "count":
-            return int(q.value) if q.dimension == "count" and q.value == int(q.value) and q.value >= 1 else node
         return noted(node, q)
     if isinstance(node, tuple):
         return tuple(_substitute(x, values, noted) for x in node)
