@@ -19,9 +19,12 @@ def cmd_run(args, err, out) -> int:
 
     try:
         plan = check_sequence(args.file, args.vehicle, args.bench, args.step, args.seed, args.physics_step,
-                              args.calibration, lab=lab_of(args))
+                              args.calibration, lab=lab_of(args), params=dict(args.set))
     except ManeuverError as e:
         print_errors(e, err)
+        return EXIT_BAD
+    if plan is None:
+        err.file.write(f"error: {args.file} holds procedures only: it runs in a sequence that uses it\n")
         return EXIT_BAD
     if plan.sequence.variations:
         from maneuver.plan.variation import expand

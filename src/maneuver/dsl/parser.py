@@ -23,7 +23,8 @@ _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calib
 
 
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
-    """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError."""
+    """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError: the
+    first error; dsl/recover.py goes on to find them all."""
     path = str(path)
     text = text.removeprefix("\ufeff")  # a byte-order mark (some editors write one) is not part of the sequence
     src = text if text.endswith("\n") else text + "\n"
@@ -46,16 +47,16 @@ def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
 def _sequence(path: str, text: str, items: list) -> m.Sequence:
     """The sequence from the transformed top-level items: header lines, steps and monitor blocks."""
     fields: dict[str, object] = {}
-    blocks: dict[str, list] = {"step": [], "monitors": [], "vary": []}
+    blocks: dict[str, list] = {"step": [], "monitors": [], "vary": [], "param": [], "use": [], "procedure": []}
     for item in items:
-        if isinstance(item, m.Step):
-            blocks["step"].append(item)
+        if isinstance(item, (m.Step, m.Procedure)):
+            blocks["step" if isinstance(item, m.Step) else "procedure"].append(item)
             continue
         key, value = item
         if key == "monitors":
             blocks["monitors"].extend(value)
-        elif key == "vary":
-            blocks["vary"].append(value)
+        elif key in ("vary", "param", "use"):
+            blocks[key].append(value)
         elif key in fields:
             raise SequenceSemanticError(path, value.span, f"'{_HEADER_WORDS.get(key, key)}' is given twice",
                                         hint="a sequence's header names each setting once", source=text)
@@ -78,15 +79,21 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
         monitors=tuple(blocks["monitors"]),
         source=text,
         variations=tuple(blocks["vary"]),
+        params=tuple(blocks["param"]),
+        uses=tuple(blocks["use"]),
+        procedures=tuple(blocks["procedure"]),
     )
 
 
-def parse_file(path: str | Path) -> m.Sequence:
-    p = Path(path)
+def read_source(path: str | Path) -> str:
+    """A sequence file's text, or a located SequenceSyntaxError."""
     try:
-        text = p.read_text(encoding="utf-8-sig")
+        return Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise SequenceSyntaxError(str(path), Span(1, 1, 1), "no such file", source="") from None
     except (OSError, UnicodeDecodeError) as e:
         raise SequenceSyntaxError(str(path), Span(1, 1, 1), f"cannot read the file: {e}", source="") from None
-    return parse(text, path)
+
+
+def parse_file(path: str | Path) -> m.Sequence:
+    return parse(read_source(path), path)

@@ -16,7 +16,7 @@ from maneuver.params.lab import load_limits, tighten
 from maneuver.params.tomlfile import locate
 from maneuver.params.vehicle import ROTATING_SHARE_ESTIMATE, Vehicle, load_vehicle
 from maneuver.plan.context import Context
-from maneuver.plan.files import OutsideRoots, Roots, gate, is_file
+from maneuver.plan.files import OutsideRoots, Roots, gate, is_file, missing_hint, shown
 from maneuver.procedures import calibration as calibration_file
 from maneuver.sim.roadload import Coefficients
 
@@ -142,7 +142,7 @@ def _bench_file(c: Context, ref: str, overridden: bool) -> BenchParams:
         named = path == c.base / ref
         path = gate(ref if named else path, c.base if named else Path(), Roots.benches(c.lab.benches), "bench file")
     if not is_file(path):
-        raise PluginNotFound(f"bench file not found: {path}")
+        raise PluginNotFound(f"bench file not found: {shown(path)}")
     params = load_bench(path)
     kind = bench_kind(params.kind)  # an unknown kind: PluginNotFound, reported at the bench line
     c.capabilities = kind.capabilities
@@ -175,8 +175,8 @@ def calibration(c: Context, override: str | Path | None) -> tuple[Coefficients |
     else:
         path = Path(override)
         if not is_file(path):
-            c.error(_HEADER, f"calibration file not found: {path} (from the command line)",
-                    "on the command line, paths are relative to the current folder; a calibration run writes "
-                    "calibration.toml")
+            c.error(_HEADER, f"calibration file not found: {shown(path)} (from the command line)",
+                    missing_hint(path, "on the command line, paths are relative to the current folder; a "
+                                       "calibration run writes calibration.toml"))
             return None, name
     return c.collect(calibration_file.load, path, c.bench.name), name
