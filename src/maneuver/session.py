@@ -10,7 +10,7 @@ run takes its controlled stop at the next control step, and result.json is alway
 
 from __future__ import annotations
 
-from contextlib import nullcontext
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 from maneuver.procedures.calibration import to_toml as calibration_toml
@@ -31,7 +31,8 @@ def run_plan(plan, out_dir: Path | None = None, options: RunOptions | None = Non
     cannot be used, and after the run if result.json cannot be written."""
     runner = Runner(plan, options, bench)  # a plan the bench refuses leaves no files
     folder = RunFolder(out_dir) if out_dir is not None else nullcontext()
-    with folder, STOP.polled():
+    inbox = runner.options.inbox
+    with folder, STOP.polled(), _control_file(inbox):
         sinks = open_sinks(plan, out_dir, observer)
         try:
             with live if live is not None else nullcontext():
@@ -46,6 +47,19 @@ def run_plan(plan, out_dir: Path | None = None, options: RunOptions | None = Non
             write_result(result, out_dir)
             write_calibration(result, out_dir)
     return result
+
+
+@contextmanager
+def _control_file(inbox):
+    """The operator's control file (maneuver/inbox.py) in the locked folder, for the run's length."""
+    if inbox is None:
+        yield
+        return
+    inbox.open()
+    try:
+        yield
+    finally:
+        inbox.close()
 
 
 def write_calibration(result: RunResult, out_dir: Path) -> None:

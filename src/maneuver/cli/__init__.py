@@ -1,4 +1,4 @@
-"""Command line: `maneuver check | run | regress | history | report | plot | dyno-sim | fmt | lsp`.
+"""Command line: `maneuver check | run | ctl | regress | history | report | plot | dyno-sim | fmt | lsp`.
 
 Exit codes (record/verdicts.py): 0 every check passed, 1 a check failed, 2 bad input or an aborted
 run. No traceback reaches a user: every ManeuverError is rendered once (errors.render), as
@@ -28,6 +28,7 @@ COMMANDS = {
     "dyno-sim": "maneuver.cli.tools:cmd_dyno_sim",
     "fmt": "maneuver.cli.fmt:cmd_fmt",
     "lsp": "maneuver.cli.lsp:cmd_lsp",
+    "ctl": "maneuver.cli.ctl:cmd_ctl",
 }
 
 

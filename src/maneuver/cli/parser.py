@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from maneuver import __version__
+from maneuver.inbox import COMMANDS
 from maneuver.units import UNITS
 
 
@@ -118,6 +119,14 @@ def parser() -> argparse.ArgumentParser:
     f.add_argument("files", nargs="+", type=Path, metavar="FILE", help=".mnv files or folders of them; - for stdin")
     f.add_argument("--check", action="store_true", help="write nothing; exit 1 if a file would change (for CI)")
     f.add_argument("--diff", action="store_true", help="write nothing; print what would change")
+
+    ct = sub.add_parser("ctl", help="a command to a running run: hold, resume, skip ... (docs/console.md)")
+    ct.add_argument("dir", type=Path, help="the run's output folder")
+    ct.add_argument("ctl_command", metavar="command", choices=COMMANDS, help=", ".join(COMMANDS))
+    ct.add_argument("value", nargs="?", default="", help="speed: km/h; answer: yes or no")
+    ct.add_argument("--reason", default="", help="the operator's words, into the event log and result.json")
+    ct.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
+                    help="how long to wait for the run to take the command (default 10; 0: do not wait)")
 
     sub.add_parser("lsp", help="the language server for editors, over stdin and stdout (editors/README.md)")
     return p

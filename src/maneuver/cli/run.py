@@ -49,7 +49,10 @@ def cmd_run(args, err, out) -> int:
         from maneuver.tui import PlainLines
 
         observer = PlainLines(out).observe
-    options = RunOptions(noise=not args.no_noise, pacer=pacer, publish_every_s=0.25 if pacer else 1.0)
+    from maneuver.inbox import CONTROL_FILE, Inbox
+
+    inbox = Inbox(out_dir / CONTROL_FILE)  # `maneuver ctl`, and the live display's keys
+    options = RunOptions(noise=not args.no_noise, pacer=pacer, publish_every_s=0.25 if pacer else 1.0, inbox=inbox)
     live = None
     if dashboard is not None:
         from rich.live import Live

@@ -125,6 +125,8 @@ class Safety(_Strict):
     roller_speed_difference_kmh: Limit = Limit()
     hold_s: float = Field(default=5.0, ge=0.0, le=600.0, description="how long 'hold' keeps the speed before stopping")
     emergency_decel_mps2: float = Field(default=6.0, gt=0.0, le=20.0, description="ramp of an emergency stop")
+    operator_hold_limit_s: float = Field(default=900.0, gt=0.0, le=86400.0,
+                                         description="the longest an operator's hold lasts, then the controlled stop")
 
 
 class Bench(_Strict):

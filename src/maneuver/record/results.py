@@ -80,3 +80,4 @@ class RunResult:
     frames: dict | None = None  # a bus bench's frame counts
     calibrations: list = field(default_factory=list)  # parasitic-loss calibrations measured in the run
     not_written: list = field(default_factory=list)  # the run's files that could not be written, and why
+    operator: list = field(default_factory=list)  # the operator's commands and what they did (a touched run)

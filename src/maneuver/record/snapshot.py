@@ -27,3 +27,4 @@ class Snapshot:
     monitors: tuple = ()  # ((condition, times triggered), ...)
     step_elapsed_s: float = 0.0
     step_timeout_s: float | None = None
+    operator: str = ""  # the operator's console: "held", or a question waiting for an answer

@@ -46,6 +46,7 @@ def result_dict(res: RunResult) -> dict:
                      "variation": plan.variation or None},  # a study's run: its varied vehicle parameters
         "verdict": res.verdict,
         "reason": res.reason,
+        **({"operator": list(res.operator)} if res.operator else {}),  # a run the operator touched says so
         "bench_state": {  # what the bench is left with: the dyno setting and the loss calibration
             "dyno_set": None if res.dyno_set is None else res.dyno_set.as_dict(6),
             "calibration": None if res.calibration is None else res.calibration.as_dict(6),

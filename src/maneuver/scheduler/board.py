@@ -14,6 +14,7 @@ class Board:
         self.step_name = ""
         self.statement = ""
         self.step_timeout_s: float | None = None
+        self.operator = ""  # what the operator's console shows: "held", a question waiting
 
     def step_state(self, name: str, state: str) -> None:
         self.steps[self._index[name]][1] = state
@@ -30,4 +31,5 @@ class Board:
             tuple(v * 3.6 for v in bench.speeds) if per_roller else (),
             tuple(getattr(s, f"slip_{w}") for w in ("fl", "fr", "rl", "rr")) if per_roller else (),
             tuple((n, st) for n, st in self.steps), tuple(self.criteria),
-            tuple((mon.text, mon.triggered) for mon in monitors), s.t_s - step_t0, self.step_timeout_s)
+            tuple((mon.text, mon.triggered) for mon in monitors), s.t_s - step_t0, self.step_timeout_s,
+            self.operator)

@@ -18,9 +18,12 @@ from maneuver.record.results import StepResult
 from maneuver.record.windows import WindowStats
 from maneuver.scheduler import actions as act
 from maneuver.scheduler.actions import Status
+from maneuver.scheduler.actions.base import statement_text as statement_label
 from maneuver.scheduler.conditions import compile_condition, describe, reader
 from maneuver.scheduler.figures import Figures
 from maneuver.stopping import STOP
+
+_ENDS_STEP = (Status.FAILED, Status.SKIPPED, Status.ABORTED)  # the statement's status ends its step
 
 
 class Interpreter:
@@ -32,6 +35,7 @@ class Interpreter:
         self.step: m.Step | None = None
         self.step_iterations: list[dict] = []
         self.calibrations: list = []  # calibrations measured in this run
+        self.paused_k = 0  # control steps the operator held the step for
         self._untils: list = []  # the conditions of the `repeat until` blocks being run, innermost last
         self.results: dict[str, StepResult] = {}
         self.car_of_step: dict[str, object] = {}  # step name -> the Vehicle on the rollers in it
@@ -60,10 +64,16 @@ class Interpreter:
         a.start(ctx)
         status = Status.RUNNING
         message = ""
+        console = run.console
+        every = console.every_k  # None: no operator, nothing to look at
         try:
+            if step_deadline_k is not None:
+                step_deadline_k += self.paused_k  # the operator's holds paused the step's clock
             deadline = run.k + math.ceil(a.timeout_s / run.dt - 1e-9)
             if step_deadline_k is not None:
                 deadline = min(deadline, step_deadline_k)
+            # one comparison per control step: the deadline, or the next look at the operator's inbox
+            look = deadline if every is None else min(deadline, run.k + every)
             update, tick, running, stop = a.update, run.tick, Status.RUNNING, STOP  # bound once: the hot loop
             while True:
                 status = update(ctx)
@@ -71,17 +81,43 @@ class Interpreter:
                     break
                 if stop.reason is not None:  # Ctrl-C or SIGTERM: the controlled stop, at a safe point
                     raise Interrupted(stop.reason)
-                if run.k >= deadline:
-                    status = Status.FAILED
-                    message = a.timeout_message() if (step_deadline_k is None or deadline < step_deadline_k) \
-                        else "the step's timeout ran out"
-                    break
+                if run.k >= look:
+                    if run.k >= deadline:
+                        status = Status.FAILED
+                        message = a.timeout_message() if (step_deadline_k is None or deadline < step_deadline_k) \
+                            else "the step's timeout ran out"
+                        break
+                    outcome, held_k = console.poll(a)
+                    deadline += held_k
+                    self.paused_k += held_k
+                    if step_deadline_k is not None:
+                        step_deadline_k += held_k
+                    if outcome is not None:
+                        status, message = outcome
+                        break
+                    look = min(deadline, run.k + every)
                 tick()
             if status is Status.FAILED and not message:
                 message = a.failure or "failed"
         finally:
             a.end(ctx, status)
         return status, message
+
+    def run_statement(self, node, numbering: act.Numbering, step_deadline_k) -> tuple[Status, str]:
+        """One statement; the operator's repeat runs it again from where it started."""
+        run = self.run
+        action = act.build(node, self._source, numbering, self._base)
+        run.statement_started(action.label, node.span.line)
+        status, msg = self.run_action(action, step_deadline_k)
+        while status is Status.REPEAT:
+            run.events.emit(run.sig.t_s, "discarded", statement=action.label, reason=msg)
+            back = act.ReturnTo(action.start_speed_mps, action.label)
+            run.statement_started(back.label, node.span.line)
+            status, msg = self.run_action(back, step_deadline_k)
+            if status is Status.SUCCEEDED:
+                run.statement_started(action.label, node.span.line)
+                status, msg = self.run_action(action, step_deadline_k)
+        return status, msg
 
     def run_body(self, body, step_deadline_k, numbering: act.Numbering) -> tuple[Status, str]:
         run = self.run
@@ -98,11 +134,9 @@ class Interpreter:
                 if status is not Status.SUCCEEDED:
                     return status, msg
                 continue
-            action = act.build(node, self._source, numbering, self._base)
-            run.statement_started(action.label, node.span.line)
-            status, msg = self.run_action(action, step_deadline_k)
-            if status is Status.FAILED:
-                return status, f"line {node.span.line}: {action.label}: {msg}"
+            status, msg = self.run_statement(node, numbering, step_deadline_k)
+            if status in _ENDS_STEP:
+                return status, f"line {node.span.line}: {statement_label(self._source, node)}: {msg}"
             if isinstance(node, m.Coastdown) and self._untils and self._judge_until():
                 return Status.MET, ""
         return Status.SUCCEEDED, ""
@@ -131,7 +165,7 @@ class Interpreter:
                 passes[0] = i + 1
                 run.events.emit(run.sig.t_s, "repeat", iteration=i + 1, of=node.max_passes, until=True)
                 status, msg = self.run_body(node.body, step_deadline_k, numbering)
-                if status is Status.FAILED:
+                if status in _ENDS_STEP:
                     return status, msg
                 if status is Status.MET:
                     return Status.SUCCEEDED, ""
@@ -155,6 +189,7 @@ class Interpreter:
         self.figures.reset()
         self.step_iterations = []
         n_cal = len(self.calibrations)
+        self.paused_k = 0
         self.measured = measured = StepMeasurements()
         signal_checks = [c for c in step.checks if isinstance(c, m.SignalCheck)]
         measured.windows = [(c, WindowStats(c.window, run.dt)) for c in signal_checks]
@@ -164,7 +199,7 @@ class Interpreter:
         msg = ""
         try:
             status, msg = self.run_body(step.body, deadline, act.Numbering())
-            if status is Status.FAILED:
+            if status in _ENDS_STEP:
                 measured.cut_short = msg  # a statement failed: the step's windows end early
         except BaseException as e:  # the run stops (a monitor, a limit, Ctrl-C, the bench): judged as far as it got
             measured.cut_short = getattr(e, "reason", None) or f"{type(e).__name__}: {e}"
@@ -175,7 +210,8 @@ class Interpreter:
             run.checks = []
             run.watchers = []  # a `when` holds until the end of its step
             self.car_of_step[step.name] = run.world.vehicle
-            self._judge(step, result, n_cal)
+            if status is not Status.SKIPPED:  # the operator skipped it: nothing is judged
+                self._judge(step, result, n_cal)
         self._conclude(step, result, status, msg)
 
     def _judge(self, step: m.Step, result: StepResult, n_cal: int) -> None:
@@ -191,6 +227,10 @@ class Interpreter:
         failed = [c for c in result.criteria if c.verdict == "failed"]
         if status is Status.FAILED:
             result.verdict, result.message, result.stopped = "failed", msg, True
+        elif status is Status.SKIPPED:
+            result.verdict, result.message = "skipped", msg
+        elif status is Status.ABORTED:  # the operator's abort-step: the run goes on
+            result.verdict, result.message = "failed", msg
         elif failed:
             result.verdict = "failed"
             result.message = "; ".join(c.message for c in failed[:3])

@@ -20,6 +20,7 @@ from maneuver.record.signals import Signals
 from maneuver.record.sinks import Sinks
 from maneuver.scheduler.board import Board
 from maneuver.scheduler.clock import Pacer
+from maneuver.scheduler.console import Console
 from maneuver.scheduler.context import RunControls
 from maneuver.scheduler.interpreter import Interpreter
 from maneuver.scheduler.modes import Modes
@@ -33,6 +34,7 @@ class RunOptions:
     noise: bool = True
     pacer: Pacer | None = None
     publish_every_s: float = 1.0  # how often the observer gets a snapshot, in simulated time
+    inbox: object = None  # the operator's commands (maneuver/inbox.py Inbox); None: no operator (a batch)
 
 
 class Runner:
@@ -46,8 +48,9 @@ class Runner:
         self.k = 0
         self.modes = Modes(world, self.sig, plan.control == "force")
         self.controls = RunControls(self)
-        self.interpreter = Interpreter(self)
         self.board = Board([st.name for st in plan.sequence.steps])
+        self.console = Console(self, options.inbox, plan.bench.safety.operator_hold_limit_s)
+        self.interpreter = Interpreter(self)
         self.monitors = Monitors(plan, self.sig, world.bench, self.events, world.road4 is not None)
         self.driver_on = False
         self.checks: list = []  # (reader, WindowStats) of the step's signal checks
@@ -105,6 +108,42 @@ class Runner:
         car.pt.pedal = 0.0
         w.driver.pedal.position = w.driver.brake.position = 0.0
         w.road.extra_N = 0.0
+
+    def hold_here(self) -> tuple:
+        """The operator's hold: speed control at the speed now, the robot's feet off. -> what to
+        go back to (resume_after_hold)."""
+        m, d = self.modes, self.world.driver
+        saved = (m.road_mode, m.braking, m.motoring.v_target, m.motoring.rate, m.constant_brake.force_N,
+                 (d.ref, d.ref_t0) if self.driver_on else None)
+        self.feet_off()
+        m.motor_to(self.sig.speed_mps, self.world.bench.info.motoring_accel_mps2)
+        m.motoring.v_target = m.motoring.v_cmd  # hold where the set point is: no ramp
+        return saved
+
+    def resume_after_hold(self, saved: tuple, held_s: float) -> None:
+        """Back to the mode before the hold, the step's clocks moved on by the time held."""
+        road, braking, v_target, rate, brake_N, driving = saved
+        self._action_t0 += held_s
+        self._step_t0 += held_s
+        m = self.modes
+        if road:
+            m.simulate_road()
+        elif braking:
+            m.brake_with(brake_N)
+        else:
+            m.motor_to(v_target, rate)
+        if driving is not None:  # the robot drives on along its reference, from where it was
+            ref, t0 = driving
+            self.world.driver.follow(ref, t0 + held_s)
+            self.driver_on = True
+
+    def speed_ceiling_kmh(self) -> float:
+        """The highest speed the operator may set by hand: the bench's limit, and below the safety
+        layer's lowest speed threshold."""
+        top = self.world.bench.info.speed_limit_mps * 3.6
+        lim = self.plan.bench.safety.speed_kmh
+        levels = [x for x in (lim.warn, lim.hold, lim.stop, lim.emergency) if x is not None]
+        return min([top] + levels)
 
     def shift(self, gear: int | None) -> None:
         """Neutral (0), a fixed gear, or (None) the automatic gear choice of the robot or the TCU."""
@@ -280,7 +319,7 @@ class Runner:
             if reason is None:
                 n = sum(c.verdict == "failed" for c in res.criteria)
                 reason = f"step {res.name}: {n} criterion failed" if n == 1 else \
-                    f"step {res.name}: {n} criteria failed"
+                    f"step {res.name}: {n} criteria failed" if n else f"step {res.name}: {res.message}"
         return verdict, reason
 
     def run(self, sinks: Sinks | None = None) -> RunResult:
@@ -324,7 +363,7 @@ class Runner:
         timing = self.options.pacer.statistics() if hasattr(self.options.pacer, "statistics") else None
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors.records,
                          self.recorder.rows, self.options.noise, self.world.dyno, bench.info.calibration, timing,
-                         bench.frames, list(self.interpreter.calibrations))
+                         bench.frames, list(self.interpreter.calibrations), operator=self.console.log)
 
     def _final_snapshot(self, running: StepResult | None) -> None:
         """The display's last picture: the stopped step with its verdict, the rollers at rest."""

@@ -13,6 +13,7 @@ from maneuver.scheduler.actions import motion, procedures, settings
 from maneuver.scheduler.actions.base import Action, Status, statement_text
 from maneuver.scheduler.actions.coastdown import Coastdown
 from maneuver.scheduler.actions.cycle import DriveCycle
+from maneuver.scheduler.actions.motion import ReturnTo
 from maneuver.scheduler.actions.shift import ShiftManoeuvre
 
 
@@ -63,4 +64,4 @@ def build(node, source: str, numbering: Numbering, base: Path) -> Action:
     return make(node, statement_text(source, node), numbering, base)
 
 
-__all__ = ["Action", "BUILDERS", "Numbering", "Status", "build"]
+__all__ = ["Action", "BUILDERS", "Numbering", "ReturnTo", "Status", "build"]

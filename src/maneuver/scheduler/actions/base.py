@@ -20,6 +20,10 @@ class Status(Enum):
     SUCCEEDED = "succeeded"
     FAILED = "failed"
     MET = "met"  # a body ended early: its `repeat until` condition holds
+    # the operator's (scheduler/console.py): the step skipped, the statement run again, the step failed
+    SKIPPED = "skipped"
+    REPEAT = "repeat"
+    ABORTED = "aborted"
 
 
 def statement_text(source: str, node) -> str:
@@ -42,6 +46,8 @@ class Action:
     label = "action"
     timeout_s = DEFAULT_MOTION_TIMEOUT_S
     failure = ""
+    repeatable = False  # the operator may run it again (a coastdown, a drive cycle): from start_speed_mps
+    start_speed_mps = 0.0
 
     def start(self, ctx) -> None:
         pass
@@ -52,6 +58,10 @@ class Action:
 
     def end(self, ctx, status: Status) -> None:
         pass
+
+    def resume(self, ctx, held_s: float) -> bool:
+        """After an operator's hold of `held_s`: go on where it was (True), or be run again (False)."""
+        return True
 
     def timeout_message(self) -> str:
         return f"timeout after {self.timeout_s:g} s"

@@ -44,6 +44,8 @@ class BandTimer:
 
 
 class Coastdown(Action):
+    repeatable = True
+
     def __init__(self, node: m.Coastdown, label: str, index: int):
         self.node, self.label, self.index = node, label, index
         self.timeout_s = node.timeout.value if node.timeout else DEFAULT_MOTION_TIMEOUT_S
@@ -53,6 +55,7 @@ class Coastdown(Action):
 
     def start(self, ctx) -> None:
         sig = ctx.sig
+        self.start_speed_mps = sig.speed_mps
         self.timer.start(sig.speed_mps, sig.t_s)
         self.record = CoastdownRecord(self.label, self.index, sig.t_s, self.timer.edges, self.timer.crossings,
                                       self.node.fit_terms, temperature_K=ctx.env.temperature_K,
@@ -70,12 +73,16 @@ class Coastdown(Action):
 
     def end(self, ctx, status: Status) -> None:
         rec = self.record
-        if rec is None:
+        if rec is None or status is Status.REPEAT:  # the operator discards it: it is run again
             return
         rec.end_s = ctx.sig.t_s
         rec.complete = status is Status.SUCCEEDED
         rec.band_times_s = self.timer.band_times()
         ctx.coastdown_done(rec)
+
+    def resume(self, ctx, held_s: float) -> bool:
+        """A coastdown held on the way down times no bands: it is run again."""
+        return False
 
     def timeout_message(self) -> str:
         return f"timeout after {self.timeout_s:g} s before the speed fell below {self.node.v_end.text}"

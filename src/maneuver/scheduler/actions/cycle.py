@@ -15,6 +15,8 @@ from maneuver.scheduler.actions.base import REF_STEP_S, Action, Status
 class DriveCycle(Action):
     """The robot drives a speed trace; the driven and target speeds are kept at 10 Hz."""
 
+    repeatable = True
+
     def __init__(self, node: m.DriveCycle, label: str, base: Path):
         self.node, self.label = node, label
         trace = load_trace(node, base)
@@ -26,6 +28,7 @@ class DriveCycle(Action):
     def start(self, ctx) -> None:
         self.record = TraceRecord(self.label, self.trace.name, ctx.sig.t_s, segments=self.segments())
         self._t0 = ctx.sig.t_s
+        self.start_speed_mps = ctx.sig.speed_mps
         self._next = 0  # index of the next 10 Hz grid point
         self._prev = (0.0, ctx.sig.speed_mps)
         ctx.drive(self.ref)
@@ -57,7 +60,14 @@ class DriveCycle(Action):
             return [(name, a, b) for name, (a, b) in cycles.phases_of(node.cycle).items()]
         return []
 
+    def resume(self, ctx, held_s: float) -> bool:
+        """The trace goes on where it was held (the robot's reference is shifted by the runner)."""
+        self._t0 += held_s
+        return True
+
     def end(self, ctx, status: Status) -> None:
+        if status is Status.REPEAT:  # the operator discards it: it is run again
+            return
         self.record.complete = status is Status.SUCCEEDED
         ctx.trace_done(self.record)
 

@@ -63,6 +63,11 @@ class Hold(Action):
             return Status.RUNNING
         return Status.SUCCEEDED if sig.t_s - self._since >= self.duration - 1e-9 else Status.RUNNING
 
+    def resume(self, ctx, held_s: float) -> bool:
+        if self._since is not None:
+            self._since += held_s
+        return True
+
 
 class Wait(Action):
     def __init__(self, node: m.Wait, label: str):
@@ -107,6 +112,22 @@ class Coast(Action):
 
     def timeout_message(self) -> str:
         return f"timeout after {self.timeout_s:g} s waiting for {describe(self.node.until)}"
+
+
+class ReturnTo(Action):
+    """The bench motors the car back to where a statement started, to run it again (the operator's
+    repeat, scheduler/console.py)."""
+
+    def __init__(self, v_mps: float, label: str):
+        self.target, self.label = v_mps, f"back to {v_mps * 3.6:.1f} km/h to run again: {label}"
+
+    def start(self, ctx) -> None:
+        rate = ctx.info.motoring_accel_mps2
+        self.timeout_s = 60.0 + 2.0 * abs(self.target - ctx.sig.speed_mps) / rate
+        ctx.motor_to(self.target, rate)
+
+    def update(self, ctx) -> Status:
+        return Status.SUCCEEDED if abs(ctx.sig.speed_mps - self.target) <= SPEED_REACHED_MPS else Status.RUNNING
 
 
 def ramp_reference(v0: float, v1: float, rate: float, hold_s: float) -> Reference:
