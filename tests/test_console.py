@@ -44,7 +44,7 @@ def run_with(tmp_path: Path, script, text: str = SEQ, bench: str | None = None):
     tmp_path.mkdir(parents=True, exist_ok=True)
     (tmp_path / "s.mnv").write_text(text)
     out = tmp_path / "o"
-    inbox = Inbox(out / CONTROL_FILE)
+    inbox = Inbox(out / CONTROL_FILE, pace_waits=False)  # the scripted operator lives in simulated time
     todo = list(script)
 
     def operator(snap):

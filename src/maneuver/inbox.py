@@ -51,8 +51,9 @@ def parse_line(line: str) -> Command | None:
 class Inbox:
     """The commands waiting for the run: the keyboard's, and the control file's new lines."""
 
-    def __init__(self, path: Path | None = None):
+    def __init__(self, path: Path | None = None, pace_waits: bool = True):
         self.path = path
+        self.pace_waits = pace_waits  # an unpaced run waits for a person in wall time (not a scripted one)
         self._queue: deque[Command] = deque()
         self._offset = 0
         self._size = 0

@@ -302,6 +302,22 @@ class ToModel(Transformer):
     def change_car(self, meta, s, timeout):
         return m.ChangeCar(str(s)[1:-1], _span(meta), _token_span(s), timeout)
 
+    # ---- the operator (docs/console.md)
+    def prompt(self, meta, s, standstill, timeout):
+        return m.Prompt(str(s)[1:-1], standstill is not None, timeout, _span(meta))
+
+    def standstill(self, meta):
+        return True
+
+    def note(self, meta, s):
+        return m.Note(str(s)[1:-1], _span(meta))
+
+    def confirm(self, meta, s, timeout, otherwise):
+        return m.Confirm(str(s)[1:-1], timeout, otherwise, _span(meta))
+
+    def confirm_else(self, meta, tok):
+        return str(tok)
+
     def in_tolerance(self, meta):
         return m.InTolerance(_span(meta))
 

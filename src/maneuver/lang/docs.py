@@ -106,6 +106,12 @@ STATEMENTS: dict[str, Doc] = {
                       "Parasitic-loss calibration of the unloaded rollers (`vehicle none`): mode 1 against a "
                       "constant force, mode 2 at stationary speeds."),
     "change": _doc('change car "PATH" [timeout T]', "Another car on the rollers; the bench keeps its setting."),
+    "note": _doc('note "TEXT"', "A line in the event log and the report. Takes no time."),
+    "prompt": _doc('prompt "TEXT" [at standstill] [timeout T]',
+                   "Waits for the operator's yes (a key, or `maneuver ctl DIR answer yes`) while the bench holds the "
+                   "speed (or the rollers at rest); no fails the step. A batch answers from its matrix or fails."),
+    "confirm": _doc('confirm "TEXT" [timeout T] else fail|stop',
+                    "A yes-or-no question to the operator: yes goes on, no fails the step or stops the run."),
     # ---- checks
     "check": _doc("check [max|min|mean] SIGNAL OP V [WINDOW]\ncheck [max|min|mean] SIGNAL between A and B [WINDOW]\n"
                   "check [max|min|mean] SIGNAL = Q +- TOL | within TOL [WINDOW]",

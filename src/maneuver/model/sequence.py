@@ -236,9 +236,38 @@ class ChangeCar:
     timeout: Quantity | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class Prompt:
+    """The operator confirms before the run goes on; the bench holds the speed (or stands still)."""
+
+    text: str
+    standstill: bool
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Note:
+    """A line for the event log and the report."""
+
+    text: str
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Confirm:
+    """A yes-or-no question to the operator; a no fails the step or stops the run (`otherwise`)."""
+
+    text: str
+    timeout: Quantity | None
+    otherwise: str  # fail | stop
+    span: Span
+
+
 Action = (Accelerate | Hold | ShiftNeutral | ShiftGear | ShiftAuto | Coast | Coastdown | Wait | DriveCycle
           | ShiftManoeuvre | DecelerateWith | SetEnv | WhenSet | CalibrateCoastdown | CalibrateSpeeds | SetDyno
-          | AdjustDyno | ChangeCar)
+          | AdjustDyno | ChangeCar | Prompt | Note | Confirm)
 
 
 @dataclass(frozen=True, slots=True)

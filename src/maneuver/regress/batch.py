@@ -118,7 +118,8 @@ class _Expander:
         from maneuver.dsl.parser import parse_file
 
         stem = Path(sp).stem
-        common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise)
+        common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise,
+                      answers=tuple(group.answers.items()))
         try:
             seq = parse_file(sp)
         except ManeuverError as e:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import re
 from fnmatch import fnmatchcase
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -62,6 +63,8 @@ class RunGroup(_Strict):
     vary: dict[str, list[float]] = Field(default_factory=dict)
     sample: dict[str, str | int] = Field(default_factory=dict)
     exclude: dict[str, str] = Field(default_factory=dict, description="run id (or pattern) -> why it does not apply")
+    answers: dict[str, Literal["yes", "no"]] = Field(
+        default_factory=dict, description="a prompt's or confirm's text -> the answer (a batch has no operator)")
 
     def excluded(self, run_id: str) -> str | None:
         return next((why for pattern, why in self.exclude.items() if fnmatchcase(run_id, pattern)), None)

@@ -24,14 +24,20 @@ class RunSpec:
     physics_step_s: float | None = None
     mdf: bool = False
     html: str = "all"  # the run's report.html: "all" runs, or only those that did not pass ("failed")
+    answers: tuple[tuple[str, str], ...] = ()  # (question, yes | no): a batch has no operator (docs/console.md)
 
     def as_dict(self) -> dict:
         d = asdict(self)
         d["variation"] = [list(kv) for kv in self.variation]
+        if self.answers:
+            d["answers"] = [list(kv) for kv in self.answers]
+        else:
+            del d["answers"]  # batch.json as it was for a batch that asks nothing
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "RunSpec":
         known = {k: v for k, v in d.items() if k in cls.__dataclass_fields__}
         known["variation"] = tuple((str(k), float(v)) for k, v in known.get("variation", ()))
+        known["answers"] = tuple((str(k), str(v)) for k, v in known.get("answers", ()))
         return cls(**known)

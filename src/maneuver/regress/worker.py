@@ -57,7 +57,7 @@ def run_spec(spec_dict: dict) -> dict:
     with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
         out = Path(tmp)
         try:
-            result = run_plan(plan, out, RunOptions(noise=spec.noise))
+            result = run_plan(plan, out, RunOptions(noise=spec.noise, answers=dict(spec.answers)))
             html = spec.html == "all" or result.verdict != "passed"
             write_reports(out, (("report.html",) if html else ()) + ("junit.xml",) + (("recording.mf4",) if spec.mdf else ()))
             verdict, message, duration = result.verdict, result.reason or "", result.duration_s

@@ -21,6 +21,7 @@ Every command is an `operator` event (events.jsonl) and an entry of result.json'
 from __future__ import annotations
 
 import math
+import time
 
 from maneuver.errors import Interrupted, RunAborted
 from maneuver.scheduler.actions import Status
@@ -35,8 +36,9 @@ def _why(what: str, reason: str) -> str:
 
 
 class Console:
-    def __init__(self, run, inbox, hold_limit_s: float):
+    def __init__(self, run, inbox, hold_limit_s: float, preset: dict | None = None):
         self.run, self.inbox, self.hold_limit_s = run, inbox, hold_limit_s
+        self.preset = dict(preset or {})  # a batch's answers to questions, from its matrix
         self.every_k = None if inbox is None else max(1, round(POLL_S / run.dt))
         self.log: list[dict] = []  # every command and what it did, for result.json
         self.answers: list[str] = []  # answers given, not yet taken by a prompt
@@ -61,6 +63,8 @@ class Console:
         """The waiting commands applied -> (a new status for the statement and its message, or None;
         the control steps it was held for)."""
         held_k = 0
+        if getattr(action, "waits_for_answer", False):
+            self._wall_wait()
         cmds = self.inbox.poll()
         for i, cmd in enumerate(cmds):
             if cmd.name == "hold":
@@ -109,6 +113,12 @@ class Console:
         self.record(cmd, "ignored: not held" if name in ("resume", "speed", "faster", "slower") else "ignored")
         return None
 
+    def _wall_wait(self) -> None:
+        """Waiting for a person goes at a person's pace: an unpaced run sleeps while held or asking
+        (a paced run is at the wall clock's pace already)."""
+        if self.inbox.pace_waits and not self.run.paced:
+            time.sleep(POLL_S)
+
     # ---- the hold
     def _hold(self, cmd, action) -> tuple[tuple[Status, str] | None, int]:
         run = self.run
@@ -139,6 +149,7 @@ class Console:
                 if STOP.reason is not None:
                     raise Interrupted(STOP.reason)
                 run.tick()
+            self._wall_wait()
             if run.k >= limit_k:
                 raise RunAborted(f"held by the operator longer than the bench's limit of {self.hold_limit_s:g} s",
                                  run.sig.t_s, "stop")

@@ -148,6 +148,40 @@ class RunControls:
         """A condition on the live signals, as a closure (scheduler/conditions.py)."""
         return compile_condition(condition, self.sig)
 
+    # ---- the operator (scheduler/console.py)
+    def operator_present(self) -> bool:
+        """Someone may answer: the run has a console or a control file (not a batch's run)."""
+        return self._run.console.present
+
+    @property
+    def operator_wait_limit_s(self) -> float:
+        """How long a question waits at most (the bench file's operator_hold_limit_s)."""
+        return self._world.plan.bench.safety.operator_hold_limit_s
+
+    def preset_answer(self, text: str) -> str | None:
+        """A batch's answer to a question, from its matrix (None: not given)."""
+        return self._run.console.preset.get(text)
+
+    def take_answer(self) -> str | None:
+        """The operator's answer given since the question was asked, if any."""
+        answers = self._run.console.answers
+        return answers.pop(0) if answers else None
+
+    def ask(self, question: str | None) -> None:
+        """Show a question on the console (None: no longer)."""
+        self._run.board.operator = question or ""
+        if question:
+            self._run.events.emit(self.sig.t_s, "question", text=question)
+
+    def note(self, text: str) -> None:
+        self._run.events.emit(self.sig.t_s, "note", text=text)
+
+    def hold_safe(self, standstill: bool) -> None:
+        """While a question waits: the speed held in speed control, or the rollers brought to rest."""
+        info = self._world.bench.info
+        self.motor_to(0.0 if standstill else self.sig.speed_mps, info.stop_decel_mps2 if standstill
+                      else info.motoring_accel_mps2)
+
     # ---- what an action measured
     def coastdown_done(self, rec: CoastdownRecord) -> None:
         self._run.interpreter.coastdown_done(rec)

@@ -35,6 +35,7 @@ class RunOptions:
     pacer: Pacer | None = None
     publish_every_s: float = 1.0  # how often the observer gets a snapshot, in simulated time
     inbox: object = None  # the operator's commands (maneuver/inbox.py Inbox); None: no operator (a batch)
+    answers: dict | None = None  # without an operator: question text -> yes | no (a batch's matrix)
 
 
 class Runner:
@@ -49,7 +50,7 @@ class Runner:
         self.modes = Modes(world, self.sig, plan.control == "force")
         self.controls = RunControls(self)
         self.board = Board([st.name for st in plan.sequence.steps])
-        self.console = Console(self, options.inbox, plan.bench.safety.operator_hold_limit_s)
+        self.console = Console(self, options.inbox, plan.bench.safety.operator_hold_limit_s, options.answers)
         self.interpreter = Interpreter(self)
         self.monitors = Monitors(plan, self.sig, world.bench, self.events, world.road4 is not None)
         self.driver_on = False
@@ -57,6 +58,7 @@ class Runner:
         self.watchers: list[list] = []  # the step's `when ... then set ...`
         self._profile = None  # a road profile being followed (sim/road_profile.py)
         self._pace = options.pacer.wait_until if options.pacer else None
+        self.paced = self._pace is not None
         self._publish_k = max(1, round(options.publish_every_s / self.dt))
         self._a_cmd = 0.0
         self._action_t0 = 0.0

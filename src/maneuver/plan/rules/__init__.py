@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 from maneuver.model import sequence as m
 from maneuver.plan.context import Context
-from maneuver.plan.rules import driver, motion, procedures, setting
+from maneuver.plan.rules import driver, motion, operator, procedures, setting
 from maneuver.plan.rules.coastdown import coastdown
 
 Rule = Callable[[Context, object], None]
@@ -68,7 +68,11 @@ RULES: dict[type, Rule] = {
     m.SetDyno: procedures.set_dyno,
     m.AdjustDyno: procedures.adjust_dyno,
     m.ChangeCar: procedures.change_car,
+    m.Prompt: operator.prompt,
+    m.Note: operator.note,
+    m.Confirm: operator.confirm,
 }
 
 #: what the bench can do with unloaded rollers ('vehicle none')
-UNLOADED_OK = frozenset({m.Accelerate, m.Hold, m.Wait, m.Repeat, m.CalibrateCoastdown, m.CalibrateSpeeds})
+UNLOADED_OK = frozenset({m.Accelerate, m.Hold, m.Wait, m.Repeat, m.CalibrateCoastdown, m.CalibrateSpeeds,
+                         m.Prompt, m.Note, m.Confirm})

@@ -6,7 +6,7 @@ from __future__ import annotations
 from maneuver.report.html.markup import _e, _num, _table, _verdict
 
 #: events.jsonl entries shown near the top: what stopped or endangered the run
-_NOTABLE = ("abort", "safety", "monitor", "overrun", "safe_state")
+_NOTABLE = ("abort", "safety", "monitor", "overrun", "safe_state", "operator", "discarded", "note")
 
 
 def criteria(result: dict):
@@ -31,10 +31,16 @@ def answer(result: dict, name: str) -> str:
     reason = _e(result["reason"]) if result["reason"] else "every statement completed and every check passed"
     return (f"<header class='answer {_e(v)}'><h1>{_e(name)}</h1>"
             f"<p class='verdict'>{_e(v.upper())}</p><p class='reason'>{reason}</p>"
-            f"<p class='counts'>{_e(counts(result))}</p>"
+            f"<p class='counts'>{_e(counts(result))}</p>" + _touched(result) +
             f"<p class='context'>{_e(veh.get('name', 'no vehicle (unloaded rollers)'))} &middot; "
             f"{_e(result['bench']['name'])} &middot; {result['duration_s']:.1f} s simulated &middot; "
             f"seed {_e(result['settings']['seed'])} &middot; maneuver {_e(result['maneuver_version'])}</p></header>")
+
+
+def _touched(result: dict) -> str:
+    """A run the operator touched says so at the top (the commands are in the events below)."""
+    n = len(result.get("operator") or ())
+    return f"<p class='reason'>Touched by the operator: {n} command{'s' if n != 1 else ''}.</p>" if n else ""
 
 
 def _stopped_steps(result: dict) -> list[list[str]]:
@@ -92,6 +98,13 @@ def _event_text(e: dict) -> str:
         return f"{e.get('level')}: {e.get('quantity')} = {e.get('value')} against the limit {e.get('limit')}"
     if kind == "monitor":
         return f"{e.get('condition')} no longer holds (reaction: {e.get('reaction')})"
+    if kind == "operator":  # a command of the operator's console (docs/console.md)
+        return (f"{e.get('command')} {e.get('value', '')}".rstrip() + f" ({e.get('source')}): {e.get('outcome')}"
+                + (f"; reason: {e['reason']}" if e.get("reason") else ""))
+    if kind == "discarded":
+        return f"{e.get('statement')}: {e.get('reason')}"
+    if kind == "note":
+        return e.get("text", "")
     if kind == "overrun":
         return f"a paced control step ended {e.get('late_ms')} ms late ({e.get('consecutive')} in a row)"
     return f"{e.get('how', '')}" + (f"; fault: {e['fault']}" if e.get("fault") else "")

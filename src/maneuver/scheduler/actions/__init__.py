@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from maneuver.model import sequence as m
-from maneuver.scheduler.actions import motion, procedures, settings
+from maneuver.scheduler.actions import motion, operator, procedures, settings
 from maneuver.scheduler.actions.base import Action, Status, statement_text
 from maneuver.scheduler.actions.coastdown import Coastdown
 from maneuver.scheduler.actions.cycle import DriveCycle
@@ -53,6 +53,9 @@ BUILDERS = {
     m.SetDyno: lambda node, label, n, base: procedures.SetDyno(node, label),
     m.AdjustDyno: lambda node, label, n, base: procedures.AdjustDyno(node, label),
     m.ChangeCar: lambda node, label, n, base: procedures.ChangeCar(node, label),
+    m.Note: lambda node, label, n, base: operator.Note(node, label),
+    m.Prompt: lambda node, label, n, base: operator.Ask(node, label),
+    m.Confirm: lambda node, label, n, base: operator.Ask(node, label),
 }
 
 
