@@ -7,6 +7,9 @@ own thread at 4 Hz, so the run does not wait for the terminal. docs/reports.md.
 
 from __future__ import annotations
 
+import os
+import select
+import threading
 import time
 from collections import deque
 
@@ -54,8 +57,8 @@ class Dashboard:
     """The live view: steps, the current step and its progress, a speed chart, key channels, the
     criteria as they are decided, the monitors, and the real-time factor or the loop's lateness."""
 
-    def __init__(self, title: str, bench: str, pacer=None):
-        self.title, self.bench, self.pacer = title, bench, pacer
+    def __init__(self, title: str, bench: str, pacer=None, keys=None):
+        self.title, self.bench, self.pacer, self.keys = title, bench, pacer, keys
         self.snap = None
         self.speeds: deque[float] = deque(maxlen=CHART_W)
         self.targets: deque[float] = deque(maxlen=CHART_W)
@@ -102,6 +105,10 @@ class Dashboard:
         else:
             timing = f"{s.t_s / wall:.0f}x real time" if wall > 0 else ""
         t.append(f"\nmonitors: {mons}   {timing}", style="dim")
+        if s.operator:
+            t.append(f"\n{s.operator.upper() if s.operator == 'held' else s.operator}", style="bold yellow")
+        if self.keys is not None:
+            t.append("\n" + self.keys.footer(s.operator), style="reverse" if self.keys.asking else "dim")
         return Panel(t, title=f"{self.title}  [dim]{self.bench}[/]")
 
 
@@ -119,3 +126,84 @@ class PlainLines:
                 self.console.print(f"t = {snap.t_s:9.2f} s  step {name} {what}", markup=False, highlight=False,
                                    soft_wrap=True)
             self.states[name] = state
+
+
+class Keys:
+    """The live display's keys, mapped to the operator's commands (docs/console.md). Skip, repeat,
+    abort step and abort run ask first: the operator types a reason (or nothing) and Enter, or Esc."""
+
+    NOW = {"h": "hold", "r": "resume", "e": "estop", "+": "faster", "-": "slower"}
+    ASK = {"s": "skip", "p": "repeat", "a": "abort-step", "q": "abort"}
+    FOOTER = ("keys: h hold  r resume  s skip  p repeat  a abort step  q abort run  e EMERGENCY STOP"
+              "  +/- speed while held  y/n answer")
+
+    def __init__(self, send):
+        self.send = send  # (command, reason, value) -> None: into the run's inbox
+        self.asking: str | None = None  # the command waiting for its confirmation
+        self.typed = ""
+
+    def press(self, ch: str) -> None:
+        if self.asking is not None:
+            self._confirming(ch)
+        elif ch in self.NOW:
+            self.send(self.NOW[ch], "", "")
+        elif ch in self.ASK:
+            self.asking, self.typed = self.ASK[ch], ""
+        elif ch in "yn":
+            self.send("answer", "", "yes" if ch == "y" else "no")
+
+    def _confirming(self, ch: str) -> None:
+        if ch in ("\r", "\n"):
+            self.send(self.asking, self.typed.strip(), "")
+            self.asking = None
+        elif ch == "\x1b":  # Esc: nothing is sent
+            self.asking = None
+        elif ch in ("\x7f", "\b"):
+            self.typed = self.typed[:-1]
+        elif ch.isprintable() and len(self.typed) < 200:
+            self.typed += ch
+
+    def footer(self, operator: str = "") -> str:
+        if self.asking is not None:
+            return f"{self.asking}? reason: {self.typed}_   (Enter: {self.asking}, Esc: cancel)"
+        return self.FOOTER
+
+
+class Keyboard:
+    """Reads the terminal's keys in a thread while the run goes on (only on a terminal: a run
+    without one ignores the keyboard). The terminal is put back as it was, whatever happens."""
+
+    def __init__(self, keys: Keys, fd: int = 0):
+        self.keys, self.fd = keys, fd
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._saved = None
+
+    def __enter__(self) -> "Keyboard":
+        import termios
+        import tty
+
+        self._saved = termios.tcgetattr(self.fd)
+        tty.setcbreak(self.fd)
+        self._thread = threading.Thread(target=self._read, name="maneuver-keys", daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import termios
+
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(1.0)
+        termios.tcsetattr(self.fd, termios.TCSADRAIN, self._saved)
+
+    def _read(self) -> None:
+        while not self._stop.is_set():
+            ready, _, _ = select.select([self.fd], [], [], 0.1)
+            if not ready:
+                continue
+            data = os.read(self.fd, 64)
+            if not data:
+                return
+            for ch in data.decode("utf-8", "replace"):
+                self.keys.press(ch)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from maneuver import stopping
@@ -38,26 +40,11 @@ def cmd_run(args, err, out) -> int:
         from maneuver.scheduler.clock import RealTimePacer
 
         pacer = RealTimePacer(plan.timestep_s, args.overrun, args.overrun_limit)
-    dashboard = None
-    observer = None
-    if show and out.is_terminal and not args.no_tui:
-        from maneuver.tui import Dashboard
-
-        dashboard = Dashboard(plan.sequence.name or str(args.file), plan.bench.name, pacer)
-        observer = dashboard.observe
-    elif show:
-        from maneuver.tui import PlainLines
-
-        observer = PlainLines(out).observe
     from maneuver.inbox import CONTROL_FILE, Inbox
 
     inbox = Inbox(out_dir / CONTROL_FILE)  # `maneuver ctl`, and the live display's keys
+    observer, live = _display(args, plan, out, pacer, inbox) if show else (None, None)
     options = RunOptions(noise=not args.no_noise, pacer=pacer, publish_every_s=0.25 if pacer else 1.0, inbox=inbox)
-    live = None
-    if dashboard is not None:
-        from rich.live import Live
-
-        live = Live(dashboard, console=out, refresh_per_second=4)
     wall0, started = time.perf_counter(), time.time()
     try:
         result = run_plan(plan, out_dir, options, observer, live=live)
@@ -74,6 +61,32 @@ def cmd_run(args, err, out) -> int:
     from maneuver.history.hook import record_run
     record_run(args, out_dir, out, err, started, wall)  # after every file: it never changes the exit code
     return EXIT_CODES[result.verdict]
+
+
+def _display(args, plan, out, pacer, inbox):
+    """-> (observer, live): the live display on a terminal, its keys when the keyboard is one too
+    (docs/console.md); plain lines otherwise."""
+    if not out.is_terminal or args.no_tui:
+        from maneuver.tui import PlainLines
+
+        return PlainLines(out).observe, None
+    from rich.live import Live
+
+    from maneuver.inbox import Command
+    from maneuver.tui import Dashboard, Keyboard, Keys
+
+    keys = None
+    if sys.stdin.isatty():  # a run without a terminal ignores the keyboard
+        keys = Keys(lambda name, reason, value: inbox.put(Command(name, reason, value, "key")))
+    dashboard = Dashboard(plan.sequence.name or str(args.file), plan.bench.name, pacer, keys)
+    live = Live(dashboard, console=out, refresh_per_second=4)
+    return dashboard.observe, (_both(live, Keyboard(keys, sys.stdin.fileno())) if keys else live)
+
+
+@contextmanager
+def _both(live, keyboard):
+    with live, keyboard:
+        yield
 
 
 def reports(out_dir: Path, err, wanted: tuple[str, ...]) -> bool:
