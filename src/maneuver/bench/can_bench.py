@@ -48,6 +48,7 @@ class CanBench(Bench):
         vehicle = getattr(car, "vehicle", None)
         self.car = RemoteCar(vehicle, n > 1) if vehicle is not None and vehicle.drivable else None
         self._alive_robot = 0
+        self._brakes_sent = [0.0, 0.0, 0.0, 0.0]  # the held brake pressures the dyno has (BRAKE_HOLD)
         self._alive_vehicle: int | None = None
         self._alive_rx: list[int | None] = [None] * n
         self.speeds = [0.0] * n  # encoder speed of each roller
@@ -167,6 +168,10 @@ class CanBench(Bench):
                 self._alive_robot = (self._alive_robot + 1) % cp.ALIVE_MOD
                 self.bus.send(self.proto.robot_command(self.car, self._alive_robot))
                 self.frames["sent"] += 1
+                if self.car.extra_brake != self._brakes_sent:  # only when `set brake` changes them
+                    self._brakes_sent = list(self.car.extra_brake)
+                    self.bus.send(self.proto.brake_hold_frame(self._brakes_sent, self._alive_robot))
+                    self.frames["sent"] += 1
             self._send(mode, speed, accel, force)
         except (can.CanError, OSError) as e:
             self._fault(f"cannot send on the CAN bus: {e}")

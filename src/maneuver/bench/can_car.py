@@ -21,6 +21,7 @@ class RemoteCar:
         self.pt = ptm.build(vehicle.powertrain, vehicle.wheels.radius_m)
         self.brake_force_max_N = brake_force_on_rollers_N(vehicle, all_wheels)
         self.brake = 0.0
+        self.extra_brake = [0.0, 0.0, 0.0, 0.0]  # `set brake`: sent in BRAKE_HOLD when it changes
         self.gear = 0
         self.mass_on_rollers_kg = vehicle.neutral_inertia_on_rollers_kg
 

@@ -39,6 +39,7 @@ class Protocol:
         self.status = self.db.get_message_by_name("DYNO_STATUS")
         self.robot = self.db.get_message_by_name("ROBOT_CMD")
         self.vehicle = self.db.get_message_by_name("VEHICLE_MEAS")
+        self.brake_hold = self.db.get_message_by_name("BRAKE_HOLD")
         self.by_id = {m.frame_id: m for m in self.db.messages}
         self.meas_index = {m.frame_id: r for r, m in enumerate(self.meas)}
         self.cmd_index = {m.frame_id: r for r, m in enumerate(self.cmd)}
@@ -75,6 +76,12 @@ class Protocol:
         return self.frame(self.robot, {
             "Pedal": clamp(pt.pedal), "Brake": clamp(car.brake), "Clutch": clamp(pt.clutch),
             "Gear": min(max(car.gear, 0), 15), "ManualGear": getattr(pt, "manual_gear", None) or 0,
+            "AliveCounter": alive % ALIVE_MOD})
+
+    def brake_hold_frame(self, pressures, alive: int) -> can.Message:
+        """The pressure held on each wheel's brake (fl, fr, rl, rr; 0..1): `set brake`."""
+        return self.frame(self.brake_hold, {
+            **{f"Pressure{w}": min(max(p, 0.0), 1.0) for w, p in zip(("FL", "FR", "RL", "RR"), pressures)},
             "AliveCounter": alive % ALIVE_MOD})
 
     def vehicle_state(self, pt, alive: int) -> can.Message:

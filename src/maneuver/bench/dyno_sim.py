@@ -136,6 +136,13 @@ class DynoPeer:
         if hasattr(pt, "manual_gear"):
             pt.manual_gear = int(v["ManualGear"]) or None
 
+    def _hold_brakes(self, v: dict) -> None:
+        """BRAKE_HOLD: a pressure held on each wheel's brake (`set brake`), where the car has four
+        wheels on rollers."""
+        car = self.vb.car
+        if car is not None and hasattr(car, "extra_brake"):
+            car.extra_brake[:] = [float(v[f"Pressure{w}"]) for w in ("FL", "FR", "RL", "RR")]
+
     def _safe_step(self) -> None:
         """One step of the peer's own ramp to rest (emergency stop, or a host gone silent)."""
         if self.n > 1:
@@ -180,6 +187,9 @@ class DynoPeer:
         if decoded is not None and decoded[0] is self.proto.robot:
             self._robot = True
             self._actuate(decoded[1])
+            return False
+        if decoded is not None and decoded[0] is self.proto.brake_hold:
+            self._hold_brakes(decoded[1])
             return False
         r = self.proto.cmd_index.get(decoded[0].frame_id) if decoded is not None else None
         if r is None:

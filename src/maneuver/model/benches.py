@@ -66,7 +66,7 @@ BENCH_KINDS: dict[str, BenchKind] = {k.name: k for k in (
     BenchKind("virtual_multi", frozenset({"4x4", "4x2"}),
               frozenset({"speed_control", "driver_robot", "wheel_brakes"})),
     BenchKind("can", frozenset({"2wd_single_axle", "4x4", "4x2"}),
-              frozenset({"speed_control", "force_control", "real_time", "driver_robot"})),
+              frozenset({"speed_control", "force_control", "real_time", "driver_robot", "wheel_brakes"})),
 )}
 
 
