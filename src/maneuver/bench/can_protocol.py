@@ -106,4 +106,6 @@ def open_bus(link, **extra) -> can.BusABC:
     kwargs = dict(extra)
     if link.bitrate is not None:
         kwargs["bitrate"] = link.bitrate
+    if link.port is not None:
+        kwargs["port"] = link.port
     return can.Bus(interface=link.interface, channel=link.channel, **kwargs)

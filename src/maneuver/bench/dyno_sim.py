@@ -6,6 +6,12 @@ paces the peer too), answers with a measurement and a status frame, and keeps it
 the host falls silent for `host_timeout_ms`, or asks for an emergency stop, it ramps the rollers
 down at `emergency_decel_mps2` on its own clock and reports the fault. docs/can.md.
 
+Free-running (`--free-running HZ`): the peer steps its physics on its own clock instead, HZ times
+a second of wall time (times `time_scale`, to test faster than real time), each period drawn with
+its own jitter; a host command only sets the set points the next steps use, and is answered at once
+with the latest measurement. A host that falls behind finds the rollers where the dyno's clock took
+them, as on a real bench.
+
 Faults can be injected for tests and for playing the peer by hand: each at a time of the peer's
 simulated clock (see FAULTS).
 """
@@ -42,6 +48,7 @@ FAULTS = {
 class DynoPeer:
     def __init__(self, params: BenchParams, vehicle, bus: can.BusABC, dt: float, seed: int = 0, noise: bool = True,
                  faults: dict[str, float] | None = None, dbc=None):
+        """`dt`: the physics step per command served (lockstep), or of the peer's own clock (FreeRunning)."""
         link = params.can
         multi = LAYOUTS[params.layout].per_axle
         self.n = LAYOUTS[params.layout].rollers
@@ -215,4 +222,90 @@ class DynoPeer:
             self.mode = int(v["Mode"])
             self._apply(cmds)
             self.t += self.dt
+        self._reply()
+
+
+class FreeRunningPeer(DynoPeer):
+    """The dyno on its own clock: physics every 1/rate_hz s of the peer's time, each period of the
+    wall clock drawn within +-jitter of its nominal length; host commands set the set points, and
+    each step's set of commands is answered at once with the latest measurement."""
+
+    def __init__(self, params: BenchParams, vehicle, bus: can.BusABC, rate_hz: float, seed: int = 0,
+                 noise: bool = True, faults: dict[str, float] | None = None, time_scale: float = 1.0,
+                 jitter: float = 0.1, dbc=None):
+        super().__init__(params, vehicle, bus, 1.0 / rate_hz, seed, noise, faults, dbc)
+        self.time_scale, self.jitter = time_scale, jitter
+        self._clock = random.Random(seed + 1)  # the peer's own jitter, apart from the load cell's noise
+        self._cmds: list[dict] | None = None  # the set points in force
+        self._cmd_t = 0.0  # the peer's time of the last command, and the period between commands
+        self._cmd_period = 0.01
+        self.steps = 0
+        self.late = 0  # times the clock fell 100 periods behind the wall clock (a loaded machine)
+
+    def serve(self, stop: threading.Event | None = None, idle_exit_s: float | None = None) -> None:
+        self.vb.open()
+        period = self.dt / self.time_scale  # wall seconds per physics step
+        next_step = last_cmd = self.wall0 = time.perf_counter()
+        while stop is None or not stop.is_set():
+            now = time.perf_counter()
+            if now >= next_step:
+                self._own_step(now - last_cmd)
+                next_step += period * (1.0 + self.jitter * (2.0 * self._clock.random() - 1.0))
+                if now - next_step > 100 * period:  # far behind (a loaded machine): do not race to catch up
+                    next_step = now
+                    self.late += 1
+                continue
+            msg = self.bus.recv(min(next_step - now, 0.05))
+            if msg is not None and self._on_frame(msg):
+                last_cmd = time.perf_counter()
+            elif idle_exit_s is not None and time.perf_counter() - last_cmd > idle_exit_s:
+                break
+        self.vb.close()
+
+    def clock_report(self) -> str:
+        wall = time.perf_counter() - self.wall0
+        return (f"free-running: {self.steps} steps of {self.dt * 1e3:g} ms in {wall:.2f} s of wall time "
+                f"({self.steps / wall / self.time_scale if wall > 0 else 0:.0f} Hz of its clock, asked "
+                f"{1.0 / self.dt:g}); fell behind {self.late} times")
+
+    def _own_step(self, silent_wall_s: float) -> None:
+        """One period of the dyno's clock: its watchdog, then the ramp to rest or the set points."""
+        if self.commands and not self.fault and silent_wall_s * self.time_scale >= self.host_timeout_s:
+            self.fault = cp.FAULT_HOST_WATCHDOG
+        self.steps += 1
+        if self.estop or self.fault:
+            self._safe_step()
+            if self.steps % max(1, round(0.01 / self.dt)) == 0:
+                self._reply()  # the host, if it still listens, hears why (every 10 ms of the peer's time)
+            return
+        if self._cmds is not None:
+            self._apply(self._ramped(self._cmds))
+        elif self.steps % max(1, round(0.01 / self.dt)) == 0:  # no host yet: ready, every 10 ms
+            self._send(self.proto.status_frame(True, cp.FAULT_NONE, False, True, cp.MODE_IDLE, self.alive))
+        self.t += self.dt
+
+    def _ramped(self, cmds: list[dict]) -> list[dict]:
+        """In speed control the set point moves between two commands along SetAccel, as a dyno's
+        set-point interpolation does: it reaches SetSpeed one command period after the command came
+        (where the host's road model has it), and goes on along the ramp if the next one is late."""
+        if self.mode != cp.MODE_SPEED:
+            return cmds
+        since = self.t - self._cmd_t - self._cmd_period
+        return [{**c, "SetSpeed": max(0.0, float(c["SetSpeed"]) + float(c["SetAccel"]) * since)} for c in cmds]
+
+    def _serve_step(self) -> None:
+        """A host's set of commands: the set points from now on, answered with the state now."""
+        cmds = [self._pending[j] for j in range(self.n)]
+        self._pending = {}
+        if self.commands:  # the host's period, as the dyno's clock measures it
+            self._cmd_period = min(max(self.t - self._cmd_t, self.dt), 0.1)
+        self._cmd_t = self.t
+        self.commands += 1
+        if any(c["EStop"] for c in cmds):
+            self.estop = True
+        if not self._robot:
+            self.vb.set_gear(int(cmds[0]["Gear"]))
+        if not (self.estop or self.fault):
+            self.mode = int(cmds[0]["Mode"])
+            self._cmds = cmds
         self._reply()

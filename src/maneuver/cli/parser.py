@@ -112,6 +112,12 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--fault", action="append", default=[], metavar="NAME@SECONDS",
                    help="inject a fault at a time of the peer's clock, e.g. nan_force@5; names: "
                         "silence, stall_alive, fault_bit, nan_force, range_force, garbage, exit")
+    d.add_argument("--free-running", type=float, metavar="HZ",
+                   help="step the physics on the peer's own clock, HZ times a second, not once per command")
+    d.add_argument("--time-scale", type=float, default=1.0, metavar="X",
+                   help="free-running: the peer's clock X times the wall clock's pace (tests; default 1)")
+    d.add_argument("--jitter", type=float, default=0.1, metavar="FRACTION",
+                   help="free-running: each period within +- this fraction of its length (default 0.1)")
     d.add_argument("--idle-exit", type=float, metavar="SECONDS",
                    help="end once the host has been silent this long (default: run until stopped)")
 

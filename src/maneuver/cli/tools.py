@@ -59,6 +59,18 @@ def cmd_history(args, err, out) -> int:
     return history_main(args, out, err)
 
 
+def _free_running_problem(args) -> str | None:
+    if args.free_running is None:
+        return None
+    if not 10.0 <= args.free_running <= 10000.0:
+        return f"--free-running takes a rate between 10 and 10000 Hz, got {args.free_running:g}"
+    if not 0.01 <= args.time_scale <= 100.0:
+        return f"--time-scale lies between 0.01 and 100, got {args.time_scale:g}"
+    if not 0.0 <= args.jitter < 0.5:
+        return f"--jitter is a fraction in [0, 0.5), got {args.jitter:g}"
+    return None
+
+
 def cmd_dyno_sim(args, err, out) -> int:
     from maneuver.bench import can_protocol as cp
     from maneuver.bench.dyno_sim import FAULTS, DynoPeer
@@ -90,6 +102,7 @@ def cmd_dyno_sim(args, err, out) -> int:
     elif params.layout == "2wd_single_axle" and vehicle is not None and vehicle.physical is not None \
             and vehicle.physical.driven_axle == "both":
         problem = f"the vehicle '{vehicle.name}' drives both axles: it needs a 4x2 or a 4x4 bench"
+    problem = problem or _free_running_problem(args)
     if problem:
         err.file.write(f"error: {problem}\n")
         return EXIT_BAD
@@ -100,9 +113,17 @@ def cmd_dyno_sim(args, err, out) -> int:
         return EXIT_BAD
     out.print(f"dyno peer '{params.name}' on {params.can.interface} {params.can.channel}"
               f"{', car ' + vehicle.name if vehicle else ', rollers unloaded'}", markup=False, highlight=False)
+    if args.free_running:
+        from maneuver.bench.dyno_sim import FreeRunningPeer
+
+        peer = FreeRunningPeer(params, vehicle, bus, args.free_running, args.seed, not args.no_noise, faults,
+                               args.time_scale, args.jitter)
+    else:
+        peer = DynoPeer(params, vehicle, bus, args.step, args.seed, not args.no_noise, faults)
     try:
-        DynoPeer(params, vehicle, bus, args.step, args.seed, not args.no_noise, faults).serve(
-            idle_exit_s=args.idle_exit)
+        peer.serve(idle_exit_s=args.idle_exit)
     finally:
         bus.shutdown()
+    if args.free_running:
+        out.print(peer.clock_report(), markup=False, highlight=False)
     return EXIT_OK

@@ -79,6 +79,9 @@ class CanLink(_Strict):
                                                           "virtual, udp_multicast, ...")
     channel: str = Field(default="maneuver", min_length=1)
     bitrate: int | None = Field(default=None, gt=0, le=8_000_000)
+    port: int | None = Field(default=None, ge=1024, le=65535,
+                             description="udp_multicast: the UDP port (default python-can's 43113); on Linux every "
+                                         "socket on a port hears every group joined on it, so apart runs need apart ports")
     dbc: str = Field(default="dyno.dbc", description="the message database: shipped, or a path next to the bench file")
     watchdog_ms: float = Field(default=50.0, ge=1.0, le=10000.0,
                                description="longest time without a valid frame of a message before the bench is faulted")

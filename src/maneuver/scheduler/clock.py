@@ -27,13 +27,17 @@ class RealTimePacer:
     `stop_after` N, N overruns in a row stop the run safely.
     """
 
-    def __init__(self, period_s: float, policy: str = "warn", stop_after: int = 10, spin_s: float = SPIN_S):
+    def __init__(self, period_s: float, policy: str = "warn", stop_after: int = 10, spin_s: float = SPIN_S,
+                 time_scale: float = 1.0):
+        """`time_scale`: simulated seconds per wall second (1: real time; more, to test against a
+        free-running dyno peer whose clock runs as much faster, bench/dyno_sim.py)."""
         if policy not in ("warn", "stop"):
             raise ValueError(f"unknown overrun policy '{policy}'")
         self.period_s = period_s
         self.policy = policy
         self.stop_after = stop_after
         self.spin_s = spin_s
+        self.time_scale = time_scale
         self.lateness = array("d")
         self.overruns = 0
         self.consecutive = 0
@@ -49,7 +53,7 @@ class RealTimePacer:
     def wait_until(self, t_sim_s: float) -> None:
         if self._t0 is None:
             self.start()
-        deadline = self._t0 + t_sim_s
+        deadline = self._t0 + t_sim_s / self.time_scale
         now = time.perf_counter()
         if now > deadline:  # the step's work ended after its deadline
             self.lateness.append(now - deadline)

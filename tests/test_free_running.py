@@ -1,0 +1,126 @@
+"""Issue 18 item 3: a dyno peer on its own clock (`maneuver dyno-sim --free-running 1000`), in
+another process on udp_multicast, against the host paced in real time: a coastdown and a driven
+warm-up give the virtual bench's verdicts and band times, and faults still end in the safe state.
+
+Each test's bus has a port of its own: on Linux every socket bound to a UDP port hears every
+multicast group joined on that port, so CAN tests running at the same time would hear each other.
+A machine too loaded to keep real time (the pacer's overruns) cannot compare timings: the band-time
+comparison then skips, saying so; the verdicts are compared whatever the load.
+"""
+
+from __future__ import annotations
+
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from maneuver.bench.can_bench import CanBench
+from maneuver.params.bench import resolve_bench
+from maneuver.plan import check_sequence
+from maneuver.scheduler.clock import RealTimePacer
+from maneuver.scheduler.runner import RunOptions, Runner
+from maneuver.session import run_plan
+from maneuver.sim.car import CarOnRollers
+
+ROOT = Path(__file__).resolve().parent.parent
+SEDAN = ROOT / "vehicles" / "sedan_1600.toml"
+COMPACT = ROOT / "vehicles" / "compact_1l0_mt.toml"
+COASTDOWN = f'''sequence "coastdown against a free-running dyno"
+vehicle "{SEDAN}"
+bench {{bench}}
+step cd:
+    shift neutral
+    accelerate to 65 km/h at 2 m/s^2
+    coastdown from 60 km/h to 30 km/h in bands of 10 km/h
+    check band_time within 2 %
+monitor:
+    speed < 140 km/h else stop
+'''
+WARMUP = f'''sequence "warm-up against a free-running dyno"
+vehicle "{COMPACT}"
+bench {{bench}}
+step warm_up:
+    shift auto
+    drive cycle "warmup.csv"
+    check trace within epa window
+    check rmsse < 0.8 km/h
+'''
+TRACE = "time_s,speed_kmh\n0,0\n2,0\n12,40\n30,40\n40,60\n52,60\n62,20\n68,0\n72,0\n"
+OVERRUNS_PCT = 1.0  # more than this and the host did not keep real time: timings are not comparable
+
+
+def bench_file(tmp_path: Path) -> Path:
+    """can_2wd on a multicast group and a UDP port of this test's own."""
+    text = Path(resolve_bench("can_2wd")).read_text().replace(
+        'channel = "239.74.163.2"', f'channel = "239.77.{random.randrange(1, 250)}.{random.randrange(1, 250)}"'
+    ).replace('interface = "udp_multicast"', f'interface = "udp_multicast"\nport = {random.randrange(20000, 60000)}')
+    p = tmp_path / "bench.toml"
+    p.write_text(text)
+    return p
+
+
+def free_peer(bench: Path, vehicle: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "maneuver", "dyno-sim", "--bench", str(bench), "--vehicle",
+                             str(vehicle), "--idle-exit", "2", "--free-running", "1000", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def against_free_peer(tmp_path: Path, text: str, vehicle: Path, *extra: str):
+    """-> (the run against a free-running peer process, the same sequence on the virtual bench, the
+    peer's own report of its clock)."""
+    bench = bench_file(tmp_path)
+    (tmp_path / "s.mnv").write_text(text.format(bench='"bench.toml"'))
+    (tmp_path / "v.mnv").write_text(text.format(bench="single_roller_2wd"))
+    (tmp_path / "warmup.csv").write_text(TRACE)
+    peer = free_peer(bench, vehicle, *extra)
+    try:
+        assert peer.stdout.readline().startswith("dyno peer")
+        plan = check_sequence(tmp_path / "s.mnv")
+        res = run_plan(plan, tmp_path / "out", RunOptions(pacer=RealTimePacer(plan.timestep_s)),
+                       bench=CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s))
+        out, err = peer.communicate(timeout=30)  # it ends by itself once the host has gone (--idle-exit)
+    finally:
+        peer.kill()
+    ref = Runner(check_sequence(tmp_path / "v.mnv"), RunOptions(noise=True)).run()
+    clock = [line for line in out.splitlines() if line.startswith("free-running:")]
+    assert clock, err[-2000:]
+    return res, ref, clock[0]
+
+
+def kept_real_time(res) -> None:
+    pct = res.timing["overrun_pct"]
+    if pct > OVERRUNS_PCT:
+        pytest.skip(f"the machine is too loaded to keep real time ({pct:.1f} % of the control steps overran): "
+                    "the band times of two clocks are not comparable")
+
+
+def test_a_coastdown_against_a_dyno_on_its_own_clock(tmp_path):
+    res, ref, clock = against_free_peer(tmp_path, COASTDOWN, SEDAN)
+    assert "Hz of its clock, asked 1000" in clock
+    assert [s.verdict for s in res.steps] == [s.verdict for s in ref.steps] == ["passed"], res.reason
+    assert [c.verdict for c in res.steps[0].criteria] == [c.verdict for c in ref.steps[0].criteria]
+    kept_real_time(res)
+    bands = list(zip(res.steps[0].coastdowns[0]["bands"], ref.steps[0].coastdowns[0]["bands"]))
+    assert len(bands) == 3
+    for a, b in bands:
+        assert a["t_measured_s"] == pytest.approx(b["t_measured_s"], rel=0.005)
+
+
+def test_a_driven_warm_up_against_a_dyno_on_its_own_clock(tmp_path):
+    res, ref, clock = against_free_peer(tmp_path, WARMUP, COMPACT)
+    assert res.verdict == ref.verdict == "passed", res.reason
+    assert [c.verdict for c in res.steps[0].criteria] == [c.verdict for c in ref.steps[0].criteria]
+
+
+@pytest.mark.parametrize("fault, cause", [
+    ("silence", "no valid DYNO_MEAS_0 for 50 ms (receive watchdog)"),
+    ("fault_bit", "the dyno reports a fault: drive fault"),
+    ("nan_force", "implausible load-cell force nan N"),
+])
+def test_faults_of_a_free_running_dyno_end_in_the_safe_state(tmp_path, fault, cause):
+    res, _, clock = against_free_peer(tmp_path, COASTDOWN, SEDAN, "--fault", f"{fault}@3")
+    assert res.verdict == "aborted" and cause in res.reason
+    assert res.duration_s < 3.0 + 5.0  # taken at the fault, not at the end of the sequence
