@@ -98,6 +98,14 @@ def test_the_speed_while_held_is_set_by_hand_within_the_benchs_limits(tmp_path):
     assert res.verdict == "passed"  # resumed, the hold statement took the car back to 60 km/h
 
 
+def test_the_speed_set_by_hand_stays_below_the_sequences_speed_monitor(tmp_path):
+    text = SEQ + "monitor:\n    speed < 140 km/h else stop\n"
+    res, result, events = run_with(tmp_path, [("hold 60", 5.0, "hold"), ("hold 60", 6.0, "speed=900"),
+                                              ("hold 60", 60.0, "resume")], text)
+    assert operator_events(events)[1] == ("speed", "held speed 139.0 km/h (at most 139 km/h)")
+    assert res.verdict == "passed"  # the monitor stayed active and never tripped
+
+
 def test_manual_speed_without_a_hold_is_ignored(tmp_path):
     res, result, events = run_with(tmp_path, [("hold 60", 5.0, "speed=90"), ("hold 60", 6.0, "resume")])
     assert operator_events(events) == [("speed", "ignored: not held"), ("resume", "ignored: not held")]
@@ -166,6 +174,14 @@ def test_a_hold_longer_than_the_benchs_limit_takes_the_controlled_stop(tmp_path)
     assert result["steps"][0]["end_s"] == pytest.approx(35.0, abs=0.1)
 
 
+def test_the_report_says_a_run_was_touched(tmp_path):
+    from maneuver.report.html import html_report
+
+    run_with(tmp_path, [("hold 60", 5.0, "skip")])
+    page = html_report(tmp_path / "o")
+    assert "Touched by the operator: 1 command." in page and "skip (key): step skipped; reason: test skip" in page
+
+
 def test_the_control_file_takes_whole_lines_of_known_commands_only(tmp_path):
     assert parse_line('{"command": "hold", "reason": "tyre"}') == Command("hold", "tyre", "", "ctl", "")
     for bad in ("hold", "[]", '{"command": "rm -rf"}', '{"command": "hold", "reason": 3}', "{" * 10):
@@ -219,3 +235,4 @@ def test_ctl_on_a_running_run(tmp_path):
     assert result["operator"][0]["reason"] == "check the tyre" and len(result["operator"][0]["id"]) == 12
     assert not (out / CONTROL_FILE).exists()
     assert "no run is running" in _maneuver("ctl", str(out), "resume").stderr
+    assert "touched by the operator: 4 commands (hold, hold, resume, abort)" in proc.stdout.read()

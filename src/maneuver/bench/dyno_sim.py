@@ -287,10 +287,10 @@ class FreeRunningPeer(DynoPeer):
     def _ramped(self, cmds: list[dict]) -> list[dict]:
         """In speed control the set point moves between two commands along SetAccel, as a dyno's
         set-point interpolation does: it reaches SetSpeed one command period after the command came
-        (where the host's road model has it), and goes on along the ramp if the next one is late."""
+        (where the host's road model has it), and stays there if the next one is late."""
         if self.mode != cp.MODE_SPEED:
             return cmds
-        since = self.t - self._cmd_t - self._cmd_period
+        since = min(0.0, self.t - self._cmd_t - self._cmd_period)
         return [{**c, "SetSpeed": max(0.0, float(c["SetSpeed"]) + float(c["SetAccel"]) * since)} for c in cmds]
 
     def _serve_step(self) -> None:

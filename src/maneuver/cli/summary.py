@@ -30,6 +30,11 @@ def print_summary(result, out, out_dir: Path, wall_s: float) -> None:
         _print_coastdowns(s, out)
         _print_statistics(s, out)
         _print_procedures(s, out)
+    if result.operator:  # a touched run says so (docs/console.md)
+        n = len(result.operator)
+        out.print(f"touched by the operator: {n} command{'s' if n != 1 else ''} "
+                  f"({', '.join(o['command'] for o in result.operator[:8])}{' ...' if n > 8 else ''})",
+                  markup=False, highlight=False)
     style = _STYLE.get(result.verdict, "")
     reason = f" ({result.reason})" if result.reason else ""
     factor = result.duration_s / wall_s if wall_s > 0 else float("inf")

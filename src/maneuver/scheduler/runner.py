@@ -29,6 +29,9 @@ from maneuver.scheduler.world import build_world
 from maneuver.sim.powertrain import RPM_PER_RAD_S
 
 
+MONITOR_MARGIN_KMH = 1.0  # a speed set by hand stays this far below a monitor's `speed < V`
+
+
 @dataclass
 class RunOptions:
     noise: bool = True
@@ -141,11 +144,14 @@ class Runner:
 
     def speed_ceiling_kmh(self) -> float:
         """The highest speed the operator may set by hand: the bench's limit, and below the safety
-        layer's lowest speed threshold."""
+        layer's lowest speed threshold and the sequence's monitors of `speed < V`."""
         top = self.world.bench.info.speed_limit_mps * 3.6
         lim = self.plan.bench.safety.speed_kmh
         levels = [x for x in (lim.warn, lim.hold, lim.stop, lim.emergency) if x is not None]
-        return min([top] + levels)
+        monitors = [mon.condition.value.value * 3.6 - MONITOR_MARGIN_KMH for mon in self.plan.sequence.monitors
+                    if getattr(mon.condition, "op", None) in ("<", "<=") and not mon.condition.signal.absolute
+                    and mon.condition.signal.name == "speed" and mon.condition.signal.op is None]
+        return min([top] + levels + monitors)
 
     def shift(self, gear: int | None) -> None:
         """Neutral (0), a fixed gear, or (None) the automatic gear choice of the robot or the TCU."""
