@@ -187,13 +187,18 @@ def test_the_control_file_takes_whole_lines_of_known_commands_only(tmp_path):
     for bad in ("hold", "[]", '{"command": "rm -rf"}', '{"command": "hold", "reason": 3}', "{" * 10):
         assert parse_line(bad) is None
     inbox = Inbox(tmp_path / CONTROL_FILE)
+    path = str(tmp_path / CONTROL_FILE)
     inbox.open()
-    with open(tmp_path / CONTROL_FILE, "a") as f:
+    inbox.close()  # the watcher stopped: the test reads the file itself
+    (tmp_path / CONTROL_FILE).write_text("")
+    with open(path, "a") as f:
         f.write('{"command": "hold"}\nnonsense\n{"command": "res')
-    assert [c.name for c in inbox.poll()] == ["hold"]
-    with open(tmp_path / CONTROL_FILE, "a") as f:
+    assert [c.name for c in inbox.read_file(path)] == ["hold"]
+    with open(path, "a") as f:
         f.write('ume"}\n')
-    assert [c.name for c in inbox.poll()] == ["resume"] and inbox.poll() == []
+    assert [c.name for c in inbox.read_file(path)] == ["resume"] and inbox.read_file(path) == []
+    inbox.unread([Command("skip")])
+    assert inbox.poll() == [Command("skip")] and inbox.poll() == []
     inbox.close()
     assert not (tmp_path / CONTROL_FILE).exists()
 

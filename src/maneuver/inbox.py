@@ -2,15 +2,16 @@
 
 A command comes from a key on the live display (`Inbox.put`, from the keyboard's thread) or from
 `maneuver ctl RUN_DIR COMMAND` (a JSON line appended to the run folder's control file, which the
-run made when it started). The runner looks at the inbox every few control steps (`poll`: a queue
-and one `os.stat` of the control file), never in between, so the hot loop does not pay for it.
-docs/console.md.
+run made when it started, and which a thread of its own watches every WATCH_S of wall time). The
+runner looks at the inbox's queue every few control steps (`poll`), never in between, so the hot
+loop pays next to nothing for it. docs/console.md.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import threading
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,7 @@ CONTROL_FILE = ".maneuver.ctl"  # in the run folder while the run lasts
 COMMANDS = ("hold", "resume", "skip", "repeat", "abort-step", "abort", "estop", "speed", "faster", "slower",
             "answer")
 MAX_LINE = 4096  # a longer line in the control file is not a command
+WATCH_S = 0.05  # how often the control file's size is looked at (wall time)
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,18 +60,33 @@ class Inbox:
         self._offset = 0
         self._size = 0
         self._tail = b""
+        self._stop = threading.Event()
+        self._watcher: threading.Thread | None = None
 
     def open(self) -> None:
-        """An empty control file (a stale one's commands never reach this run)."""
+        """An empty control file (a stale one's commands never reach this run), and its watcher."""
         if self.path is not None:
             self.path.unlink(missing_ok=True)
             self.path.write_bytes(b"")
             self._offset = self._size = 0
+            self._stop.clear()
+            self._watcher = threading.Thread(target=self._watch, name="maneuver-ctl", daemon=True)
+            self._watcher.start()
 
     def close(self) -> None:
         """The control file goes with the run: the folder holds the run's files only."""
+        if self._watcher is not None:
+            self._stop.set()
+            self._watcher.join(1.0)
+            self._watcher = None
         if self.path is not None:
             self.path.unlink(missing_ok=True)
+
+    def _watch(self) -> None:
+        path = str(self.path)
+        while not self._stop.wait(WATCH_S):
+            for cmd in self.read_file(path):
+                self.put(cmd)
 
     def put(self, command: Command) -> None:
         self._queue.append(command)  # deque.append is atomic: the keyboard's thread may call it
@@ -80,23 +97,25 @@ class Inbox:
 
     def poll(self) -> list[Command]:
         """The commands that arrived since the last poll, in order."""
+        queue = self._queue
+        if not queue:
+            return []
         out = []
-        while self._queue:
-            out.append(self._queue.popleft())
-        if self.path is not None:
-            out.extend(self._read_file())
+        while queue:
+            out.append(queue.popleft())
         return out
 
-    def _read_file(self) -> list[Command]:
+    def read_file(self, path: str) -> list[Command]:
+        """The control file's new whole lines as commands (the watcher's; a test may call it)."""
         try:
-            size = os.stat(self.path).st_size
+            size = os.stat(path).st_size
         except OSError:
             return []
         if size == self._size:
             return []
         self._size = size
         try:
-            with open(self.path, "rb") as f:
+            with open(path, "rb") as f:
                 f.seek(self._offset)
                 data = f.read(max(0, size - self._offset))
         except OSError:

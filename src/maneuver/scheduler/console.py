@@ -27,7 +27,7 @@ from maneuver.errors import Interrupted, RunAborted
 from maneuver.scheduler.actions import Status
 from maneuver.stopping import STOP
 
-POLL_S = 0.05  # simulated time between two looks at the inbox
+POLL_S = 0.1  # simulated time between two looks at the inbox (10 control steps at 10 ms)
 SPEED_STEP_KMH = 5.0  # faster / slower while held
 
 
