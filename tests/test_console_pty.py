@@ -113,7 +113,8 @@ def statement(prefix: str):
 def test_the_keys_on_the_live_display(tmp_path):
     (tmp_path / "s.mnv").write_text(SEQ)
     out = tmp_path / "o"
-    term = Terminal(["run", str(tmp_path / "s.mnv"), "--out", str(out), "--realtime"], tmp_path)
+    # paced as a bench is; overruns only counted: a loaded machine's lateness is not what this tests
+    term = Terminal(["run", str(tmp_path / "s.mnv"), "--out", str(out), "--realtime", "--overrun", "warn"], tmp_path)
     try:
         wait_for_event(out, statement("hold 20 km/h for 600"), "first hold")
         term.wait_for("keys: h hold  r resume  s skip")  # the footer

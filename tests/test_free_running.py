@@ -96,7 +96,7 @@ def kept_real_time(res) -> None:
     pct = res.timing["overrun_pct"] or 0.0
     if pct > OVERRUNS_PCT or "receive watchdog" in (res.reason or ""):
         pytest.skip(f"the machine is too loaded to keep real time ({pct:.1f} % of the control steps overran): "
-                    "the band times of two clocks are not comparable")
+                    "the timings of two clocks are not comparable")
 
 
 def test_a_coastdown_against_a_dyno_on_its_own_clock(tmp_path):
@@ -127,3 +127,14 @@ def test_faults_of_a_free_running_dyno_end_in_the_safe_state(tmp_path, fault, ca
     res, _, clock = against_free_peer(tmp_path, COASTDOWN, SEDAN, "--fault", f"{fault}@3")
     assert res.verdict == "aborted" and cause in res.reason
     assert res.duration_s < 3.0 + 5.0  # taken at the fault, not at the end of the sequence
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--free-running", "5"], "--free-running takes a rate between 10 and 10000 Hz, got 5"),
+    (["--free-running", "1000", "--time-scale", "0"], "--time-scale lies between 0.01 and 100, got 0"),
+    (["--free-running", "1000", "--jitter", "0.7"], "--jitter is a fraction in [0, 0.5), got 0.7"),
+])
+def test_dyno_sim_refuses_bad_free_running_options(args, message):
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "dyno-sim", "--bench", "can_2wd", "--vehicle", str(SEDAN),
+                           *args], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stderr.strip() == f"error: {message}"

@@ -59,6 +59,22 @@ def cmd_history(args, err, out) -> int:
     return history_main(args, out, err)
 
 
+def _peer_problem(args, params, vehicle) -> str | None:
+    """What makes the peer's options or its bench and car impossible, or None."""
+    if params.can is None:
+        return f"the bench '{params.name}' has no [can] table"
+    if not 1e-4 <= args.step <= 0.1:
+        return f"--step must lie between 0.1 ms and 100 ms, got {args.step * 1e3:g} ms"
+    if args.idle_exit is not None and args.idle_exit <= 0.0:
+        return "--idle-exit takes a time in seconds above zero"
+    if params.layout != "2wd_single_axle" and (vehicle is None or vehicle.physical is None):
+        return f"a {params.layout} bench carries a car with a [physical] table: give --vehicle FILE"
+    if params.layout == "2wd_single_axle" and vehicle is not None and vehicle.physical is not None \
+            and vehicle.physical.driven_axle == "both":
+        return f"the vehicle '{vehicle.name}' drives both axles: it needs a 4x2 or a 4x4 bench"
+    return None
+
+
 def _free_running_problem(args) -> str | None:
     if args.free_running is None:
         return None
@@ -90,19 +106,7 @@ def cmd_dyno_sim(args, err, out) -> int:
             return EXIT_BAD
     params = load_bench(resolve_bench(args.bench, Path.cwd()))
     vehicle = load_vehicle(args.vehicle) if args.vehicle else None
-    problem = None
-    if params.can is None:
-        problem = f"the bench '{params.name}' has no [can] table"
-    elif not 1e-4 <= args.step <= 0.1:
-        problem = f"--step must lie between 0.1 ms and 100 ms, got {args.step * 1e3:g} ms"
-    elif args.idle_exit is not None and args.idle_exit <= 0.0:
-        problem = "--idle-exit takes a time in seconds above zero"
-    elif params.layout != "2wd_single_axle" and (vehicle is None or vehicle.physical is None):
-        problem = f"a {params.layout} bench carries a car with a [physical] table: give --vehicle FILE"
-    elif params.layout == "2wd_single_axle" and vehicle is not None and vehicle.physical is not None \
-            and vehicle.physical.driven_axle == "both":
-        problem = f"the vehicle '{vehicle.name}' drives both axles: it needs a 4x2 or a 4x4 bench"
-    problem = problem or _free_running_problem(args)
+    problem = _peer_problem(args, params, vehicle) or _free_running_problem(args)
     if problem:
         err.file.write(f"error: {problem}\n")
         return EXIT_BAD
