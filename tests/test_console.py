@@ -165,6 +165,15 @@ def test_abort_and_estop_take_the_benchs_stop(tmp_path, command, reaction, how):
     assert result["steps"][1]["verdict"] == "aborted" and result["steps"][2]["verdict"] == "skipped"
 
 
+def test_an_emergency_stop_during_the_controlled_stop_takes_the_emergency_ramp(tmp_path):
+    res, result, events = run_with(tmp_path, [("coastdown", 10.0, "abort"), ("controlled stop", 0.0, "skip"),
+                                              ("controlled stop", 0.0, "estop")])
+    assert res.verdict == "aborted" and res.reason == "aborted by the operator: test abort"
+    assert operator_events(events)[1:] == [("skip", "ignored: the run is stopping"),
+                                           ("estop", "the emergency stop, during the controlled stop")]
+    assert [e["how"] for e in events if e["event"] == "safe_state"] == ["rollers at rest (emergency)"]
+
+
 def test_a_hold_longer_than_the_benchs_limit_takes_the_controlled_stop(tmp_path):
     bench = (ROOT / "src/maneuver/benches/single_roller_2wd.toml").read_text()
     assert "[safety]" not in bench

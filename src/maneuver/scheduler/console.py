@@ -119,6 +119,17 @@ class Console:
         if self.inbox.pace_waits and not self.run.paced:
             time.sleep(POLL_S)
 
+    def estop_while_stopping(self) -> bool:
+        """During the controlled stop only the emergency stop is taken (-> True); the rest is ignored."""
+        estop = False
+        for cmd in self.inbox.poll():
+            if cmd.name == "estop" and not estop:
+                self.record(cmd, "the emergency stop, during the controlled stop")
+                estop = True
+            else:
+                self.record(cmd, "ignored: the run is stopping")
+        return estop
+
     # ---- the hold
     def _hold(self, cmd, action) -> tuple[tuple[Status, str] | None, int]:
         run = self.run

@@ -307,8 +307,14 @@ class Runner:
         self.controls.motor_to(0.0, decel)
         self._action_t0 = self.sig.t_s
         limit = self.k + math.ceil((self.sig.speed_mps / decel + 30.0) / self.dt)
+        every = self.console.every_k or limit  # the operator's emergency stop still counts while stopping
+        look = self.k + every
         while (self.sig.speed_mps > 1e-3 or mot.v_cmd > 0.0) and self.k < limit:
             self.tick()
+            if self.k >= look:
+                look = self.k + every
+                if reaction != "emergency" and self.console.estop_while_stopping():
+                    return self._controlled_stop("emergency")
         self.events.emit(self.sig.t_s, "safe_state", how=f"rollers at rest ({reaction})")
 
     def _steps(self, steps: list[StepResult]) -> tuple[str, str | None]:
