@@ -50,6 +50,9 @@ step warm_up:
 '''
 TRACE = "time_s,speed_kmh\n0,0\n2,0\n12,40\n30,40\n40,60\n52,60\n62,20\n68,0\n72,0\n"
 OVERRUNS_PCT = 1.0  # more than this and the host did not keep real time: timings are not comparable
+# nor after one stall this many periods long: meanwhile the dyno's clock held the rollers at the last set
+# point, and the road model, told nothing of it, reads an inertia force that was not there
+STALL_PERIODS = 3
 
 
 def bench_file(tmp_path: Path) -> Path:
@@ -93,10 +96,13 @@ def against_free_peer(tmp_path: Path, text: str, vehicle: Path, *extra: str):
 def kept_real_time(res) -> None:
     """Two clocks agree only if the host kept its pace: on a machine too loaded for that (the pacer's
     overruns; a receive watchdog that fired at a late answer) the comparison is not possible."""
-    pct = res.timing["overrun_pct"] or 0.0
-    if pct > OVERRUNS_PCT or "receive watchdog" in (res.reason or ""):
-        pytest.skip(f"the machine is too loaded to keep real time ({pct:.1f} % of the control steps overran): "
-                    "the timings of two clocks are not comparable")
+    timing = res.timing
+    pct = timing["overrun_pct"] or 0.0
+    worst_ms = (timing["lateness_us"]["max"] or 0.0) / 1e3
+    if pct > OVERRUNS_PCT or worst_ms > STALL_PERIODS * timing["period_s"] * 1e3 \
+            or "receive watchdog" in (res.reason or ""):
+        pytest.skip(f"the machine is too loaded to keep real time ({pct:.1f} % of the control steps overran, "
+                    f"the worst {worst_ms:.0f} ms late): the timings of two clocks are not comparable")
 
 
 def test_a_coastdown_against_a_dyno_on_its_own_clock(tmp_path):
