@@ -39,6 +39,7 @@ class Protocol:
         self.status = self.db.get_message_by_name("DYNO_STATUS")
         self.robot = self.db.get_message_by_name("ROBOT_CMD")
         self.vehicle = self.db.get_message_by_name("VEHICLE_MEAS")
+        self.brake_hold = self.db.get_message_by_name("BRAKE_HOLD")
         self.by_id = {m.frame_id: m for m in self.db.messages}
         self.meas_index = {m.frame_id: r for r, m in enumerate(self.meas)}
         self.cmd_index = {m.frame_id: r for r, m in enumerate(self.cmd)}
@@ -77,6 +78,12 @@ class Protocol:
             "Gear": min(max(car.gear, 0), 15), "ManualGear": getattr(pt, "manual_gear", None) or 0,
             "AliveCounter": alive % ALIVE_MOD})
 
+    def brake_hold_frame(self, pressures, alive: int) -> can.Message:
+        """The pressure held on each wheel's brake (fl, fr, rl, rr; 0..1): `set brake`."""
+        return self.frame(self.brake_hold, {
+            **{f"Pressure{w}": min(max(p, 0.0), 1.0) for w, p in zip(("FL", "FR", "RL", "RR"), pressures)},
+            "AliveCounter": alive % ALIVE_MOD})
+
     def vehicle_state(self, pt, alive: int) -> can.Message:
         return self.frame(self.vehicle, {
             "EngineSpeed": min(max(pt.engine_w, 0.0), 1310.7), "Selected": getattr(pt, "selected", 0),
@@ -99,4 +106,6 @@ def open_bus(link, **extra) -> can.BusABC:
     kwargs = dict(extra)
     if link.bitrate is not None:
         kwargs["bitrate"] = link.bitrate
+    if link.port is not None:
+        kwargs["port"] = link.port
     return can.Bus(interface=link.interface, channel=link.channel, **kwargs)

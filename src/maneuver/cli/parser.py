@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from maneuver import __version__
+from maneuver.inbox import COMMANDS
 from maneuver.units import UNITS
 
 
@@ -145,6 +146,12 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--fault", action="append", default=[], metavar="NAME@SECONDS",
                    help="inject a fault at a time of the peer's clock, e.g. nan_force@5; names: "
                         "silence, stall_alive, fault_bit, nan_force, range_force, garbage, exit")
+    d.add_argument("--free-running", type=float, metavar="HZ",
+                   help="step the physics on the peer's own clock, HZ times a second, not once per command")
+    d.add_argument("--time-scale", type=float, default=1.0, metavar="X",
+                   help="free-running: the peer's clock X times the wall clock's pace (tests; default 1)")
+    d.add_argument("--jitter", type=float, default=0.1, metavar="FRACTION",
+                   help="free-running: each period within +- this fraction of its length (default 0.1)")
     d.add_argument("--idle-exit", type=float, metavar="SECONDS",
                    help="end once the host has been silent this long (default: run until stopped)")
 
@@ -152,6 +159,14 @@ def parser() -> argparse.ArgumentParser:
     f.add_argument("files", nargs="+", type=Path, metavar="FILE", help=".mnv files or folders of them; - for stdin")
     f.add_argument("--check", action="store_true", help="write nothing; exit 1 if a file would change (for CI)")
     f.add_argument("--diff", action="store_true", help="write nothing; print what would change")
+
+    ct = sub.add_parser("ctl", help="a command to a running run: hold, resume, skip ... (docs/console.md)")
+    ct.add_argument("dir", type=Path, help="the run's output folder")
+    ct.add_argument("ctl_command", metavar="command", choices=COMMANDS, help=", ".join(COMMANDS))
+    ct.add_argument("value", nargs="?", default="", help="speed: km/h; answer: yes or no")
+    ct.add_argument("--reason", default="", help="the operator's words, into the event log and result.json")
+    ct.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
+                    help="how long to wait for the run to take the command (default 10; 0: do not wait)")
 
     sub.add_parser("lsp", help="the language server for editors, over stdin and stdout (editors/README.md)")
     return p

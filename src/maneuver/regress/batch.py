@@ -168,7 +168,8 @@ class _Expander:
         from maneuver.dsl.parser import parse_file
 
         stem = _run_id(Path(sp).stem, sp)
-        common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise, lab=self.lab)
+        common = dict(sequence=sp, bench=group.bench, seed=group.seed, noise=group.noise, lab=self.lab,
+                      answers=tuple(group.answers.items()))
         try:
             seq = parse_file(sp)
         except ManeuverError as e:

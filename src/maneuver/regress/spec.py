@@ -28,6 +28,7 @@ class RunSpec:
     html: str = "all"  # the run's report.html: "all" runs, or only those that did not pass ("failed")
     # the operator's, for the worker's checker: never written into batch.json, never read back from it
     lab: Lab = field(default_factory=Lab, compare=False)
+    answers: tuple[tuple[str, str], ...] = ()  # (question, yes | no): a batch has no operator (docs/console.md)
 
     def as_dict(self) -> dict:
         """What a worker is sent: the record and the lab."""
@@ -38,6 +39,10 @@ class RunSpec:
         d = asdict(self)
         d.pop("lab")
         d["variation"] = [list(kv) for kv in self.variation]
+        if self.answers:
+            d["answers"] = [list(kv) for kv in self.answers]
+        else:
+            del d["answers"]  # batch.json as it was for a batch that asks nothing
         return d
 
     @classmethod
@@ -45,4 +50,5 @@ class RunSpec:
         known = {k: v for k, v in d.items() if k in cls.__dataclass_fields__}
         known["variation"] = tuple((str(k), float(v)) for k, v in known.get("variation", ()))
         known["lab"] = Lab.from_dict(known.get("lab"))
+        known["answers"] = tuple((str(k), str(v)) for k, v in known.get("answers", ()))
         return cls(**known)
