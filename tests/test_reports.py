@@ -4,6 +4,7 @@ tests/test_report_html.py)."""
 from __future__ import annotations
 
 import csv
+import html
 import json
 import subprocess
 import sys
@@ -54,10 +55,10 @@ def test_junit_has_a_case_per_step_and_criterion_with_the_failure(failing_run):
     assert len(cases) == len(result["steps"]) + len(criteria)
     assert suite.name == "tight" and suite.tests == len(cases)
     by_name = {c.name: c for c in cases}
-    band = by_name["check band_time within 0.001 %"]
+    band = by_name["check band_time within 0.001 % (coastdown 1)"]
     failure = band.result[0]
     assert isinstance(failure, Failure) and failure.type == "band_time"
-    failed = next(c for c in criteria if c["name"] == "check band_time within 0.001 %")
+    failed = next(c for c in criteria if c["name"] == "check band_time within 0.001 % (coastdown 1)")
     assert failure.message == failed["message"]
     assert f"expected {failed['expected']}; actual" in failure.text and "%" in failure.text
     assert by_name["check max speed < 135 km/h during step"].result == []  # passed
@@ -142,3 +143,53 @@ def test_maneuver_plot_writes_a_png_of_the_channels_asked_for(failing_run):
     assert bad.returncode == 2 and "did you mean 'speed_kmh'?" in bad.stderr and "Traceback" not in bad.stderr
 
 
+
+
+# two coastdowns, two cycles (a short phase each) and a check written twice: every check its own name
+REPEATED = f'sequence "repeated"\nvehicle "{VEH / "compact_1l0_mt.toml"}"\n' + """
+step cd:
+    shift neutral
+    repeat 2:
+        accelerate to 60 km/h
+        coastdown from 50 km/h to 20 km/h
+    check band_time within 5 %
+    check f0 within 50 % of target
+    check max speed < 135 km/h
+    check max speed < 135 km/h
+step cycles:
+    shift auto
+    repeat 2:
+        drive cycle UDDS phase transient
+    check trace within epa window
+    check rmsse < 3 km/h
+"""
+
+
+def test_every_check_has_a_name_of_its_own_in_result_junit_terminal_and_html(tmp_path):
+    import subprocess
+    import sys
+
+    from maneuver.report.html import html_report
+
+    (tmp_path / "s.mnv").write_text(REPEATED)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "run", str(tmp_path / "s.mnv"), "--out", str(out),
+                           "--junit", "--no-db", "--no-tui"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads((out / "result.json").read_text())
+    names = [(s["name"], c["name"]) for s in result["steps"] for c in s["criteria"]]
+    assert len(names) == len(set(names)) == 10, names
+    cd, cycles = ([c["name"] for c in s["criteria"]] for s in result["steps"])
+    assert "check band_time within 5 % (coastdown 2)" in cd and "check f0 within 50 % of target (coastdown 1)" in cd
+    assert "check max speed < 135 km/h during step #2" in cd
+    assert {"check trace within epa window (cycle 1)", "check rmsse < 3 km/h (cycle 2)"} <= set(cycles)
+    cases = [c.name for c in next(iter(JUnitXml.fromfile(str(out / "junit.xml"))))]
+    assert len(cases) == len(set(cases))  # CI tools key a case by its name: none merges
+    page = html_report(out)
+    assert all(html.escape(n) in page for _, n in names)
+    terminal = proc.stdout.splitlines()  # the result table, one row per check (plain output never wraps)
+    import re
+
+    for _, n in names:
+        cell = re.compile(r"│ " + re.escape(n.removeprefix("check ")) + r" +│")
+        assert sum(bool(cell.search(line)) for line in terminal) == 1, (n, proc.stdout)

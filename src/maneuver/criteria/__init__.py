@@ -10,6 +10,7 @@ table is the order in which a step's criteria are reported. A new kind of check 
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from functools import lru_cache
 from importlib.metadata import entry_points
@@ -39,8 +40,20 @@ def judges() -> list:
 
 
 def judge_step(step, measured, ctx: JudgeContext) -> list[Judgement]:
-    """Every judge's verdicts on a step, in the table's order."""
-    return [judge(step, measured, ctx) for judge in judges()]
+    """Every judge's verdicts on a step, in the table's order, each check with a name of its own."""
+    found = [judge(step, measured, ctx) for judge in judges()]
+    seen: dict[str, int] = {}
+    for j in found:
+        j.criteria = [_own_name(c, seen) for c in j.criteria]
+    return found
+
+
+def _own_name(c, seen: dict[str, int]):
+    """The judges name a check per coastdown and per cycle; a check written twice in a step (or a
+    third party's judge) still gets a name of its own, so that CI tools (junit.xml) and the results
+    database never merge two checks into one: the second `NAME` is `NAME #2`."""
+    n = seen[c.name] = seen.get(c.name, 0) + 1
+    return c if n == 1 else dataclasses.replace(c, name=f"{c.name} #{n}")
 
 
 __all__ = ["JUDGES", "JudgeContext", "Judgement", "judge_step", "judges"]

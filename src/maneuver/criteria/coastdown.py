@@ -105,7 +105,7 @@ def _band_criteria(step: m.Step, rec: CoastdownRecord, bands, rule: cd.Tolerance
             message = f"{tag}: every band within +-{tol * 100:g} % (worst {worst.error_pct:+.2f} % in " \
                       f"{worst.v_high_kmh:.0f}-{worst.v_low_kmh:.0f} km/h)" if worst else f"{tag}: no band"
         out.append(CriterionResult(
-            name=f"check {label}", kind="band_time", expected=f"|error| <= {tol * 100:g} %",
+            name=f"check {label} ({tag})", kind="band_time", expected=f"|error| <= {tol * 100:g} %",
             expected_value=tol * 100.0, actual=abs(worst.error_pct) if worst else None, unit="%",
             time_s=rec.end_s, verdict="failed" if failing else "passed", message=message, step=step.name,
             details=tuple(b.as_dict() for b in failing) if failing else (),
@@ -117,7 +117,7 @@ def _coefficient_criterion(step: m.Step, rec: CoastdownRecord, c: m.CoefCheck, f
                            target: Coefficients) -> CriterionResult:
     """`check f0 within 5 % of target` for one coastdown: its fit (corrected, if the step corrects)."""
     tag = f"coastdown {rec.index}"
-    name = f"check {c.coef} within {c.tolerance.text} of target"
+    name = f"check {c.coef} within {c.tolerance.text} of target ({tag})"
     key, unit = _UNITS[c.coef]
     if fit is None:
         return CriterionResult(name=name, kind="coefficient", expected="", expected_value=None, actual=None,
@@ -230,9 +230,9 @@ def judge(step: m.Step, measured, ctx) -> Judgement:
     if measured.cut_short and records and not records[-1].complete and ctx.vehicle is not None:
         criteria, _, stats = judge_coastdowns(step, records[:-1], ctx.vehicle, ctx.seed)
         tag = f"coastdown {records[-1].index}"
-        criteria = criteria + [not_evaluated(f"check {label}", "band_time", "%", step.name, measured.cut_short, tag)
+        criteria = criteria + [not_evaluated(f"check {label} ({tag})", "band_time", "%", step.name, measured.cut_short, tag)
                                for *_, label in rule_of(step).clauses]
-        criteria += [not_evaluated(f"check {c.coef} within {c.tolerance.text} of target", "coefficient",
+        criteria += [not_evaluated(f"check {c.coef} within {c.tolerance.text} of target ({tag})", "coefficient",
                                    _UNITS[c.coef][1], step.name, measured.cut_short, tag)
                      for c in step.checks if isinstance(c, m.CoefCheck)]
     return Judgement(criteria, {"coastdowns": tables, "statistics": stats})

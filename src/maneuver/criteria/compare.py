@@ -65,11 +65,12 @@ def decide(c: m.SignalCheck | m.MetricCheck, lo: float, hi: float, t_lo: float, 
     return ok, actual, t, expected, show(nominal)
 
 
-def judge_value(c: m.MetricCheck, value: float, t: float, step: str, tag: str) -> CriterionResult:
-    """A check on one figure (a J2951 rating, a shift statistic), as `tag` names where it comes from."""
+def judge_value(c: m.MetricCheck, value: float, t: float, step: str, tag: str, which: str = "") -> CriterionResult:
+    """A check on one figure (a J2951 rating, a shift statistic), as `tag` names where it comes from;
+    `which` qualifies its name when the step judges it more than once (" (cycle 2)")."""
     unit_name, show = display(METRICS[c.metric.name].dimension)
     ok, actual, _, expected, exp_value = decide(c, value, value, t, t, show, unit_name)
-    return CriterionResult(check_text(c), "metric", expected, exp_value, show(actual), unit_name, t,
+    return CriterionResult(check_text(c) + which, "metric", expected, exp_value, show(actual), unit_name, t,
                            "passed" if ok else "failed",
                            f"{tag}: {c.metric.name} {show(actual):.6g} {unit_name}; expected {expected}".replace("  ", " "),
                            step)

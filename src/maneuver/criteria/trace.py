@@ -44,13 +44,22 @@ def analyse_trace(rec: TraceRecord, vehicle: Vehicle) -> dict:
             "segments": segments}
 
 
-def judge_traces(step: m.Step, records: list[TraceRecord], vehicle: Vehicle):
+def qualifier(index: int, n_cycles: int) -> str:
+    """What tells a check on one of a step's several drive cycles from the same check on another."""
+    return f" (cycle {index + 1})" if n_cycles > 1 else ""
+
+
+def judge_traces(step: m.Step, records: list[TraceRecord], vehicle: Vehicle, n_cycles: int | None = None):
+    """-> (criteria, trace tables); `n_cycles` is how many cycles the step drove (its checks are named
+    by cycle when there are several, so that every check of the step has a name of its own)."""
     if not records:
         return [], []
+    n_cycles = len(records) if n_cycles is None else n_cycles
     tables = [analyse_trace(r, vehicle) for r in records]
     criteria = []
-    for rec, table in zip(records, tables):
+    for i, (rec, table) in enumerate(zip(records, tables)):
         tag = f"{rec.label}"
+        which = qualifier(i, n_cycles)
         end = rec.start_s + table["duration_s"]
         for c in step.checks:
             if isinstance(c, m.TraceWindowCheck):
@@ -60,7 +69,7 @@ def judge_traces(step: m.Step, records: list[TraceRecord], vehicle: Vehicle):
                 where = ", ".join(f"{v['start_s']:.1f}-{v['end_s']:.1f} s {v['side']} by {v['worst_kmh']:.2f} km/h"
                                   for v in first)
                 criteria.append(CriterionResult(
-                    name=f"check trace within {c.kind} window", kind="trace_window",
+                    name=f"check trace within {c.kind} window{which}", kind="trace_window",
                     expected="0 violations", expected_value=0.0, actual=float(n), unit="violations",
                     time_s=(first[0]["start_s"] + rec.start_s) if first else end,
                     verdict="passed" if n == 0 else "failed",
@@ -72,12 +81,12 @@ def judge_traces(step: m.Step, records: list[TraceRecord], vehicle: Vehicle):
                 else:
                     value = table["j2951"][_J2951_KEYS[c.metric.name]]
                     if value is None:  # a target that never moves has no J2951 rating
-                        criteria.append(CriterionResult(check_text(c), "metric", "", None, None, "", end,
+                        criteria.append(CriterionResult(check_text(c) + which, "metric", "", None, None, "", end,
                                                         "not evaluated", f"{tag}: the trace never moves",
                                                         step.name))
                         continue
                     value = value / 3.6 if c.metric.name == "rmsse" else value / 100.0  # back to SI
-                criteria.append(judge_value(c, value, end, step.name, tag))
+                criteria.append(judge_value(c, value, end, step.name, tag, which))
     return criteria, tables
 
 
@@ -87,12 +96,13 @@ def judge(step: m.Step, measured, ctx) -> Judgement:
     records = measured.traces
     criteria, tables = judge_traces(step, records, ctx.vehicle)
     if measured.cut_short and records and not records[-1].complete:
-        criteria, _ = judge_traces(step, records[:-1], ctx.vehicle)
+        criteria, _ = judge_traces(step, records[:-1], ctx.vehicle, len(records))
+        which = qualifier(len(records) - 1, len(records))
         for c in step.checks:
             if isinstance(c, m.TraceWindowCheck):
-                criteria.append(not_evaluated(f"check trace within {c.kind} window", "trace_window", "violations",
+                criteria.append(not_evaluated(f"check trace within {c.kind} window{which}", "trace_window", "violations",
                                               step.name, measured.cut_short, records[-1].label))
             elif isinstance(c, m.MetricCheck) and METRICS[c.metric.name].source == "trace":
-                criteria.append(not_evaluated(check_text(c), "metric", "", step.name, measured.cut_short,
+                criteria.append(not_evaluated(check_text(c) + which, "metric", "", step.name, measured.cut_short,
                                               records[-1].label))
     return Judgement(criteria, {"traces": tables})
