@@ -233,6 +233,12 @@ def test_a_coastdown_report_shows_its_fitted_coefficients_in_chromium(runs, brow
     assert f"{err:+.2f} ({100 * err / target['f0_N']:+.2f} %)" in key  # the error of the mean
     assert "Band-time error: what the band-time checks judged" in key and "Speed against time" in key
     assert "None: every statement completed and every check passed." in text
+    energy = r["energy"]  # where the energy went (item 2): every component of both ledgers, the run's
+    assert "Where the energy went" in text
+    for ledger in ("plant", "road"):
+        for k, v in energy[ledger].items():
+            if k.endswith("_kJ") and k != "residual_kJ":
+                assert f"\t{v:.1f}\t" in text, (ledger, k)
 
 
 def test_a_drive_cycle_report_shows_every_j2951_rating_in_chromium(runs, browser, tmp_path):

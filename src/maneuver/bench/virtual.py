@@ -16,6 +16,7 @@ from maneuver.bench.load_cell import LoadCell
 from maneuver.model.benches import BENCH_KINDS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, CarOnRollers
+from maneuver.sim.energy import PlantEnergy
 
 
 class VirtualBench(Bench):
@@ -41,6 +42,7 @@ class VirtualBench(Bench):
         self.cell = LoadCell(params.load_cell, np.random.Generator(np.random.PCG64(seed)), noise)
         self._delay = params.encoder_delay_steps
         self._opened = False
+        self.energy = PlantEnergy()  # where the energy on the rollers went (EN-1, EN-2)
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -109,11 +111,12 @@ class VirtualBench(Bench):
             if car.pt is None and car.brake <= 0.0:
                 car = None  # the car only rolls: its losses and inertia are all there is
         c0, c1, c2 = self._cal
-        v, v_prev, a, integ, f_m, saturated, dist = substeps(
+        v, v_prev, a, integ, f_m, saturated, dist, drive, machine, brake, kinetic, m0, m1, m2 = substeps(
             n, self.physics_dt, self._v, self._v_prev, self._a, self._integ, sp0, (set_speed_mps - sp0) / n,
             self._m_roller * set_accel_mps2 + c0, c1, c2, self._kp, self._ki, self._f_max,
             force_cmd is not None, 0.0 if force_cmd is None else force_cmd, p0, p1, p2, m_static, car)
         self._v, self._v_prev, self._a, self._integ = v, v_prev, a, integ
+        self._account(drive, machine, brake, kinetic, m0, m1, m2)
         self._sp_prev = set_speed_mps if force_cmd is None else v  # speed control takes over from here
         self.force_saturated = saturated
         if saturated:
@@ -130,6 +133,21 @@ class VirtualBench(Bench):
         self.speed_mps = hist[hi]  # the oldest entry
         # load cell: machine force at the end of the period, braking positive, noise and resolution
         self.load_cell_N = self.cell.read(-f_m)
+
+    def _account(self, drive: float, machine: float, brake: float, kinetic: float, m0: float, m1: float,
+                 m2: float) -> None:
+        """EN-1: the period's sums into the ledger, the losses split by the car's coefficients and the
+        bench's (the car on the rollers now: a 'change car' changes them)."""
+        p0, p1, p2 = self._p
+        e = self.energy
+        car = self.car
+        if car is not None:
+            e.car_on_rollers += car.c0 * m0 + car.c1 * m1 + car.c2 * m2
+        e.bench_parasitic += p0 * m0 + p1 * m1 + p2 * m2
+        e.tractive += drive
+        e.rollers += machine
+        e.robot_brake += brake
+        e.kinetic += kinetic
 
     def close(self) -> None:
         """Rollers to rest. The virtual rig simply stops; a second call does nothing more."""
@@ -150,11 +168,15 @@ def substeps(n, h, v, v_prev, a, integ, sp0, dsp, ff0, c1, c2, kp, ki, f_max, fo
     the machine's force limit, roller + car. `ff0` is the feed-forward's part that is constant over
     the period (the roller's inertia and the calibration's c0), `l0..l2` the bench's and the car's
     losses together, `car` None when the car only rolls (its inertia is in `m_static`).
-    -> (v, v_prev, a, integ, f_m, saturated, dist) at the end of the period."""
+    -> (v, v_prev, a, integ, f_m, saturated, dist) at the end of the period, then its energy (EN-1):
+    the powertrain's, the machine's and the service brake's work, the kinetic change and the speed
+    moments of the losses (each force times the step's mean speed)."""
     v_still = STANDSTILL_MPS
     saturated = False
     f_m = 0.0
     dist = 0.0
+    e_drive = e_machine = e_brake = e_kinetic = m0 = m1 = m2 = 0.0
+    f_brake = 0.0
     for j in range(1, n + 1):
         sp = sp0 + dsp * j
         # drive controller: feed-forward of the bench's own inertia and calibrated loss, PI on the
@@ -174,11 +196,15 @@ def substeps(n, h, v, v_prev, a, integ, sp0, dsp, ff0, c1, c2, kp, ki, f_max, fo
         # physics of roller + car (same surface speed: no slip on a 2WD single roller)
         if car is not None:
             f_drive, m_coupled = car.drive(v, a, h)
+            f_brake = car.brake_force_N
             f_m_total, m_total = f_m + f_drive, m_static + m_coupled
         else:  # the car only rolls (a coastdown, or no car): nothing to add
+            f_drive = f_brake = 0.0
             f_m_total, m_total = f_m, m_static
+        fade = 0.0
         if v > 0.0:
             f0 = l0 if v >= v_still else l0 * v / v_still
+            fade = 1.0 if v >= v_still else v / v_still
             a = (f_m_total - (f0 + (l1 + l2 * v) * v)) / m_total
         else:
             a = f_m_total / m_total
@@ -187,4 +213,12 @@ def substeps(n, h, v, v_prev, a, integ, sp0, dsp, ff0, c1, c2, kp, ki, f_max, fo
         if v < 0.0:
             v = 0.0
         dist += v * h
-    return v, v_prev, a, integ, f_m, saturated, dist
+        w = 0.5 * (v_prev + v) * h  # EN-1: each force times the step's mean speed
+        e_drive += (f_drive + f_brake) * w
+        e_brake += f_brake * w
+        e_machine += f_m * w
+        e_kinetic += 0.5 * m_total * (v * v - v_prev * v_prev)
+        m0 += fade * w
+        m1 += v_prev * w
+        m2 += v_prev * v_prev * w
+    return v, v_prev, a, integ, f_m, saturated, dist, e_drive, e_machine, e_brake, e_kinetic, m0, m1, m2

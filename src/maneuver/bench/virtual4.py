@@ -13,6 +13,7 @@ from maneuver.bench.load_cell import LoadCell
 from maneuver.model.benches import BENCH_KINDS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import STANDSTILL_MPS, FourWheelCar
+from maneuver.sim.energy import PlantEnergy
 
 
 class VirtualMultiRollerBench(Bench):
@@ -33,6 +34,7 @@ class VirtualMultiRollerBench(Bench):
         self._f_max = params.machine.force_limit_N
         rng = np.random.Generator(np.random.PCG64(seed))
         self._cells = [LoadCell(params.load_cell, rng, noise) for _ in self.groups]
+        self.energy = PlantEnergy()  # where the energy on the rollers went (EN-1, EN-2)
         self._reset()
 
     def _reset(self) -> None:
@@ -99,15 +101,19 @@ class VirtualMultiRollerBench(Bench):
                     loss = f0 + (p1 + p2 * v) * v
                 net = f + sum(tyre[i] for i in g) - loss
                 held = sum(hold[i] for i in g)
+                m_turning = 0.0
+                held_N = 0.0  # the part of `held` that acts on the turning roller (EN-1)
                 if held > 0.0 and abs(net) <= held:  # braked wheels standing on it hold the roller
                     a = 0.0
                     v_new = 0.0
                 else:
                     if held > 0.0:
-                        net -= held if net > 0.0 else -held
+                        held_N = held if net > 0.0 else -held
+                        net -= held_N
                     m_turning = m_w * len(g) + car.coupled_now_kg * sum(car.driven[i] for i in g)
                     a = net / (self._m + m_turning)
                     v_new = max(0.0, v + a * h)
+                self._account(g, tyre, wheel_v, v, v_new, f, loss, held_N, self._m + m_turning, h)
                 self.a[j] = a
                 self.v_prev[j] = v
                 self.v[j] = v_new
@@ -120,6 +126,30 @@ class VirtualMultiRollerBench(Bench):
         self.cells = [cell.read(-f) for cell, f in zip(self._cells, f_m)]
         self.speed_mps = sum(self.speeds) / len(self.speeds)
         self.load_cell_N = sum(self.cells)
+
+    def _account(self, g, tyre: list[float], wheel_v: list[float], v: float, v_new: float, f: float, loss: float,
+                 held_N: float, m_kg: float, h: float) -> None:
+        """EN-1 for one roller's physics step: the wheels' net force on it split back into CAR-5's
+        parts (the powertrain's drive, the service brake on a turning wheel, the car's own loss), and
+        `held_N` the brake of standing wheels that acted on the turning roller; each force times the
+        roller's mean speed."""
+        car, e = self.car, self.energy
+        w = 0.5 * (v + v_new) * h
+        l0, l1, l2 = car.loss
+        own = brake = 0.0
+        for i in g:
+            vi = wheel_v[i]
+            if vi > 0.0:
+                own += (l0 if vi >= STANDSTILL_MPS else l0 * vi / STANDSTILL_MPS) + (l1 + l2 * vi) * vi
+            b = car.brake * car.brake_share[i] + car.extra_brake[i] * 0.5
+            if vi >= STANDSTILL_MPS and b > 0.0:
+                brake += b * car.brake_max_N
+        e.tractive += (sum(tyre[i] for i in g) + own + brake) * w
+        e.robot_brake += (brake + held_N) * w
+        e.car_on_rollers += own * w
+        e.bench_parasitic += loss * w
+        e.rollers += f * w
+        e.kinetic += 0.5 * m_kg * (v_new * v_new - v * v)
 
     def close(self) -> None:
         """Rollers to rest; safe to call twice."""

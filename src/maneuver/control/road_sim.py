@@ -13,6 +13,7 @@ coefficients and the inertia setting. Pure arithmetic, no clock and no bench obj
 
 from __future__ import annotations
 
+from maneuver.sim.energy import RoadEnergy
 from maneuver.sim.roadload import Coefficients
 
 
@@ -23,7 +24,8 @@ def tyre_force(cal: tuple[float, float, float], m_roller: float, cell_N: float, 
 
 
 class RoadLoadSimulator:
-    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "cal", "V", "a", "force_N", "extra_N", "force_fn", "m_base")
+    __slots__ = ("dt", "m_sim", "m_roller", "s0", "s1", "s2", "cal", "V", "a", "force_N", "extra_N", "force_fn", "m_base",
+                 "energy")
 
     def __init__(self, set_coefficients: Coefficients, inertia_kg: float, roller_mass_kg: float,
                  calibration: Coefficients, dt: float):
@@ -37,6 +39,7 @@ class RoadLoadSimulator:
         self.a = 0.0
         self.force_N = 0.0
         self.extra_N = 0.0  # an added resistance: the dyno braking the car for the driver (DRV-3)
+        self.energy = RoadEnergy()  # where the simulated road's energy went (EN-3, EN-4)
 
     def set_added_mass(self, kg: float) -> None:
         """A heavier car (a trailer, a changed test mass): more mass for the road equation to move."""
@@ -53,10 +56,15 @@ class RoadLoadSimulator:
         fn = self.force_fn
         fm = self.s0 + (self.s1 + self.s2 * V) * V if fn is None else fn(V)
         a = (fx - fm - self.extra_N) / self.m_sim
+        V0 = V
         V += a * self.dt
         if V <= 0.0:  # the model car stops; it does not roll backwards
             V = 0.0
             a = 0.0
+        if fn is None:  # EN-3: the f2 term is the aerodynamic part, the rest rolling
+            self.energy.add(V0, V, self.dt, fx, fm, self.s2 * V0 * V0, 0.0, self.extra_N, self.m_sim)
+        else:
+            self.energy.add(V0, V, self.dt, fx, fm, fn.aero_N(V0), fn.grade_N(), self.extra_N, self.m_sim)
         self.V = V
         self.a = a
         self.force_N = fx

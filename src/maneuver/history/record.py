@@ -76,6 +76,10 @@ def energy_components(obj) -> list[tuple[str, float]]:
     `components`; anything else in it (a residual in %, a note) is not a component. Absent: none."""
     if not isinstance(obj, dict):
         return []
+    ledgers = [(name, obj[name]) for name in ("plant", "road") if isinstance(obj.get(name), dict)]
+    if ledgers:  # result.json's ledgers (docs/physics.md EN-1..EN-4), in kJ: "plant.tractive", ...
+        return [(f"{name}.{k[:-3]}", float(v) * 1000.0) for name, led in ledgers for k, v in led.items()
+                if k.endswith("_kJ") and _number(v) is not None]
     src = obj["components"] if isinstance(obj.get("components"), dict) else obj
     return [(k[:-2], float(v)) for k, v in src.items() if k.endswith("_J") and _number(v) is not None]
 

@@ -101,8 +101,21 @@ RECORDED_PER_WHEEL: tuple[tuple[str, str, str], ...] = tuple(
     for fam, (prefix, dim, _) in PER_WHEEL.items() for w, s in zip(WHEEL_NAMES, _SHORT))
 
 
+#: the energy ledgers' components (sim/energy.py, docs/physics.md EN-1..EN-4): the plant's on a
+#: virtual bench, and the simulated road's
+ENERGY_PLANT = ("tractive", "rollers", "robot_brake", "car_on_rollers", "bench_parasitic", "kinetic")
+ENERGY_ROAD = ("tyre", "aerodynamic", "rolling", "grade", "bench_brake", "inertial")
+
+#: the energy channels, cumulative since the run's start in kJ ("ledger.component" read from the
+#: signals' ledger slots); the plant's only where the bench's physics is modelled
+RECORDED_ENERGY_PLANT: tuple[tuple[str, str, str], ...] = tuple(
+    (f"energy_{k}_kJ", f"plant_energy.{k}", "kJ") for k in ENERGY_PLANT)
+RECORDED_ENERGY_ROAD: tuple[tuple[str, str, str], ...] = tuple(
+    (f"energy_{k}_kJ", f"road_energy.{k}", "kJ") for k in ENERGY_ROAD)
+
 #: the unit of every recorded column (recording.csv, recording.mf4, plots)
-COLUMN_UNITS: dict[str, str] = {col: unit for col, _, unit in RECORDED + RECORDED_PER_WHEEL}
+COLUMN_UNITS: dict[str, str] = {col: unit for col, _, unit in RECORDED + RECORDED_PER_WHEEL + RECORDED_ENERGY_PLANT
+                                + RECORDED_ENERGY_ROAD}
 
 
 #: what a `repeat until` judges: figures of the step's coastdowns so far (attributes of

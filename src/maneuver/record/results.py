@@ -50,6 +50,7 @@ class StepResult:
     traces: list[dict] = field(default_factory=list)
     shifts: dict | None = None
     procedures: dict = field(default_factory=dict)  # calibration, iterations, corrections, prediction
+    energy: dict | None = None  # where the step's energy went (sim/energy.py's ledgers, kJ)
     stopped: bool = False  # a statement failed (a timeout, say): the run goes no further
 
 
@@ -80,3 +81,4 @@ class RunResult:
     frames: dict | None = None  # a bus bench's frame counts
     calibrations: list = field(default_factory=list)  # parasitic-loss calibrations measured in the run
     not_written: list = field(default_factory=list)  # the run's files that could not be written, and why
+    energy: dict | None = None  # where the run's energy went (sim/energy.py's ledgers, kJ)

@@ -12,7 +12,7 @@ from maneuver.model.signals import PER_WHEEL_SLOTS
 class Signals:
     __slots__ = PER_WHEEL_SLOTS + ("t_s", "step_time_s", "speed_mps", "set_speed_mps", "force_N", "load_cell_N",
                  "accel_mps2", "gear", "distance_m", "target_speed_mps", "pedal", "brake", "clutch",
-                 "engine_rpm")
+                 "engine_rpm", "plant_energy", "road_energy")
 
     def __init__(self) -> None:
         self.t_s = 0.0
@@ -29,5 +29,7 @@ class Signals:
         self.brake = 0.0
         self.clutch = 1.0
         self.engine_rpm = 0.0
+        self.plant_energy = None  # the energy ledgers (sim/energy.py), read by the recorder
+        self.road_energy = None
         for name in PER_WHEEL_SLOTS:
             setattr(self, name, 0.0)

@@ -22,7 +22,9 @@ class CsvRecorder:
         self.path = path
         self._f: io.TextIOWrapper | None = open(path, "w", encoding="utf-8", newline="\n")
         self._f.write(",".join(col for col, _, _ in RECORDED + extra) + "\n")
-        self._extra = [(attr, 3.6 if unit == "km/h" else 1.0) for _, attr, unit in extra]
+        self._extra = [(attr, 3.6 if unit == "km/h" else 1.0) for _, attr, unit in extra if "." not in attr]
+        # the energy ledgers' components: "ledger slot.component", cumulative J written in kJ
+        self._ledgers = [tuple(attr.split(".")) for _, attr, _ in extra if "." in attr]
         self.rows = 0
         self._flushed_t = 0.0
 
@@ -37,6 +39,8 @@ class CsvRecorder:
                 f"{sig.pedal * 100:.3f},{sig.brake * 100:.3f},{sig.clutch * 100:.3f},{sig.engine_rpm:.1f}")
         for attr, k in self._extra:
             f.write(f",{getattr(sig, attr) * k:.5f}")
+        for slot, part in self._ledgers:
+            f.write(f",{getattr(getattr(sig, slot), part) / 1000.0 + 0.0:.3f}")
         f.write("\n")
         self.rows += 1
         if t - self._flushed_t >= FLUSH_EVERY_S:

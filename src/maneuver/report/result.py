@@ -64,9 +64,11 @@ def result_dict(res: RunResult) -> dict:
                 "traces": s.traces,
                 "shifts": s.shifts,
                 "procedures": s.procedures,
+                **({"energy": s.energy} if s.energy is not None else {}),
             }
             for s in res.steps
         ],
+        **({"energy": res.energy} if res.energy is not None else {}),
         "monitors": [
             {"condition": mon.text, "reaction": mon.reaction, "line": mon.line,
              "triggered": mon.triggered, "first_time_s": mon.first_time_s}

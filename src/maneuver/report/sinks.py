@@ -12,8 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from maneuver.errors import ManeuverError, RunAborted
-from maneuver.model.benches import LAYOUTS
-from maneuver.model.signals import RECORDED_PER_WHEEL
+from maneuver.model.benches import LAYOUTS, bench_kind
+from maneuver.model.signals import RECORDED_ENERGY_PLANT, RECORDED_ENERGY_ROAD, RECORDED_PER_WHEEL
 from maneuver.record.sinks import Sinks
 from maneuver.report.events import EventLog
 from maneuver.report.recording import CsvRecorder
@@ -102,6 +102,7 @@ def open_sinks(plan, out_dir: Path | None, observer=None) -> Sinks:
     if out_dir is None:
         return Sinks(observer=observer)
     extra = RECORDED_PER_WHEEL if LAYOUTS[plan.bench.layout].per_axle else ()
+    extra += energy_channels(plan)
     events = GuardedEvents(out_dir / "events.jsonl")
     try:
         recorder = GuardedRecorder(out_dir / "recording.csv", extra)
@@ -109,6 +110,13 @@ def open_sinks(plan, out_dir: Path | None, observer=None) -> Sinks:
         events.close()
         raise
     return Sinks(events, recorder, observer)
+
+
+def energy_channels(plan) -> tuple:
+    """The energy ledgers' channels: the plant's where the bench's physics is modelled (a virtual
+    bench), the simulated road's where one body is simulated (not yet the per-wheel road model)."""
+    plant = () if bench_kind(plan.bench.kind).real_time else RECORDED_ENERGY_PLANT
+    return plant + (() if LAYOUTS[plan.bench.layout].per_axle else RECORDED_ENERGY_ROAD)
 
 
 def close_sinks(sinks: Sinks) -> list[str]:

@@ -25,6 +25,7 @@ from maneuver.scheduler.interpreter import Interpreter
 from maneuver.scheduler.modes import Modes
 from maneuver.scheduler.monitors import Monitors
 from maneuver.scheduler.world import build_world
+from maneuver.sim.energy import energy_dict, since
 from maneuver.sim.powertrain import RPM_PER_RAD_S
 
 
@@ -43,6 +44,8 @@ class Runner:
         self.world = world = build_world(plan, options.noise, bench)
         self.dt = plan.timestep_s
         self.sig = Signals()
+        self.sig.plant_energy = getattr(world.bench, "energy", None)  # the recorder reads the ledgers
+        self.sig.road_energy = world.road.energy
         self.k = 0
         self.modes = Modes(world, self.sig, plan.control == "force")
         self.controls = RunControls(self)
@@ -63,6 +66,7 @@ class Runner:
         self._publish_rows = max(1, round(self._publish_k / self._decim))  # recorded rows per snapshot
         self._publish_left = self._publish_rows
         self._stopping = False
+        self._energy_t0: tuple = (None, None)  # the ledgers' totals at the running step's start
 
     def _attach(self, sinks: Sinks) -> None:
         self.events, self.recorder, self._observer = sinks.events, sinks.recorder, sinks.observer
@@ -78,8 +82,16 @@ class Runner:
         if self._observer is not None:
             self._publish()
 
+    def energy_totals(self) -> tuple[dict | None, dict | None]:
+        """The ledgers' totals now (EN-1..EN-4): the plant's, if the bench models its physics, and the
+        simulated road's."""
+        plant = getattr(self.world.bench, "energy", None)
+        road = None if self.world.road4 is not None else self.world.road.energy  # not yet per wheel
+        return (None if plant is None else plant.totals()), (None if road is None else road.totals())
+
     def step_started(self, step) -> None:
         t = self.sig.t_s
+        self._energy_t0 = self.energy_totals()
         self._step_t0 = t
         self.board.step_name = step.name
         self.events.emit(t, "step_start", step=step.name)
@@ -87,6 +99,7 @@ class Runner:
         self.board.step_timeout_s = step.timeout.value if step.timeout else None
 
     def step_ended(self, name: str, result: StepResult) -> None:
+        result.energy = _energy_since(self.energy_totals(), self._energy_t0)
         self.events.emit(self.sig.t_s, "step_end", step=name, verdict=result.verdict)
         self.board.step_state(name, result.verdict)
         self.board.decided(name, result.criteria)
@@ -313,6 +326,7 @@ class Runner:
             if running is not None and verdict == "aborted":
                 running.verdict = "aborted"
                 running.message = reason or ""
+                running.energy = _energy_since(self.energy_totals(), self._energy_t0)
                 self.events.emit(self.sig.t_s, "step_end", step=running.name, verdict="aborted")
                 self.board.step_state(running.name, "stopping")  # the display: the controlled stop is under way
             try:
@@ -324,7 +338,8 @@ class Runner:
         timing = self.options.pacer.statistics() if hasattr(self.options.pacer, "statistics") else None
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors.records,
                          self.recorder.rows, self.options.noise, self.world.dyno, bench.info.calibration, timing,
-                         bench.frames, list(self.interpreter.calibrations))
+                         bench.frames, list(self.interpreter.calibrations),
+                         energy=_energy_since(self.energy_totals(), (None, None)))
 
     def _final_snapshot(self, running: StepResult | None) -> None:
         """The display's last picture: the stopped step with its verdict, the rollers at rest."""
@@ -351,3 +366,8 @@ class Runner:
 
 
 __all__ = ["Runner", "RunOptions", "RunResult"]
+
+
+def _energy_since(now: tuple, then: tuple) -> dict | None:
+    """result.json's energy between two moments (a step's start and end; (None, None): the run's start)."""
+    return energy_dict(*(None if n is None else since(n, t) for n, t in zip(now, then)))

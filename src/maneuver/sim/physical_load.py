@@ -53,16 +53,25 @@ class PhysicalRoadLoad:
         env, ph = self.env, self.ph
         m = self.mass_kg()
         theta = math.atan(env.grade)
-        cd = env.cd if env.cd is not None else ph.cd
-        area = env.frontal_area_m2 if env.frontal_area_m2 is not None else ph.frontal_area_m2
-        f = envm.aero_force(env.rho(), cd * area, v, env.head_wind_mps())
+        f = self.aero_N(v)
         if v > 0.0:
             # PHY-7: warmer tyres roll easier (the road's ambient; the car's own tyres on the drum stay
             # at the test cell's temperature, so car_on_rollers_estimate has no such factor)
             k_t = 1.0 + ph.rolling_temperature_coefficient_per_K * (env.temperature_K - envm.T_REF_K)
             f += self.f_r(v) / k_t * m * envm.G * math.cos(theta) + self.drive_line_N(v)
             f += envm.curve_resistance(m, v, env.bend_radius_m, ph.cornering_stiffness_N_per_rad)
-        return f + m * envm.G * math.sin(theta)
+        return f + self.grade_N()
+
+    def aero_N(self, v: float) -> float:
+        """The aerodynamic part of road_force (PHY-2), for the energy ledger (EN-3)."""
+        env, ph = self.env, self.ph
+        cd = env.cd if env.cd is not None else ph.cd
+        area = env.frontal_area_m2 if env.frontal_area_m2 is not None else ph.frontal_area_m2
+        return envm.aero_force(env.rho(), cd * area, v, env.head_wind_mps())
+
+    def grade_N(self) -> float:
+        """The grade part of road_force (PHY-4), for the energy ledger (EN-3)."""
+        return self.mass_kg() * envm.G * math.sin(math.atan(self.env.grade))
 
     def drive_line_N(self, v: float) -> float:
         """The drive line's drag in neutral at the tyre: a constant and its rise with speed; the same on

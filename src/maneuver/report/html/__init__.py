@@ -8,7 +8,8 @@ events.jsonl (docs/reports.md). It answers first, then shows why:
    windows as drawn by the regulations; a shift campaign's statistics; a procedure's outcome;
 3. the failures, with expected, actual, unit and time;
 4. the events that matter (abort, safety limits, monitor trips);
-5. the details: every criterion, band table and violation list, the whole run's channels, the
+5. where the energy went: the plant's and the simulated road's ledgers, the run's and each step's;
+6. the details: every criterion, band table and violation list, the whole run's channels, the
    monitors, the settings and files.
 
 The charts are interactive (uPlot, vendored in assets/; zoom by dragging) and hold a decimated
@@ -23,6 +24,7 @@ from maneuver.report.html.charts import Charts
 from maneuver.report.html.coastdowns import band_tables, coastdown_figures
 from maneuver.report.html.data import RunFolder
 from maneuver.report.html.details import criteria_table, details_section, wheels_chart
+from maneuver.report.html.energy import energy_section
 from maneuver.report.html.findings import answer, events_section, failures
 from maneuver.report.html.markup import _CSS, _e, _num, _png, _table, _verdict  # noqa: F401 (the batch index's)
 from maneuver.report.html.procedures import calibration_points, procedure_figures, shift_figures, shift_list
@@ -75,13 +77,14 @@ def html_report(run_dir: Path) -> str:
     skipped = [s["name"] for s in r["steps"] if s["verdict"] == "skipped"]
     body = [answer(r, name),
             "<nav><a href='#key-figures'>Key figures</a><a href='#failures'>Failures</a><a href='#events'>Events</a>"
-            "<a href='#details'>Details</a></nav>",
+            "<a href='#energy'>Energy</a><a href='#details'>Details</a></nav>",
             "<section id='key-figures'><h2>Key figures</h2>"]
     body += [_key_figures(run, s, charts) for s in ran]
     if skipped:
         body.append(f"<p class='not'>Not run: {_e(', '.join(skipped))}.</p>")
     body += ["</section>", f"<section id='failures'>{failures(r)}</section>",
              f"<section id='events'>{events_section(run.events)}</section>",
+             f"<section id='energy'>{energy_section(r)}</section>",
              f"<section id='details'>{details_section(run, charts, _per_step_details)}</section>"]
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
