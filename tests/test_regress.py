@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import os
 import shutil
 import subprocess
@@ -198,7 +199,7 @@ def test_the_index_links_every_run_report_and_shows_the_study(batch_dir):
 
     d, _ = batch_dir
     html = (d / "out" / "index.html").read_text()
-    links = re.findall(r"href='([^']+)'", html)
+    links = [x for x in re.findall(r"href='([^']+)'", html) if not x.startswith("#")]  # not the page's own parts
     assert "runs/passing__sedan/report.html" in links
     assert all((d / "out" / link).is_file() for link in links)
     assert "Study study" in html and "data:image/png;base64" in html
@@ -222,7 +223,10 @@ def test_a_batch_gives_the_same_bytes_with_one_worker_or_two(batch_dir, tmp_path
     d, _ = batch_dir
     main(["regress", str(d / "regress.toml"), "--out", str(tmp_path / "one"), "--workers", "1", "--quiet"])
     for name in ("batch.json", "summary.txt", "junit.xml", "index.html"):
-        assert (tmp_path / "one" / name).read_bytes() == (d / "out" / name).read_bytes(), name
+        one, two = ((p / name).read_text() for p in (tmp_path / "one", d / "out"))
+        if name == "index.html":  # its header names when the batch started, and the host: the rest is the same
+            one, two = (re.sub(r"<p class='context'>.*?</p>", "", x) for x in (one, two))
+        assert one == two, name
     assert (tmp_path / "one" / "runs" / "study__0003" / "recording.csv").read_bytes() == \
         (d / "out" / "runs" / "study__0003" / "recording.csv").read_bytes()
 
@@ -252,7 +256,15 @@ def test_a_baseline_reports_every_drift_with_old_and_new_values(tmp_path, capsys
     drifts = json.loads((tmp_path / "b3" / "batch.json").read_text())["baseline"]["drifts"]["cd__car"]
     f0 = next(x for x in drifts if x["figure"] == "cd/coastdown1/fit/f0_N")
     assert f0["new"] - f0["old"] == pytest.approx(20.0, abs=1.0)
-    assert "drift cd__car: cd/coastdown1/band60-50/t_s:" in (tmp_path / "b3" / "summary.txt").read_text()
+    assert f0["change"] == pytest.approx(f0["new"] - f0["old"]) and f0["change_pct"] == pytest.approx(
+        100 * (f0["new"] - f0["old"]) / f0["old"])  # absolute and relative
+    assert "duration_s" not in {x["figure"] for x in drifts}  # run metadata never drifts (it did change)
+    assert "drift cd__car: cd: coastdown 1, band 60-50 km/h, time s [cd/coastdown1/band60-50/t_s]:" in \
+        (tmp_path / "b3" / "summary.txt").read_text()
+    page = (tmp_path / "b3" / "index.html").read_text()
+    attention = page[page.index("id='attention'"):page.index("id='trends'")]
+    assert "cd: coastdown 1, fitted f0, N" in attention and f"{f0['change']:+.6g}" in attention
+    assert f"{f0['change_pct']:+.3g} %" in attention and "duration" not in attention
     junit = (tmp_path / "b3" / "junit.xml").read_text()
     assert '<testsuite name="baseline"' in junit and "figures drifted" in junit
 

@@ -76,7 +76,7 @@ def cmd_regress(args, err, out) -> int:
     workers = args.workers or workers or os.cpu_count() or 1
 
     def progress(i: int, n: int, rec: dict) -> None:
-        why = f"  {rec['message'].splitlines()[0][:100]}" if rec["message"] and rec["verdict"] != "passed" else ""
+        why = f"  {rec['message'].splitlines()[0]}" if rec["message"] and rec["verdict"] != "passed" else ""  # never cut
         out.print(f"[{i}/{n}] {rec['id']}: ", verdict_text(rec["verdict"]), why, sep="", markup=False, soft_wrap=True)
 
     if args.dry_run:

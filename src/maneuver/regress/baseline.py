@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Callable
 
 from maneuver.errors import ManeuverError
+from maneuver.regress.figures import METADATA
 from maneuver.regress.matrix import Tolerance
 
 SCHEMA = "maneuver.baseline/1"
@@ -53,9 +54,12 @@ def write_baseline(folder: Path, runs: dict[str, dict]) -> Path:
 
 
 def drifts(old: dict, new: dict, tolerance: Callable[[str], Tolerance]) -> list[dict]:
-    """Every figure of one run that left its baseline."""
+    """Every figure of one run that left its baseline; run metadata (`duration_s`) never drifts. A
+    number's drift says its change in absolute and relative terms (`change`, `change_pct`)."""
     out = []
     for name in list(old) + [k for k in new if k not in old]:
+        if name in METADATA:
+            continue
         a, b = old.get(name), new.get(name)
         if name not in old or name not in new:
             out.append({"figure": name, "old": a, "new": b, "tolerance": "present in both",
@@ -68,7 +72,8 @@ def drifts(old: dict, new: dict, tolerance: Callable[[str], Tolerance]) -> list[
             if not tol.allows(float(a), float(b)):
                 out.append({"figure": name, "old": a, "new": b, "tolerance": tol.text(),
                             "why": f"drifted by {b - a:+.6g}"
-                                   + (f" ({(b - a) / abs(a) * 100:+.3g} %)" if a else "")})
+                                   + (f" ({(b - a) / abs(a) * 100:+.3g} %)" if a else ""),
+                            "change": round(b - a, 9), "change_pct": round((b - a) / abs(a) * 100, 6) if a else None})
     return out
 
 

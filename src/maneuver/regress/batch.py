@@ -13,6 +13,7 @@ import json
 import os
 import shutil
 import signal
+import socket
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -205,6 +206,7 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
         raise BatchError(f"--cluster {opt.cluster}: give the scheduler's address as tcp://HOST:PORT")
     _clear_folder(out)
     merge = _Merge(plan, opt)
+    context = page_context(time.time())
     wall0 = time.perf_counter()
     interrupted = None
     try:
@@ -219,11 +221,22 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
                 merge.records[s.id] = _record(s, "aborted", f"not run: the batch was {interrupted}")
     wall = time.perf_counter() - wall0
     batch = _conclude([merge.records[rid] for rid in plan.order], opt, interrupted)
-    deferring_signals(write_outputs)(out, batch)
+    deferring_signals(write_outputs)(out, batch, context)
     (out / "timing.json").write_text(json.dumps({  # wall-clock figures: not part of the batch's result
         "wall_s": round(wall, 3), "workers": opt.workers, "cluster": opt.cluster, "cpu_count": os.cpu_count(),
         "runs": dict(sorted(merge.walls.items()))}, indent=1) + "\n", encoding="utf-8")
     return batch
+
+
+def page_context(started_epoch_s: float) -> dict:
+    """What index.html's header says besides the batch (and batch.json does not: it stays the same
+    bytes from run to run): when the batch started, the software, the host."""
+    from datetime import datetime, timezone
+
+    from maneuver import __version__
+
+    when = datetime.fromtimestamp(started_epoch_s, timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return {"date": when, "version": __version__, "host": socket.gethostname()}
 
 
 def _clear_folder(out: Path) -> None:

@@ -4,7 +4,11 @@ summarises. Names are paths, `step/coastdown2/band125-115/t_s`, stable from run 
 
 from __future__ import annotations
 
+import re
+
 _FIT = ("f0_N", "f1_N_per_kmh", "f2_N_per_kmh2")
+#: figures that describe a run rather than measure it: kept (a trend may show them), never a drift
+METADATA = ("duration_s",)
 
 
 def key_figures(result: dict) -> dict[str, float | str]:
@@ -56,3 +60,51 @@ def _traces_and_shifts(out: dict, name: str, step: dict) -> None:
 
 def numeric(figures: dict) -> dict[str, float]:
     return {k: float(v) for k, v in figures.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+# ---- figures named as a person reads them ------------------------------------------------------
+
+_QUANTITY = {"f0_N": "f0, N", "f1_N_per_kmh": "f1, N/(km/h)", "f2_N_per_kmh2": "f2, N/(km/h)^2", "t_s": "time, s",
+             "er_pct": "ER, %", "dr_pct": "DR, %", "eer_pct": "EER, %", "ascr_pct": "ASCR, %", "iwr_pct": "IWR, %",
+             "rmsse_kmh": "RMSSE, km/h", "epa_violations": "EPA window violations",
+             "wltp_violations": "WLTP window violations", "count": "count", "verdict": "verdict",
+             "duration_s": "duration (simulated), s"}
+_PATTERNS = [
+    (r"coastdown(\d+)/band([\d.]+)-([\d.]+)/t_s", lambda m: f"coastdown {m[1]}, band {m[2]}-{m[3]} km/h, time s"),
+    (r"coastdown(\d+)/fit/(\w+)", lambda m: f"coastdown {m[1]}, fitted {_QUANTITY.get(m[2], m[2])}"),
+    (r"statistics/(\w+)/(mean|stdev)", lambda m: f"{'mean' if m[2] == 'mean' else 'sd'} over the coastdowns, "
+                                               f"fitted {_QUANTITY.get(m[1], m[1])}"),
+    (r"trace(\d+)/(\w+)", lambda m: f"drive cycle {m[1]}, {_QUANTITY.get(m[2], m[2].replace('_', ' '))}"),
+    (r"shifts/count", lambda m: "shifts, count"),
+    (r"shifts/(\w+)/mean", lambda m: f"shifts, mean {m[1].replace('_', ' ')}"),
+]
+
+
+def describe(figure: str, checks: dict[str, str] | None = None) -> str:
+    """A key figure's path as a person reads it: `coastdowns/coastdown2/band75-65/t_s` is
+    'coastdowns: coastdown 2, band 75-65 km/h, time s'; `coastdowns/check3/actual` is the check's own
+    name, when `checks` (path prefix -> criterion name and unit, from the run's result.json) has it."""
+    if figure.startswith("parameter/"):
+        return "parameter " + figure.removeprefix("parameter/")
+    if "/" not in figure:
+        return _QUANTITY.get(figure, figure)
+    step, rest = figure.split("/", 1)
+    m = re.fullmatch(r"check(\d+)/(actual|verdict)", rest)
+    if m:
+        name = (checks or {}).get(f"{step}/check{m[1]}", f"check {m[1]}")
+        return f"{step}: {name}" + (" (verdict)" if m[2] == "verdict" else "")
+    for pattern, label in _PATTERNS:
+        m = re.fullmatch(pattern, rest)
+        if m:
+            return f"{step}: {label(m)}"
+    return f"{step}: {rest.replace('/', ', ')}"
+
+
+def check_names(result: dict) -> dict[str, str]:
+    """`step/checkN` -> the criterion's name and unit, as key_figures numbers them."""
+    out = {}
+    for step in result.get("steps") or []:
+        for i, c in enumerate(step.get("criteria") or [], 1):
+            unit = f", {c['unit']}" if c.get("unit") else ""
+            out[f"{step['name']}/check{i}"] = f"{c['name'].removeprefix('check ')}{unit}"
+    return out

@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from maneuver.params.overrides import short_name
-from maneuver.regress.figures import numeric
-from maneuver.report.html import _CSS, _e, _num, _png, _table, _verdict
+from maneuver.regress import index as ix
+from maneuver.regress.figures import describe, numeric
+from maneuver.report.html import _e, _num, _png, _table
 
 SCHEMA = "maneuver.batch/1"
 # worst first: the batch's exit code is the worst run's
@@ -58,7 +59,7 @@ def summary_rows(runs: list[dict]) -> list[tuple[str, str, str, str, str]]:
         s = r["spec"]
         veh = Path(s["vehicle"]).stem if s.get("vehicle") else "(own)"
         param = " ".join(f"{short_name(k)}={v:.6g}" for k, v in s["variation"])
-        rows.append((r["id"], veh, param, r["verdict"], r.get("message", "").split("\n")[0][:90]))
+        rows.append((r["id"], veh, param, r["verdict"], r.get("message", "").split("\n")[0]))  # never cut
     return rows
 
 
@@ -92,8 +93,8 @@ def _baseline_lines(base: dict | None) -> list[str]:
              f"{len(base['drifts'])} drifted ({n} figures), {len(base['new_runs'])} new"]
     for rid, ds in base["drifts"].items():
         for d in ds:
-            lines.append(f"  drift {rid}: {d['figure']}: {d['old']} -> {d['new']} ({d['why']}; "
-                         f"tolerance {d['tolerance']})")
+            lines.append(f"  drift {rid}: {describe(d['figure'])} [{d['figure']}]: {d['old']} -> {d['new']} "
+                         f"({d['why']}; tolerance {d['tolerance']})")
     return lines
 
 
@@ -161,15 +162,15 @@ def _histogram(plt, name: str, d: dict) -> str:
     return _png(fig)
 
 
-def index_html(batch: dict) -> str:
+def index_html(batch: dict, out: Path | None = None, context: dict | None = None, history: dict | None = None) -> str:
+    """The morning page (regress/index.py): `out` the batch folder (the runs' check names), `context`
+    the date, software version and host, `history` what the results database knows of earlier nights."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{_e(batch['name'])}</title>"
-             f"<style>{_CSS}</style></head><body><h1>{_e(batch['name'])}: {_verdict(batch['verdict'])}</h1>",
-             "<p>" + _e(", ".join(f"{n} {v}" for v, n in sorted(batch["counts"].items()))) + "</p>"]
+    parts = [ix.header(batch, context), ix.attention(batch, out, history), ix.trends(history)]
     parts += _baseline_html(batch.get("baseline"))
     for st in batch["studies"]:
         parts.append(f"<h2>Study {_e(st['study'])}</h2><p>{st['runs']} runs varying "
@@ -177,36 +178,33 @@ def index_html(batch: dict) -> str:
                      + _e(", ".join(f"{n} {v}" for v, n in sorted(st["verdicts"].items()))) + "</p>")
         moving = {k: d for k, d in st["figures"].items() if d["stdev"] > 0.0}
         parts.append(_table(["figure", "n", "mean", "sd", "p5", "p50", "p95", "min", "max"],
-                            [[_e(k)] + [_num(d[c], ".6g") for c in ("n", "mean", "stdev", "p5", "p50", "p95", "min",
-                                                                     "max")] for k, d in moving.items()]))
+                            [[_e(describe(k))] + [_num(d[c], ".6g") for c in ("n", "mean", "stdev", "p5", "p50", "p95",
+                                                                               "min", "max")] for k, d in moving.items()]))
         shown = [k for k in moving if k.startswith("parameter/") or "/fit/" in k or "/statistics/" in k
                  or "rmsse" in k][:12]
         parts += [_histogram(plt, k, moving[k]) for k in shown]
-    rows = []
-    for r, (rid, veh, param, verdict, why) in zip(batch["runs"], summary_rows(batch["runs"])):
-        link = f"<a href='{_e(r['folder'])}/report.html'>{_e(rid)}</a>" if r.get("report") else _e(rid)
-        rows.append([link, _e(veh), _e(param), _verdict(verdict), _e(why)])
-    parts += ["<h2>Runs</h2>", _table(["run", "vehicle", "parameters", "verdict", "why"], rows)]
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+    parts += [ix.not_applicable(batch), ix.runs_table(batch, summary_rows(batch["runs"]))]
+    return ix.page(batch, parts)
 
 
 def _baseline_html(base: dict | None) -> list[str]:
+    """The baseline's summary line (its drifts are in the runs that need attention)."""
     if not base:
         return []
     if "skipped" in base:
         return [f"<h2>Baseline</h2><p>{_e(base['skipped'])}</p>"]
-    parts = [f"<h2>Baseline</h2><p>{_e(base['folder'])}: {len(base['compared'])} runs compared, "
-             f"{len(base['drifts'])} drifted, {len(base['new_runs'])} new</p>"]
-    drows = [[_e(rid), _e(d["figure"]), _e(d["old"]), _e(d["new"]), _e(d["why"]), _e(d["tolerance"])]
-             for rid, ds in base["drifts"].items() for d in ds]
-    if drows:
-        parts.append(_table(["run", "figure", "baseline", "now", "drift", "tolerance"], drows))
-    return parts
+    return [f"<h2>Baseline</h2><p>{_e(base['folder'])}: {len(base['compared'])} runs compared, "
+            f"{len(base['drifts'])} drifted (their figures are under Needs attention), {len(base['new_runs'])} new"
+            + (" &middot; updated" if base.get("updated") else "") + "</p>"]
 
 
-def write_outputs(out: Path, batch: dict) -> None:
+def write_outputs(out: Path, batch: dict, context: dict | None = None) -> None:
     (out / "batch.json").write_text(json.dumps(batch, indent=1) + "\n", encoding="utf-8")
     (out / "summary.txt").write_text(summary_text(batch), encoding="utf-8")
     (out / "junit.xml").write_text(junit_batch(out, batch), encoding="utf-8")
-    (out / "index.html").write_text(index_html(batch), encoding="utf-8")
+    write_index(out, batch, context)
+
+
+def write_index(out: Path, batch: dict, context: dict | None = None, history: dict | None = None) -> None:
+    """index.html, written again once the batch is recorded, with what the database knows."""
+    (out / "index.html").write_text(index_html(batch, out, context, history), encoding="utf-8")
