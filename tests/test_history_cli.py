@@ -143,6 +143,17 @@ def test_three_nights_of_which_the_middle_one_changed_a_vehicle(db_target, tmp_p
     d13 = _history(capsys, db, "diff", "1", "3")
     assert "drifted figures (0 figures" in d13 and "changed input files (0)" in d13
 
+    # the morning index of the middle night: the drifted run first, the changed file beside it
+    page = (outs[1] / "index.html").read_text()
+    attention = page[page.index("id='attention'"):page.index("id='trends'")]
+    assert "short__sedan_1600" in attention and "short__van_3300" not in attention
+    assert f"vehicle {car} (sha256 {hashes[0][:12]} -&gt; {hashes[1][:12]})" in attention
+    assert "cd: coastdown 1, fitted f2, N/(km/h)^2" in attention
+    last = (outs[2] / "index.html").read_text()
+    trends = last[last.index("id='trends'"):last.index("id='runs'")]
+    assert "3 nights recorded" in trends and trends.count("<svg class='spark'") >= 2  # both runs' f0
+    assert "cd: coastdown 1, fitted f0, N" in trends
+
     png = tmp_path / "f2.png"
     trend = _history(capsys, db, "trend", "short__sedan_1600", "f2_N_per_kmh2", "--png", str(png))
     rows = [line for line in trend.splitlines() if line[:4].isdigit()]

@@ -80,6 +80,7 @@ def record_batch(args, out_dir: Path, out, err, started: float, matrix=None, mat
         try:
             pk = begin_batch(engine, batch, ctx)
             write_batch_runs(engine, pk, batch, out_dir, ctx, timing.get("runs"))
+            _morning_index(engine, pk, batch, out_dir, started)
         finally:
             engine.dispose()
     except (Exception, KeyboardInterrupt) as e:  # the batch's folder is complete whatever happens here
@@ -90,3 +91,15 @@ def record_batch(args, out_dir: Path, out, err, started: float, matrix=None, mat
         return
     if not args.quiet:
         out.print(f"history: batch {pk} in {tgt.display}", markup=False, highlight=False, soft_wrap=True)
+
+
+def _morning_index(engine, batch_pk: int, batch: dict, out_dir: Path, started: float) -> None:
+    """index.html again, now with the nights before from the database: new failures, the inputs that
+    changed under each run, the trends of the key figures (history/morning.py)."""
+    from maneuver.history.morning import morning
+    from maneuver.regress.batch import page_context
+    from maneuver.regress.outputs import write_index
+
+    with engine.connect() as conn:
+        history = morning(conn, batch_pk)
+    write_index(out_dir, batch, page_context(started), history)
