@@ -4,6 +4,7 @@ page and no JavaScript error (DevTools protocol over a pipe: tests/headless.py).
 
 from __future__ import annotations
 
+import html
 import json
 import os
 import re
@@ -187,6 +188,14 @@ def chromium() -> str:
 
 
 @pytest.fixture(scope="module")
+def images(tmp_path_factory) -> Path:
+    """Where the screenshots go: docs/images when docs/screenshots.py runs these tests
+    (MANEUVER_DOCS_IMAGES), a temporary folder otherwise."""
+    where = os.environ.get("MANEUVER_DOCS_IMAGES")
+    return Path(where) if where else tmp_path_factory.mktemp("shots")
+
+
+@pytest.fixture(scope="module")
 def browser(tmp_path_factory):
     with Browser(chromium(), tmp_path_factory.mktemp("chromium") / "profile") as b:
         yield b
@@ -278,3 +287,108 @@ def test_the_browser_check_sees_a_javascript_error(runs, browser, tmp_path):
         assert p.evaluate("document.documentElement.dataset.charts") == str(len(_charts(runs["coastdown"])) - 1)
     finally:
         p.close()
+
+
+# ---- the morning index (issue 17 items 5 and 7) -------------------------------------------------
+NIGHT_MATRIX = """name = "nightly"
+workers = 2
+[[runs]]
+sequences = ["short.mnv", "tight.mnv", "gear.mnv"]
+vehicles = ["sedan_1600.toml", "van_3300.toml"]
+noise = false
+"""
+# judged within 10 % the first night; the second night someone tightens it to 0.01 %: both runs fail
+TIGHT = """sequence "tight coastdown"
+vehicle "sedan_1600.toml"
+step cd:
+    shift neutral
+    accelerate to 62 km/h
+    coastdown from 60 km/h to 30 km/h in bands of 10 km/h
+    check band_time within {tol} %
+"""
+# sound with its own car (a gearbox), not applicable to the matrix's (neither has one)
+GEAR = 'sequence "gear"\nvehicle "compact_1l0_mt.toml"\nstep s:\n    shift to gear 1\n    hold 20 km/h for 2 s\n'
+
+
+@pytest.fixture(scope="module")
+def nights(tmp_path_factory) -> dict:
+    """Three recorded nights: the second tightens a sequence and changes the van's losses."""
+    from history_backends import small_batch
+
+    from maneuver.cli import main
+
+    d = tmp_path_factory.mktemp("nights")
+    folder = d / "in"
+    small_batch(folder)
+    (folder / "m.toml").write_text(NIGHT_MATRIX)
+    (folder / "gear.mnv").write_text(GEAR)
+    shutil.copy(VEH / "compact_1l0_mt.toml", folder)
+    van = folder / "van_3300.toml"
+    good = van.read_text()
+    db = str(d / "results.sqlite")
+    outs = []
+    for night in range(3):
+        (folder / "tight.mnv").write_text(TIGHT.format(tol="10" if night == 0 else "0.01"))
+        van.write_text(good if night == 0 else re.sub(r"(?m)^(f0_N = )([0-9.]+)", lambda m: f"{m[1]}{float(m[2]) + 15}",
+                                                   good, count=1))
+        outs.append(d / f"night{night + 1}")
+        main(["regress", str(folder / "m.toml"), "--out", str(outs[-1]), "--quiet", "--db", db])
+    return {"outs": outs, "van": van, "tight": folder / "tight.mnv"}
+
+
+def _index_text(browser: Browser, out: Path, shot: Path) -> str:
+    page = browser.open((out / "index.html").as_uri())
+    try:
+        assert page.errors == []
+        assert page.evaluate("performance.getEntriesByType('resource').length") == 0  # self-contained
+        page.screenshot(shot, 0, 1300)
+        assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        return re.sub(r"\n+", "\n", page.evaluate("document.body.innerText"))
+    finally:
+        page.close()
+
+
+def test_the_morning_index_answers_first_in_chromium(nights, browser, images):
+    out = nights["outs"][1]
+    batch = json.loads((out / "batch.json").read_text())
+    text = _index_text(browser, out, images / "index_morning.png")
+    head, attention = text[:text.index("\nNeeds attention")], text[text.index("\nNeeds attention"):]
+    attention, rest = attention[:attention.index("\nTrends over")], attention[attention.index("\nTrends over"):]
+    assert head.startswith("nightly\nFAILED\n4 runs: 2 failed, 2 passed; 2 pairs not applicable")
+    assert re.search(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC · maneuver \S+ · host \S+", head)
+    failed = [r for r in batch["runs"] if r["verdict"] == "failed"]
+    assert len(failed) == 2
+    long_reasons = []
+    for r in failed:  # new since the night before, with the whole reason and the changed sequence beside it
+        row = next(line for line in attention.splitlines() if line.startswith(r["id"] + "\t"))
+        assert "\tnew (was passed)\t" in row and r["message"].split("\n")[0] in attention
+        result = json.loads((out / r["folder"] / "result.json").read_text())
+        bad = [c for s in result["steps"] for c in s["criteria"] if c["verdict"] == "failed"]
+        assert bad and all(c["message"] in attention for c in bad)  # whole
+        long_reasons += [c["message"] for c in bad if len(c["message"]) > 90]
+    assert long_reasons  # a reason the old page cut at about 90 characters
+    assert f"sequence {nights['tight']} (sha256" in attention
+    assert "short__van_3300\tpassed drifted" in attention and f"vehicle {nights['van']} (sha256" in attention
+    # its band error drifted, named by its check, in absolute terms and as a factor (0.03 % -> 4 %)
+    assert re.search(r"cd: band_time within 10 % \(coastdown 1\), %\t[0-9.]+\t[0-9.]+\t\+[0-9.]+\tx[0-9.]+", attention)
+    assert "duration" not in attention and "\nverdict\tpassed" not in attention  # verdicts are the rows
+    assert "short__sedan_1600" not in attention  # nothing changed under it
+    assert attention.index("tight__") < attention.index("short__van_3300")  # new failures first
+    assert "2 nights recorded" in rest and "Not applicable: 2 sequence-vehicle pairs" in rest
+    na = [r for r in batch["runs"] if r["verdict"] == "not applicable"]
+    source = (out / "index.html").read_text()
+    assert len(na) == 2 and all(html.escape(r["message"].split("\n")[0]) in source for r in na)
+    # the pairs are folded: their reasons are not shown until opened
+    page = browser.open((out / "index.html").as_uri())
+    try:
+        assert page.evaluate("document.querySelector('#not-applicable details').open") is False
+    finally:
+        page.close()
+
+
+def test_three_nights_draw_a_trend_and_count_the_failing_nights(nights, browser, tmp_path):
+    text = _index_text(browser, nights["outs"][2], tmp_path / "night3.png")
+    attention = text[text.index("\nNeeds attention"):text.index("\nTrends over")]
+    assert "tight__sedan_1600\tfailed\tfailing 2 nights" in attention
+    trends = text[text.index("\nTrends over"):]
+    assert "3 nights recorded" in trends and "short__van_3300\tcd: coastdown 1, fitted f0, N" in trends

@@ -42,21 +42,49 @@ def _run_link(r: dict) -> str:
     return f"<a href='{_e(r['folder'])}/report.html'>{_e(r['id'])}</a>" if r.get("report") else _e(r["id"])
 
 
-def _checks_of(out: Path | None, r: dict) -> dict[str, str]:
-    """The run's criterion names (a drift of `check3/actual` is named by its check), from its result.json."""
+def _result_of(out: Path | None, r: dict) -> dict | None:
     if out is None or not r.get("folder"):
-        return {}
+        return None
     try:
-        return check_names(json.loads((out / r["folder"] / "result.json").read_text(encoding="utf-8")))
+        return json.loads((out / r["folder"] / "result.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        return {}
+        return None
+
+
+def _checks_of(result: dict | None) -> dict[str, str]:
+    """The run's criterion names (a drift of `check3/actual` is named by its check)."""
+    return check_names(result) if result else {}
+
+
+def _why_failed(r: dict, result: dict | None) -> str:
+    """A failing run's reason, whole: the run's, then each failed check with what it expected and found."""
+    lines = [_e(_first_line(r.get("message")))]
+    for s in (result or {}).get("steps") or []:
+        for c in s.get("criteria") or []:
+            if c.get("verdict") == "failed":
+                lines.append(f"<small>{_e(s['name'])}: {_e(c['name'].removeprefix('check '))}: "
+                             f"{_e(c.get('message'))}</small>")
+    return "<br>".join(lines)
 
 
 def _change_cells(d: dict) -> list[str]:
+    """The change in absolute and relative terms; a figure that grew from almost nothing (a band
+    error of 0.03 % that became 4 %) by its factor, not by ten thousand per cent."""
     change, pct = d.get("change"), d.get("change_pct")
     if change is None:
         return [_e(d["why"]), "-"]
-    return [f"{change:+.6g}", "-" if pct is None else f"{pct:+.3g} %"]
+    if pct is None:
+        rel = "-"
+    elif abs(pct) >= 1000.0 and d["old"]:
+        rel = f"x{d['new'] / d['old']:.3g}"
+    else:
+        rel = f"{pct:+.3g} %"
+    return [f"{change:+.6g}", rel]
+
+
+def _shown_drifts(ds: list[dict]) -> list[dict]:
+    """The drifts a person acts on: the figures, not the verdicts (the run's row says it failed)."""
+    return [d for d in ds if not (d["figure"] == "verdict" or d["figure"].endswith("/verdict"))]
 
 
 def _drift_table(ds: list[dict], checks: dict[str, str]) -> str:
@@ -74,7 +102,8 @@ def _attention_rows(batch: dict, out: Path | None, history: dict | None) -> list
     rows = []
     for r in batch["runs"]:
         rid = r["id"]
-        failing, drifting = r["verdict"] in FAILING, rid in drifts or rid in ((history or {}).get("drifts") or {})
+        ds = _shown_drifts(drifts.get(rid) or ((history or {}).get("drifts") or {}).get(rid) or [])
+        failing, drifting = r["verdict"] in FAILING, bool(ds)
         if not failing and not drifting:
             continue
         h = hist.get(rid) or {}
@@ -83,11 +112,12 @@ def _attention_rows(batch: dict, out: Path | None, history: dict | None) -> list
         since = ("<span class='new'>new</span>" + (f" (was {_e(h['previous_verdict'])})" if h.get("previous_verdict")
                                                    else " (not in the night before)") if new else
                  _e(h.get("since") or ("" if history is not None else "-")))
-        ds = drifts.get(rid) or ((history or {}).get("drifts") or {}).get(rid) or []
-        why = _e(_first_line(r.get("message"))) if failing else ""
+        result = _result_of(out, r)
+        why = _why_failed(r, result) if failing else ""
         if ds:
-            why += (("<br>" if why else "") + f"<span class='drifted'>{len(ds)} figure(s) drifted</span>"
-                    + _drift_table(ds, _checks_of(out, r)))
+            since_what = "the baseline" if rid in drifts else "the night before"
+            why += (("<br>" if why else "") + f"<span class='drifted'>{len(ds)} figure(s) drifted from {since_what}"
+                    "</span>" + _drift_table(ds, _checks_of(result)))
         inputs = "<br>".join(_e(c) for c in changed) or _e(h.get("cause") or ("-" if history is not None else ""))
         order = 0 if new else (1 if changed else 2)
         rows.append((order, [_run_link(r), _verdict(r["verdict"]) + (" <span class='drifted'>drifted</span>"
