@@ -199,6 +199,11 @@ def test_a_new_failure_then_fixed_with_the_file_that_broke_it(tmp_path, capsys):
     assert "drifted figures (0 figures" in d  # a run that did not run has no figures to compare
     fixed = _history(capsys, db, "diff", "2", "3")
     assert "fixed (1)\n  short__van_3300: error -> passed\n" in fixed
+    page = re.sub(r"<[^>]+>", "", (tmp_path / "n2" / "index.html").read_text())  # the morning after the fix
+    assert "Fixed since the night before: short__van_3300 (was error)" in page
+    broke = (tmp_path / "n1" / "index.html").read_text()
+    row = broke[broke.index("id='attention'"):broke.index("id='trends'")]
+    assert "short__van_3300" in row and "new</span> (was passed)" in row and f"vehicle {van} (sha256" in row
     shown = _history(capsys, db, "show", "2")
     message = json.loads((tmp_path / "n1" / "batch.json").read_text())["runs"][1]["message"]
     assert "\n" in message.strip() and "".join(f"  {x}\n" for x in message.rstrip().split("\n")) in shown

@@ -390,5 +390,6 @@ def test_three_nights_draw_a_trend_and_count_the_failing_nights(nights, browser,
     text = _index_text(browser, nights["outs"][2], tmp_path / "night3.png")
     attention = text[text.index("\nNeeds attention"):text.index("\nTrends over")]
     assert "tight__sedan_1600\tfailed\tfailing 2 nights" in attention
+    assert "Fixed since the night before" not in attention  # nothing was
     trends = text[text.index("\nTrends over"):]
     assert "3 nights recorded" in trends and "short__van_3300\tcd: coastdown 1, fitted f0, N" in trends

@@ -23,7 +23,7 @@ from maneuver.regress.figures import check_names, describe
 from maneuver.report.html import _CSS, _e, _num, _table, _verdict
 
 FAILING = ("failed", "aborted", "error")
-_CSS_INDEX = """td{overflow-wrap:anywhere;white-space:normal;vertical-align:top}
+_CSS_INDEX = """td{overflow-wrap:break-word;white-space:normal;vertical-align:top}td:first-child{white-space:nowrap}
 header.answer{border-left:.5em solid #777;padding:.2em 1em;margin-bottom:1.2em;background:#fafafa}
 header.answer.passed{border-color:#17702a}header.answer.failed,header.answer.aborted,header.answer.error,
 header.answer.drifted{border-color:#b00020}.verdict{font-size:1.6em;font-weight:700;margin:.1em 0}
@@ -125,14 +125,26 @@ def _attention_rows(batch: dict, out: Path | None, history: dict | None) -> list
     return sorted(rows, key=lambda x: x[0])
 
 
+def _fixed(batch: dict, history: dict | None) -> str:
+    """The runs that failed the night before and pass now."""
+    hist = (history or {}).get("runs") or {}
+    fixed = [r for r in batch["runs"] if r["verdict"] == "passed"
+             and (hist.get(r["id"]) or {}).get("previous_verdict") in FAILING]
+    if not fixed:
+        return ""
+    return ("<p class='passed'>Fixed since the night before: " + ", ".join(
+        f"{_run_link(r)} (was {_e(hist[r['id']]['previous_verdict'])})" for r in fixed) + "</p>")
+
+
 def attention(batch: dict, out: Path | None, history: dict | None) -> str:
     rows = _attention_rows(batch, out, history)
     if not rows:
         return "<section id='attention'><h2>Needs attention</h2><p class='passed'>Nothing: every run that applies " \
-               "passed" + (", and no figure drifted" if batch.get("baseline") else "") + ".</p></section>"
+               "passed" + (", and no figure drifted" if batch.get("baseline") else "") + ".</p>" + \
+               _fixed(batch, history) + "</section>"
     return (f"<section id='attention'><h2>Needs attention ({len(rows)})</h2>"
             + _table(["run", "verdict", "since", "why", "inputs changed since the night before"],
-                     [cells for _, cells in rows], cls="attention") + "</section>")
+                     [cells for _, cells in rows], cls="attention") + _fixed(batch, history) + "</section>")
 
 
 def _spark(points: list[list]) -> str:
