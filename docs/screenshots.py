@@ -1,18 +1,21 @@
-"""The screenshots in docs/reports.md, made again:
+"""The screenshots in docs/reports.md and docs/regression.md, made again:
 
     python docs/screenshots.py
 
 - images/tui_warmup.svg: the live dashboard 900 s into sequences/warmup_hwfet.mnv, rendered by
   rich's own SVG export of a terminal;
-- images/report_coastdown.png: the answer and the key figures of sequences/coastdown.mnv's
-  report.html;
-- images/report_warmup.png: the key figures of the warm-up's report.html (two HWFETs, EPA window);
-- images/report_failed.png: the failures of a coastdown judged at 0.02 % (bands fail), with a
-  statement that times out.
+- the pages, taken in headless Chromium by the tests that open them and check them
+  (tests/test_report_html.py, run here with MANEUVER_DOCS_IMAGES=docs/images):
+  images/report_coastdown.png (the answer and the key figures of sequences/coastdown.mnv),
+  images/report_warmup.png (the warm-up's two HWFETs, EPA window, every J2951 rating),
+  images/report_udds.png (a UDDS judged by the EPA window only), images/report_failed.png (the
+  failures of a coastdown judged at 0.02 %, with a statement that times out), images/report_energy.png
+  (where the coastdown's energy went) and
+  images/index_morning.png (the morning index of the second of three recorded nights: new
+  failures, the changed files beside them, a drift named by its check, the trends).
 
-The pages are opened in headless Chromium (Debian's package) through tests/headless.py, the same
-DevTools client the tests use (tests/test_report_html.py), which also checks that no JavaScript
-error occurred.
+The tests drive Chromium (Debian's package) through tests/headless.py, the DevTools client, and
+check that no JavaScript error occurred and that the key figures and the failures are on the page.
 """
 
 from __future__ import annotations
@@ -32,25 +35,7 @@ from maneuver.tui import Dashboard
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "tests"))
-from headless import Browser, find_chromium  # noqa: E402
-
-FAILING = f'sequence "Coastdown judged at 0.02 %"\nvehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\n' + """
-step coastdowns:
-    shift neutral
-    repeat 2:
-        accelerate to 130 km/h
-        coastdown from 125 km/h to 15 km/h
-    check band_time within 0.02 %
-    check f0 within 0.01 % of target
-step top_speed:
-    accelerate to 140 km/h timeout 2 s
-"""
-
-
-def run(out: Path, seq: Path, **options) -> Path:
-    run_plan(check_sequence(seq), out, RunOptions(**options))
-    write_reports(out, ("report.html", "junit.xml"))
-    return out
+from headless import find_chromium  # noqa: E402
 
 
 def tui_svg(out: Path) -> Path:
@@ -71,31 +56,20 @@ def tui_svg(out: Path) -> Path:
     return out
 
 
-def shoot(browser: Browser, run_dir: Path, png: str, section: str | None, height: int) -> None:
-    page = browser.open((run_dir / "report.html").as_uri())
-    if page.errors:
-        raise SystemExit(f"{run_dir / 'report.html'}: {page.errors}")
-    top = page.evaluate(f"document.querySelector('{section}').getBoundingClientRect().top + scrollY") if section else 0
-    page.screenshot(HERE / "images" / png, top, height)
-    page.close()
-
-
 def main() -> None:
+    import os
+    import subprocess
+
     (HERE / "images").mkdir(exist_ok=True)
-    exe = find_chromium()
-    if exe is None:
+    if find_chromium() is None:
         raise SystemExit("no chromium: apt-get install chromium")
     with tempfile.TemporaryDirectory() as d:
-        tmp = Path(d)
-        (tmp / "failing.mnv").write_text(FAILING)
-        warmup = tui_svg(tmp / "warmup")
-        coastdown = run(tmp / "coastdown", ROOT / "sequences" / "coastdown.mnv")
-        failing = run(tmp / "failing", tmp / "failing.mnv")
-        with Browser(exe, tmp / "profile") as b:
-            shoot(b, coastdown, "report_coastdown.png", None, 1500)
-            shoot(b, warmup, "report_warmup.png", "#key-figures", 1150)
-            shoot(b, failing, "report_failed.png", "#failures", 700)
-    print("docs/images/tui_warmup.svg, report_coastdown.png, report_warmup.png, report_failed.png")
+        tui_svg(Path(d) / "warmup")
+    env = dict(os.environ, MANEUVER_DOCS_IMAGES=str(HERE / "images"))
+    tests = ["tests/test_report_html.py", "-k", "chromium", "-q"]
+    subprocess.run([sys.executable, "-m", "pytest", *tests], cwd=ROOT, env=env, check=True)
+    print("docs/images/tui_warmup.svg, report_coastdown.png, report_warmup.png, report_udds.png, "
+          "report_failed.png, report_energy.png, index_morning.png")
 
 
 if __name__ == "__main__":

@@ -207,8 +207,9 @@ _DRAWN = """[...document.querySelectorAll('.uplot canvas')].map(c => {
   return n; })"""
 
 
-def _open(browser: Browser, run: Path, shot: Path):
-    """-> the page's text; asserts that it raised nothing, fetched nothing and drew every chart."""
+def _open(browser: Browser, run: Path, shot: Path, section: str | None = None, height: int = 1400):
+    """-> the page's text; asserts that it raised nothing, fetched nothing and drew every chart; the
+    screenshot `shot` shows `height` px from the top of `section` (the page's top if None)."""
     page = browser.open((run / "report.html").as_uri())
     try:
         assert page.errors == []
@@ -218,7 +219,9 @@ def _open(browser: Browser, run: Path, shot: Path):
         assert page.evaluate("document.querySelectorAll('.chart .uplot').length") == n
         drawn = page.evaluate(_DRAWN)
         assert len(drawn) == n and min(drawn) > 200, drawn  # each canvas has coloured pixels: its series
-        page.screenshot(shot, 0, 1400)
+        top = page.evaluate(f"document.querySelector('{section}').getBoundingClientRect().top + scrollY") \
+            if section else 0
+        page.screenshot(shot, top, height)
         assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         text = [page.evaluate(f"document.querySelector('{q}').innerText") for q in ("body", "#key-figures")]
         return [re.sub(r"\n+", "\n", x) for x in text]
@@ -226,8 +229,8 @@ def _open(browser: Browser, run: Path, shot: Path):
         page.close()
 
 
-def test_a_coastdown_report_shows_its_fitted_coefficients_in_chromium(runs, browser, tmp_path):
-    text, key = _open(browser, runs["coastdown"], tmp_path / "coastdown.png")
+def test_a_coastdown_report_shows_its_fitted_coefficients_in_chromium(runs, browser, images):
+    text, key = _open(browser, runs["coastdown"], images / "report_coastdown.png", None, 1500)
     r = _result(runs["coastdown"])
     step = r["steps"][1]
     assert text.startswith("Coastdown 125 -> 15 km/h\nPASSED")
@@ -244,15 +247,22 @@ def test_a_coastdown_report_shows_its_fitted_coefficients_in_chromium(runs, brow
     assert "None: every statement completed and every check passed." in text
     energy = r["energy"]  # where the energy went (item 2): every component of both ledgers, the run's
     assert "Where the energy went" in text
+    page = browser.open((runs["coastdown"] / "report.html").as_uri())
+    try:
+        top = page.evaluate("document.querySelector('#energy').getBoundingClientRect().top + scrollY")
+        page.screenshot(images / "report_energy.png", top, 560)
+        assert page.errors == []
+    finally:
+        page.close()
     for ledger in ("plant", "road"):
         for k, v in energy[ledger].items():
             if k.endswith("_kJ") and k != "residual_kJ":
                 assert f"\t{v:.1f}\t" in text, (ledger, k)
 
 
-def test_a_drive_cycle_report_shows_every_j2951_rating_in_chromium(runs, browser, tmp_path):
+def test_a_drive_cycle_report_shows_every_j2951_rating_in_chromium(runs, browser, images):
     for name in ("warmup_hwfet", "udds"):
-        text, key = _open(browser, runs[name], tmp_path / f"{name}.png")
+        text, key = _open(browser, runs[name], images / f"report_{name.split('_')[0]}.png", "#key-figures", 1150)
         tr = _result(runs[name])["steps"][0]["traces"][0]
         for part in [tr] + tr["segments"]:
             j = part["j2951"]
@@ -262,8 +272,8 @@ def test_a_drive_cycle_report_shows_every_j2951_rating_in_chromium(runs, browser
         assert "EPA window, upper" in text  # the chart's legend
 
 
-def test_the_failures_are_on_the_page_in_chromium(runs, browser, tmp_path):
-    text, _ = _open(browser, runs["failing"], tmp_path / "failing.png")
+def test_the_failures_are_on_the_page_in_chromium(runs, browser, images):
+    text, _ = _open(browser, runs["failing"], images / "report_failed.png", "#failures", 700)
     r = _result(runs["failing"])
     assert text.startswith("tight\nFAILED\n" + r["reason"])
     failures = text[text.index("\nFailures\n"):text.index("\nEvents that matter\n")]

@@ -93,35 +93,49 @@ def _drift_table(ds: list[dict], checks: dict[str, str]) -> str:
     return _table(["figure", "baseline", "now", "change", "change %", "tolerance"], rows, cls="drifts")
 
 
+def _since(failing: bool, h: dict, history: dict | None) -> tuple[bool, str]:
+    """-> (new since the night before, the 'since' cell)."""
+    new = failing and history is not None and h.get("previous_verdict") not in FAILING
+    if new:
+        was = f" (was {_e(h['previous_verdict'])})" if h.get("previous_verdict") else " (not in the night before)"
+        return True, "<span class='new'>new</span>" + was
+    return False, _e(h.get("since") or ("" if history is not None else "-"))
+
+
+def _why(r: dict, failing: bool, ds: list[dict], from_baseline: bool, result: dict | None) -> str:
+    why = _why_failed(r, result) if failing else ""
+    if ds:
+        since_what = "the baseline" if from_baseline else "the night before"
+        why += (("<br>" if why else "") + f"<span class='drifted'>{len(ds)} figure(s) drifted from {since_what}"
+                "</span>" + _drift_table(ds, _checks_of(result)))
+    return why
+
+
+def _inputs(h: dict, history: dict | None) -> str:
+    """The input files that changed under a run since the night before, or what else did."""
+    changed = h.get("changed_inputs") or []
+    return "<br>".join(_e(c) for c in changed) or _e(h.get("cause") or ("-" if history is not None else ""))
+
+
 def _attention_rows(batch: dict, out: Path | None, history: dict | None) -> list[tuple[int, list[str]]]:
     """(order, cells) of every failing or drifting run: new failures first, then the runs whose inputs
     changed, then the others."""
-    base = batch.get("baseline") or {}
-    drifts = base.get("drifts") or {}
+    drifts = (batch.get("baseline") or {}).get("drifts") or {}
+    nightly = (history or {}).get("drifts") or {}
     hist = (history or {}).get("runs") or {}
     rows = []
     for r in batch["runs"]:
         rid = r["id"]
-        ds = _shown_drifts(drifts.get(rid) or ((history or {}).get("drifts") or {}).get(rid) or [])
-        failing, drifting = r["verdict"] in FAILING, bool(ds)
-        if not failing and not drifting:
+        ds = _shown_drifts(drifts.get(rid) or nightly.get(rid) or [])
+        failing = r["verdict"] in FAILING
+        if not failing and not ds:
             continue
         h = hist.get(rid) or {}
-        new = failing and history is not None and h.get("previous_verdict") not in FAILING
+        new, since = _since(failing, h, history)
         changed = h.get("changed_inputs") or []
-        since = ("<span class='new'>new</span>" + (f" (was {_e(h['previous_verdict'])})" if h.get("previous_verdict")
-                                                   else " (not in the night before)") if new else
-                 _e(h.get("since") or ("" if history is not None else "-")))
-        result = _result_of(out, r)
-        why = _why_failed(r, result) if failing else ""
-        if ds:
-            since_what = "the baseline" if rid in drifts else "the night before"
-            why += (("<br>" if why else "") + f"<span class='drifted'>{len(ds)} figure(s) drifted from {since_what}"
-                    "</span>" + _drift_table(ds, _checks_of(result)))
-        inputs = "<br>".join(_e(c) for c in changed) or _e(h.get("cause") or ("-" if history is not None else ""))
-        order = 0 if new else (1 if changed else 2)
-        rows.append((order, [_run_link(r), _verdict(r["verdict"]) + (" <span class='drifted'>drifted</span>"
-                                                                      if drifting else ""), since, why, inputs]))
+        verdict = _verdict(r["verdict"]) + (" <span class='drifted'>drifted</span>" if ds else "")
+        why = _why(r, failing, ds, rid in drifts, _result_of(out, r))
+        rows.append((0 if new else (1 if changed else 2), [_run_link(r), verdict, since, why, _inputs(h, history)]))
     return sorted(rows, key=lambda x: x[0])
 
 

@@ -13,13 +13,18 @@ _ROAD = [("tyre", "tyre force (measured) x simulated speed"), ("aerodynamic", "a
          ("grade", "grade"), ("bench_brake", "dyno braking for the driver"), ("inertial", "inertial (kinetic change)")]
 
 
+def _zero(x: float) -> float:
+    """No '-0.000' for a residual of a few joules' millionths."""
+    return 0.0 if abs(x) < 5e-4 else x
+
+
 def _ledger(title: str, parts: list[tuple[str, dict | None]], rows: list[tuple[str, str]]) -> str:
     shown = [(name, e) for name, e in parts if e is not None]
     if not shown:
         return ""
     body = [[_e(label)] + [f"{e[key + '_kJ']:.1f}" for _, e in shown] for key, label in rows]
     body.append(["<b>residual</b> (% of the turnover)"]
-                + [f"{e['residual_kJ']:.3f} ({e['residual_pct']:.2g} %)" for _, e in shown])
+                + [f"{_zero(e['residual_kJ']):.3f} ({e['residual_pct']:.2g} %)" for _, e in shown])
     return f"<h4>{_e(title)}, kJ</h4>" + _table(["component"] + [name for name, _ in shown], body, cls="key energy")
 
 
