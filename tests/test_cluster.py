@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 from pathlib import Path
 
@@ -40,17 +41,21 @@ def cluster():
 def local_batch(tmp_path_factory):
     d = tmp_path_factory.mktemp("local")
     (d / "study.mnv").write_text(SEQ, encoding="utf-8")
-    assert main(["regress", str(d / "study.mnv"), "--out", str(d / "out"), "--workers", "1", "--quiet"]) == 0
+    # no results database: index.html's trends would tell the two batches apart
+    assert main(["regress", str(d / "study.mnv"), "--out", str(d / "out"), "--workers", "1", "--quiet", "--no-db"]) == 0
     return d
 
 
 def test_a_batch_on_the_cluster_gives_the_bytes_of_a_local_one(cluster, local_batch, tmp_path):
     out = tmp_path / "cluster"
     code = main(["regress", str(local_batch / "study.mnv"), "--out", str(out), "--cluster",
-                 cluster.scheduler_address, "--quiet"])
+                 cluster.scheduler_address, "--quiet", "--no-db"])
     assert code == 0
     for name in ("batch.json", "junit.xml", "summary.txt", "index.html"):
-        assert (out / name).read_bytes() == (local_batch / "out" / name).read_bytes(), name
+        one, two = ((p / name).read_text() for p in (out, local_batch / "out"))
+        if name == "index.html":  # its header names when the batch started, and the host: the rest is the same
+            one, two = (re.sub(r"<p class='context'>.*?</p>", "", x) for x in (one, two))
+        assert one == two, name
     timing = json.loads((out / "timing.json").read_text())
     assert timing["cluster"] == cluster.scheduler_address and len(timing["runs"]) == 6
 

@@ -126,21 +126,32 @@ def test_the_files_a_sequence_names_are_its_inputs(tmp_path):
 
 
 def test_energy_by_component_is_kept_when_result_json_has_it(db_target, batch_folder):
-    plain = _result(batch_folder)
-    assert "energy" not in plain  # not yet: then there is nothing to record
-    with_energy = copy.deepcopy(plain)
+    measured = _result(batch_folder)  # the ledgers of docs/physics.md EN-1..EN-4, in kJ
+    plain = copy.deepcopy(measured)
+    plain.pop("energy")
+    for s in plain["steps"]:
+        s.pop("energy", None)
+    with_energy = copy.deepcopy(plain)  # the older form: numbers keyed <component>_J
     with_energy["energy"] = {"aerodynamic_J": 1.25e5, "rolling_J": 8.0e4, "residual_pct": 0.2}
     with_energy["steps"][0]["energy"] = {"components": {"braking_J": 3.5e3, "inertial_J": -1.0e4}}
     engine = _engine(db_target)
     write_run(engine, plain, _ctx())
-    assert _counts(engine)["energy"] == 0
+    assert _counts(engine)["energy"] == 0  # nothing in result.json: nothing to record
     pk = write_run(engine, with_energy, _ctx())
+    pk2 = write_run(engine, measured, _ctx())
     with engine.connect() as c:
         rows = {(e.step_pk is None, e.component): e.value_J
                 for e in c.execute(select(t.energy).where(t.energy.c.run_pk == pk))}
+        ledgers = {(e.step_pk is None, e.component): e.value_J
+                   for e in c.execute(select(t.energy).where(t.energy.c.run_pk == pk2))}
     engine.dispose()
     assert rows == {(True, "aerodynamic"): 1.25e5, (True, "rolling"): 8.0e4, (False, "braking"): 3.5e3,
                     (False, "inertial"): -1.0e4}
+    run = measured["energy"]
+    assert ledgers[(True, "plant.rollers")] == pytest.approx(run["plant"]["rollers_kJ"] * 1000)
+    assert ledgers[(True, "road.aerodynamic")] == pytest.approx(run["road"]["aerodynamic_kJ"] * 1000)
+    assert (False, "plant.car_on_rollers") in ledgers and (True, "plant.residual") in ledgers
+    assert not any(name.endswith("residual_pct") for _, name in ledgers)
 
 
 def test_a_write_that_fails_inside_its_transaction_leaves_no_half_run(db_target, batch_folder):

@@ -159,7 +159,8 @@ vehicles = ["sedan.toml"]
 [tolerances]
 "*/fit/*" = { abs = 0.5 }
 """)
-    code = main(["regress", str(d / "regress.toml"), "--out", str(d / "out"), "--workers", "2", "--quiet"])
+    # no results database: index.html's trends would tell the batches apart (the same-bytes test below)
+    code = main(["regress", str(d / "regress.toml"), "--out", str(d / "out"), "--workers", "2", "--quiet", "--no-db"])
     return d, code
 
 
@@ -221,7 +222,7 @@ def test_a_study_is_summarised_as_distributions(batch_dir):
 
 def test_a_batch_gives_the_same_bytes_with_one_worker_or_two(batch_dir, tmp_path):
     d, _ = batch_dir
-    main(["regress", str(d / "regress.toml"), "--out", str(tmp_path / "one"), "--workers", "1", "--quiet"])
+    main(["regress", str(d / "regress.toml"), "--out", str(tmp_path / "one"), "--workers", "1", "--quiet", "--no-db"])
     for name in ("batch.json", "summary.txt", "junit.xml", "index.html"):
         one, two = ((p / name).read_text() for p in (tmp_path / "one", d / "out"))
         if name == "index.html":  # its header names when the batch started, and the host: the rest is the same
