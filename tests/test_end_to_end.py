@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from maneuver.model.signals import RECORDED
+from maneuver.model.signals import RECORDED, RECORDED_ENERGY_PLANT, RECORDED_ENERGY_ROAD
 
 from conftest import ROOT, plan_from_text, run
 
@@ -53,7 +53,7 @@ def test_shipped_coastdown_runs_and_passes(tmp_path):
     # the recording: 10 Hz, header with units, as long as the run
     with open(out / "recording.csv") as f:
         rows = list(csv.reader(f))
-    assert rows[0] == [col for col, _, _ in RECORDED]
+    assert rows[0] == [col for col, _, _ in RECORDED + RECORDED_ENERGY_PLANT + RECORDED_ENERGY_ROAD]
     assert len(rows) - 1 == result["files"]["recording_rows"]
     assert float(rows[2][0]) - float(rows[1][0]) == pytest.approx(0.1)
     assert float(rows[-1][0]) == pytest.approx(result["duration_s"], abs=0.1)

@@ -11,9 +11,10 @@ The simulated road's ledger (EN-3, EN-4), summed at every control step of the ro
 tyre force the bench measures does work against the simulated aerodynamic drag, rolling resistance
 and grade, the dyno's braking for the driver and the simulated car's kinetic energy.
 
-A ledger is a plain accumulator, updated by one call per step, read as totals (`as_dict`) and as a
-difference between two moments (`since`), which is a step's energy. FASTSim's energy audit
-(NREL, `SimDrive.set_energy_audit`) is the model: every joule of tractive energy is placed.
+A ledger is a plain accumulator, updated by one call per step, read as totals (`totals`) and as a
+difference between two moments (`since`), which is a step's energy. FASTSim's energy audit (NREL:
+its SimDrive's `energy_audit_error`, warned about beyond `sim_params.energy_audit_error_tol`) is the
+model: every joule of tractive energy is placed, and what is not is stated.
 """
 
 from __future__ import annotations
