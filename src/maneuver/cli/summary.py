@@ -19,7 +19,7 @@ def print_summary(result, out, out_dir: Path, wall_s: float) -> None:
     for col in ("step", "criterion", "expected", "actual", "verdict"):
         t.add_column(col)
     for s in result.steps:
-        t.add_row(Text(s.name, style="bold"), Text(s.message[:80]) if s.verdict != "passed" else "", "",
+        t.add_row(Text(s.name, style="bold"), Text(s.message) if s.verdict != "passed" else "", "",
                   "", verdict_text(s.verdict))
         for c in s.criteria:
             actual = "" if c.actual is None else f"{c.actual:.4g} {c.unit}".strip()
