@@ -193,3 +193,20 @@ def test_every_check_has_a_name_of_its_own_in_result_junit_terminal_and_html(tmp
     for _, n in names:
         cell = re.compile(r"│ " + re.escape(n.removeprefix("check ")) + r" +│")
         assert sum(bool(cell.search(line)) for line in terminal) == 1, (n, proc.stdout)
+
+
+def test_the_terminal_gives_a_failed_step_s_reason_whole(tmp_path):
+    """Issue 17: reasons are never cut, in the terminal either (the table wraps the cell)."""
+    import re
+    import subprocess
+    import sys
+
+    (tmp_path / "s.mnv").write_text(FAILING)
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "run", str(tmp_path / "s.mnv"), "--out",
+                           str(tmp_path / "out"), "--no-db", "--no-tui"], capture_output=True, text=True, timeout=300)
+    message = next(s["message"] for s in json.loads((tmp_path / "out" / "result.json").read_text())["steps"]
+                   if s["name"] == "cd")
+    assert len(message) > 100
+    cells = " ".join(m.strip() for line in proc.stdout.splitlines() if line.startswith("│")
+                     for m in [line.split("│")[2]])  # the criterion column, row after row
+    assert re.sub(r"\s+", " ", message) in re.sub(r"\s+", " ", cells), proc.stdout
