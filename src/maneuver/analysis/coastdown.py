@@ -7,13 +7,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-import numpy as np
+from functools import lru_cache
+from typing import TYPE_CHECKING
 
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
-# 20-point Gauss-Legendre on each band: exact to rounding for 1/F(v) with F a positive quadratic.
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(20)
+if TYPE_CHECKING:  # numpy is imported where it is used: `maneuver check` needs none of it
+    import numpy as np
+
+
+@lru_cache(maxsize=1)
+def _gauss_legendre():
+    """20-point Gauss-Legendre on each band: exact to rounding for 1/F(v) with F a positive quadratic."""
+    import numpy as np
+
+    return np.polynomial.legendre.leggauss(20)
 
 
 def band_edges(v_start: float, v_end: float, width: float) -> list[tuple[float, float]]:
@@ -40,13 +48,16 @@ def target_band_times(c: Coefficients, mass_kg: float, edges: list[tuple[float, 
 
 
 def _band_times_gl(si: tuple[float, float, float], mass_kg: float, hi: np.ndarray, lo: np.ndarray) -> np.ndarray:
+    import numpy as np
+
+    gl_x, gl_w = _gauss_legendre()
     mid = 0.5 * (hi + lo)
     half = 0.5 * (hi - lo)
-    v = mid[:, None] + half[:, None] * _GL_X[None, :]
+    v = mid[:, None] + half[:, None] * gl_x[None, :]
     f = si[0] + (si[1] + si[2] * v) * v
     if np.any(f <= 0.0):
         return np.full(len(hi), np.inf)
-    return (mass_kg / f * _GL_W[None, :]).sum(axis=1) * half
+    return (mass_kg / f * gl_w[None, :]).sum(axis=1) * half
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,6 +75,8 @@ def fit_coefficients(edges: list[tuple[float, float]], times_s: list[float], mas
     minimising the relative band-time residuals with the exact band integral, so a run driven by a
     quadratic road load gives back its coefficients without the mid-band bias.
     """
+    import numpy as np
+
     hi = np.array([e[0] for e in edges])
     lo = np.array([e[1] for e in edges])
     t = np.array(times_s, dtype=float)
@@ -175,6 +188,8 @@ def judge_bands(edges: list[tuple[float, float]], measured: list[float | None], 
 
 
 def mean_std(values: list[float]) -> tuple[float, float]:
+    import numpy as np
+
     arr = np.asarray(values, dtype=float)
     if arr.size == 0:
         return (math.nan, math.nan)

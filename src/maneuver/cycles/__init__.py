@@ -12,11 +12,13 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.units import KMH, MPH
+
+if TYPE_CHECKING:  # numpy is imported when a trace is read: checking a coastdown reads none
+    import numpy as np
 
 #: shipped cycle name (as written in a sequence) -> file
 SHIPPED = {"HWFET": "hwfet.csv", "UDDS": "udds.csv", "US06": "us06.csv", "WLTC3b": "wltc3b.csv",
@@ -47,6 +49,8 @@ class Trace:
 
     @property
     def distance_m(self) -> float:
+        import numpy as np
+
         return float(np.trapezoid(self.speed_mps, self.time_s))
 
     @property
@@ -63,6 +67,8 @@ class Trace:
         return Trace(name, self.time_s[keep] - start_s, self.speed_mps[keep], gear)
 
     def repeated(self, n: int) -> "Trace":
+        import numpy as np
+
         if n == 1:
             return self
         ts, vs, gs = [self.time_s], [self.speed_mps], [self.gear] if self.gear is not None else None
@@ -121,4 +127,6 @@ def parse_csv(text: str, path: str, name: str) -> Trace:
             raise ConfigFileError(path, Span(ln, 1, 1), "time must increase from row to row", source=text)
     if len(t) < 2:
         raise ConfigFileError(path, Span(1, 1, 1), "a trace needs at least two rows", source=text)
+    import numpy as np
+
     return Trace(name, np.array(t) - t[0], np.array(v), np.array(g) if ig is not None else None)

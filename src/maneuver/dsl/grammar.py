@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
 from functools import lru_cache
 from importlib import resources
+from pathlib import Path
 
 from lark import Lark, Token
 from lark.indenter import Indenter
@@ -46,7 +49,26 @@ class _MnvIndenter(Indenter):
 def parser() -> Lark:
     grammar = resources.files("maneuver.dsl").joinpath("mnv.lark").read_text(encoding="utf-8")
     return Lark(grammar, parser="lalr", postlex=_MnvIndenter(), propagate_positions=True,
-                maybe_placeholders=True, cache=False)
+                maybe_placeholders=True, cache=_cache_file(grammar))
+
+
+def _cache_file(grammar: str) -> str | bool:
+    """Where lark keeps the built parser tables (building them takes a third of a second; loading them
+    milliseconds). lark checks the grammar's hash and its own version in the file and rebuilds a stale
+    one. The file is a pickle: it lives in the user's own cache folder (not /tmp, where another user
+    could plant one), and is not used when that folder is writable by others. One file per grammar, so
+    that two versions of maneuver side by side do not rebuild each other's."""
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "maneuver"
+    try:
+        root.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = root.stat()
+    except OSError:
+        return False
+    getuid = getattr(os, "getuid", None)  # not on Windows, whose profile folders are the user's own
+    if (getuid is not None and st.st_uid != getuid()) or st.st_mode & 0o022:
+        return False
+    digest = hashlib.sha256(grammar.encode()).hexdigest()[:16]
+    return str(root / f"mnv-grammar-{digest}.lark-cache")
 
 
 @lru_cache(maxsize=1)

@@ -11,11 +11,13 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from maneuver.model import sequence as m
 from maneuver.params import overrides
+
+if TYPE_CHECKING:  # numpy is imported where a study draws its samples: checking a sequence needs none
+    import numpy as np
 
 
 MAX_RUNS = 100_000  # a study's parameter sets, each a run
@@ -42,6 +44,8 @@ class VariationError(ValueError):
 
 
 def _draws(s: m.Sample) -> np.ndarray:
+    import numpy as np
+
     rng = np.random.Generator(np.random.PCG64(s.seed))
     if s.distribution == "normal":
         return rng.normal(s.a, s.b, s.n)

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from maneuver.analysis.coastdown import fit_coefficients
@@ -38,6 +37,8 @@ class Calibration:
 
 
 def _rms(c: Coefficients, points) -> float:
+    import numpy as np  # here, not at import: `maneuver check` reads calibrations but fits none
+
     return float(np.sqrt(np.mean([(c.force_at_kmh(v) - f) ** 2 for v, f in points]))) if points else 0.0
 
 
@@ -53,6 +54,8 @@ def from_coastdown(edges: list[tuple[float, float]], times_s: list[float], brake
 
 def from_points(points: list[tuple[float, float]], description: str) -> Calibration:
     """CAL-2: least squares of F0 + F1 v + F2 v^2 through (speed km/h, loss N) points."""
+    import numpy as np
+
     v = np.array([p[0] for p in points])
     f = np.array([p[1] for p in points])
     x, *_ = np.linalg.lstsq(np.stack([np.ones_like(v), v, v * v], axis=1), f, rcond=None)
