@@ -25,6 +25,21 @@ def test_band_time_integral_matches_closed_form():
         assert cd.band_time_exact(c, m, hi, lo) == pytest.approx(exact, rel=1e-10)
 
 
+@pytest.mark.parametrize("coefs", [(142.0, -0.407, 0.0289), (100.0, 0.5, 0.0), (100.0, 0.0, 0.0),
+                                   (10.0, -1.5, 0.1), (2.0, -0.8, 0.04)])
+def test_band_time_closed_form_matches_adaptive_quadrature(coefs):
+    """CD-2 in closed form (an atan for complex roots of F, a log for real ones, F1 alone, F0 alone)
+    against scipy's adaptive quadrature; (2.0, -0.8, 0.04) has its real roots below the bands."""
+    from scipy import integrate
+
+    c, m = Coefficients(*coefs), 1648.0
+    a, b, q = c.si()
+    assert (q > 0 and 4 * a * q - b * b < 0) == (coefs == (2.0, -0.8, 0.04))
+    for hi, lo in cd.band_edges(125 / 3.6, 25 / 3.6, 10 / 3.6):
+        quad, _ = integrate.quad(lambda v: m / c.force(v), lo, hi, epsabs=1e-12, epsrel=1e-12)
+        assert cd.band_time_exact(c, m, hi, lo) == pytest.approx(quad, rel=1e-13)
+
+
 def test_band_edges_cover_range_with_a_short_last_band():
     edges = cd.band_edges(100 / 3.6, 30 / 3.6, 15 / 3.6)
     kmh = [(round(h * 3.6, 6), round(lo * 3.6, 6)) for h, lo in edges]

@@ -36,11 +36,22 @@ def band_edges(v_start: float, v_end: float, width: float) -> list[tuple[float, 
 
 
 def band_time_exact(c: Coefficients, mass_kg: float, v_high: float, v_low: float) -> float:
-    """t = integral of m dv / F(v) from v_low to v_high (adaptive quadrature, no approximation)."""
-    from scipy import integrate  # here, not at import: `maneuver check` never needs scipy
-
-    value, _ = integrate.quad(lambda v: mass_kg / c.force(v), v_low, v_high, epsabs=1e-12, epsrel=1e-12)
-    return value
+    """t = integral of m dv / F(v) from v_low to v_high, in closed form (docs/physics.md CD-2)."""
+    a, b, q = c.si()
+    width = v_high - v_low
+    if q == 0.0:
+        return mass_kg * (width / a if b == 0.0 else math.log1p(b * width / (a + b * v_low)) / b)
+    disc = 4.0 * a * q - b * b
+    if disc > 0.0:  # atan(x_hi) - atan(x_lo) as one atan2: no cancellation for a narrow band
+        root = math.sqrt(disc)
+        x_lo, x_hi = (2.0 * q * v_low + b) / root, (2.0 * q * v_high + b) / root
+        return mass_kg * 2.0 / root * math.atan2(2.0 * q * width / root, 1.0 + x_lo * x_hi)
+    if disc == 0.0:
+        v0 = -b / (2.0 * q)
+        return mass_kg / q * (1.0 / (v_low - v0) - 1.0 / (v_high - v0))
+    root = math.sqrt(-disc)  # two real roots, the band on one side of both
+    v1, v2 = (-b - root) / (2.0 * q), (-b + root) / (2.0 * q)
+    return mass_kg / root * math.log(abs((v_high - v2) * (v_low - v1) / ((v_high - v1) * (v_low - v2))))
 
 
 def target_band_times(c: Coefficients, mass_kg: float, edges: list[tuple[float, float]]) -> list[float]:
