@@ -1,6 +1,6 @@
 """What a person waits for at the terminal (docs/performance.md, issue 16 items 1 and 2).
 
-    python benchmarks/startup.py [SEQUENCE] [--repeat 5] [--phases-only]
+    python benchmarks/startup.py [SEQUENCE] [--repeat 5] [--phases-only] [--before REV]
 
 For the shipped coastdown (or SEQUENCE), the median wall time of `--repeat` fresh processes of
 - `maneuver --version`,
@@ -10,6 +10,9 @@ For the shipped coastdown (or SEQUENCE), the median wall time of `--repeat` fres
 then, in one more fresh process, where the time of a run goes: the imports, the check, the run itself,
 each report, the history record. The bare Python reference loop of benchmarks/realtime.py is timed first
 and last, so that figures from a loaded machine can be scaled (the machine is shared and drifts).
+`--before REV` measures the sources of a git revision too (exported to a temporary folder, with this
+tree's compiled hot-loop modules where their sources are the same), each command in alternation with
+this tree's, so that both see the same machine.
 The lark parser tables are cached in the user's cache folder (dsl/grammar.py): the first check after
 a grammar change builds them (about 0.3 s more); the first process here warms the cache.
 """
@@ -68,9 +71,30 @@ def wall(cmd: list[str], env: dict) -> float:
     return time.perf_counter() - t0
 
 
-def median_wall(cmd: list[str], env: dict, repeat: int) -> tuple[float, float, float]:
-    times = sorted(wall(cmd, env) for _ in range(repeat))
-    return statistics.median(times), times[0], times[-1]
+def export_revision(rev: str, dest: Path) -> Path:
+    """The revision's src/ in dest, with this tree's compiled modules where its sources are the same."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "src"], capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+    for so in (ROOT / "src").rglob("*.so"):
+        rel = so.relative_to(ROOT)
+        stem = rel.with_name(rel.name.split(".")[0])
+        if all((ROOT / stem.with_suffix(x)).read_bytes() == (dest / stem.with_suffix(x)).read_bytes()
+               for x in (".py", ".pxd") if (ROOT / stem.with_suffix(x)).is_file()):
+            (dest / rel).write_bytes(so.read_bytes())
+    return dest / "src"
+
+
+def commands(seq: str, tmp: Path, db: str) -> list[tuple[str, list[str]]]:
+    mnv = [sys.executable, "-m", "maneuver"]
+    return [("maneuver --version", mnv + ["--version"]),
+            (f"maneuver check {seq}", mnv + ["check", seq]),
+            (f"maneuver run {seq}", mnv + ["run", seq, "--quiet", "--out", str(tmp / "cli"), "--db", db])]
+
+
+def phases(seq: str, out: Path, db: str, env: dict) -> dict:
+    done = subprocess.run([sys.executable, "-c", _PHASES, seq, str(out), db], cwd=ROOT, env=env,
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
@@ -78,28 +102,33 @@ def main() -> None:
     ap.add_argument("sequence", nargs="?", default="sequences/coastdown.mnv")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--phases-only", action="store_true")
+    ap.add_argument("--before", metavar="REV", help="also measure this git revision's sources")
     args = ap.parse_args()
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="")
-    mnv = [sys.executable, "-m", "maneuver"]
     print(f"hot loop: {hot_loop_state()}")
     print(f"reference before: a bare Python 1-D vehicle loop does {bare_loop_steps_per_s() / 1e6:.1f} M steps/s")
     with tempfile.TemporaryDirectory() as tmp:
-        db = str(Path(tmp) / "history.sqlite")
-        wall(mnv + ["check", args.sequence], env)  # warms the parser cache and the .pyc files
+        tmp = Path(tmp)
+        db = str(tmp / "history.sqlite")
+        trees = {"this tree": dict(os.environ, PYTHONPATH=str(ROOT / "src"))}
+        if args.before:
+            (tmp / "before").mkdir()
+            trees[args.before] = dict(os.environ, PYTHONPATH=str(export_revision(args.before, tmp / "before")))
+        for env in trees.values():
+            wall(commands(args.sequence, tmp, db)[1][1], env)  # warms the parser cache and the .pyc files
         if not args.phases_only:
-            print(f"median of {args.repeat} fresh processes (min - max):")
-            for label, cmd in (("maneuver --version", mnv + ["--version"]),
-                               (f"maneuver check {args.sequence}", mnv + ["check", args.sequence]),
-                               (f"maneuver run {args.sequence}", mnv + ["run", args.sequence, "--quiet", "--out",
-                                                                         str(Path(tmp) / "cli"), "--db", db])):
-                med, lo, hi = median_wall(cmd, env, args.repeat)
-                print(f"  {label:<45} {med:6.2f} s  ({lo:.2f} - {hi:.2f})")
-        out = subprocess.run([sys.executable, "-c", _PHASES, args.sequence, str(Path(tmp) / "phases"), db],
-                             cwd=ROOT, env=env, capture_output=True, text=True, check=True)
-        rec = json.loads(out.stdout.strip().splitlines()[-1])
-    print(f"where a run's time goes (one fresh process, {rec['simulated_s']:.0f} s simulated):")
-    for name, s in rec["phases"].items():
-        print(f"  {name:<45} {s:6.3f} s")
+            print(f"median of {args.repeat} fresh processes (min - max), {' / '.join(trees)}:")
+            for label, cmd in commands(args.sequence, tmp, db):
+                runs: dict[str, list[float]] = {name: [] for name in trees}
+                for _ in range(args.repeat):  # in alternation: both trees see the same machine
+                    for name, env in trees.items():
+                        runs[name].append(wall(cmd, env))
+                cells = [f"{statistics.median(t):5.2f} s ({min(t):.2f} - {max(t):.2f})" for t in runs.values()]
+                print(f"  {label:<42} " + "  /  ".join(cells))
+        recs = {name: phases(args.sequence, tmp / f"phases{i}", db, env) for i, (name, env) in enumerate(trees.items())}
+    sim = next(iter(recs.values()))["simulated_s"]
+    print(f"where a run's time goes (one fresh process, {sim:.0f} s simulated), {' / '.join(trees)}:")
+    for name in next(iter(recs.values()))["phases"]:
+        print(f"  {name:<42} " + "  /  ".join(f"{r['phases'].get(name, float('nan')):6.3f} s" for r in recs.values()))
     print(f"reference after: a bare Python 1-D vehicle loop does {bare_loop_steps_per_s() / 1e6:.1f} M steps/s")
 
 
