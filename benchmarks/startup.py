@@ -5,8 +5,9 @@
 For the shipped coastdown (or SEQUENCE), the median wall time of `--repeat` fresh processes of
 - `maneuver --version`,
 - `maneuver check SEQUENCE` (the editor's check on save: target under 0.5 s),
-- `maneuver run SEQUENCE --quiet` into a temporary folder, report.html and the run's history record
-  included, as a user types it (target under 2 s);
+- `maneuver run SEQUENCE` into a temporary folder (its progress lines and summary to a pipe), with
+  report.html and the run's history record (into a temporary database), as a user types it (target
+  under 2 s);
 then, in one more fresh process, where the time of a run goes: the imports, the check, the run itself,
 each report, the history record. The bare Python reference loop of benchmarks/realtime.py is timed first
 and last, so that figures from a loaded machine can be scaled (the machine is shared and drifts).
@@ -88,7 +89,7 @@ def commands(seq: str, tmp: Path, db: str) -> list[tuple[str, list[str]]]:
     mnv = [sys.executable, "-m", "maneuver"]
     return [("maneuver --version", mnv + ["--version"]),
             (f"maneuver check {seq}", mnv + ["check", seq]),
-            (f"maneuver run {seq}", mnv + ["run", seq, "--quiet", "--out", str(tmp / "cli"), "--db", db])]
+            (f"maneuver run {seq}", mnv + ["run", seq, "--out", str(tmp / "cli"), "--db", db])]
 
 
 def phases(seq: str, out: Path, db: str, env: dict) -> dict:
