@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -37,39 +38,46 @@ from realtime import ROOT, bare_loop_steps_per_s, hot_loop_state  # noqa: E402
 _PHASES = r"""
 import json, sys, time
 from pathlib import Path
-t = [time.perf_counter()]
+now = lambda: (time.perf_counter(), time.process_time())
+t = [now()]
 from maneuver.plan import check_sequence
-t.append(time.perf_counter())
+t.append(now())
 from maneuver.scheduler.runner import RunOptions
 from maneuver.session import run_plan
-t.append(time.perf_counter())
+t.append(now())
 plan = check_sequence(Path(sys.argv[1]))
-t.append(time.perf_counter())
+t.append(now())
 out = Path(sys.argv[2])
 result = run_plan(plan, out, RunOptions())
-t.append(time.perf_counter())
+t.append(now())
+since = lambda a, b: [b[0] - a[0], b[1] - a[1]]
+phases = {"import the checker": since(t[0], t[1]), "import the runner": since(t[1], t[2]),
+          "check": since(t[2], t[3]), "run (simulate, record, result.json)": since(t[3], t[4])}
 from maneuver.report.reports import write_reports
-phases = {"import the checker": t[1] - t[0], "import the runner": t[2] - t[1], "check": t[3] - t[2],
-          "run (simulate, record, result.json)": t[4] - t[3]}
 for name in ("report.html", "junit.xml", "recording.mf4"):
-    t0 = time.perf_counter()
-    status = write_reports(out, (name,))
-    phases[f"{name} (when asked for)" if name != "report.html" else name] = time.perf_counter() - t0
+    t0 = now()
+    write_reports(out, (name,))
+    phases[name if name == "report.html" else f"{name} (when asked for)"] = since(t0, now())
 from maneuver.history.hook import record_run
 import argparse, io
 from rich.console import Console
 args = argparse.Namespace(db=sys.argv[3], no_db=False, file=Path(sys.argv[1]), vehicle=None, quiet=True)
-t0 = time.perf_counter()
+t0 = now()
 record_run(args, out, Console(file=io.StringIO()), Console(file=io.StringIO()), time.time(), 0.0)
-phases["history record (sqlite)"] = time.perf_counter() - t0
+phases["history record (sqlite)"] = since(t0, now())
 print(json.dumps({"phases": phases, "simulated_s": result.duration_s}))
 """
 
 
-def wall(cmd: list[str], env: dict) -> float:
+def wall(cmd: list[str], env: dict) -> tuple[float, float]:
+    """-> (wall s, CPU s) of one fresh process. The CPU time (user + system, the process's own) is
+    much less sensitive to other people's work on the machine than the wall time."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
-    return time.perf_counter() - t0
+    elapsed = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return elapsed, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def export_revision(rev: str, dest: Path) -> Path:
@@ -117,19 +125,22 @@ def main() -> None:
         for env in trees.values():
             wall(commands(args.sequence, tmp, db)[1][1], env)  # warms the parser cache and the .pyc files
         if not args.phases_only:
-            print(f"median of {args.repeat} fresh processes (min - max), {' / '.join(trees)}:")
+            print(f"median of {args.repeat} fresh processes, wall (min - max) and CPU, {' / '.join(trees)}:")
             for label, cmd in commands(args.sequence, tmp, db):
-                runs: dict[str, list[float]] = {name: [] for name in trees}
+                runs: dict[str, list[tuple[float, float]]] = {name: [] for name in trees}
                 for _ in range(args.repeat):  # in alternation: both trees see the same machine
                     for name, env in trees.items():
                         runs[name].append(wall(cmd, env))
-                cells = [f"{statistics.median(t):5.2f} s ({min(t):.2f} - {max(t):.2f})" for t in runs.values()]
+                cells = [f"{statistics.median(w for w, _ in t):5.2f} s ({min(w for w, _ in t):.2f} - "
+                         f"{max(w for w, _ in t):.2f}), CPU {statistics.median(c for _, c in t):5.2f} s"
+                         for t in runs.values()]
                 print(f"  {label:<42} " + "  /  ".join(cells))
         recs = {name: phases(args.sequence, tmp / f"phases{i}", db, env) for i, (name, env) in enumerate(trees.items())}
     sim = next(iter(recs.values()))["simulated_s"]
-    print(f"where a run's time goes (one fresh process, {sim:.0f} s simulated), {' / '.join(trees)}:")
+    print(f"where a run's time goes (one fresh process, {sim:.0f} s simulated), wall and CPU, {' / '.join(trees)}:")
     for name in next(iter(recs.values()))["phases"]:
-        print(f"  {name:<42} " + "  /  ".join(f"{r['phases'].get(name, float('nan')):6.3f} s" for r in recs.values()))
+        print(f"  {name:<42} " + "  /  ".join("{:6.3f} s, CPU {:6.3f} s".format(*r["phases"].get(name, (0, 0)))
+                                              for r in recs.values()))
     print(f"reference after: a bare Python 1-D vehicle loop does {bare_loop_steps_per_s() / 1e6:.1f} M steps/s")
 
 
