@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
+import lark
 from lark import Lark, Token
 from lark.indenter import Indenter
 
@@ -48,27 +50,36 @@ class _MnvIndenter(Indenter):
 @lru_cache(maxsize=1)
 def parser() -> Lark:
     grammar = resources.files("maneuver.dsl").joinpath("mnv.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", postlex=_MnvIndenter(), propagate_positions=True,
-                maybe_placeholders=True, cache=_cache_file(grammar))
+    cache = _cache_file(grammar)
+    # a new cache file is written under a name of its own and renamed: a second maneuver starting at
+    # the same moment reads either no file or a whole one
+    partial = f"{cache}.{os.getpid()}.tmp" if cache and not os.path.exists(cache) else None
+    built = Lark(grammar, parser="lalr", postlex=_MnvIndenter(), propagate_positions=True,
+                 maybe_placeholders=True, cache=partial or cache)
+    if partial:
+        try:
+            os.replace(partial, cache)
+        except OSError:
+            pass
+    return built
 
 
 def _cache_file(grammar: str) -> str | bool:
     """Where lark keeps the built parser tables (building them takes a third of a second; loading them
-    milliseconds). lark checks the grammar's hash and its own version in the file and rebuilds a stale
-    one. The file is a pickle: it lives in the user's own cache folder (not /tmp, where another user
-    could plant one), and is not used when that folder is writable by others. One file per grammar, so
-    that two versions of maneuver side by side do not rebuild each other's."""
-    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "maneuver"
+    milliseconds): one file per grammar, lark and Python version, in which lark checks them again. The
+    file is a pickle: it lives in the user's own cache folder (not /tmp, where another user could plant
+    one), and is not used when that folder is writable by others."""
     try:
+        root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "maneuver"
         root.mkdir(mode=0o700, parents=True, exist_ok=True)
         st = root.stat()
-    except OSError:
+    except (OSError, RuntimeError):  # no home folder, or not ours to write: the tables are built each time
         return False
     getuid = getattr(os, "getuid", None)  # not on Windows, whose profile folders are the user's own
     if (getuid is not None and st.st_uid != getuid()) or st.st_mode & 0o022:
         return False
-    digest = hashlib.sha256(grammar.encode()).hexdigest()[:16]
-    return str(root / f"mnv-grammar-{digest}.lark-cache")
+    key = f"{grammar}\0{lark.__version__}\0{sys.version_info[:2]}"
+    return str(root / f"mnv-grammar-{hashlib.sha256(key.encode()).hexdigest()[:16]}.lark-cache")
 
 
 @lru_cache(maxsize=1)
