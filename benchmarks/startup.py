@@ -2,7 +2,7 @@
 
     python benchmarks/startup.py [SEQUENCE] [--repeat 5] [--phases-only] [--before REV]
 
-For the shipped coastdown (or SEQUENCE), the median wall time of `--repeat` fresh processes of
+For the shipped coastdown (or SEQUENCE), the median wall and CPU time of `--repeat` fresh processes of
 - `maneuver --version`,
 - `maneuver check SEQUENCE` (the editor's check on save: target under 0.5 s),
 - `maneuver run SEQUENCE` into a temporary folder (its progress lines and summary to a pipe), with
