@@ -64,3 +64,13 @@ def test_check_same_output_with_and_without_cache(tmp_path):
     assert list((tmp_path / "cache" / "maneuver").glob("mnv-grammar-*.lark-cache"))
     assert "error:" in runs[0].stderr + runs[0].stdout and runs[0].returncode != 0
     assert (runs[0].returncode, runs[0].stdout, runs[0].stderr) == (runs[1].returncode, runs[1].stdout, runs[1].stderr)
+
+
+def test_target_band_times_need_no_scipy():
+    """CD-2 is in closed form: a coastdown's targets import no scipy (scipy.optimize stays, for the fit)."""
+    code = ("import sys\nfrom maneuver.analysis import coastdown as cd\nfrom maneuver.sim.roadload import Coefficients\n"
+            "t = cd.target_band_times(Coefficients(142.0, -0.407, 0.0289), 1648.0, cd.band_edges(125/3.6, 15/3.6, 10/3.6))\n"
+            "print(len(t), sorted(m for m in sys.modules if m.split('.')[0] in ('scipy', 'numpy')))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT / "src")))
+    assert done.stdout.split() == ["11", "[]"], done.stdout + done.stderr
