@@ -7,8 +7,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from maneuver import cycles
 from maneuver.errors import SourceError, SourceNote, Span, located
 from maneuver.model import sequence as m
@@ -157,6 +155,8 @@ def timeouts(c: Context) -> None:
 def peak_power_W(veh, trace) -> tuple[float, float, float, float]:
     """FS-1 (docs/physics.md): the most power the trace asks at the wheels, (F_RL(v) + m_eff a) v,
     with a by central differences; -> (watts, time s, speed m/s, acceleration m/s^2)."""
+    import numpy as np  # here, not at the checker's start-up: only a sequence that drives a cycle needs it
+
     v = np.asarray(trace.speed_mps, dtype=float)
     t = np.asarray(trace.time_s, dtype=float)
     acc = np.gradient(v, t)
@@ -175,6 +175,8 @@ def rated_power_W(veh) -> float | None:
         return None
     if pt.type == "electric":
         return pt.motor_power_kW * 1e3 if pt.motor_power_kW else None
+    import numpy as np
+
     e = pt.engine
     n = np.linspace(e.full_load_rpm[0], min(e.full_load_rpm[-1], e.max_rpm), 400)
     return float(np.max(np.interp(n, e.full_load_rpm, e.full_load_Nm) * n * 2.0 * np.pi / 60.0))
