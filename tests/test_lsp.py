@@ -336,3 +336,17 @@ def test_formatting_through_the_server(tmp_path):
         assert any(msg.startswith("unknown keyword 'hodl'") for msg in messages), messages
 
     session(body)
+
+
+def test_the_editor_checks_with_the_labs_config(tmp_path, monkeypatch):
+    # a real bench a sequence names is refused unless the lab lists it: the editor says what check says
+    from maneuver.lang.diagnose import check_text
+
+    seq = tmp_path / "s.mnv"
+    text = f'vehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nbench can_2wd\nstep s:\n    hold 50 km/h for 10 s\n'
+    monkeypatch.setenv("MANEUVER_CONFIG", str(tmp_path / "none.toml"))
+    assert any("real bench" in str(e) for e in check_text(text, seq))
+    lab = tmp_path / "lab.toml"
+    lab.write_text('real_benches = ["can_2wd"]\nallow_paths = ["' + str(ROOT / "vehicles") + '"]\n')
+    monkeypatch.setenv("MANEUVER_CONFIG", str(lab))
+    assert not [e for e in check_text(text, seq) if "bench" in str(e)]

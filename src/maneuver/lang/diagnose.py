@@ -21,9 +21,12 @@ SOURCE = "maneuver"
 
 
 def check_text(text: str, path: Path) -> list[SourceError | ManeuverError]:
-    """Every error of a sequence's text as the checker reports it; [] when it is fine."""
+    """Every error of a sequence's text as the checker reports it; [] when it is fine. The lab's
+    config file (params/lab.py: its benches, limits, allowed folders) counts as for `maneuver check`."""
+    from maneuver.params.lab import load_lab
+
     try:
-        check_source(text, str(path))
+        check_source(text, str(path), lab=load_lab())
     except SourceErrors as e:
         return list(e.errors)
     except ManeuverError as e:
