@@ -1,25 +1,25 @@
-"""How close the coastdown's measured band times come to the analytic integral, and why not closer.
+"""How close the coastdown's measured band times come to the analytic integral.
 
     python benchmarks/band_times.py [--vehicle STEM ...]
 
 One coastdown from 125 to 15 km/h, noise off, on the virtual single-axle bench in speed control, at
-the default 10 ms control step with the plant at 10 ms and at 1 ms, and at 1 ms for both. Each band
-time is compared with CD-2's integral of m_eff dv / F_target(v). The errors are then set against the
-two discretisation terms that predict them (docs/physics.md, "CD-3: how exact"): both make the car
-decelerate faster than the road equation by a share of F'(v) / m_eff of the road-load force,
+the default steps (10 ms control, 1 ms physics), with the plant at 10 ms too, and at 1 ms for both.
+Each band time is compared with CD-2's integral of m_eff dv / F_target(v) (docs/physics.md, "CD-3:
+how exact"), and set beside the two discretisation terms that made the car decelerate faster than
+the road equation before the road model took its force at the step's middle and the physics step
+became 1 ms by default: a share of the road-load force
 
     epsilon(v) = F'(v) / m_eff x (dt / 2  +  2 h M_roll / m_eff)
 
 the first from XIL-3's explicit Euler step at the control step dt (the road model's force taken at
-the start of the step), the second from the inertia term of XIL-1: the drive's integral action,
-comparing the newest set point with the encoder one physics step h late, makes the rollers (and the
-wheels on them, M_roll = m_R + m_neutral) run 2 h ahead of the road model, so their inertial force is
-that of a deceleration 2 h later, which is smaller. A band time is then short by the integral of
-m_eff epsilon(v) / F(v) dv over the band. What is left after both is the rest (interpolating the
-crossings linearly between control steps is bounded by dt^2 F' / (8 m_eff) per crossing, below
-1e-6 % of a band).
+the start of the step: now at its middle, so this term is gone), the second from the inertia term of
+XIL-1: the drive's integral action, comparing the newest set point with the encoder one physics step
+h late, makes the rollers (and the wheels on them, M_roll = m_R + m_neutral) run 2 h ahead of the
+road model, so their inertial force is that of a deceleration 2 h later, which is smaller (a tenth
+at the 1 ms physics step of the 10 ms one). A band time was short by the integral of
+m_eff epsilon(v) / F(v) dv over the band. The crossings are interpolated linearly between control
+steps; that is bounded by dt^2 F' / (8 m_eff) per crossing, below 1e-6 % of a band.
 """
-
 from __future__ import annotations
 
 import argparse
@@ -43,8 +43,8 @@ step cd:
     hold 130 km/h for 2 s
     coastdown from 125 km/h to 15 km/h in bands of 10 km/h
 """
-STEPS = (("10 ms control, 10 ms physics (default)", 0.01, None),
-         ("10 ms control, 1 ms physics", 0.01, 0.001),
+STEPS = (("10 ms control, 1 ms physics (default)", 0.01, None),
+         ("10 ms control, 10 ms physics", 0.01, 0.01),
          ("1 ms control, 1 ms physics", 0.001, None))
 
 
@@ -58,7 +58,7 @@ def coastdown(vehicle: Path, dt: float, h: float | None):
 
 
 def predicted_pct(plan, hi: float, lo: float) -> tuple[float, float]:
-    """-> the two terms' band-time errors in %: XIL-3's Euler step, XIL-1's inertia lead."""
+    """-> the two terms' band-time errors in %: XIL-3's former Euler step, the rollers' lead."""
     veh, c = plan.vehicle, plan.vehicle.road_load.coefficients()
     m = veh.effective_mass_kg
     m_roll = plan.bench.roller_mass_kg + veh.neutral_inertia_on_rollers_kg
@@ -78,19 +78,17 @@ def report(vehicle: Path) -> None:
         plan, bands = coastdown(vehicle, dt, h)
         c, m = plan.vehicle.road_load.coefficients(), plan.vehicle.effective_mass_kg
         print(f"\n{label}")
-        print("| band km/h | measured - integral % | Euler step % | inertia lead % | rest % |")
-        print("|---|---|---|---|---|")
-        worst = worst_rest = 0.0
+        print("| band km/h | measured - integral % | former Euler step term % | lead term % |")
+        print("|---|---|---|---|")
+        worst = 0.0
         for b in bands:
             hi, lo = b["v_high_kmh"] / 3.6, b["v_low_kmh"] / 3.6
             exact = cd.band_time_exact(c, m, hi, lo)
             err = (b["t_measured_s"] - exact) / exact * 100.0
             euler, lead = predicted_pct(plan, hi, lo)
-            rest = err - euler - lead
-            worst, worst_rest = max(worst, abs(err)), max(worst_rest, abs(rest))
-            print(f"| {b['v_high_kmh']:.0f}-{b['v_low_kmh']:.0f} | {err:+.4f} | {euler:+.4f} | {lead:+.4f} | "
-                  f"{rest:+.4f} |")
-        print(f"worst |measured - integral| {worst:.4f} %; worst rest {worst_rest:.4f} %")
+            worst = max(worst, abs(err))
+            print(f"| {b['v_high_kmh']:.0f}-{b['v_low_kmh']:.0f} | {err:+.4f} | {euler:+.4f} | {lead:+.4f} |")
+        print(f"worst |measured - integral| {worst:.4f} %")
 
 
 def main() -> None:

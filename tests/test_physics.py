@@ -68,10 +68,11 @@ def test_coastdown_at_1ms_step_agrees_with_10ms(tmp_path):
 
 
 def test_physics_substeps_agree_with_the_plain_step(tmp_path):
-    """A 1 ms physics step under the 10 ms control step gives the same coastdown as 10 ms physics."""
-    sub = run(plan_from_text(COASTDOWN_ONLY, tmp_path, physics_step_s=0.001))
+    """A 1 ms physics step (the default) under the 10 ms control step gives the same coastdown as
+    10 ms physics."""
+    sub = run(plan_from_text(COASTDOWN_ONLY, tmp_path))
     assert sub.plan.physics_step_s == 0.001
-    plain = run(plan_from_text(COASTDOWN_ONLY, tmp_path))
+    plain = run(plan_from_text(COASTDOWN_ONLY, tmp_path, physics_step_s=0.01))
     t_sub = np.array([b["t_measured_s"] for b in sub.steps[0].coastdowns[0]["bands"]])
     t_plain = np.array([b["t_measured_s"] for b in plain.steps[0].coastdowns[0]["bands"]])
     assert np.max(np.abs(t_sub - t_plain) / t_plain) < 0.002
@@ -96,22 +97,20 @@ def test_default_band_width_is_10_kmh_at_run_time(tmp_path):
     assert [(b["v_high_kmh"], b["v_low_kmh"]) for b in bands] == [(125.0 - 10 * i, 115.0 - 10 * i) for i in range(11)]
 
 
-@pytest.mark.parametrize("physics_step_s", [None, 0.001])
-def test_band_time_errors_are_the_two_discretisation_terms(tmp_path, physics_step_s):
-    """docs/physics.md CD-3: at a 10 ms control step the band times come out short of the integral by
-    F'/m_eff x (dt/2 + 2 h M_roll/m_eff) of the force (XIL-3's Euler step; the rollers' lead in XIL-1),
-    and by nothing else to 0.002 %. A change to the road model or the drive shows here first."""
-    from scipy import integrate
-
-    plan = plan_from_text(COASTDOWN_ONLY, tmp_path, physics_step_s=physics_step_s)
+@pytest.mark.parametrize("timestep_s", [None, 0.001])
+def test_band_times_within_a_hundredth_of_a_percent_of_the_integral(tmp_path, timestep_s):
+    """docs/physics.md CD-3: with the road model's force at the middle of its step (XIL-3) and the
+    plant at its default 1 ms physics step, the band times are within 0.005 % of the integral at the
+    default 10 ms control step (and at 1 ms). The former terms, F'/m_eff x (dt/2 + 2 h M_roll/m_eff),
+    came to 0.0265 % on the first band at 10 ms physics, 0.0084 % at 1 ms with XIL-3's Euler step."""
+    plan = plan_from_text(COASTDOWN_ONLY, tmp_path, timestep_s=timestep_s)
+    assert plan.physics_step_s == 0.001
     bands = run(plan).steps[0].coastdowns[0]["bands"]
     veh, c = plan.vehicle, plan.vehicle.road_load.coefficients()
     m = veh.effective_mass_kg
-    k = plan.timestep_s / 2 + 2 * plan.physics_step_s * (plan.bench.roller_mass_kg + veh.neutral_inertia_on_rollers_kg) / m
-    _, a1, a2 = c.si()
+    assert len(bands) == 11
     for b in bands:
         hi, lo = b["v_high_kmh"] / 3.6, b["v_low_kmh"] / 3.6
         exact = cd.band_time_exact(c, m, hi, lo)
-        short, _ = integrate.quad(lambda v: k * (a1 + 2 * a2 * v) / c.force(v), lo, hi)
         measured_pct = (b["t_measured_s"] - exact) / exact * 100
-        assert measured_pct == pytest.approx(-short / exact * 100, abs=0.002), b
+        assert abs(measured_pct) <= 0.005, b

@@ -68,8 +68,11 @@ def _check_error(tmp_path, text, vehicle=MT, **kw) -> str:
 
 
 def test_checker_rejects_a_step_too_long_for_the_speed_controller(tmp_path):
-    msg = _check_error(tmp_path, "timestep 50 ms\nstep s:\n    hold 50 km/h for 10 s\n")
-    assert "seq.mnv:1:10: error: a physics step of 50 ms is too long for the bench's speed controller" in msg
+    msg = _check_error(tmp_path, "timestep 50 ms\nphysics step 50 ms\nstep s:\n    hold 50 km/h for 10 s\n")
+    assert "seq.mnv:2:14: error: a physics step of 50 ms is too long for the bench's speed controller" in msg
+    # by default the physics step is 1 ms (or the timestep's whole fraction below it): no error
+    assert plan_from_text("timestep 50 ms\nstep s:\n    hold 50 km/h for 1 s\n", tmp_path,
+                          vehicle=MT).physics_step_s == pytest.approx(0.001)
 
 
 def test_checker_rejects_a_coastdown_in_gear(tmp_path):

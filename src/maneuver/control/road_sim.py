@@ -4,7 +4,8 @@ Each control step the tyre force is derived from the load cell, the road-load ve
 advanced, and its speed becomes the roller set point (docs/physics.md, eqs. XIL-1..XIL-3):
 
     F_x    = F_cell + F_p,cal(v_fbk) + m_R a_set[k-1]        (load cell -> tyre force)
-    a      = (F_x - F_M,set(V) - F_dyno) / m_sim               (road equation; F_dyno: DRV-3)
+    a      = (F_x - F_M,set(V_mid) - F_dyno) / m_sim           (road equation; F_dyno: DRV-3;
+                                                               V_mid = V[k] + a[k-1] dt / 2)
     V[k+1] = V[k] + a dt                                       (set point for the rollers)
 
 Everything here is what a real bench knows: its calibrated loss, its roller inertia, the dyno set
@@ -51,7 +52,12 @@ class RoadLoadSimulator:
         fx = tyre_force(self.cal, self.m_roller, load_cell_N, v_fbk, self.a)
         V = self.V
         fn = self.force_fn
-        fm = self.s0 + (self.s1 + self.s2 * V) * V if fn is None else fn(V)
+        # F_M at the step's middle, predicted with the last acceleration (XIL-3): taken at its
+        # start, the model car would decelerate dt/2 F'(V)/m_sim faster than the road equation
+        Vm = V + 0.5 * self.a * self.dt
+        if Vm < 0.0:
+            Vm = 0.0
+        fm = self.s0 + (self.s1 + self.s2 * Vm) * Vm if fn is None else fn(Vm)
         a = (fx - fm - self.extra_N) / self.m_sim
         V += a * self.dt
         if V <= 0.0:  # the model car stops; it does not roll backwards

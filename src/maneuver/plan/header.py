@@ -4,12 +4,13 @@ recording rate, the vehicle, the bench and a saved calibration.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from maneuver.errors import ConfigFileError, PluginNotFound, SourceError, SourceErrors, Span, read_user_file
 from maneuver.model import sequence as m
 from maneuver.model.benches import LAYOUTS, bench_kind
-from maneuver.model.constants import DEFAULT_BENCH, DEFAULT_RECORD_HZ, DEFAULT_TIMESTEP_S
+from maneuver.model.constants import DEFAULT_BENCH, DEFAULT_PHYSICS_STEP_S, DEFAULT_RECORD_HZ, DEFAULT_TIMESTEP_S
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.tomlfile import locate
@@ -39,12 +40,17 @@ def _step_setting(c: Context, q: m.Quantity | None, override: float | None, defa
     return value
 
 
+def default_physics_step(dt: float) -> float:
+    """The longest whole fraction of the control step not above DEFAULT_PHYSICS_STEP_S."""
+    return dt / math.ceil(dt / DEFAULT_PHYSICS_STEP_S - 1e-9)
+
+
 def steps(c: Context, timestep_s: float | None, physics_step_s: float | None) -> tuple[float, float, float]:
     """-> the control step, the physics step of the plant (a whole fraction of it), the recording rate."""
     seq = c.seq
     dt = _step_setting(c, seq.timestep, timestep_s, DEFAULT_TIMESTEP_S, "timestep")
     c.dt = dt
-    h = _step_setting(c, seq.physics_step, physics_step_s, dt, "physics step")
+    h = _step_setting(c, seq.physics_step, physics_step_s, default_physics_step(dt), "physics step")
     if h > dt + 1e-12 or abs(dt / h - round(dt / h)) > 1e-6:
         span = seq.physics_step.span if (seq.physics_step is not None and physics_step_s is None) else _HEADER
         c.error(span, f"the physics step ({h * 1e3:g} ms) must divide the timestep ({dt * 1e3:g} ms) a whole "
