@@ -20,8 +20,8 @@ VEHICLES = ROOT / "vehicles"
 OUTPUTS = ("result.json", "recording.csv", "events.jsonl")
 
 # a driven cycle at a 1 ms physics step for each kind of powertrain (the substep loop with clutch,
-# converter and motor, the robot's shifts, brakes and regeneration), the dual load cell, and the
-# bench alone in force control
+# converter and motor, the robot's shifts, brakes and regeneration), the dual load cell, the bench
+# alone in force control, and the 4x4 bench
 RUNS = {
     "manual": ("hwfet.mnv", VEHICLES / "compact_1l0_mt.toml", ["--physics-step", "1ms"]),
     "automatic": ("hwfet.mnv", VEHICLES / "compact_1l0_at.toml", ["--physics-step", "1ms"]),
@@ -29,6 +29,10 @@ RUNS = {
     "shifts_by_rpm": (ROOT / "sequences" / "shift_quality.mnv", None, []),
     "dual_cell": (ROOT / "sequences" / "road_load_setting_van.mnv", None, []),
     "force_control": (ROOT / "sequences" / "calibrate_bench.mnv", None, []),
+    # the 4x4 bench's per-roller substeps and the per-wheel road model (tyre law, implicit wheels),
+    # on split friction and in a bend, at the default 1 ms physics step
+    "mu_split": (ROOT / "sequences" / "mu_split.mnv", None, []),
+    "cornering": (ROOT / "sequences" / "cornering.mnv", None, []),
 }
 HWFET = """sequence "HWFET"
 bench single_roller_2wd

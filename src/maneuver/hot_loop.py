@@ -16,8 +16,13 @@ from pathlib import Path
 MODULES = (
     "maneuver.sim.powertrain",
     "maneuver.sim.car",
+    "maneuver.sim.friction",
+    "maneuver.sim.wheels",
     "maneuver.bench.virtual",
+    "maneuver.bench.virtual4",
     "maneuver.bench.load_cell",
+    "maneuver.control.road_sim",
+    "maneuver.control.road4",
     "maneuver.driver.actuators",
     "maneuver.driver.robot",
 )

@@ -6,6 +6,8 @@ single-axle bench (BENCH-1..4, per roller); the car's four wheels turn on them (
 
 from __future__ import annotations
 
+from array import array
+
 import numpy as np
 
 from maneuver.bench.contract import Bench, bench_info
@@ -33,15 +35,28 @@ class VirtualMultiRollerBench(Bench):
         self._f_max = params.machine.force_limit_N
         rng = np.random.Generator(np.random.PCG64(seed))
         self._cells = [LoadCell(params.load_cell, rng, noise) for _ in self.groups]
+        # the layout as int arrays: each roller's wheels (in order), and how many of them are driven
+        self._roller_of = array("i", self.roller_of)
+        self._g_first = array("i", [sum(len(g) for g in self.groups[:j]) for j in range(len(self.groups))])
+        self._g_n = array("i", [len(g) for g in self.groups])
+        self._g_wheels = array("i", [i for g in self.groups for i in g])
+        self._g_driven = array("i", [sum(car.driven[i] for i in g) for g in self.groups])
         self._reset()
 
     def _reset(self) -> None:
         n = len(self.groups)
-        self.v = [0.0] * n
-        self.v_prev = [0.0] * n
-        self.integ = [0.0] * n
-        self.a = [0.0] * n
-        self.sp_prev = [0.0] * n
+        # per-roller state in arrays of doubles (typed views when compiled: substeps below)
+        self.v = array("d", bytes(8 * n))
+        self.v_prev = array("d", bytes(8 * n))
+        self.integ = array("d", bytes(8 * n))
+        self.a = array("d", bytes(8 * n))
+        self.sp_prev = array("d", bytes(8 * n))
+        self._set_v = array("d", bytes(8 * n))
+        self._set_a = array("d", bytes(8 * n))
+        self._f_m = array("d", bytes(8 * n))
+        self._wheel_v = array("d", bytes(32))
+        self._tyre = array("d", bytes(32))
+        self._hold = array("d", bytes(32))
         self.speeds = [0.0] * n  # encoder, one control step late
         self.cells = [0.0] * n
         self._last_v = [0.0] * n
@@ -69,58 +84,83 @@ class VirtualMultiRollerBench(Bench):
         self.step_each([set_speed_mps] * n, [set_accel_mps2] * n)
 
     def step_each(self, set_speeds: list[float], set_accels: list[float]) -> None:
-        n_sub = self.substeps
-        h = self.dt / n_sub
+        set_v, set_a = self._set_v, self._set_a
+        for j in range(len(set_v)):
+            set_v[j] = set_speeds[j]
+            set_a[j] = set_accels[j]
         c0, c1, c2 = self._cal
         p0, p1, p2 = self._p
-        car = self.car
-        m_w = car.wheel_mass_kg
-        f_m = [0.0] * len(self.groups)
-        dist = 0.0
-        for k in range(1, n_sub + 1):
-            wheel_v = self.wheel_speeds()
-            a_mean = sum(self.a) / len(self.a)
-            tyre, hold = car.wheel_forces(wheel_v, a_mean, h)
-            for j, g in enumerate(self.groups):
-                sp0 = self.sp_prev[j]
-                sp = sp0 + (set_speeds[j] - sp0) * k / n_sub
-                e = sp - self.v_prev[j]
-                f = self._m * set_accels[j] + c0 + (c1 + c2 * sp) * sp + self._kp * e + self._ki * self.integ[j]
-                if f > self._f_max:
-                    f = self._f_max
-                elif f < -self._f_max:
-                    f = -self._f_max
-                else:
-                    self.integ[j] += e * h
-                v = self.v[j]
-                loss = 0.0
-                if v > 0.0:
-                    f0 = p0 if v >= STANDSTILL_MPS else p0 * v / STANDSTILL_MPS
-                    loss = f0 + (p1 + p2 * v) * v
-                net = f + sum(tyre[i] for i in g) - loss
-                held = sum(hold[i] for i in g)
-                if held > 0.0 and abs(net) <= held:  # braked wheels standing on it hold the roller
-                    a = 0.0
-                    v_new = 0.0
-                else:
-                    if held > 0.0:
-                        net -= held if net > 0.0 else -held
-                    m_turning = m_w * len(g) + car.coupled_now_kg * sum(car.driven[i] for i in g)
-                    a = net / (self._m + m_turning)
-                    v_new = max(0.0, v + a * h)
-                self.a[j] = a
-                self.v_prev[j] = v
-                self.v[j] = v_new
-                f_m[j] = f
-            dist += sum(self.v) / len(self.v) * h
-        self.sp_prev = list(set_speeds)
+        dist = substeps(self.substeps, self.dt / self.substeps, self.car, self.v, self.v_prev, self.a, self.integ,
+                        self.sp_prev, set_v, set_a, self._f_m, self._wheel_v, self._tyre, self._hold,
+                        self._roller_of, self._g_first, self._g_n, self._g_wheels, self._g_driven, self._m,
+                        c0, c1, c2, p0, p1, p2, self._kp, self._ki, self._f_max)
+        self.sp_prev[:] = set_v
         self.distance_m += dist
         self.speeds = self._last_v  # the encoder: the speed at the end of the previous control step
         self._last_v = list(self.v)
-        self.cells = [cell.read(-f) for cell, f in zip(self._cells, f_m)]
+        self.cells = [cell.read(-f) for cell, f in zip(self._cells, self._f_m)]
         self.speed_mps = sum(self.speeds) / len(self.speeds)
         self.load_cell_N = sum(self.cells)
 
     def close(self) -> None:
         """Rollers to rest; safe to call twice."""
         self._reset()
+
+
+def substeps(n_sub, h, car, v, v_prev, a, integ, sp_prev, set_v, set_a, f_m, wheel_v, tyre, hold, roller_of,
+             g_first, g_n, g_wheels, g_driven, m_roller, c0, c1, c2, p0, p1, p2, kp, ki, f_max):
+    """The physics steps of one control period on every roller (BENCH-1..4 per roller, CAR-5): each
+    roller's drive (feed-forward and PI, its force limit), the car's forces at each wheel, the
+    rollers with the wheels on them (a braked standing wheel holds its roller). The per-roller state
+    (v, v_prev, a, integ) is advanced in place, f_m gets each machine's force; -> distance (m)."""
+    nr = len(v)
+    m_w = car.wheel_mass_kg
+    v_still = STANDSTILL_MPS
+    dist = 0.0
+    for k in range(1, n_sub + 1):
+        for i in range(4):
+            wheel_v[i] = v[roller_of[i]]
+        a_sum = 0.0
+        for j in range(nr):
+            a_sum += a[j]
+        car.wheel_forces_into(wheel_v, a_sum / nr, h, tyre, hold)
+        for j in range(nr):
+            sp0 = sp_prev[j]
+            sp = sp0 + (set_v[j] - sp0) * k / n_sub
+            e = sp - v_prev[j]
+            f = m_roller * set_a[j] + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ[j]
+            if f > f_max:
+                f = f_max
+            elif f < -f_max:
+                f = -f_max
+            else:
+                integ[j] += e * h
+            vj = v[j]
+            loss = 0.0
+            if vj > 0.0:
+                f0 = p0 if vj >= v_still else p0 * vj / v_still
+                loss = f0 + (p1 + p2 * vj) * vj
+            t_sum = 0.0
+            held = 0.0
+            for q in range(g_first[j], g_first[j] + g_n[j]):
+                t_sum += tyre[g_wheels[q]]
+                held += hold[g_wheels[q]]
+            net = f + t_sum - loss
+            if held > 0.0 and abs(net) <= held:  # braked wheels standing on it hold the roller
+                aj = 0.0
+                v_new = 0.0
+            else:
+                if held > 0.0:
+                    net -= held if net > 0.0 else -held
+                m_turning = m_w * g_n[j] + car.coupled_now_kg * g_driven[j]
+                aj = net / (m_roller + m_turning)
+                v_new = max(0.0, vj + aj * h)
+            a[j] = aj
+            v_prev[j] = vj
+            v[j] = v_new
+            f_m[j] = f
+        v_sum = 0.0
+        for j in range(nr):
+            v_sum += v[j]
+        dist += v_sum / nr * h
+    return dist

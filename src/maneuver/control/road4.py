@@ -16,15 +16,21 @@ Each control step (docs/physics.md WH-5, XIL-4):
 
 from __future__ import annotations
 
+from array import array
+
 from maneuver.params.vehicle import Vehicle
-from maneuver.sim import wheels as wh
+from maneuver.control.road_sim import tyre_force
+from maneuver.sim.friction import force_and_slope
+from maneuver.sim.wheels import normal_loads, path_speeds, slip, surface_law
 from maneuver.sim.environment import Environment
 from maneuver.sim.physical_load import PhysicalRoadLoad
-from maneuver.control.road_sim import tyre_force
 from maneuver.sim.roadload import Coefficients
 
 
 class FourWheelRoadModel:
+    """Compiled with road4.pxd's C types; the per-wheel state is in arrays of doubles (front left,
+    front right, rear left, rear right), the per-roller set accelerations too."""
+
     def __init__(self, vehicle: Vehicle, env: Environment, groups, roller_mass_kg: float,
                  calibration: Coefficients, roller_radius_m: float, wheel_mass_kg: float, inertia_kg: float,
                  dt: float, locked_axles: tuple[bool, bool] = (False, False), a_max: float = 20.0):
@@ -43,81 +49,154 @@ class FourWheelRoadModel:
         self.m_tyre = wheel_mass_kg
         self.a_max = a_max
         self.locked = locked_axles
+        self._locked_front, self._locked_rear = bool(locked_axles[0]), bool(locked_axles[1])
+        self._share, self._cog_m = ph.front_axle_load_share, ph.cog_height_m
+        self._wheelbase_m, self._track_m = ph.wheelbase_m, ph.track_width_m
+        # each roller's wheels, in order, as int arrays
+        self._g_first = array("i", [sum(len(g) for g in groups[:j]) for j in range(len(groups))])
+        self._g_n = array("i", [len(g) for g in groups])
+        self._g_wheels = array("i", [i for g in groups for i in g])
         self.V = 0.0
         self.a = 0.0
-        self.w = [0.0] * 4  # virtual wheel surface speeds
-        self.a_w = [0.0] * 4
-        self.a_roll = [0.0] * len(groups)
-        self.slip = [0.0] * 4
-        self.fz = [0.0] * 4
-        self.f_tyre = [0.0] * 4
-        self.path = [0.0] * 4
+        self.w = _zeros(4)  # virtual wheel surface speeds
+        self.a_w = _zeros(4)
+        self.a_roll = _zeros(len(groups))
+        self.slip = _zeros(4)
+        self.fz = _zeros(4)
+        self.f_tyre = _zeros(4)
+        self.path = _zeros(4)
+        self._drive, self._slope, self._new_w = _zeros(4), _zeros(4), _zeros(4)
+        # the tyre law under each wheel (c1..c5), looked up again when the sequence changes a surface
+        self._surface = [None] * 4
+        self._coef = _zeros(20)
+        self._views()
         self.extra_N = 0.0
         self.force_N = 0.0
 
+    def _views(self) -> None:
+        """(compiled: typed views of the state arrays; interpreted: the arrays themselves)"""
+        self._w, self._a_w, self._a_roll, self._slip = self.w, self.a_w, self.a_roll, self.slip
+        self._fz, self._f_tyre, self._path = self.fz, self.f_tyre, self.path
+
     def reset(self, v: float) -> None:
         self.V = v
-        self.w = [v] * 4
         self.a = 0.0
-        self.a_w = [0.0] * 4
-        self.a_roll = [0.0] * len(self.groups)
+        for i in range(4):
+            self.w[i] = v
+            self.a_w[i] = 0.0
+        for j in range(len(self.a_roll)):
+            self.a_roll[j] = 0.0
+
+    def _tyre_laws(self) -> None:
+        """c1..c5 of the surface under each wheel, when the sequence has changed one."""
+        surfaces = self.env.surface
+        for i in range(4):
+            x = surfaces[i]
+            if x is not self._surface[i]:
+                self._surface[i] = x
+                for k, c in enumerate(surface_law(x).coefficients()):
+                    self._coef[5 * i + k] = c
 
     def update(self, cells: list[float], speeds: list[float]) -> list[float]:
         """One control step: load cells and encoders of each roller -> set points of each roller."""
-        ph, env, h = self.ph, self.env, self.dt
+        self._tyre_laws()
+        h = self.dt
         m = self.load.mass_kg()
-        # 1. drive force of each wheel
-        drive = [0.0] * 4
+        self.force_N = self._drive_forces(cells, speeds)
+        self._tyres(m)
+        self._wheels(h)
+        # 4. the body: tyre forces less the road load (the drum estimate was added to the wheels)
+        f_tyre = self._f_tyre
+        f_road = self.load.road_force(self.V) + self.extra_N
+        self.a = (0.0 + f_tyre[0] + f_tyre[1] + f_tyre[2] + f_tyre[3] - f_road) / self.m_body  # as sum()
+        self.V = max(0.0, self.V + self.a * h)
+        # 5. one set point per roller: the mean of the virtual wheels it carries
+        return self._set_points()
+
+    def _drive_forces(self, cells, speeds) -> float:
+        """1. each wheel's drive force from its roller's load cell (XIL-1), its inertia and its share
+        of the drum-loss estimate; -> the sum of the rollers' tyre forces."""
+        cal = self.cal
+        m_roller, m_wheel = self.m_roller, self.m_tyre + self._extra
+        w, a_w, a_roll, drive = self._w, self._a_w, self._a_roll, self._drive
         total_fx = 0.0
-        for j, g in enumerate(self.groups):
+        for j in range(len(self.groups)):
             v = speeds[j]
-            fx = tyre_force(self.cal, self.m_roller, cells[j], v, self.a_roll[j])
+            fx = tyre_force(cal, m_roller, cells[j], v, a_roll[j])  # XIL-1
             total_fx += fx
-            for i in g:
-                est = self.load.car_on_rollers_estimate(max(self.w[i], 0.0)) / 4.0
+            n = self._g_n[j]
+            for q in range(self._g_first[j], self._g_first[j] + n):
+                i = self._g_wheels[q]
+                est = self.load.car_on_rollers_estimate(max(w[i], 0.0)) / 4.0
                 # the roller's share of the virtual wheel's inertia is fed by its own inertial force:
                 # at a steady acceleration the tyre then passes what the wheel alone would pass
-                drive[i] = fx / len(g) + (self.m_tyre + self._extra) * self.a_w[i] + est
-        self.force_N = total_fx
-        # 2. loads, paths, slip, tyre forces
-        a_y = self.V * self.V / env.bend_radius_m if env.bend_radius_m > 0.0 else 0.0
-        self.fz = wh.normal_loads(m, ph.front_axle_load_share, self.a, a_y if env.bend_left else -a_y,
-                                  ph.cog_height_m, ph.wheelbase_m, ph.track_width_m)
-        self.path = wh.path_speeds(self.V, env.bend_radius_m, env.bend_left, ph.track_width_m)
-        forces, slopes = [0.0] * 4, [0.0] * 4
+                drive[i] = fx / n + m_wheel * a_w[i] + est
+        return total_fx
+
+    def _tyres(self, m: float) -> None:
+        """2. normal loads (WH-1), wheel paths (WH-2), slip (WH-3) and tyre forces (WH-4)."""
+        env = self.env
+        V = self.V
+        radius = env.bend_radius_m
+        left = env.bend_left
+        a_y = V * V / radius if radius > 0.0 else 0.0
+        fz = normal_loads(m, self._share, self.a, a_y if left else -a_y, self._cog_m, self._wheelbase_m,
+                             self._track_m)
+        path = path_speeds(V, radius, left, self._track_m)
+        w, slips, coef = self._w, self._slip, self._coef
         for i in range(4):
-            self.slip[i] = wh.slip(self.w[i], self.path[i])
-            forces[i], slopes[i] = wh.tyre_force(env.surface[i], self.slip[i], self.path[i], self.fz[i])
-        self.f_tyre = forces
-        # 3. the wheels, implicitly: w' = w + h (D - F - k (w' - w)) / m_w
-        new_w = list(self.w)
-        for axle, (a, b) in enumerate(((0, 1), (2, 3))):
-            if self.locked[axle]:
+            self._fz[i] = fz[i]
+            self._path[i] = path[i]
+            s = slip(w[i], path[i])
+            slips[i] = s
+            k = 5 * i
+            self._f_tyre[i], self._slope[i] = force_and_slope(
+                coef[k], coef[k + 1], coef[k + 2], coef[k + 3], coef[k + 4], s, path[i], fz[i])
+
+    def _wheels(self, h: float) -> None:
+        """3. the wheels, implicitly: w' = w + h (D - F - k (w' - w)) / m_w; a locked differential
+        makes an axle's two wheels one; then the tyre forces at the new wheel speeds."""
+        w, new_w, drive, forces, slopes = self._w, self._new_w, self._drive, self._f_tyre, self._slope
+        m_w = self.m_w
+        for i in range(4):
+            new_w[i] = w[i]
+        for a in range(0, 4, 2):
+            b = a + 1
+            if (self._locked_front if a == 0 else self._locked_rear):
                 dw = h * (drive[a] + drive[b] - forces[a] - forces[b]) / (
-                    2 * self.m_w + h * (max(0.0, slopes[a]) + max(0.0, slopes[b])))
+                    2 * m_w + h * (max(0.0, slopes[a]) + max(0.0, slopes[b])))
                 new_w[a] += dw
                 new_w[b] += dw
             else:
-                for i in (a, b):
-                    new_w[i] += h * (drive[i] - forces[i]) / (self.m_w + h * max(0.0, slopes[i]))
+                new_w[a] += h * (drive[a] - forces[a]) / (m_w + h * max(0.0, slopes[a]))
+                new_w[b] += h * (drive[b] - forces[b]) / (m_w + h * max(0.0, slopes[b]))
         # a roller cannot spin faster than its machine can accelerate it (seed 000: a free-spinning
         # roller on ice accelerates at about 10 m/s^2): the virtual wheel is held to that
         lim = self.a_max * h
-        new_w = [max(0.0, o + max(-lim, min(lim, n - o))) for n, o in zip(new_w, self.w)]
-        # the tyre forces at the new wheel speeds (the implicit step's linearisation): the body gets
-        # exactly what the wheels gave up, so the step adds no inertia of its own
-        forces = [f + max(0.0, k) * (n - o) for f, k, n, o in zip(forces, slopes, new_w, self.w)]
-        self.f_tyre = forces
-        self.a_w = [(n - o) / h for n, o in zip(new_w, self.w)]
-        self.w = new_w
-        # 4. the body: tyre forces less the road load (the drum estimate was added to the wheels)
-        f_road = self.load.road_force(self.V) + self.extra_N
-        self.a = (sum(forces) - f_road) / self.m_body
-        self.V = max(0.0, self.V + self.a * h)
-        # 5. one set point per roller: the mean of the virtual wheels it carries
+        a_w = self._a_w
+        for i in range(4):
+            o = w[i]
+            n = max(0.0, o + max(-lim, min(lim, new_w[i] - o)))
+            # the tyre force at the new wheel speed (the implicit step's linearisation): the body gets
+            # exactly what the wheels gave up, so the step adds no inertia of its own
+            forces[i] = forces[i] + max(0.0, slopes[i]) * (n - o)
+            a_w[i] = (n - o) / h
+            w[i] = n
+
+    def _set_points(self) -> list[float]:
+        w, a_w, a_roll = self._w, self._a_w, self._a_roll
         out = []
-        for j, g in enumerate(self.groups):
-            sp = sum(self.w[i] for i in g) / len(g)
-            out.append(sp)
-            self.a_roll[j] = sum(self.a_w[i] for i in g) / len(g)
+        for j in range(len(self.groups)):
+            n = self._g_n[j]
+            sp = 0.0
+            acc = 0.0
+            for q in range(self._g_first[j], self._g_first[j] + n):
+                sp += w[self._g_wheels[q]]
+                acc += a_w[self._g_wheels[q]]
+            out.append(sp / n)
+            a_roll[j] = acc / n
         return out
+
+
+def _zeros(n: int) -> array:
+    return array("d", bytes(8 * n))

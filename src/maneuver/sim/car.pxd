@@ -13,3 +13,19 @@ cdef class CarOnRollers:
 
     @cython.locals(f=double, m=double, b=double, fb=double, regen=double, ept=ElectricPowertrain)
     cpdef (double, double) drive(self, double v, double a_prev, double dt)
+
+
+cdef class FourWheelCar:
+    cdef public object vehicle, driven, extra_brake
+    cdef public CarOnRollers inner
+    cdef public double wheel_mass_kg, coupled_mass_kg, brake_max_N, coupled_now_kg
+    cdef public int n_driven
+    cdef double[::1] _driven, _brake_share, _extra_brake
+    cdef double _l0, _l1, _l2
+
+    @cython.locals(inner=CarOnRollers, drv="double[::1]", share="double[::1]", extra="double[::1]",
+                   v_sum=double, v_carrier=double, pt=_Base, f_drive=double, m_gear=double, per=double,
+                   l0=double, l1=double, l2=double, brake=double, b_max=double, i=Py_ssize_t, v=double,
+                   f=double, b=double, fb=double, c0=double)
+    cpdef void wheel_forces_into(self, double[::1] speeds, double a, double dt, double[::1] out,
+                                 double[::1] hold)

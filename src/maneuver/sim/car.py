@@ -7,6 +7,7 @@ Its actuator inputs (pedal, brake, clutch, gear) are written by the driver robot
 
 from __future__ import annotations
 
+from array import array
 from typing import TYPE_CHECKING
 
 from maneuver.sim import powertrain as ptm
@@ -105,7 +106,7 @@ class FourWheelCar:
     through each axle's differential, equally between its two wheels (an open differential passes the
     same torque to both sides, whatever their speeds). The service brake acts per wheel, front and
     rear in the ratio of the static axle loads; `extra_brake` holds a pressure per wheel set by the
-    sequence (a blocked wheel). CAR-5.
+    sequence (a blocked wheel). CAR-5. Compiled with car.pxd's C types: per-wheel state in arrays.
     """
 
     def __init__(self, vehicle: Vehicle):
@@ -114,15 +115,17 @@ class FourWheelCar:
         ph = vehicle.physical
         self.driven = driven_wheels(vehicle)
         n = sum(self.driven)
+        self._driven = array("d", [1.0 if d else 0.0 for d in self.driven])
         self.wheel_mass_kg = wheel_mass_kg(vehicle)
         # what else turns with the driven wheels in neutral (an electric motor), per driven wheel
         self.coupled_mass_kg = (vehicle.neutral_inertia_on_rollers_kg - n * self.wheel_mass_kg) / n
         self.brake_max_N = brake_force_on_rollers_N(vehicle, all_wheels=True)
         share = ph.front_axle_load_share
-        self.brake_share = [share / 2, share / 2, (1 - share) / 2, (1 - share) / 2]
-        self.extra_brake = [0.0, 0.0, 0.0, 0.0]
+        self._brake_share = array("d", [share / 2, share / 2, (1 - share) / 2, (1 - share) / 2])
+        self.extra_brake = array("d", [0.0, 0.0, 0.0, 0.0])  # written per wheel by the sequence
+        self._extra_brake = self.extra_brake  # (compiled: a typed view of the same numbers)
         c0, c1, c2 = vehicle.losses_on_rollers().si()
-        self.loss = (c0 / 4, c1 / 4, c2 / 4)  # the car's own losses on the rollers, per wheel
+        self._l0, self._l1, self._l2 = c0 / 4, c1 / 4, c2 / 4  # the car's own losses on the rollers, per wheel
         self.n_driven = n
         self.coupled_now_kg = self.coupled_mass_kg
 
@@ -154,31 +157,44 @@ class FourWheelCar:
     def engine_rpm(self) -> float:
         return self.inner.engine_rpm
 
-    def wheel_forces(self, speeds: list[float], a: float, dt: float) -> tuple[list[float], list[float]]:
-        """CAR-5: drive minus brake minus own loss at each tyre (N), for the wheel speeds given, and
-        for a standing wheel the braking force that holds it (static friction: the bench decides)."""
+    def wheel_forces(self, speeds, a: float, dt: float) -> tuple[list[float], list[float]]:
+        """CAR-5 for the wheel speeds given: (drive minus brake minus own loss at each tyre N, the
+        braking force that holds each standing wheel N); see wheel_forces_into."""
+        v, out, hold = array("d", speeds), array("d", bytes(32)), array("d", bytes(32))
+        self.wheel_forces_into(v, a, dt, out, hold)
+        return list(out), list(hold)
+
+    def wheel_forces_into(self, speeds, a: float, dt: float, out, hold) -> None:
+        """CAR-5: drive minus brake minus own loss at each tyre (N) into `out`, for the wheel speeds
+        given, and for a standing wheel the braking force that holds it into `hold` (static friction:
+        the bench decides). Four wheels, in arrays of doubles."""
         inner = self.inner
-        driven = [v for v, d in zip(speeds, self.driven) if d]
-        v_carrier = sum(driven) / len(driven)
-        if inner.pt is not None:
-            f_drive, m_gear = inner.pt.drive(v_carrier, a, dt)
+        drv = self._driven
+        v_sum = 0.0
+        for i in range(4):
+            if drv[i] != 0.0:
+                v_sum += speeds[i]
+        v_carrier = v_sum / self.n_driven
+        pt = inner.pt
+        if pt is not None:
+            f_drive, m_gear = pt.drive(v_carrier, a, dt)
         else:
             f_drive = m_gear = 0.0
         self.coupled_now_kg = self.coupled_mass_kg + m_gear / self.n_driven  # per driven wheel
         per = f_drive / self.n_driven
-        out, hold = [], []
-        l0, l1, l2 = self.loss
-        for i, v in enumerate(speeds):
-            f = per if self.driven[i] else 0.0
-            b = inner.brake * self.brake_share[i] + self.extra_brake[i] * 0.5
-            fb = b * self.brake_max_N if b > 0.0 else 0.0
+        l0, l1, l2 = self._l0, self._l1, self._l2
+        brake, share, extra, b_max = inner.brake, self._brake_share, self._extra_brake, self.brake_max_N
+        for i in range(4):
+            v = speeds[i]
+            f = per if drv[i] != 0.0 else 0.0
+            b = brake * share[i] + extra[i] * 0.5
+            fb = b * b_max if b > 0.0 else 0.0
             if v < STANDSTILL_MPS:  # a standing wheel: the brake holds it, up to its force
-                hold.append(fb)
+                hold[i] = fb
             else:
-                hold.append(0.0)
+                hold[i] = 0.0
                 f -= fb
             if v > 0.0:
                 c0 = l0 if v >= STANDSTILL_MPS else l0 * v / STANDSTILL_MPS
                 f -= c0 + (l1 + l2 * v) * v
-            out.append(f)
-        return out, hold
+            out[i] = f

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from maneuver.sim import friction
+
 
 @dataclass(frozen=True, slots=True)
 class Surface:
@@ -21,10 +23,11 @@ class Surface:
     c5_per_kN2: float = 0.00015
 
     def mu(self, slip: float, v: float = 0.0, fz_N: float = 0.0) -> float:
-        s = abs(slip)
-        base = self.c1 * (1.0 - math.exp(-self.c2 * s)) - self.c3 * s
-        kn = fz_N / 1000.0
-        return math.copysign(base * math.exp(-self.c4_s_per_m * s * v) * (1.0 - self.c5_per_kN2 * kn * kn), slip)
+        return friction.mu(self.c1, self.c2, self.c3, self.c4_s_per_m, self.c5_per_kN2, slip, v, fz_N)
+
+    def coefficients(self) -> tuple[float, float, float, float, float]:
+        """c1..c5, as sim/friction.py takes them."""
+        return self.c1, self.c2, self.c3, self.c4_s_per_m, self.c5_per_kN2
 
     def peak_slip(self) -> float | None:
         """Where d mu / ds = 0 (c4 = c5 = 0): s* = ln(c1 c2 / c3) / c2; none when c3 = 0."""

@@ -6,11 +6,12 @@ Wheel order everywhere: front left, front right, rear left, rear right.
 
 from __future__ import annotations
 
+from maneuver.sim import friction
 from maneuver.sim.environment import G
+from maneuver.sim.friction import V_MIN_SLIP
 from maneuver.sim.tyre import SURFACES
 
 LEFT = (True, False, True, False)
-V_MIN_SLIP = 1.0  # m/s: slip is taken against at least this speed, so it stays finite when moving off
 
 
 def normal_loads(m: float, share_front: float, a_x: float, a_y_left: float, h: float, wheelbase: float,
@@ -38,11 +39,12 @@ def slip(wheel_speed: float, path_speed: float) -> float:
     return (wheel_speed - path_speed) / max(abs(path_speed), V_MIN_SLIP)
 
 
+def surface_law(surface):
+    """The Surface of a preset's name, or the Surface given (raw coefficients)."""
+    return SURFACES[surface] if isinstance(surface, str) else surface
+
+
 def tyre_force(surface, s: float, v: float, fz: float) -> tuple[float, float]:
     """WH-4: F = mu(s) Fz, and dF/d(w r) for the implicit wheel update. `surface`: a preset's name
     or a Surface with raw coefficients."""
-    surf = SURFACES[surface] if isinstance(surface, str) else surface
-    f = surf.mu(s, v, fz) * fz
-    eps = 1e-4
-    df_ds = (surf.mu(s + eps, v, fz) - surf.mu(s - eps, v, fz)) / (2 * eps) * fz
-    return f, df_ds / max(abs(v), V_MIN_SLIP)
+    return friction.force_and_slope(*surface_law(surface).coefficients(), s, v, fz)

@@ -1,0 +1,12 @@
+# C types for wheels.py when Cython compiles it (pure-Python mode: the .py is the source).
+cimport cython
+
+
+@cython.locals(fz_front=double, fz_rear=double, lat=double)
+cpdef list normal_loads(double m, double share_front, double a_x, double a_y_left, double h, double wheelbase,
+                        double track)
+
+@cython.locals(inner=double, outer=double)
+cpdef list path_speeds(double v, double radius, bint left, double track)
+
+cpdef double slip(double wheel_speed, double path_speed)
