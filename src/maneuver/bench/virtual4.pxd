@@ -5,13 +5,20 @@ cimport cython
 from maneuver.sim.car cimport FourWheelCar
 
 
-@cython.locals(nr=Py_ssize_t, m_w=double, v_still=double, dist=double, k=int, i=Py_ssize_t, j=Py_ssize_t,
-               q=Py_ssize_t, a_sum=double, sp0=double, sp=double, e=double, f=double, vj=double, loss=double,
-               f0=double, t_sum=double, held=double, net=double, aj=double, v_new=double, m_turning=double,
-               v_sum=double)
-cpdef double substeps(int n_sub, double h, FourWheelCar car, double[::1] v, double[::1] v_prev, double[::1] a,
-                      double[::1] integ, double[::1] sp_prev, double[::1] set_v, double[::1] set_a,
-                      double[::1] f_m, double[::1] wheel_v, double[::1] tyre, double[::1] hold,
-                      int[::1] roller_of, int[::1] g_first, int[::1] g_n, int[::1] g_wheels, int[::1] g_driven,
-                      double m_roller, double c0, double c1, double c2, double p0, double p1, double p2,
-                      double kp, double ki, double f_max)
+cdef class Rollers:
+    cdef public Py_ssize_t n
+    cdef public double[::1] v, v_prev, a, integ, sp_prev, set_v, set_a, f_m, wheel_v, tyre, hold
+    cdef public int[::1] roller_of, g_first, g_n, g_wheels, g_driven
+    cdef public double m_roller, p0, p1, p2, kp, ki, f_max
+
+    @cython.locals(nr=Py_ssize_t, v="double[::1]", v_prev="double[::1]", a="double[::1]", integ="double[::1]",
+                   sp_prev="double[::1]", set_v="double[::1]", set_a="double[::1]", f_m="double[::1]",
+                   wheel_v="double[::1]", tyre="double[::1]", hold="double[::1]", roller_of="int[::1]",
+                   g_first="int[::1]", g_n="int[::1]", g_wheels="int[::1]", g_driven="int[::1]",
+                   m_roller=double, p0=double, p1=double, p2=double, kp=double, ki=double, f_max=double,
+                   m_w=double, v_still=double, dist=double, k=int, i=Py_ssize_t, j=Py_ssize_t,
+                   q=Py_ssize_t, a_sum=double, sp0=double, sp=double, e=double, f=double, vj=double,
+                   loss=double, f0=double, t_sum=double, held=double, net=double, aj=double, v_new=double,
+                   m_turning=double, v_sum=double)
+    cpdef double advance(self, int n_sub, double h, FourWheelCar car, object set_speeds, object set_accels,
+                         double c0, double c1, double c2)

@@ -35,28 +35,13 @@ class VirtualMultiRollerBench(Bench):
         self._f_max = params.machine.force_limit_N
         rng = np.random.Generator(np.random.PCG64(seed))
         self._cells = [LoadCell(params.load_cell, rng, noise) for _ in self.groups]
-        # the layout as int arrays: each roller's wheels (in order), and how many of them are driven
-        self._roller_of = array("i", self.roller_of)
-        self._g_first = array("i", [sum(len(g) for g in self.groups[:j]) for j in range(len(self.groups))])
-        self._g_n = array("i", [len(g) for g in self.groups])
-        self._g_wheels = array("i", [i for g in self.groups for i in g])
-        self._g_driven = array("i", [sum(car.driven[i] for i in g) for g in self.groups])
         self._reset()
 
     def _reset(self) -> None:
         n = len(self.groups)
-        # per-roller state in arrays of doubles (typed views when compiled: substeps below)
-        self.v = array("d", bytes(8 * n))
-        self.v_prev = array("d", bytes(8 * n))
-        self.integ = array("d", bytes(8 * n))
-        self.a = array("d", bytes(8 * n))
-        self.sp_prev = array("d", bytes(8 * n))
-        self._set_v = array("d", bytes(8 * n))
-        self._set_a = array("d", bytes(8 * n))
-        self._f_m = array("d", bytes(8 * n))
-        self._wheel_v = array("d", bytes(32))
-        self._tyre = array("d", bytes(32))
-        self._hold = array("d", bytes(32))
+        p0, p1, p2 = self._p
+        self._rollers = Rollers(self.groups, self.roller_of, self.car.driven, self._m, p0, p1, p2, self._kp,
+                                self._ki, self._f_max)
         self.speeds = [0.0] * n  # encoder, one control step late
         self.cells = [0.0] * n
         self._last_v = [0.0] * n
@@ -74,9 +59,15 @@ class VirtualMultiRollerBench(Bench):
     def set_gear(self, gear: int) -> None:
         self.car.set_gear(gear)
 
+    @property
+    def v(self) -> list[float]:
+        """The true surface speed of each roller."""
+        return list(self._rollers.v)
+
     def wheel_speeds(self) -> list[float]:
         """The true surface speed under each wheel."""
-        return [self.v[j] for j in self.roller_of]
+        v = self._rollers.v
+        return [v[j] for j in self.roller_of]
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """The contract's single set point: every roller at the same speed (motoring)."""
@@ -84,21 +75,13 @@ class VirtualMultiRollerBench(Bench):
         self.step_each([set_speed_mps] * n, [set_accel_mps2] * n)
 
     def step_each(self, set_speeds: list[float], set_accels: list[float]) -> None:
-        set_v, set_a = self._set_v, self._set_a
-        for j in range(len(set_v)):
-            set_v[j] = set_speeds[j]
-            set_a[j] = set_accels[j]
         c0, c1, c2 = self._cal
-        p0, p1, p2 = self._p
-        dist = substeps(self.substeps, self.dt / self.substeps, self.car, self.v, self.v_prev, self.a, self.integ,
-                        self.sp_prev, set_v, set_a, self._f_m, self._wheel_v, self._tyre, self._hold,
-                        self._roller_of, self._g_first, self._g_n, self._g_wheels, self._g_driven, self._m,
-                        c0, c1, c2, p0, p1, p2, self._kp, self._ki, self._f_max)
-        self.sp_prev[:] = set_v
-        self.distance_m += dist
+        r = self._rollers
+        self.distance_m += r.advance(self.substeps, self.dt / self.substeps, self.car, set_speeds, set_accels,
+                                     c0, c1, c2)
         self.speeds = self._last_v  # the encoder: the speed at the end of the previous control step
-        self._last_v = list(self.v)
-        self.cells = [cell.read(-f) for cell, f in zip(self._cells, self._f_m)]
+        self._last_v = list(r.v)
+        self.cells = [cell.read(-f) for cell, f in zip(self._cells, r.f_m)]
         self.speed_mps = sum(self.speeds) / len(self.speeds)
         self.load_cell_N = sum(self.cells)
 
@@ -107,60 +90,97 @@ class VirtualMultiRollerBench(Bench):
         self._reset()
 
 
-def substeps(n_sub, h, car, v, v_prev, a, integ, sp_prev, set_v, set_a, f_m, wheel_v, tyre, hold, roller_of,
-             g_first, g_n, g_wheels, g_driven, m_roller, c0, c1, c2, p0, p1, p2, kp, ki, f_max):
-    """The physics steps of one control period on every roller (BENCH-1..4 per roller, CAR-5): each
-    roller's drive (feed-forward and PI, its force limit), the car's forces at each wheel, the
-    rollers with the wheels on them (a braked standing wheel holds its roller). The per-roller state
-    (v, v_prev, a, integ) is advanced in place, f_m gets each machine's force; -> distance (m)."""
-    nr = len(v)
-    m_w = car.wheel_mass_kg
-    v_still = STANDSTILL_MPS
-    dist = 0.0
-    for k in range(1, n_sub + 1):
-        for i in range(4):
-            wheel_v[i] = v[roller_of[i]]
-        a_sum = 0.0
+
+class Rollers:
+    """Each roller's state, in arrays of doubles (typed when compiled): its surface speed now and
+    one physics step before, its acceleration, its drive's integral, its set point at the end of the
+    period before; this period's set points and machine forces; and the layout (each roller's wheels
+    in order, how many of them are driven) as int arrays."""
+
+    def __init__(self, groups, roller_of, driven, m_roller: float, p0: float, p1: float, p2: float,
+                 kp: float, ki: float, f_max: float):
+        n = len(groups)
+        self.n = n
+        self.v, self.v_prev, self.a, self.integ = _zeros(n), _zeros(n), _zeros(n), _zeros(n)
+        self.sp_prev, self.set_v, self.set_a, self.f_m = _zeros(n), _zeros(n), _zeros(n), _zeros(n)
+        self.wheel_v, self.tyre, self.hold = _zeros(4), _zeros(4), _zeros(4)
+        self.roller_of = array("i", roller_of)
+        self.g_first = array("i", [sum(len(g) for g in groups[:j]) for j in range(n)])
+        self.g_n = array("i", [len(g) for g in groups])
+        self.g_wheels = array("i", [i for g in groups for i in g])
+        self.g_driven = array("i", [sum(driven[i] for i in g) for g in groups])
+        self.m_roller, self.p0, self.p1, self.p2 = m_roller, p0, p1, p2
+        self.kp, self.ki, self.f_max = kp, ki, f_max
+
+    def advance(self, n_sub: int, h: float, car, set_speeds, set_accels, c0: float, c1: float,
+                c2: float) -> float:
+        """The physics steps of one control period on every roller (BENCH-1..4 per roller, CAR-5):
+        each roller's drive (feed-forward and PI, its force limit), the car's forces at each wheel,
+        the rollers with the wheels on them (a braked standing wheel holds its roller). The state is
+        advanced in place, f_m gets each machine's force; -> the distance covered (m)."""
+        nr = self.n
+        v, v_prev, a, integ, sp_prev = self.v, self.v_prev, self.a, self.integ, self.sp_prev
+        set_v, set_a, f_m = self.set_v, self.set_a, self.f_m
+        wheel_v, tyre, hold, roller_of = self.wheel_v, self.tyre, self.hold, self.roller_of
+        g_first, g_n, g_wheels, g_driven = self.g_first, self.g_n, self.g_wheels, self.g_driven
+        m_roller, p0, p1, p2 = self.m_roller, self.p0, self.p1, self.p2
+        kp, ki, f_max = self.kp, self.ki, self.f_max
         for j in range(nr):
-            a_sum += a[j]
-        car.wheel_forces_into(wheel_v, a_sum / nr, h, tyre, hold)
+            set_v[j] = set_speeds[j]
+            set_a[j] = set_accels[j]
+        m_w = car.wheel_mass_kg
+        v_still = STANDSTILL_MPS
+        dist = 0.0
+        for k in range(1, n_sub + 1):
+            for i in range(4):
+                wheel_v[i] = v[roller_of[i]]
+            a_sum = 0.0
+            for j in range(nr):
+                a_sum += a[j]
+            car.wheel_forces_into(wheel_v, a_sum / nr, h, tyre, hold)
+            for j in range(nr):
+                sp0 = sp_prev[j]
+                sp = sp0 + (set_v[j] - sp0) * k / n_sub
+                e = sp - v_prev[j]
+                f = m_roller * set_a[j] + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ[j]
+                if f > f_max:
+                    f = f_max
+                elif f < -f_max:
+                    f = -f_max
+                else:
+                    integ[j] += e * h
+                vj = v[j]
+                loss = 0.0
+                if vj > 0.0:
+                    f0 = p0 if vj >= v_still else p0 * vj / v_still
+                    loss = f0 + (p1 + p2 * vj) * vj
+                t_sum = 0.0
+                held = 0.0
+                for q in range(g_first[j], g_first[j] + g_n[j]):
+                    t_sum += tyre[g_wheels[q]]
+                    held += hold[g_wheels[q]]
+                net = f + t_sum - loss
+                if held > 0.0 and abs(net) <= held:  # braked wheels standing on it hold the roller
+                    aj = 0.0
+                    v_new = 0.0
+                else:
+                    if held > 0.0:
+                        net -= held if net > 0.0 else -held
+                    m_turning = m_w * g_n[j] + car.coupled_now_kg * g_driven[j]
+                    aj = net / (m_roller + m_turning)
+                    v_new = max(0.0, vj + aj * h)
+                a[j] = aj
+                v_prev[j] = vj
+                v[j] = v_new
+                f_m[j] = f
+            v_sum = 0.0
+            for j in range(nr):
+                v_sum += v[j]
+            dist += v_sum / nr * h
         for j in range(nr):
-            sp0 = sp_prev[j]
-            sp = sp0 + (set_v[j] - sp0) * k / n_sub
-            e = sp - v_prev[j]
-            f = m_roller * set_a[j] + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ[j]
-            if f > f_max:
-                f = f_max
-            elif f < -f_max:
-                f = -f_max
-            else:
-                integ[j] += e * h
-            vj = v[j]
-            loss = 0.0
-            if vj > 0.0:
-                f0 = p0 if vj >= v_still else p0 * vj / v_still
-                loss = f0 + (p1 + p2 * vj) * vj
-            t_sum = 0.0
-            held = 0.0
-            for q in range(g_first[j], g_first[j] + g_n[j]):
-                t_sum += tyre[g_wheels[q]]
-                held += hold[g_wheels[q]]
-            net = f + t_sum - loss
-            if held > 0.0 and abs(net) <= held:  # braked wheels standing on it hold the roller
-                aj = 0.0
-                v_new = 0.0
-            else:
-                if held > 0.0:
-                    net -= held if net > 0.0 else -held
-                m_turning = m_w * g_n[j] + car.coupled_now_kg * g_driven[j]
-                aj = net / (m_roller + m_turning)
-                v_new = max(0.0, vj + aj * h)
-            a[j] = aj
-            v_prev[j] = vj
-            v[j] = v_new
-            f_m[j] = f
-        v_sum = 0.0
-        for j in range(nr):
-            v_sum += v[j]
-        dist += v_sum / nr * h
-    return dist
+            sp_prev[j] = set_v[j]
+        return dist
+
+
+def _zeros(n: int) -> array:
+    return array("d", bytes(8 * n))
