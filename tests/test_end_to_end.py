@@ -115,7 +115,8 @@ def test_recording_rate_from_the_header(tmp_path):
 def test_force_limit_monitor_stops_the_run_with_exit_2(tmp_path):
     """A force monitor (not only the speed one) aborts: exit 2, result.json and the outputs complete."""
     seq = tmp_path / "force.mnv"
-    seq.write_text(f'vehicle "{ROOT}/vehicles/compact_1l0_mt.toml"\nstep up:\n    shift auto\n'
+    # every control step recorded: the last row is the rollers' state when the run ended
+    seq.write_text(f'vehicle "{ROOT}/vehicles/compact_1l0_mt.toml"\nrecord at 100 Hz\nstep up:\n    shift auto\n'
                    "    accelerate to 100 km/h at 3 m/s^2\nstep never:\n    hold 50 km/h for 10 s\n"
                    "monitor:\n    abs(force) < 3 kN else stop\n")  # full pedal in 1st pulls about 4 kN
     out = tmp_path / "o"
@@ -147,7 +148,7 @@ def test_bad_input_exits_2_without_traceback(tmp_path):
     assert not (tmp_path / "o").exists(), "nothing may move, nor be written, for a sequence that fails its check"
 
 
-MONITOR_STOP = """
+MONITOR_STOP = """record at 100 Hz
 step up:
     accelerate to 120 km/h
 monitor:
@@ -163,7 +164,7 @@ def test_monitor_stops_the_run_safely_and_outputs_are_complete(tmp_path):
     assert res.monitors[0].triggered == 1
     rows = (tmp_path / "o" / "recording.csv").read_text().splitlines()
     last_speed = float(rows[-1].split(",")[1])
-    assert last_speed < 0.5, "the controlled stop brings the rollers to rest, recorded"
+    assert last_speed < 0.5, "the controlled stop brings the rollers to rest, recorded (every step: 100 Hz)"
     assert max(float(r.split(",")[1]) for r in rows[1:]) < 101.0
     events = [json.loads(x)["event"] for x in (tmp_path / "o" / "events.jsonl").read_text().splitlines()]
     assert "monitor" in events and "abort" in events and events[-1] == "run_end"
