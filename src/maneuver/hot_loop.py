@@ -18,6 +18,7 @@ MODULES = (
     "maneuver.sim.car",
     "maneuver.sim.friction",
     "maneuver.sim.wheels",
+    "maneuver.sim.physical_load",
     "maneuver.bench.virtual",
     "maneuver.bench.virtual4",
     "maneuver.bench.load_cell",

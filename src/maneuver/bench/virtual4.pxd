@@ -2,14 +2,24 @@
 # source). VirtualMultiRollerBench itself stays a Python class: it implements the bench contract.
 cimport cython
 
+# (per-roller arrays are indexed within their length: no bounds or negative-index checks)
+
 from maneuver.sim.car cimport FourWheelCar
 
 
+@cython.boundscheck(False)
+@cython.wraparound(False)
 cdef class Rollers:
     cdef public Py_ssize_t n
     cdef public double[::1] v, v_prev, a, integ, sp_prev, set_v, set_a, f_m, wheel_v, tyre, hold
     cdef public int[::1] roller_of, g_first, g_n, g_wheels, g_driven
     cdef public double m_roller, p0, p1, p2, kp, ki, f_max
+
+    @cython.locals(j=Py_ssize_t)
+    cpdef list speeds(self)
+
+    @cython.locals(j=Py_ssize_t)
+    cpdef list forces(self)
 
     @cython.locals(nr=Py_ssize_t, v="double[::1]", v_prev="double[::1]", a="double[::1]", integ="double[::1]",
                    sp_prev="double[::1]", set_v="double[::1]", set_a="double[::1]", f_m="double[::1]",

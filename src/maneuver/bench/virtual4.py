@@ -62,11 +62,11 @@ class VirtualMultiRollerBench(Bench):
     @property
     def v(self) -> list[float]:
         """The true surface speed of each roller."""
-        return list(self._rollers.v)
+        return self._rollers.speeds()
 
     def wheel_speeds(self) -> list[float]:
         """The true surface speed under each wheel."""
-        v = self._rollers.v
+        v = self._rollers.speeds()
         return [v[j] for j in self.roller_of]
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
@@ -80,8 +80,8 @@ class VirtualMultiRollerBench(Bench):
         self.distance_m += r.advance(self.substeps, self.dt / self.substeps, self.car, set_speeds, set_accels,
                                      c0, c1, c2)
         self.speeds = self._last_v  # the encoder: the speed at the end of the previous control step
-        self._last_v = list(r.v)
-        self.cells = [cell.read(-f) for cell, f in zip(self._cells, r.f_m)]
+        self._last_v = r.speeds()
+        self.cells = [cell.read(-f) for cell, f in zip(self._cells, r.forces())]
         self.speed_mps = sum(self.speeds) / len(self.speeds)
         self.load_cell_N = sum(self.cells)
 
@@ -111,6 +111,14 @@ class Rollers:
         self.g_driven = array("i", [sum(driven[i] for i in g) for g in groups])
         self.m_roller, self.p0, self.p1, self.p2 = m_roller, p0, p1, p2
         self.kp, self.ki, self.f_max = kp, ki, f_max
+
+    def speeds(self) -> list[float]:
+        """Each roller's surface speed now (m/s)."""
+        return [self.v[j] for j in range(self.n)]
+
+    def forces(self) -> list[float]:
+        """Each machine's force over the last physics step (N)."""
+        return [self.f_m[j] for j in range(self.n)]
 
     def advance(self, n_sub: int, h: float, car, set_speeds, set_accels, c0: float, c1: float,
                 c2: float) -> float:

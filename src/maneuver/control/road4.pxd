@@ -3,11 +3,13 @@ cimport cython
 
 from maneuver.control.road_sim cimport tyre_force
 from maneuver.sim.friction cimport force_and_slope
+from maneuver.sim.physical_load cimport PhysicalRoadLoad
 from maneuver.sim.wheels cimport normal_loads, path_speeds, slip
 
 
 cdef class FourWheelRoadModel:
-    cdef public object vehicle, env, groups, load, ph, cal, locked
+    cdef public object vehicle, env, groups, ph, cal, locked
+    cdef public PhysicalRoadLoad load
     cdef public object w, a_w, a_roll, slip, fz, f_tyre, path
     cdef public double dt, m_roller, m_w, m_body, m_tyre, a_max, V, a, extra_N, force_N
     cdef double _extra, _share, _cog_m, _wheelbase_m, _track_m
