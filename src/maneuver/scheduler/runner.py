@@ -196,12 +196,14 @@ class Runner:
             if self.driver_on:
                 sig.target_speed_mps = w.driver.v_ref
         # everything fine? only when something is not does each monitor get looked at
-        for ok in self.monitors.oks:
+        monitors = self.monitors
+        for ok in monitors.oks:
             if not ok():
-                self.monitors.find_violations(t, speed, self._stopping)
+                monitors.find_violations(t, speed, self._stopping)
                 break
         else:
-            self.monitors.all_fine()
+            if monitors.violating:  # (a call only when there is something to rearm)
+                monitors.all_fine()
         if self.checks:
             step_t0 = self._step_t0
             for read, win in self.checks:
