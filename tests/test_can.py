@@ -196,8 +196,11 @@ def test_four_rollers_over_can_give_the_virtual_4x4_results(name):
     for a, b in zip([c for s in res.steps for c in s.criteria], [c for s in ref.steps for c in s.criteria]):
         assert a.name == b.name and a.verdict == b.verdict
         if a.actual is not None and abs(b.actual) > 1e-3:
-            # a force difference near zero (two tyres in a bend) differs by a newton or two of noise
-            assert a.actual == pytest.approx(b.actual, rel=0.02, abs=2.0 if a.unit == "N" else 0.01), a.name
+            # a force difference near zero (two tyres in a bend, a check of +-20 N) is noise: the set
+            # speeds' 0.1 mm/s resolution alone moves each tyre's force by about 1.5 N there, and the
+            # window's worst value can be either of two extremes of opposite sign (-3.9 N over CAN,
+            # +2.4 N on the virtual bench at the 1 ms physics step); a broken path is hundreds of N off
+            assert a.actual == pytest.approx(b.actual, rel=0.02, abs=8.0 if a.unit == "N" else 0.01), a.name
     assert bench.info.rollers == 4
 
 

@@ -62,8 +62,8 @@ def test_plain_lines_for_a_pipe(tmp_path):
                            "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    assert lines[:4] == ["t =      0.00 s  step warm_up started", "t =    322.16 s  step warm_up passed",
-                         "t =    322.16 s  step coastdowns started", "t =   1056.00 s  step coastdowns passed"]
+    assert lines[:4] == ["t =      0.00 s  step warm_up started", "t =    322.18 s  step warm_up passed",
+                         "t =    322.18 s  step coastdowns started", "t =   1056.17 s  step coastdowns passed"]
 
 
 def test_the_dashboard_on_a_terminal_does_not_get_in_the_way(tmp_path):

@@ -24,6 +24,7 @@ from maneuver.bench import can_protocol as cp
 from maneuver.bench.virtual import VirtualBench
 from maneuver.bench.virtual4 import VirtualMultiRollerBench
 from maneuver.model.benches import LAYOUTS
+from maneuver.model.constants import default_physics_step
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.sim.car import CarOnRollers, FourWheelCar
 
@@ -43,13 +44,15 @@ class DynoPeer:
     def __init__(self, params: BenchParams, vehicle, bus: can.BusABC, dt: float, seed: int = 0, noise: bool = True,
                  faults: dict[str, float] | None = None, dbc=None):
         link = params.can
+        h = default_physics_step(dt)  # the rig's drive loop and plant, as the virtual bench's by default
         multi = LAYOUTS[params.layout].per_axle
         self.n = LAYOUTS[params.layout].rollers
         self.proto = cp.Protocol(dbc or cp.dbc_path(link.dbc), rollers=self.n)
         if multi:  # a 4x4 or 4x2 bench: the multi-roller rig with the car's four wheels on it
-            self.vb = VirtualMultiRollerBench(params, FourWheelCar(vehicle), dt, seed, noise)
+            self.vb = VirtualMultiRollerBench(params, FourWheelCar(vehicle), dt, seed, noise, physics_dt=h)
         else:
-            self.vb = VirtualBench(params, CarOnRollers(vehicle) if vehicle is not None else None, dt, seed, noise)
+            self.vb = VirtualBench(params, CarOnRollers(vehicle) if vehicle is not None else None, dt, seed, noise,
+                                   physics_dt=h)
         self._pending: dict[int, dict] = {}
         self.bus = bus
         self.dt = dt

@@ -105,7 +105,7 @@ def parser() -> argparse.ArgumentParser:
     d = sub.add_parser("dyno-sim", help="the virtual bench as a dyno peer on a CAN bus (docs/can.md)")
     d.add_argument("--bench", default="can_2wd", help="bench name or file with a [can] table (default can_2wd)")
     d.add_argument("--vehicle", type=Path, help="the car standing on the rollers (default: none)")
-    d.add_argument("--step", type=_parse_duration, default=0.01, help="the peer's physics step per command")
+    d.add_argument("--step", type=_parse_duration, default=0.01, help="the simulated time per command (its physics in substeps of at most 1 ms)")
     d.add_argument("--seed", type=int, default=0, help="seed of the load-cell noise")
     d.add_argument("--no-noise", action="store_true", help="switch the load cell's noise off")
     d.add_argument("--fault", action="append", default=[], metavar="NAME@SECONDS",

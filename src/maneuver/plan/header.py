@@ -4,13 +4,12 @@ recording rate, the vehicle, the bench and a saved calibration.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from maneuver.errors import ConfigFileError, PluginNotFound, SourceError, SourceErrors, Span, read_user_file
 from maneuver.model import sequence as m
 from maneuver.model.benches import LAYOUTS, bench_kind
-from maneuver.model.constants import DEFAULT_BENCH, DEFAULT_PHYSICS_STEP_S, DEFAULT_RECORD_HZ, DEFAULT_TIMESTEP_S
+from maneuver.model.constants import DEFAULT_BENCH, DEFAULT_RECORD_HZ, DEFAULT_TIMESTEP_S, default_physics_step
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.bench import load_bench, resolve_bench
 from maneuver.params.tomlfile import locate
@@ -38,11 +37,6 @@ def _step_setting(c: Context, q: m.Quantity | None, override: float | None, defa
         else:
             value = override
     return value
-
-
-def default_physics_step(dt: float) -> float:
-    """The longest whole fraction of the control step not above DEFAULT_PHYSICS_STEP_S."""
-    return dt / math.ceil(dt / DEFAULT_PHYSICS_STEP_S - 1e-9)
 
 
 def steps(c: Context, timestep_s: float | None, physics_step_s: float | None) -> tuple[float, float, float]:
