@@ -23,7 +23,10 @@ from maneuver.sim.energy import PLANT, ROAD, plant_residual, road_residual
 ROOT = Path(__file__).resolve().parent.parent
 VEH = ROOT / "vehicles"
 RESIDUAL_PCT = 0.01  # docs/physics.md EN-2, EN-4: the stated closure, % of the ledger's turnover
-UDDS = f'sequence "UDDS transient"\nvehicle "{VEH / "compact_1l0_mt.toml"}"\n' + """
+# recorded at the control rate, so that a row stands at every step's end (between 10 Hz rows the
+# cumulative channels bend where a step ends and the controlled stop begins)
+EVERY_STEP = "record at 100 Hz\n"
+UDDS = f'sequence "UDDS transient"\nvehicle "{VEH / "compact_1l0_mt.toml"}"\n' + EVERY_STEP + """
 step warm:
     shift auto
     hold 30 km/h for 20 s
@@ -41,8 +44,10 @@ def _run(out: Path, seq: Path) -> dict:
 def runs(tmp_path_factory) -> dict[str, tuple[Path, dict]]:
     d = tmp_path_factory.mktemp("energy")
     (d / "udds.mnv").write_text(UDDS)
+    shipped = (ROOT / "sequences" / "coastdown.mnv").read_text().replace('"../vehicles/', f'"{VEH}/')
+    (d / "coastdown.mnv").write_text(shipped.replace("\nstep ", "\n" + EVERY_STEP + "step ", 1))
     out = {}
-    for name, seq in (("coastdown", ROOT / "sequences" / "coastdown.mnv"), ("udds", d / "udds.mnv"),
+    for name, seq in (("coastdown", d / "coastdown.mnv"), ("udds", d / "udds.mnv"),
                       ("mu_split", ROOT / "sequences" / "mu_split.mnv")):
         out[name] = (d / name, _run(d / name, seq))
     return out
@@ -90,12 +95,12 @@ def test_the_steps_add_up_to_the_recorded_totals_at_the_last_step_s_end(runs, na
     cumulative channels at the last step's end hold the steps alone."""
     out, r = runs[name]
     header, data = read_recording(out / "recording.csv")
-    end = r["steps"][-1]["end_s"]  # between two recorded rows: interpolated
+    end = r["steps"][-1]["end_s"]  # on a recorded row (EVERY_STEP)
     at_end = {h: np.interp(end, data[:, 0], data[:, i]) for i, h in enumerate(header)}
     for ledger, keys in (("plant", PLANT), ("road", ROAD)):
         for k in keys:
             total = sum(s["energy"][ledger][f"{k}_kJ"] for s in r["steps"])
-            assert total == pytest.approx(at_end[f"energy_{k}_kJ"], abs=0.02), (ledger, k)  # 10 Hz rows
+            assert total == pytest.approx(at_end[f"energy_{k}_kJ"], abs=1e-3), (ledger, k)  # the channels in kJ to 3 decimals
 
 
 def test_the_recording_carries_the_ledgers_as_channels(runs):

@@ -6,6 +6,8 @@ single-axle bench (BENCH-1..4, per roller); the car's four wheels turn on them (
 
 from __future__ import annotations
 
+from array import array
+
 import numpy as np
 
 from maneuver.bench.contract import Bench, bench_info
@@ -39,11 +41,9 @@ class VirtualMultiRollerBench(Bench):
 
     def _reset(self) -> None:
         n = len(self.groups)
-        self.v = [0.0] * n
-        self.v_prev = [0.0] * n
-        self.integ = [0.0] * n
-        self.a = [0.0] * n
-        self.sp_prev = [0.0] * n
+        p0, p1, p2 = self._p
+        self._rollers = Rollers(self.groups, self.roller_of, self.car.driven, self._m, p0, p1, p2, self._kp,
+                                self._ki, self._f_max)
         self.speeds = [0.0] * n  # encoder, one control step late
         self.cells = [0.0] * n
         self._last_v = [0.0] * n
@@ -61,9 +61,15 @@ class VirtualMultiRollerBench(Bench):
     def set_gear(self, gear: int) -> None:
         self.car.set_gear(gear)
 
+    @property
+    def v(self) -> list[float]:
+        """The true surface speed of each roller."""
+        return self._rollers.speeds()
+
     def wheel_speeds(self) -> list[float]:
         """The true surface speed under each wheel."""
-        return [self.v[j] for j in self.roller_of]
+        v = self._rollers.speeds()
+        return [v[j] for j in self.roller_of]
 
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """The contract's single set point: every roller at the same speed (motoring)."""
@@ -71,86 +77,167 @@ class VirtualMultiRollerBench(Bench):
         self.step_each([set_speed_mps] * n, [set_accel_mps2] * n)
 
     def step_each(self, set_speeds: list[float], set_accels: list[float]) -> None:
-        n_sub = self.substeps
-        h = self.dt / n_sub
         c0, c1, c2 = self._cal
-        p0, p1, p2 = self._p
-        car = self.car
+        r = self._rollers
+        self.distance_m += r.advance(self.substeps, self.dt / self.substeps, self.car, set_speeds, set_accels,
+                                     c0, c1, c2)
+        r.account_into(self.energy)
+        self.speeds = self._last_v  # the encoder: the speed at the end of the previous control step
+        self._last_v = r.speeds()
+        self.cells = [cell.read(-f) for cell, f in zip(self._cells, r.forces())]
+        self.speed_mps = sum(self.speeds) / len(self.speeds)
+        self.load_cell_N = sum(self.cells)
+
+    def close(self) -> None:
+        """Rollers to rest; safe to call twice."""
+        self._reset()
+
+
+
+class Rollers:
+    """Each roller's state, in arrays of doubles (typed when compiled): its surface speed now and
+    one physics step before, its acceleration, its drive's integral, its set point at the end of the
+    period before; this period's set points and machine forces; and the layout (each roller's wheels
+    in order, how many of them are driven) as int arrays."""
+
+    def __init__(self, groups, roller_of, driven, m_roller: float, p0: float, p1: float, p2: float,
+                 kp: float, ki: float, f_max: float):
+        n = len(groups)
+        self.n = n
+        self.v, self.v_prev, self.a, self.integ = _zeros(n), _zeros(n), _zeros(n), _zeros(n)
+        self.sp_prev, self.set_v, self.set_a, self.f_m = _zeros(n), _zeros(n), _zeros(n), _zeros(n)
+        self.wheel_v, self.tyre, self.hold = _zeros(4), _zeros(4), _zeros(4)
+        self.roller_of = array("i", roller_of)
+        self.g_first = array("i", [sum(len(g) for g in groups[:j]) for j in range(n)])
+        self.g_n = array("i", [len(g) for g in groups])
+        self.g_wheels = array("i", [i for g in groups for i in g])
+        self.g_driven = array("i", [sum(driven[i] for i in g) for g in groups])
+        self.m_roller, self.p0, self.p1, self.p2 = m_roller, p0, p1, p2
+        self.kp, self.ki, self.f_max = kp, ki, f_max
+        # EN-1 over one control period (J), handed to the bench's ledger by account_into
+        self.e_tractive = self.e_rollers = self.e_robot_brake = self.e_car_on_rollers = 0.0
+        self.e_bench_parasitic = self.e_kinetic = 0.0
+
+    def account_into(self, e) -> None:
+        """Add this period's EN-1 sums to the ledger `e` (sim/energy.py PlantEnergy), and start again."""
+        e.tractive += self.e_tractive
+        e.rollers += self.e_rollers
+        e.robot_brake += self.e_robot_brake
+        e.car_on_rollers += self.e_car_on_rollers
+        e.bench_parasitic += self.e_bench_parasitic
+        e.kinetic += self.e_kinetic
+        self.e_tractive = self.e_rollers = self.e_robot_brake = self.e_car_on_rollers = 0.0
+        self.e_bench_parasitic = self.e_kinetic = 0.0
+
+    def speeds(self) -> list[float]:
+        """Each roller's surface speed now (m/s)."""
+        return [self.v[j] for j in range(self.n)]
+
+    def forces(self) -> list[float]:
+        """Each machine's force over the last physics step (N)."""
+        return [self.f_m[j] for j in range(self.n)]
+
+    def advance(self, n_sub: int, h: float, car, set_speeds, set_accels, c0: float, c1: float,
+                c2: float) -> float:
+        """The physics steps of one control period on every roller (BENCH-1..4 per roller, CAR-5):
+        each roller's drive (feed-forward and PI, its force limit), the car's forces at each wheel,
+        the rollers with the wheels on them (a braked standing wheel holds its roller). The state is
+        advanced in place, f_m gets each machine's force; -> the distance covered (m)."""
+        nr = self.n
+        v, v_prev, a, integ, sp_prev = self.v, self.v_prev, self.a, self.integ, self.sp_prev
+        set_v, set_a, f_m = self.set_v, self.set_a, self.f_m
+        wheel_v, tyre, hold, roller_of = self.wheel_v, self.tyre, self.hold, self.roller_of
+        g_first, g_n, g_wheels, g_driven = self.g_first, self.g_n, self.g_wheels, self.g_driven
+        m_roller, p0, p1, p2 = self.m_roller, self.p0, self.p1, self.p2
+        kp, ki, f_max = self.kp, self.ki, self.f_max
+        for j in range(nr):
+            set_v[j] = set_speeds[j]
+            set_a[j] = set_accels[j]
         m_w = car.wheel_mass_kg
-        f_m = [0.0] * len(self.groups)
+        v_still = STANDSTILL_MPS
         dist = 0.0
         for k in range(1, n_sub + 1):
-            wheel_v = self.wheel_speeds()
-            a_mean = sum(self.a) / len(self.a)
-            tyre, hold = car.wheel_forces(wheel_v, a_mean, h)
-            for j, g in enumerate(self.groups):
-                sp0 = self.sp_prev[j]
-                sp = sp0 + (set_speeds[j] - sp0) * k / n_sub
-                e = sp - self.v_prev[j]
-                f = self._m * set_accels[j] + c0 + (c1 + c2 * sp) * sp + self._kp * e + self._ki * self.integ[j]
-                if f > self._f_max:
-                    f = self._f_max
-                elif f < -self._f_max:
-                    f = -self._f_max
+            for i in range(4):
+                wheel_v[i] = v[roller_of[i]]
+            a_sum = 0.0
+            for j in range(nr):
+                a_sum += a[j]
+            car.wheel_forces_into(wheel_v, a_sum / nr, h, tyre, hold)
+            for j in range(nr):
+                sp0 = sp_prev[j]
+                sp = sp0 + (set_v[j] - sp0) * k / n_sub
+                e = sp - v_prev[j]
+                f = m_roller * set_a[j] + c0 + (c1 + c2 * sp) * sp + kp * e + ki * integ[j]
+                if f > f_max:
+                    f = f_max
+                elif f < -f_max:
+                    f = -f_max
                 else:
-                    self.integ[j] += e * h
-                v = self.v[j]
+                    integ[j] += e * h
+                vj = v[j]
                 loss = 0.0
-                if v > 0.0:
-                    f0 = p0 if v >= STANDSTILL_MPS else p0 * v / STANDSTILL_MPS
-                    loss = f0 + (p1 + p2 * v) * v
-                net = f + sum(tyre[i] for i in g) - loss
-                held = sum(hold[i] for i in g)
+                if vj > 0.0:
+                    f0 = p0 if vj >= v_still else p0 * vj / v_still
+                    loss = f0 + (p1 + p2 * vj) * vj
+                t_sum = 0.0
+                held = 0.0
+                for q in range(g_first[j], g_first[j] + g_n[j]):
+                    t_sum += tyre[g_wheels[q]]
+                    held += hold[g_wheels[q]]
+                net = f + t_sum - loss
                 m_turning = 0.0
                 held_N = 0.0  # the part of `held` that acts on the turning roller (EN-1)
                 if held > 0.0 and abs(net) <= held:  # braked wheels standing on it hold the roller
-                    a = 0.0
+                    aj = 0.0
                     v_new = 0.0
                 else:
                     if held > 0.0:
                         held_N = held if net > 0.0 else -held
                         net -= held_N
-                    m_turning = m_w * len(g) + car.coupled_now_kg * sum(car.driven[i] for i in g)
-                    a = net / (self._m + m_turning)
-                    v_new = max(0.0, v + a * h)
-                self._account(g, tyre, wheel_v, v, v_new, f, loss, held_N, self._m + m_turning, h)
-                self.a[j] = a
-                self.v_prev[j] = v
-                self.v[j] = v_new
+                    m_turning = m_w * g_n[j] + car.coupled_now_kg * g_driven[j]
+                    aj = net / (m_roller + m_turning)
+                    v_new = max(0.0, vj + aj * h)
+                self._account(car, j, t_sum, vj, v_new, f, loss, held_N, m_roller + m_turning, h)
+                a[j] = aj
+                v_prev[j] = vj
+                v[j] = v_new
                 f_m[j] = f
-            dist += sum(self.v) / len(self.v) * h
-        self.sp_prev = list(set_speeds)
-        self.distance_m += dist
-        self.speeds = self._last_v  # the encoder: the speed at the end of the previous control step
-        self._last_v = list(self.v)
-        self.cells = [cell.read(-f) for cell, f in zip(self._cells, f_m)]
-        self.speed_mps = sum(self.speeds) / len(self.speeds)
-        self.load_cell_N = sum(self.cells)
+            v_sum = 0.0
+            for j in range(nr):
+                v_sum += v[j]
+            dist += v_sum / nr * h
+        for j in range(nr):
+            sp_prev[j] = set_v[j]
+        return dist
 
-    def _account(self, g, tyre: list[float], wheel_v: list[float], v: float, v_new: float, f: float, loss: float,
+    def _account(self, car, j: int, t_sum: float, v: float, v_new: float, f: float, loss: float,
                  held_N: float, m_kg: float, h: float) -> None:
-        """EN-1 for one roller's physics step: the wheels' net force on it split back into CAR-5's
-        parts (the powertrain's drive, the service brake on a turning wheel, the car's own loss), and
-        `held_N` the brake of standing wheels that acted on the turning roller; each force times the
-        roller's mean speed."""
-        car, e = self.car, self.energy
+        """EN-1 for roller j's physics step: the wheels' net force on it (t_sum) split back into
+        CAR-5's parts (the powertrain's drive, the service brake on a turning wheel, the car's own
+        loss), and `held_N` the brake of standing wheels that acted on the turning roller; each force
+        times the roller's mean speed."""
         w = 0.5 * (v + v_new) * h
-        l0, l1, l2 = car.loss
-        own = brake = 0.0
-        for i in g:
-            vi = wheel_v[i]
+        l0, l1, l2 = car._l0, car._l1, car._l2
+        brake_now = car.inner.brake
+        b_max = car.brake_max_N
+        v_still = STANDSTILL_MPS
+        own = 0.0
+        brake = 0.0
+        for q in range(self.g_first[j], self.g_first[j] + self.g_n[j]):
+            i = self.g_wheels[q]
+            vi = self.wheel_v[i]
             if vi > 0.0:
-                own += (l0 if vi >= STANDSTILL_MPS else l0 * vi / STANDSTILL_MPS) + (l1 + l2 * vi) * vi
-            b = car.brake * car.brake_share[i] + car.extra_brake[i] * 0.5
-            if vi >= STANDSTILL_MPS and b > 0.0:
-                brake += b * car.brake_max_N
-        e.tractive += (sum(tyre[i] for i in g) + own + brake) * w
-        e.robot_brake += (brake + held_N) * w
-        e.car_on_rollers += own * w
-        e.bench_parasitic += loss * w
-        e.rollers += f * w
-        e.kinetic += 0.5 * m_kg * (v_new * v_new - v * v)
+                own += (l0 if vi >= v_still else l0 * vi / v_still) + (l1 + l2 * vi) * vi
+            b = brake_now * car._brake_share[i] + car._extra_brake[i] * 0.5
+            if vi >= v_still and b > 0.0:
+                brake += b * b_max
+        self.e_tractive += (t_sum + own + brake) * w
+        self.e_robot_brake += (brake + held_N) * w
+        self.e_car_on_rollers += own * w
+        self.e_bench_parasitic += loss * w
+        self.e_rollers += f * w
+        self.e_kinetic += 0.5 * m_kg * (v_new * v_new - v * v)
 
-    def close(self) -> None:
-        """Rollers to rest; safe to call twice."""
-        self._reset()
+
+def _zeros(n: int) -> array:
+    return array("d", bytes(8 * n))

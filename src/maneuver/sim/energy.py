@@ -56,8 +56,8 @@ class RoadEnergy:
 
     def add(self, V0: float, V1: float, dt: float, tyre_N: float, road_N: float, aero_N: float, grade_N: float,
             extra_N: float, m_sim_kg: float) -> None:
-        """One control step: the tyre force, the road's resistance at the step's start speed V0 with
-        its aerodynamic and grade parts (the rest is rolling: tyres, drive line, a bend), the dyno's
+        """One control step: the tyre force, the road's resistance as the road model took it (at the
+        step's middle, XIL-3) with its aerodynamic and grade parts (the rest is rolling: tyres, drive line, a bend), the dyno's
         braking, the simulated mass; V1 the speed the step ends at."""
         w = 0.5 * (V0 + V1) * dt
         self.tyre += tyre_N * w
