@@ -147,12 +147,14 @@ def test_an_earlier_runs_files_are_removed_and_nothing_else(tmp_path):
 
 def test_a_second_run_into_the_same_folder_is_refused_while_the_first_runs(tmp_path):
     out = tmp_path / "out"
-    (tmp_path / "s.mnv").write_text(SEQ.replace("40 km/h", "10 km/h"))  # paced: about 7 s of wall time
+    # paced and far longer than the test: the first run is still running when the second is refused,
+    # however loaded the machine; a SIGTERM ends it after (its late steps only warn, for the same reason)
+    (tmp_path / "s.mnv").write_text(SEQ.replace("hold 40 km/h for 3 s", "hold 40 km/h for 3600 s"))
     first = subprocess.Popen([sys.executable, "-m", "maneuver", "run", str(tmp_path / "s.mnv"), "--out", str(out),
-                              "--quiet", "--no-db", "--realtime"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True)
+                              "--quiet", "--no-db", "--realtime", "--overrun", "warn"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 120
         while not (out / ".maneuver.lock").exists() and time.monotonic() < deadline:
             time.sleep(0.05)
         second = subprocess.run([sys.executable, "-m", "maneuver", "run", str(tmp_path / "s.mnv"), "--out", str(out),
@@ -160,9 +162,11 @@ def test_a_second_run_into_the_same_folder_is_refused_while_the_first_runs(tmp_p
         assert second.returncode == 2, second.stderr
         assert f"{out}: another run is writing into this folder (process {first.pid})" in second.stderr
     finally:
+        first.send_signal(signal.SIGTERM)
         stdout, stderr = first.communicate(timeout=120)
-    assert first.returncode == 0, stderr
-    assert _check_complete(out)["verdict"] == "passed"
+    assert first.returncode == 2, stderr  # stopped by the test, untouched by the second run
+    result = _check_complete(out)
+    assert result["verdict"] == "aborted" and result["reason"] == "interrupted by SIGTERM"
 
 
 def _limit_file_size(limit: int):

@@ -7,6 +7,8 @@ bits by hand. docs/can.md.
 
 from __future__ import annotations
 
+import socket
+import sys
 from importlib import resources
 from pathlib import Path
 
@@ -94,9 +96,26 @@ class Protocol:
         return m, m.decode(bytes(msg.data), decode_choices=False)
 
 
+#: Linux's IP_MULTICAST_ALL and IPV6_MULTICAST_ALL (linux/in.h, linux/in6.h; not in `socket`)
+MULTICAST_ALL = {socket.AF_INET: (socket.IPPROTO_IP, 49), socket.AF_INET6: (socket.IPPROTO_IPV6, 29)}
+
+
 def open_bus(link, **extra) -> can.BusABC:
     """A python-can bus from a bench file's [can] table (interface, channel, bitrate)."""
     kwargs = dict(extra)
     if link.bitrate is not None:
         kwargs["bitrate"] = link.bitrate
-    return can.Bus(interface=link.interface, channel=link.channel, **kwargs)
+    bus = can.Bus(interface=link.interface, channel=link.channel, **kwargs)
+    if link.interface == "udp_multicast":
+        own_group_only(bus)
+    return bus
+
+
+def own_group_only(bus: can.BusABC) -> None:
+    """python-can's udp_multicast binds its port on every address, and Linux then hands the socket the
+    datagrams of every group any socket on the machine joined: two benches on two groups would hear
+    each other's dynos. Only the bench's own group, then (elsewhere a group is already private)."""
+    sock = getattr(getattr(bus, "_multicast", None), "_socket", None)
+    if sock is None or not sys.platform.startswith("linux") or sock.family not in MULTICAST_ALL:
+        return
+    sock.setsockopt(*MULTICAST_ALL[sock.family], 0)

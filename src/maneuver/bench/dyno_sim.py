@@ -38,6 +38,9 @@ FAULTS = {
     "exit": "end the peer's process at once, as if killed",
 }
 
+#: before the first command, 'ready' is said this often, whatever the host watchdog's length
+READY_EVERY_S = 0.1
+
 
 class DynoPeer:
     def __init__(self, params: BenchParams, vehicle, bus: can.BusABC, dt: float, seed: int = 0, noise: bool = True,
@@ -151,7 +154,8 @@ class DynoPeer:
         self.vb.open()
         silent_since = time.perf_counter()
         while stop is None or not stop.is_set():
-            msg = self.bus.recv(self.dt if (self.estop or self.fault) else self.host_timeout_s)
+            # the watchdog counts from the last command, so polling more often than it does not shorten it
+            msg = self.bus.recv(self.dt if (self.estop or self.fault) else min(self.host_timeout_s, READY_EVERY_S))
             now = time.perf_counter()
             if msg is None:
                 self._on_silence(now - silent_since)

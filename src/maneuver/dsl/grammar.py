@@ -9,12 +9,14 @@ from lark import Lark, Token
 from lark.indenter import Indenter
 
 from maneuver.errors import Span
+from maneuver.limits import MAX_NESTING
 
 
 class IndentError(Exception):
-    def __init__(self, token: Token, message: str):
+    def __init__(self, token: Token, message: str, hint: str | None = None):
         self.token = token
         self.message = message
+        self.hint = hint
 
 
 class _MnvIndenter(Indenter):
@@ -40,6 +42,16 @@ class _MnvIndenter(Indenter):
                 yield Token.new_borrow_pos(self.DEDENT_type, indent_str, token)
             if indent != self.indent_level[-1]:
                 raise IndentError(token, "this line's indentation matches no enclosing block")
+
+    def _process(self, stream):
+        # the nesting is bounded on the token stream, before the parser and the transformer (whose
+        # recursion it would otherwise exhaust) see it
+        for token in super()._process(stream):
+            if len(self.indent_level) > MAX_NESTING + 1 or self.paren_level > MAX_NESTING:
+                what = "blocks" if self.paren_level <= MAX_NESTING else "parentheses"
+                raise IndentError(token, f"{what} nested more than {MAX_NESTING} deep (limit MAX_NESTING)",
+                                  "a sequence nests at most 32 blocks (or parentheses) inside each other")
+            yield token
 
 
 @lru_cache(maxsize=1)

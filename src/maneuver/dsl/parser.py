@@ -16,6 +16,7 @@ from maneuver.dsl.grammar import IndentError, parser
 from maneuver.dsl.syntax import syntax_error
 from maneuver.dsl.transformer import SemanticError, ToModel
 from maneuver.errors import SequenceSemanticError, SequenceSyntaxError, Span
+from maneuver.limits import MAX_ARRAY_ITEMS, MAX_STEPS, oversize
 from maneuver.model import sequence as m
 
 _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calibration", "record_rate": "record at",
@@ -25,6 +26,10 @@ _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calib
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
     """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError."""
     path = str(path)
+    too_big = oversize(text)
+    if too_big is not None:  # refused before anything reads it (and the line is not echoed)
+        line, col, length, message = too_big
+        raise SequenceSyntaxError(path, Span(line, col, length), message, source="")
     src = text if text.endswith("\n") else text + "\n"
     try:
         tree = parser().parse(src)
@@ -60,6 +65,7 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
                                         hint="a sequence's header names each setting once", source=text)
         else:
             fields[key] = value
+    _within_limits(path, text, blocks)
     seed = fields.get("seed")
     return m.Sequence(
         path=path,
@@ -78,6 +84,18 @@ def _sequence(path: str, text: str, items: list) -> m.Sequence:
         source=text,
         variations=tuple(blocks["vary"]),
     )
+
+
+def _within_limits(path: str, text: str, blocks: dict[str, list]) -> None:
+    """Not more steps than MAX_STEPS, nor more values in a `vary` list than MAX_ARRAY_ITEMS."""
+    if len(blocks["step"]) > MAX_STEPS:
+        raise SequenceSemanticError(path, blocks["step"][MAX_STEPS].span,
+                                    f"{len(blocks['step'])} steps: a sequence has at most {MAX_STEPS} "
+                                    "(limit MAX_STEPS)", hint="split it into several sequences", source=text)
+    for v in blocks["vary"]:
+        if isinstance(v, m.Vary) and len(v.values) > MAX_ARRAY_ITEMS:
+            raise SequenceSemanticError(path, v.span, f"{len(v.values)} values: a 'vary' list has at most "
+                                        f"{MAX_ARRAY_ITEMS} (limit MAX_ARRAY_ITEMS)", source=text)
 
 
 def parse_file(path: str | Path) -> m.Sequence:

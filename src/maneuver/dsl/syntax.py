@@ -100,7 +100,7 @@ def syntax_error(path: str, text: str, err: UnexpectedInput | IndentError) -> Se
     if isinstance(err, IndentError):
         tok = err.token
         found = (Span(tok.end_line or tok.line or 1, 1, 1), err.message,
-                 "indent each block consistently (4 spaces is usual)")
+                 err.hint or "indent each block consistently (4 spaces is usual)")
     else:
         expected = _expected(err)
         found = _unit_problem(err, expected) or _describe_error(text, err, expected)

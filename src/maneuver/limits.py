@@ -1,0 +1,53 @@
+"""The limits on what maneuver reads, in one place (docs/robustness.md lists them).
+
+Every file a user writes is untrusted input: each limit here is checked where the input is read and
+refused with an error at its position, so that no input costs more than linear time and memory.
+Up to the limits, every parse takes well under a second.
+"""
+
+from __future__ import annotations
+
+MAX_FILE_BYTES = 1_000_000  # a sequence, vehicle, bench, calibration or matrix file
+MAX_TABLE_BYTES = 16_000_000  # a trace or a road profile (CSV): about 10 h of a 10 Hz trace
+MAX_LINE_CHARS = 10_000  # one line of any of them
+MAX_NESTING = 32  # blocks in blocks and parentheses in a sequence; arrays and tables in TOML
+MAX_STEPS = 1_000  # the steps of one sequence
+MAX_ARRAY_ITEMS = 10_000  # the values of one TOML array or one `vary` list
+MAX_STUDY_RUNS = 100_000  # the runs of one study (its vary grid times its samples)
+MAX_BATCH_RUNS = 100_000  # the runs of one batch, all its studies summed
+MAX_ERRORS_SHOWN = 20  # the errors printed for one file; the rest are counted
+
+#: name -> (value, what it limits), for the docs and for tests that walk every limit
+LIMITS = {
+    "MAX_FILE_BYTES": (MAX_FILE_BYTES, "bytes of a sequence, vehicle, bench, calibration or matrix file"),
+    "MAX_TABLE_BYTES": (MAX_TABLE_BYTES, "bytes of a trace or road profile (CSV)"),
+    "MAX_LINE_CHARS": (MAX_LINE_CHARS, "characters of one line of any input file"),
+    "MAX_NESTING": (MAX_NESTING, "nested blocks or parentheses in a sequence, nested arrays or tables in TOML"),
+    "MAX_STEPS": (MAX_STEPS, "steps of one sequence"),
+    "MAX_ARRAY_ITEMS": (MAX_ARRAY_ITEMS, "values of one TOML array or one `vary` list"),
+    "MAX_STUDY_RUNS": (MAX_STUDY_RUNS, "runs of one study (vary grid x samples)"),
+    "MAX_BATCH_RUNS": (MAX_BATCH_RUNS, "runs of one batch, all studies summed"),
+    "MAX_ERRORS_SHOWN": (MAX_ERRORS_SHOWN, "errors printed for one file (the rest counted)"),
+}
+
+
+def oversize(text: str, max_bytes: int = MAX_FILE_BYTES) -> tuple[int, int, int, str] | None:
+    """-> (line, column, length, message) of the first limit of size a text breaks, or None: its
+    size, then its longest line. Linear in the text."""
+    size = len(text.encode("utf-8", "surrogatepass")) if len(text) * 4 > max_bytes else len(text)
+    if size > max_bytes:
+        return 1, 1, 1, f"the file has {size} bytes: at most {max_bytes} are read (limit {_name(max_bytes)})"
+    start, line = 0, 1
+    n = len(text)
+    while start <= n:
+        end = text.find("\n", start)
+        end = n if end < 0 else end
+        if end - start > MAX_LINE_CHARS:
+            return (line, MAX_LINE_CHARS + 1, 1,
+                    f"line {line} has {end - start} characters: at most {MAX_LINE_CHARS} (limit MAX_LINE_CHARS)")
+        start, line = end + 1, line + 1
+    return None
+
+
+def _name(value: int) -> str:
+    return next((k for k, (v, _) in LIMITS.items() if v == value and k.endswith("BYTES")), "MAX_FILE_BYTES")
