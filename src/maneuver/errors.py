@@ -21,6 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from maneuver.limits import MAX_ERRORS_SHOWN
+
 
 class ManeuverError(Exception):
     """Base of every error maneuver raises on purpose."""
@@ -45,7 +47,10 @@ class SourceError(ManeuverError):
         self.message = message
         self.hint = hint
         self.source = source
-        super().__init__(self.render())
+        super().__init__(message)  # rendered when shown (__str__), not when raised: thousands are cheap
+
+    def __str__(self) -> str:
+        return self.render()
 
     def source_line(self) -> str | None:
         text = self.source
@@ -89,14 +94,35 @@ class ConfigFileError(SourceError):
 
 
 class SourceErrors(ManeuverError):
-    """Several source errors found in one pass; each is rendered on its own."""
+    """Several source errors found in one pass; each is rendered on its own, the same one once, and
+    at most MAX_ERRORS_SHOWN of one file (`not_shown`: errors of the first file left out already)."""
 
-    def __init__(self, errors: list[SourceError]):
+    def __init__(self, errors: list[SourceError], not_shown: int = 0):
         self.errors = list(errors)
-        super().__init__("\n".join(e.render() for e in self.errors))
+        self.not_shown = not_shown
+        super().__init__(f"{len(self.errors) + not_shown} errors")
+
+    def __str__(self) -> str:
+        return self.render()
 
     def render(self) -> str:
-        return "\n".join(e.render() for e in self.errors)
+        seen: set[tuple] = set()
+        shown: dict[str, int] = {}
+        hidden: dict[str, int] = {self.errors[0].path: self.not_shown} if self.errors and self.not_shown else {}
+        out = []
+        for e in self.errors:
+            key = (e.path, e.span, e.message)
+            if key in seen:
+                continue
+            seen.add(key)
+            if shown.get(e.path, 0) >= MAX_ERRORS_SHOWN:
+                hidden[e.path] = hidden.get(e.path, 0) + 1
+                continue
+            shown[e.path] = shown.get(e.path, 0) + 1
+            out.append(e.render())
+        out += [f"{path}: {n} more error{'s' if n > 1 else ''} not shown (limit MAX_ERRORS_SHOWN)"
+                for path, n in hidden.items() if n]
+        return "\n".join(out)
 
 
 class PluginNotFound(ManeuverError):

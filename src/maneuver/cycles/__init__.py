@@ -7,7 +7,6 @@ CSV with a header: ``time_s,speed_kmh`` or ``time_s,speed_mph``, optionally a ``
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -15,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from maneuver import tabular
 from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.units import KMH, MPH
 
@@ -91,10 +91,10 @@ def load(path: str | Path) -> Trace:
 
 
 def parse_csv(text: str, path: str, name: str) -> Trace:
-    rows = list(csv.reader(text.splitlines()))
+    rows = tabular.rows(text, path)
     if not rows:
         raise ConfigFileError(path, Span(1, 1, 1), "the trace is empty", source=text)
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in rows[0][1]]
     if "time_s" not in header or not ({"speed_kmh", "speed_mph"} & set(header)):
         raise ConfigFileError(path, Span(1, 1, 1), "a trace needs a header with time_s and speed_kmh or speed_mph",
                               "e.g. time_s,speed_kmh", source=text)
@@ -104,7 +104,7 @@ def parse_csv(text: str, path: str, name: str) -> Trace:
     ig = header.index("gear") if "gear" in header else None
     scale = KMH if unit == "speed_kmh" else MPH
     t, v, g = [], [], []
-    for ln, row in enumerate(rows[1:], start=2):
+    for ln, row in rows[1:]:
         if not row or not "".join(row).strip():
             continue
         try:
@@ -115,6 +115,9 @@ def parse_csv(text: str, path: str, name: str) -> Trace:
         except (ValueError, IndexError):
             raise ConfigFileError(path, Span(ln, 1, len(",".join(row))), "not a number in this row",
                                   source=text) from None
+        if not tabular.finite([t[-1], v[-1]]):
+            raise ConfigFileError(path, Span(ln, 1, max(1, len(",".join(row)))), "not a finite number in this row",
+                                  "inf and nan are no time or speed", source=text)
         if v[-1] < 0 or v[-1] != v[-1]:
             raise ConfigFileError(path, Span(ln, 1, 1), "speeds must be zero or positive", source=text)
         if len(t) > 1 and t[-1] <= t[-2]:

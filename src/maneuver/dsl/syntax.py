@@ -5,7 +5,6 @@ was expected in the language's words and, where a keyword or unit was misspelt, 
 from __future__ import annotations
 
 import difflib
-import re
 
 from lark import Lark, Token
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
@@ -162,8 +161,15 @@ def _bad_token(text: str, tok: Token, expected: set[str]) -> tuple[Span, str, st
 
 
 def _end_of_code(line: str) -> int:
-    """The column just after the last thing written on a line, before any comment."""
-    return len(re.sub(r'#[^"]*$', "", line).rstrip()) + 1
+    """The column just after the last thing written on a line, before any comment (a '#' outside a
+    string). One pass: a regular expression for it backtracks quadratically on a line of '#'."""
+    in_string = False
+    for i, ch in enumerate(line):
+        if ch == '"':
+            in_string = not in_string
+        elif ch == "#" and not in_string:
+            return len(line[:i].rstrip()) + 1
+    return len(line.rstrip()) + 1
 
 
 def _word_at(text: str, pos: int) -> str:

@@ -15,6 +15,8 @@ from typing import TypeVar
 from pydantic import BaseModel, ValidationError
 
 from maneuver.errors import ConfigFileError, SourceErrors, Span, read_user_file
+from maneuver.limits import MAX_ARRAY_ITEMS, MAX_ERRORS_SHOWN, MAX_NESTING, oversize
+from maneuver.params.tomlscan import too_deep
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -30,11 +32,11 @@ def locate(text: str, loc: tuple) -> Span:
     best, best_len = Span(1, 1, 1), 0
     for i, raw in enumerate(lines, 1):
         line = raw.strip()
-        header = re.match(r"^\[+\s*([^\]]+?)\s*\]+", line)
+        header = _header(line)
         if header:
-            table = [p.strip().strip('"') for p in header.group(1).split(".")]
+            table = [p.strip().strip('"') for p in header[0].split(".")]
             if table == keys[: len(table)] and len(table) > best_len:
-                best, best_len = Span(i, raw.index("[") + 1, len(header.group(0))), len(table)
+                best, best_len = Span(i, raw.index("[") + 1, len(header[1])), len(table)
             continue
         m = re.match(r"^([A-Za-z0-9_\-\".]+?)\s*=", line)
         if not m:
@@ -54,6 +56,21 @@ def locate(text: str, loc: tuple) -> Span:
     return best
 
 
+def _header(line: str) -> tuple[str, str] | None:
+    """A table header '[name]' or '[[name]]' at the start of a stripped line: (name, the header as
+    written), or None. By hand: the regular expression for it backtracked quadratically on '[[[['."""
+    if not line.startswith("["):
+        return None
+    i = len(line) - len(line.lstrip("["))
+    j = line.find("]", i)
+    if j < 0 or not line[i:j].strip():
+        return None
+    k = j
+    while k < len(line) and line[k] == "]":
+        k += 1
+    return line[i:j].strip(), line[:k]
+
+
 def _value_start(raw: str, inline: bool, key: str) -> int | None:
     """Where the value after a line's '=' starts; in an inline table, the value of `key` in it
     (None when the table does not hold it)."""
@@ -71,17 +88,59 @@ def load(path: str | Path, model: type[M], what: str) -> M:
 
 
 def loads(text: str, path: str, model: type[M], what: str) -> M:
+    return validate(parse(text, path), text, path, model, what)
+
+
+def parse(text: str, path: str) -> dict:
+    """TOML text within the limits (size, line length, nesting, array length) as data, or a located
+    ConfigFileError."""
+    too_big = oversize(text)
+    if too_big is not None:  # refused before anything reads it (and the line is not echoed)
+        line, col, length, message = too_big
+        raise ConfigFileError(path, Span(line, col, length), message, source="")
+    deep = too_deep(text, MAX_NESTING)
+    if deep is not None:
+        raise ConfigFileError(path, Span(*deep, 1), f"arrays or tables nested more than {MAX_NESTING} deep "
+                              "(limit MAX_NESTING)", source=text)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise _decode_error(text, path, e) from None
+    except RecursionError:  # nesting the scan did not see (it is deliberately simple): still located
+        raise ConfigFileError(path, Span(1, 1, 1), "nested too deep to read (limit MAX_NESTING)",
+                              source=text) from None
+    shape = _shape_problem(data)
+    if shape is not None:
+        loc, message = shape
+        raise ConfigFileError(path, locate(text, loc), f"{'.'.join(map(str, loc))}: {message}", source=text)
+    return data
+
+
+def _shape_problem(data: dict) -> tuple[tuple, str] | None:
+    """The key path of the first array longer than MAX_ARRAY_ITEMS, or of tables (dotted keys)
+    nested deeper than MAX_NESTING, with what is wrong; without recursion, whatever the depth."""
+    todo: list[tuple[tuple, object]] = [((), data)]
+    while todo:
+        loc, value = todo.pop()
+        if len(loc) > MAX_NESTING:
+            return loc[:MAX_NESTING + 1], f"tables nested more than {MAX_NESTING} deep (limit MAX_NESTING)"
+        if isinstance(value, list):
+            if len(value) > MAX_ARRAY_ITEMS:
+                return loc, f"an array of {len(value)} values: at most {MAX_ARRAY_ITEMS} (limit MAX_ARRAY_ITEMS)"
+            todo.extend((loc + (i,), v) for i, v in reversed(list(enumerate(value))))
+        elif isinstance(value, dict):
+            todo.extend((loc + (k,), v) for k, v in reversed(list(value.items())))
+    return None
+
+
+def validate(data: dict, text: str, path: str, model: type[M], what: str) -> M:
     try:
         return model.model_validate(data)
     except ValidationError as e:
-        errors = _validation_errors(text, path, model, what, e)
-        if len(errors) == 1:
+        errors, more = _validation_errors(text, path, model, what, e)
+        if len(errors) == 1 and not more:
             raise errors[0] from None
-        raise SourceErrors(errors) from None
+        raise SourceErrors(errors, not_shown=more) from None
 
 
 def _decode_error(text: str, path: str, e: tomllib.TOMLDecodeError) -> ConfigFileError:
@@ -106,8 +165,9 @@ def _decode_error(text: str, path: str, e: tomllib.TOMLDecodeError) -> ConfigFil
 
 
 def _validation_errors(text: str, path: str, model: type[BaseModel], what: str,
-                       e: ValidationError) -> list[ConfigFileError]:
-    """Each of pydantic's errors at the key it is about; a misspelt key also makes the right one
+                       e: ValidationError) -> tuple[list[ConfigFileError], int]:
+    """Each of pydantic's errors at the key it is about (the first MAX_ERRORS_SHOWN of them, and the
+    number of the others: locating each scans the file); a misspelt key also makes the right one
     missing: only the misspelling is reported."""
     misspelt = set()
     for err in e.errors():
@@ -117,14 +177,17 @@ def _validation_errors(text: str, path: str, model: type[BaseModel], what: str,
             for close in difflib.get_close_matches(str(loc[-1]), list(parent.model_fields) if parent else [],
                                                    n=1, cutoff=0.6):
                 misspelt.add(loc[:-1] + (close,))
-    errors = []
+    errors, more = [], 0
     for err in e.errors():
         loc = tuple(err.get("loc", ()))
         if err.get("type", "") == "missing" and loc in misspelt:
             continue
+        if len(errors) >= MAX_ERRORS_SHOWN:
+            more += 1
+            continue
         msg, hint = _explain(err, loc, model, what)
         errors.append(ConfigFileError(path, locate(text, loc), msg, hint, source=text))
-    return errors
+    return errors, more
 
 
 def _explain(err: dict, loc: tuple, model: type[BaseModel], what: str) -> tuple[str, str | None]:

@@ -14,11 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maneuver.limits import MAX_STUDY_RUNS
 from maneuver.model import sequence as m
 from maneuver.params import overrides
 
 
-MAX_RUNS = 100_000  # a study's parameter sets, each a run
+MAX_RUNS = MAX_STUDY_RUNS  # a study's parameter sets, each a run
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,7 +88,8 @@ def _check_size(variations: tuple[m.Vary | m.Sample, ...], grid: list[m.Vary], s
                              "give every sample line the same n")
     runs = math.prod(len(v.values) for v in grid) * (samples[0].n if samples else 1)
     if runs > MAX_RUNS:
-        raise VariationError(variations[0].span, f"a study of {runs} runs: at most {MAX_RUNS} can run",
+        raise VariationError(variations[0].span,
+                             f"a study of {runs} runs: at most {MAX_RUNS} can run (limit MAX_STUDY_RUNS)",
                              "vary fewer values or draw fewer samples")
 
 

@@ -18,12 +18,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
-from maneuver.errors import ManeuverError, SourceError, SourceErrors, render
+from maneuver.errors import ConfigFileError, ManeuverError, SourceError, SourceErrors, Span, render
+from maneuver.limits import MAX_BATCH_RUNS
 from maneuver.plan import variation as variation_m
 from maneuver.regress import baseline as baseline_m
 from maneuver.regress import executors
 from maneuver.regress.figures import key_figures
-from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, tolerance_for
+from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, pattern_span, tolerance_for
 from maneuver.record.verdicts import EXIT_CODES, worst as worst_of
 from maneuver.regress.outputs import SCHEMA, studies, write_outputs
 from maneuver.regress.spec import RunSpec
@@ -45,7 +46,10 @@ def _record(spec: RunSpec, verdict: str, message: str) -> dict:
             "report": False, "figures": {}}
 
 
-def _paths(patterns: list[str], base: Path, what: str) -> list[str]:
+def _paths(patterns: list[str], base: Path, what: str, where: Callable[[str], Span | None] = lambda p: None,
+           matrix: tuple[str, str] = ("", "")) -> list[str]:
+    """The files the patterns name; a pattern that names none is an error at its place in the
+    matrix (`where`), or a BatchError for sequences given on the command line."""
     out: list[str] = []
     for p in patterns:
         full = p if Path(p).is_absolute() else str(base / p)
@@ -53,7 +57,11 @@ def _paths(patterns: list[str], base: Path, what: str) -> list[str]:
         hits = [str(Path(h).resolve()) for h in
                 (sorted(glob.glob(full)) if glob.has_magic(full) else ([full] if Path(full).exists() else []))]
         if not hits:
-            raise BatchError(f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else ""))
+            message = f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else "")
+            span = where(p)
+            if span is not None:
+                raise ConfigFileError(matrix[0], span, message, source=matrix[1])
+            raise BatchError(message)
         out += [h for h in hits if h not in out]
     return out
 
@@ -69,28 +77,44 @@ class Planned:
 
 def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str = "") -> Planned:
     """Every run of the matrix in its order, each checked: to run, or decided without running."""
-    ex = _Expander(base, matrix_path)
+    ex = _Expander(base, matrix_path, matrix_text)
     for gi, group in enumerate(matrix.runs):
+        ex.group = gi
         extra = group_variations(group, gi, matrix_path, matrix_text)
-        vehicles = _paths(group.vehicles, base, "vehicle file") if group.vehicles else [None]
+        vehicles = _paths(group.vehicles, base, "vehicle file", ex.where("vehicles"), ex.matrix) \
+            if group.vehicles else [None]
         group = group.model_copy(update={"bench": _bench_ref(group.bench, base)})
-        for sp in _paths(group.sequences, base, "sequence file"):
+        for sp in _paths(group.sequences, base, "sequence file", ex.where("sequences"), ex.matrix):
             ex.sequence(sp, group, vehicles, extra)
     return ex.plan
 
 
 class _Expander:
-    def __init__(self, base: Path, matrix_path: str):
+    def __init__(self, base: Path, matrix_path: str, matrix_text: str = ""):
         self.base, self.matrix_path = base, matrix_path
+        self.matrix = (matrix_path, matrix_text)
+        self.group = 0  # the matrix's group being expanded
         self.plan = Planned([], [], {})
         self.seen: set[str] = set()
+
+    def where(self, key: str) -> Callable[[str], Span | None]:
+        """Where the current group writes a pattern of `key`, if the batch has a matrix file."""
+        gi, (path, text) = self.group, self.matrix
+        return lambda p: pattern_span(text, gi, key, p) if path and text else None
+
+    def fail(self, message: str, key: str = "sequences", pattern: str = "") -> None:
+        """An error of the matrix at the current group's `key` (a BatchError without a matrix file)."""
+        span = self.where(key)(pattern)
+        if span is None:
+            raise BatchError(message)
+        raise ConfigFileError(self.matrix[0], span, message, source=self.matrix[1])
 
     def add(self, spec: RunSpec, record: dict | None = None) -> None:
         plan = self.plan
         if spec.id in self.seen:
             excluded = plan.decided.get(spec.id, {}).get("message", "").startswith("excluded by the matrix")
             if not excluded:
-                raise BatchError(f"the run '{spec.id}' is in the matrix twice")
+                self.fail(f"the run '{spec.id}' is in the matrix twice", pattern=Path(spec.sequence).name)
             del plan.decided[spec.id]  # a later group runs what an earlier one excluded
             plan.order.remove(spec.id)
         self.seen.add(spec.id)
@@ -158,6 +182,10 @@ class _Expander:
             return self.add(spec, _record(spec, "error", f"{spec.sequence}: {e.message}"))
         if not variations:
             return self.add(spec)
+        if len(self.plan.order) + len(sets) > MAX_BATCH_RUNS:  # before making a run of each
+            self.fail(f"the batch has more than {MAX_BATCH_RUNS} runs with the {len(sets)} of '{spec.id}' "
+                      "(limit MAX_BATCH_RUNS, all studies summed)", "vary" if group.vary else
+                      "sample" if group.sample else "sequences")
         # the matrix's parameters on this pair: a parameter that has no effect here, or a
         # value out of range, is each run's error, kept with its parameters for a rerun
         first = self.refused(seq, vp, group, short=True, variation=sets[0].as_dict()) if extra else None

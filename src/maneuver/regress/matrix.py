@@ -33,7 +33,7 @@ from maneuver.params import tomlfile
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)  # a number a run uses is finite
 
 
 class Tolerance(_Strict):
@@ -93,15 +93,29 @@ def load_matrix(path: str | Path) -> tuple[Matrix, str]:
     return tomlfile.loads(text, str(path), Matrix, "matrix"), text
 
 
-def _locate_in_group(text: str, index: int, table: str, key: str) -> Span:
-    """Where `key` of the `index`-th [[runs]] group's `table` (vary or sample) is written."""
+def _locate_in_group(text: str, index: int, table: str, key: str | None = None) -> Span:
+    """Where `key` of the `index`-th [[runs]] group's `table` (vary or sample) is written; without a
+    key, the group's own key `table` (sequences, vehicles)."""
     lines = text.split("\n")
     starts = [i for i, line in enumerate(lines) if line.strip().startswith("[[runs]]")]
     if index >= len(starts):
         return Span(1, 1, 1)
     end = next((i for i, line in enumerate(lines) if i > starts[index] and line.strip().startswith("[")), len(lines))
-    span = tomlfile.locate("\n".join(lines[starts[index]:end]), ("runs", table, key))
+    keys = ("runs", table) if key is None else ("runs", table, key)
+    span = tomlfile.locate("\n".join(lines[starts[index]:end]), keys)
     return Span(span.line + starts[index], span.column, span.length)
+
+
+def pattern_span(text: str, index: int, key: str, pattern: str) -> Span:
+    """Where a pattern (or a part of one) of the `index`-th group's `key` (sequences, vehicles) is
+    written, on or after the key's value; else the value."""
+    at = _locate_in_group(text, index, key)
+    lines = text.split("\n")
+    for i in range(at.line - 1, min(len(lines), at.line + 50)) if pattern else ():
+        col = lines[i].find(pattern, at.column - 1 if i == at.line - 1 else 0)
+        if col >= 0:
+            return Span(i + 1, col + 1, len(pattern))
+    return at
 
 
 def group_variations(group: RunGroup, index: int, path: str, text: str) -> tuple[m.Vary | m.Sample, ...]:

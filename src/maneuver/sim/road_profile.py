@@ -7,11 +7,11 @@ Each row holds from its distance to the next row's (piecewise constant), the las
 
 from __future__ import annotations
 
-import csv
 from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 
+from maneuver import tabular
 from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.sim.tyre import SURFACES
 
@@ -33,10 +33,10 @@ class RoadProfile:
 def load(path: str | Path) -> RoadProfile:
     p = Path(path)
     text = read_user_file(p, "road profile")
-    rows = list(csv.reader(text.splitlines()))
-    col = _columns(rows, str(p), text)
+    rows = tabular.rows(text, str(p))
+    col = _columns([r for _, r in rows[:1]], str(p), text)
     d, g, b, s = [], [], [], []
-    for ln, row in enumerate(rows[1:], start=2):
+    for ln, row in rows[1:]:
         if not "".join(row).strip():
             continue
         try:
@@ -73,6 +73,8 @@ def _columns(rows: list[list[str]], path: str, text: str) -> dict[str, int]:
 
 def _row_problem(d: list, g: list, b: list, s: list) -> tuple[str, ...] | None:
     """What is wrong with the last row read, as (message[, hint]), or None."""
+    if not tabular.finite([x[-1] for x in (d, g, b) if x]):
+        return ("not a finite number in this row", "inf and nan are no distance, grade or radius")
     if len(d) > 1 and d[-1] <= d[-2]:
         return ("distance must increase from row to row",)
     if g and not -0.3 <= g[-1] <= 0.3:
