@@ -66,3 +66,15 @@ def _private_data_folder(tmp_path_factory):
         os.environ.pop("XDG_DATA_HOME", None)
     else:
         os.environ["XDG_DATA_HOME"] = old
+
+
+def pytest_addoption(parser):
+    parser.addoption("--fuzz-long", action="store_true",
+                     help="fuzz every input reader with more than 10,000 inputs (tests/test_fuzz_inputs.py)")
+
+
+def pytest_configure(config):
+    if config.getoption("--fuzz-long"):  # read when tests/test_fuzz_inputs.py is imported
+        import os
+
+        os.environ["MANEUVER_FUZZ_LONG"] = "1"

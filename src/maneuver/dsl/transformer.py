@@ -8,6 +8,7 @@ which the parser reports at its position.
 from __future__ import annotations
 
 import difflib
+import math
 from dataclasses import replace
 
 from lark import Token, Transformer, v_args
@@ -25,6 +26,16 @@ _DISTRIBUTIONS = {"normal": "normal(mean, sd)", "uniform": "uniform(low, high)"}
 
 _CRITERIA = (m.BandTimeCheck, m.CoefCheck, m.SignalCheck, m.TraceWindowCheck, m.MetricCheck, m.CorrectToReference,
              m.Predict, m.PredictionCheck)
+
+
+def _finite(number: Token) -> float:
+    """A number as written, refused where it overflows to infinity (1e999): nothing a sequence
+    gives is infinite, and an infinite time or rate would pass every range check."""
+    x = float(number)
+    if not math.isfinite(x):
+        raise SemanticError(_token_span(number), f"the number {number} is too large",
+                            "a number in a sequence is finite (at most about 1.8e308)")
+    return x
 
 
 def _zero(meta) -> m.Quantity:
@@ -50,10 +61,10 @@ class ToModel(Transformer):
             close = units.suggest(str(unit))
             raise SemanticError(_token_span(unit), f"unknown unit '{unit}'",
                                 f"did you mean '{close}'?" if close else "known units: " + ", ".join(units.UNITS))
-        return m.Quantity(u.to_si(float(number)), u.dimension, f"{number} {unit}", _span(meta))
+        return m.Quantity(u.to_si(_finite(number)), u.dimension, f"{number} {unit}", _span(meta))
 
     def plain_number(self, meta, number: Token) -> m.Quantity:
-        return m.Quantity(float(number), "count", str(number), _token_span(number))
+        return m.Quantity(_finite(number), "count", str(number), _token_span(number))
 
     # ---- header
     def h_sequence(self, meta, s):
@@ -91,7 +102,7 @@ class ToModel(Transformer):
         return m.Setting(".".join(str(n) for n in names), _span(meta))
 
     def h_vary(self, meta, key, *numbers):
-        return ("vary", m.Vary(key.value, tuple(float(x) for x in numbers), key.span))
+        return ("vary", m.Vary(key.value, tuple(_finite(x) for x in numbers), key.span))
 
     def h_sample(self, meta, key, dist, a, b, n, seed):
         if str(dist) not in _DISTRIBUTIONS:
@@ -100,7 +111,7 @@ class ToModel(Transformer):
                                 if close else "write normal(mean, sd) or uniform(low, high)")
         if int(n) < 1:
             raise SemanticError(_token_span(n), "a study samples at least once: n 1 or more")
-        a, b = float(a), float(b)
+        a, b = _finite(a), _finite(b)
         if str(dist) == "normal" and b <= 0.0:
             raise SemanticError(_span(meta), f"normal(mean, sd) needs a standard deviation above zero, got {b:g}")
         if str(dist) == "uniform" and b <= a:
@@ -309,7 +320,7 @@ class ToModel(Transformer):
         return m.PredictionCheck(tol, v1, v2, _span(meta))
 
     def correct_reference(self, meta, name, k0):
-        return m.CorrectToReference(str(name), float(k0) if k0 is not None else None, _span(meta), _token_span(name))
+        return m.CorrectToReference(str(name), _finite(k0) if k0 is not None else None, _span(meta), _token_span(name))
 
     def predict(self, meta, ref, var):
         return m.Predict(str(ref), str(var), _span(meta), _token_span(ref), _token_span(var))
