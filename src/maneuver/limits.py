@@ -7,8 +7,10 @@ Up to the limits, every parse takes well under a second.
 
 from __future__ import annotations
 
-MAX_FILE_BYTES = 1_000_000  # a sequence, vehicle, bench, calibration or matrix file
-MAX_TABLE_BYTES = 16_000_000  # a trace or a road profile (CSV): about 10 h of a 10 Hz trace
+# the sizes keep every parse under a second on the slowest reader (lark's, for sequences)
+MAX_SEQUENCE_BYTES = 120_000  # a sequence (.mnv): some 5,000 lines; the shipped ones have under 100
+MAX_FILE_BYTES = 500_000  # a vehicle, bench, calibration or matrix file (TOML); the shipped ones: under 10 KB
+MAX_TABLE_BYTES = 2_000_000  # a trace or a road profile (CSV): some 4 h of a 10 Hz trace
 MAX_LINE_CHARS = 10_000  # one line of any of them
 MAX_NESTING = 32  # blocks in blocks and parentheses in a sequence; arrays and tables in TOML
 MAX_STEPS = 1_000  # the steps of one sequence
@@ -19,7 +21,8 @@ MAX_ERRORS_SHOWN = 20  # the errors printed for one file; the rest are counted
 
 #: name -> (value, what it limits), for the docs and for tests that walk every limit
 LIMITS = {
-    "MAX_FILE_BYTES": (MAX_FILE_BYTES, "bytes of a sequence, vehicle, bench, calibration or matrix file"),
+    "MAX_SEQUENCE_BYTES": (MAX_SEQUENCE_BYTES, "bytes of a sequence (.mnv)"),
+    "MAX_FILE_BYTES": (MAX_FILE_BYTES, "bytes of a vehicle, bench, calibration or matrix file (TOML)"),
     "MAX_TABLE_BYTES": (MAX_TABLE_BYTES, "bytes of a trace or road profile (CSV)"),
     "MAX_LINE_CHARS": (MAX_LINE_CHARS, "characters of one line of any input file"),
     "MAX_NESTING": (MAX_NESTING, "nested blocks or parentheses in a sequence, nested arrays or tables in TOML"),
@@ -31,7 +34,7 @@ LIMITS = {
 }
 
 
-def oversize(text: str, max_bytes: int = MAX_FILE_BYTES) -> tuple[int, int, int, str] | None:
+def oversize(text: str, max_bytes: int) -> tuple[int, int, int, str] | None:
     """-> (line, column, length, message) of the first limit of size a text breaks, or None: its
     size, then its longest line. Linear in the text."""
     size = len(text.encode("utf-8", "surrogatepass")) if len(text) * 4 > max_bytes else len(text)

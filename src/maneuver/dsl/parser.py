@@ -16,7 +16,7 @@ from maneuver.dsl.grammar import IndentError, parser
 from maneuver.dsl.syntax import syntax_error
 from maneuver.dsl.transformer import SemanticError, ToModel
 from maneuver.errors import SequenceSemanticError, SequenceSyntaxError, Span
-from maneuver.limits import MAX_ARRAY_ITEMS, MAX_STEPS, oversize
+from maneuver.limits import MAX_ARRAY_ITEMS, MAX_SEQUENCE_BYTES, MAX_STEPS, oversize
 from maneuver.model import sequence as m
 
 _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calibration", "record_rate": "record at",
@@ -26,7 +26,7 @@ _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calib
 def parse(text: str, path: str | Path = "<string>") -> m.Sequence:
     """Parse .mnv text into a Sequence. Raises SequenceSyntaxError / SequenceSemanticError."""
     path = str(path)
-    too_big = oversize(text)
+    too_big = oversize(text, MAX_SEQUENCE_BYTES)
     if too_big is not None:  # refused before anything reads it (and the line is not echoed)
         line, col, length, message = too_big
         raise SequenceSyntaxError(path, Span(line, col, length), message, source="")

@@ -15,7 +15,7 @@ from typing import TypeVar
 from pydantic import BaseModel, ValidationError
 
 from maneuver.errors import ConfigFileError, SourceErrors, Span, read_user_file
-from maneuver.limits import MAX_ARRAY_ITEMS, MAX_ERRORS_SHOWN, MAX_NESTING, oversize
+from maneuver.limits import MAX_ARRAY_ITEMS, MAX_ERRORS_SHOWN, MAX_FILE_BYTES, MAX_NESTING, oversize
 from maneuver.params.tomlscan import too_deep
 
 M = TypeVar("M", bound=BaseModel)
@@ -94,7 +94,7 @@ def loads(text: str, path: str, model: type[M], what: str) -> M:
 def parse(text: str, path: str) -> dict:
     """TOML text within the limits (size, line length, nesting, array length) as data, or a located
     ConfigFileError."""
-    too_big = oversize(text)
+    too_big = oversize(text, MAX_FILE_BYTES)
     if too_big is not None:  # refused before anything reads it (and the line is not echoed)
         line, col, length, message = too_big
         raise ConfigFileError(path, Span(line, col, length), message, source="")
@@ -164,13 +164,16 @@ def _decode_error(text: str, path: str, e: tomllib.TOMLDecodeError) -> ConfigFil
     return ConfigFileError(path, Span(line, col, 1), f"not valid TOML: {msg}", hint, source=text)
 
 
+_MISSPELT_LOOKED_AT = 10 * MAX_ERRORS_SHOWN  # the errors whose keys are matched against the known ones
+
+
 def _validation_errors(text: str, path: str, model: type[BaseModel], what: str,
                        e: ValidationError) -> tuple[list[ConfigFileError], int]:
     """Each of pydantic's errors at the key it is about (the first MAX_ERRORS_SHOWN of them, and the
     number of the others: locating each scans the file); a misspelt key also makes the right one
     missing: only the misspelling is reported."""
     misspelt = set()
-    for err in e.errors():
+    for err in e.errors()[:_MISSPELT_LOOKED_AT]:
         loc = tuple(err.get("loc", ()))
         if err.get("type") == "extra_forbidden" and loc:
             parent = _submodel(model, loc[:-1])
