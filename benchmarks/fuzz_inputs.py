@@ -2,7 +2,7 @@
 grammar-aware inputs (sequences, vehicles, benches, matrices, traces, road profiles) through the
 code that reads them, and what each gave.
 
-    python benchmarks/fuzz_inputs.py          # nice it: it takes some minutes of one core
+    python benchmarks/fuzz_inputs.py [PYTEST ARGS]   # nice it: some minutes of one core; e.g. -k traces
 
 It runs `pytest tests/test_fuzz_inputs.py --fuzz-long` (fixed seed: the same inputs every time) and
 prints, per kind of input, how many were tried, accepted, refused with a located error, refused
@@ -29,13 +29,15 @@ def main() -> int:
         env = {**os.environ, "MANEUVER_FUZZ_TALLY": str(tally)}
         t0 = time.perf_counter()
         proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--fuzz-long",
-                               str(ROOT / "tests" / "test_fuzz_inputs.py")], cwd=ROOT, env=env)
+                               str(ROOT / "tests" / "test_fuzz_inputs.py"), *sys.argv[1:]], cwd=ROOT, env=env)
         wall = time.perf_counter() - t0
         counts = json.loads(tally.read_text()) if tally.exists() else {}
     print(f"\n{'input':<11}{'tried':>8}" + "".join(f"{c:>14}" for c in COLUMNS))
     total = {c: 0 for c in COLUMNS}
     for kind, c in counts.items():
         n = sum(c.values())
+        if not n:
+            continue
         print(f"{kind:<11}{n:>8}" + "".join(f"{c.get(k, 0):>14}" for k in COLUMNS))
         for k in COLUMNS:
             total[k] += c.get(k, 0)
