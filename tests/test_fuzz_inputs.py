@@ -199,10 +199,11 @@ def test_matrices_are_accepted_or_reported(folder, text):
 
 # ---- traces and road profiles (CSV) ----------------------------------------------------------------
 TRACE = "time_s,speed_kmh,gear\n0,0,0\n1,5.5,1\n2,12,1\n3,20,2\n4,20,2\n5,10,1\n6,0,0\n"
-PROFILE = "distance_m,grade_pct,bend_radius_m,surface\n0,0,0,dry\n100,2.5,0,dry\n250,-1,-150,wet\n400,0,80,ice\n"
+PROFILE = ("distance_m,grade_pct,bend_radius_m,surface\n0,0,0,dry_asphalt\n100,2.5,0,dry_asphalt\n"
+           "250,-1,-150,wet_asphalt\n400,0,80,ice\n")
 CELLS = st.sampled_from(["", " ", "0", "-0", "-1", "1e999", "-1e999", "inf", "-inf", "nan", "NaN", "1e-400",
                          "0x10", "1_0", "5,5", '"5"', '"', '""', '"a\nb"', "\x00", "\ufeff0", "\r", "1.2.3",
-                         "dry", "wet", "ice", "lava", "9" * 400, '"' + "x" * 140_000 + '"',
+                         "dry_asphalt", "wet_asphalt", "ice", "snow", "lava", "9" * 400, '"' + "x" * 140_000 + '"',
                          '"' + "y\n" * 70_000 + '"'])
 
 
@@ -274,14 +275,27 @@ def test_road_profiles_are_accepted_or_reported(folder, text):
     tried("profiles", check_profile, folder, text)
 
 
+def test_the_seeds_pass(folder):
+    """The mutations start from inputs that are accepted."""
+    assert check_trace(TRACE) is not None and check_profile(folder, PROFILE) is not None
+    for text in MATRICES:
+        assert check_matrix(folder, text) is not None
+
+
 def test_the_limits_are_each_a_located_error(tmp_path):
     """The example of each limit, refused at its place (the fuzzing reaches them only by chance)."""
-    deep = "step a:\n" + "".join("    " * (i + 1) + "repeat 2:\n" for i in range(490)) + " " * 4 * 491 + "wait 1 s\n"
-    until = "step a:\n" + "".join("    " * (i + 1) + "repeat until speed < 1 km/h at most 2:\n"
-                                  for i in range(500)) + " " * 4 * 501 + "wait 1 s\n"
+    def nested(opener: str, depth: int, indent: str) -> str:
+        return "step a:\n" + "".join(indent * (i + 1) + opener + "\n" for i in range(depth)) + \
+            indent * (depth + 1) + "wait 1 s\n"
+
     for text, where, says in [
-        (deep, ":34:1: error: blocks nested more than 32 deep (limit MAX_NESTING)", "MAX_NESTING"),
-        (until, ":34:1: error: blocks nested more than 32 deep", "MAX_NESTING"),
+        # the issue's 490 nested repeats (RecursionError) and 500 nested repeat until (VisitError):
+        # at 4 spaces a level, the file is too big to read; at one space, too deep
+        (nested("repeat 2:", 490, "    "), "s.mnv:1:1: error: the file has 488061 bytes", "MAX_SEQUENCE_BYTES"),
+        (nested("repeat 2:", 400, " "), ":34:1: error: blocks nested more than 32 deep (limit MAX_NESTING)",
+         "MAX_NESTING"),
+        (nested("repeat until speed < 1 km/h at most 2:", 300, " "), ":34:1: error: blocks nested more than 32",
+         "MAX_NESTING"),
         ("step a:\n    hold 50 km/h " + "#" * 100_000 + "\n", ":2:10001: error: line 2 has 100017 characters",
          "MAX_LINE_CHARS"),
         ("".join(f"step s{i}:\n    wait 1 s\n" for i in range(1001)), ":2001:1: error: 1001 steps", "MAX_STEPS"),
