@@ -14,7 +14,7 @@ import time
 from maneuver.cycles import parse_csv
 from maneuver.dsl.grammar import parser
 from maneuver.dsl.parser import parse
-from maneuver.limits import MAX_FILE_BYTES, MAX_SEQUENCE_BYTES, MAX_TABLE_BYTES
+from maneuver.limits import MAX_FILE_BYTES, MAX_LINE_CHARS, MAX_SEQUENCE_BYTES, MAX_TABLE_BYTES
 from maneuver.params import tomlfile
 from maneuver.regress.matrix import Matrix
 
@@ -33,6 +33,15 @@ def cpu(name: str, text: str, read) -> None:
     print(f"{name:<40}{len(text):>10,} B{time.process_time() - t0:>9.3f} s   {outcome}")
 
 
+def time_line(line: str) -> float:
+    t0 = time.process_time()
+    try:
+        parse("step a:\n" + line + "\n", "x.mnv")
+    except Exception:  # noqa: BLE001 - only the time counts here
+        pass
+    return time.process_time() - t0
+
+
 def main() -> None:
     parser()  # the grammar is built once, at the first parse of a process
     seq = MAX_SEQUENCE_BYTES - 100
@@ -46,6 +55,15 @@ def main() -> None:
     }
     for name, text in sequences.items():
         cpu(f"sequence: {name}", text, lambda t: parse(t, "x.mnv"))
+    # one line at MAX_LINE_CHARS of each character a regular expression could trip on, after each
+    # place in a statement; the slowest of them
+    worst = max(((time_line(pre + (fill * MAX_LINE_CHARS)[:MAX_LINE_CHARS - len(pre) - len(post)] + post), pre, fill)
+                 for pre in ("    hold 50 km/h ", "    hold 50 km/h", "    hold 50 ", "    coast until speed < ",
+                             "# ", '    hold 50 km/h "')
+                 for fill in ("#", " ", "a", '"', "(", "1", "1e", "# \"", "km/h ", "[", "\\")
+                 for post in ("", '"', " x")), key=lambda x: x[0])
+    print(f"{'sequence: the slowest line of 10,000':<40}{MAX_LINE_CHARS:>10,} B{worst[0]:>9.3f} s   "
+          f"({worst[1].strip()!r} then {worst[2]!r})")
     rows = "".join(f"{i / 10:.1f},{i % 1000 / 10:.1f}\n" for i in range((MAX_TABLE_BYTES - 100) // 14))
     cpu("trace: time_s,speed_kmh rows", "time_s,speed_kmh\n" + rows, lambda t: parse_csv(t, "t.csv", "t"))
     toml = MAX_FILE_BYTES - 100

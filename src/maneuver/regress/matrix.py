@@ -84,7 +84,9 @@ def tolerance_for(tolerances: dict[str, Tolerance], figure: str) -> Tolerance:
     return tolerances.get("default", DEFAULT_TOLERANCE)
 
 
-_NUMBER = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
+# each digit belongs to one group only: `\d+\.?\d*` split a run of digits in every way, and a
+# failing match backtracked quadratically through them (1.5 s for 9,000 digits)
+_NUMBER = r"([-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)"
 _DIST = re.compile(rf"^\s*(normal|uniform)\s*\(\s*{_NUMBER}\s*,\s*{_NUMBER}\s*\)\s*$")
 
 
