@@ -307,7 +307,7 @@ def test_the_limits_are_each_a_located_error(tmp_path):
     toml.write_text("x = " + "[" * 1000 + "]" * 1000 + "\n")
     with pytest.raises(SourceError, match=r"regress.toml:1:37: error: arrays or tables nested more than 32 deep"):
         load_matrix(toml)
-    # 20,000 bad values on 20,000 lines: at most 20 errors printed, the rest counted, and quickly
+    # 20,000 bad values on 20,000 lines: too many; 9,000: at most 20 errors printed, the rest counted
     toml.write_text(f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvary = {{ cd = [\n'
                     + ",\n".join(['"x"'] * 20_000) + "] }\n")
     with pytest.raises(SourceError, match=r"an array of 20000 values: at most 10000 \(limit MAX_ARRAY_ITEMS\)"):
