@@ -26,8 +26,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from maneuver.cycles import parse_csv
-from maneuver.dsl.parser import parse
-from maneuver.errors import SourceError, SourceErrors
+
 from maneuver.limits import MAX_ARRAY_ITEMS, MAX_LINE_CHARS, MAX_NESTING, MAX_STEPS
 from maneuver.regress import batch as b
 from maneuver.regress.matrix import load_matrix
@@ -280,57 +279,3 @@ def test_the_seeds_pass(folder):
     assert check_trace(TRACE) is not None and check_profile(folder, PROFILE) is not None
     for text in MATRICES:
         assert check_matrix(folder, text) is not None
-
-
-def test_the_limits_are_each_a_located_error(tmp_path):
-    """The example of each limit, refused at its place (the fuzzing reaches them only by chance)."""
-    def nested(opener: str, depth: int, indent: str) -> str:
-        return "step a:\n" + "".join(indent * (i + 1) + opener + "\n" for i in range(depth)) + \
-            indent * (depth + 1) + "wait 1 s\n"
-
-    for text, where, says in [
-        # the issue's 490 nested repeats (RecursionError) and 500 nested repeat until (VisitError):
-        # at 4 spaces a level, the file is too big to read; at one space, too deep
-        (nested("repeat 2:", 490, "    "), "s.mnv:1:1: error: the file has 488061 bytes", "MAX_SEQUENCE_BYTES"),
-        (nested("repeat 2:", 400, " "), ":34:1: error: blocks nested more than 32 deep (limit MAX_NESTING)",
-         "MAX_NESTING"),
-        (nested("repeat until speed < 1 km/h at most 2:", 300, " "), ":34:1: error: blocks nested more than 32",
-         "MAX_NESTING"),
-        ("step a:\n    hold 50 km/h " + "#" * 100_000 + "\n", ":2:10001: error: line 2 has 100017 characters",
-         "MAX_LINE_CHARS"),
-        ("".join(f"step s{i}:\n    wait 1 s\n" for i in range(1001)), ":2001:1: error: 1001 steps", "MAX_STEPS"),
-    ]:
-        with pytest.raises(SourceError) as e:
-            parse(text, "s.mnv")
-        assert where in str(e.value) and says in str(e.value)
-    toml = tmp_path / "regress.toml"
-    toml.write_text("x = " + "[" * 1000 + "]" * 1000 + "\n")
-    with pytest.raises(SourceError, match=r"regress.toml:1:37: error: arrays or tables nested more than 32 deep"):
-        load_matrix(toml)
-    # 20,000 bad values on 20,000 lines: too many; 9,000: at most 20 errors printed, the rest counted
-    toml.write_text(f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvary = {{ cd = [\n'
-                    + ",\n".join(['"x"'] * 20_000) + "] }\n")
-    with pytest.raises(SourceError, match=r"an array of 20000 values: at most 10000 \(limit MAX_ARRAY_ITEMS\)"):
-        load_matrix(toml)
-    toml.write_text(f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvary = {{ cd = [\n'
-                    + ",\n".join(['"x"'] * 9_000) + "] }\n")
-    with pytest.raises(SourceErrors) as many:
-        load_matrix(toml)
-    shown = str(many.value)
-    assert shown.count(": error: ") == 20 and shown.endswith("8980 more errors not shown (limit MAX_ERRORS_SHOWN)")
-    assert len(shown) < 10_000
-    # a quoted field over csv's own limit, in a trace and in a profile
-    big = '"' + "y\n" * 70_000 + '"'
-    with pytest.raises(SourceError, match=r"trace.csv:\d+:1: error: "):
-        parse_csv(f"time_s,speed_kmh\n0,0\n1,{big}\n", "trace.csv", "t")
-    with pytest.raises(SourceError, match=r"trace.csv:3:1: error: not a finite number in this row"):
-        parse_csv("time_s,speed_kmh\n0,0\ninf,5\n", "trace.csv", "t")
-    with pytest.raises(SourceError, match=r"trace.csv:4:1: error: not a finite number in this row"):
-        parse_csv("time_s,speed_kmh\n0,0\n1,5\nnan,5\n", "trace.csv", "t")
-
-
-def test_the_same_error_is_rendered_once():
-    from maneuver.errors import ConfigFileError, Span
-
-    e = ConfigFileError("f.toml", Span(1, 1, 1), "bad", source="x = 1\n")
-    assert SourceErrors([e, e, ConfigFileError("f.toml", Span(1, 1, 1), "bad", source="x = 1\n")]).render() == e.render()

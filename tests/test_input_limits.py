@@ -1,0 +1,135 @@
+"""Issue 15: every limit on an input is a located error that names it, and a matrix's errors are
+at their place in regress.toml (docs/robustness.md). The fuzzing is in tests/test_fuzz_inputs.py.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from maneuver.cycles import parse_csv
+from maneuver.dsl.parser import parse
+from maneuver.errors import ConfigFileError, SourceError, SourceErrors, Span
+from maneuver.params.vehicle import load_vehicle
+from maneuver.regress import batch as b
+from maneuver.regress.matrix import load_matrix
+from maneuver.sim import road_profile
+
+ROOT = Path(__file__).resolve().parent.parent
+SEQ = ROOT / "sequences"
+VEH = ROOT / "vehicles"
+
+
+def test_the_limits_are_each_a_located_error(tmp_path):
+    """The example of each limit, refused at its place (the fuzzing reaches them only by chance)."""
+    def nested(opener: str, depth: int, indent: str) -> str:
+        return "step a:\n" + "".join(indent * (i + 1) + opener + "\n" for i in range(depth)) + \
+            indent * (depth + 1) + "wait 1 s\n"
+
+    for text, where, says in [
+        # the issue's 490 nested repeats (RecursionError) and 500 nested repeat until (VisitError):
+        # at 4 spaces a level, the file is too big to read; at one space, too deep
+        (nested("repeat 2:", 490, "    "), "s.mnv:1:1: error: the file has 488061 bytes", "MAX_SEQUENCE_BYTES"),
+        (nested("repeat 2:", 400, " "), ":34:1: error: blocks nested more than 32 deep (limit MAX_NESTING)",
+         "MAX_NESTING"),
+        (nested("repeat until speed < 1 km/h at most 2:", 300, " "), ":34:1: error: blocks nested more than 32",
+         "MAX_NESTING"),
+        ("step a:\n    hold 50 km/h " + "#" * 100_000 + "\n", ":2:10001: error: line 2 has 100017 characters",
+         "MAX_LINE_CHARS"),
+        ("".join(f"step s{i}:\n    wait 1 s\n" for i in range(1001)), ":2001:1: error: 1001 steps", "MAX_STEPS"),
+    ]:
+        with pytest.raises(SourceError) as e:
+            parse(text, "s.mnv")
+        assert where in str(e.value) and says in str(e.value)
+    toml = tmp_path / "regress.toml"
+    toml.write_text("x = " + "[" * 1000 + "]" * 1000 + "\n")
+    with pytest.raises(SourceError, match=r"regress.toml:1:37: error: arrays or tables nested more than 32 deep"):
+        load_matrix(toml)
+    # 20,000 bad values on 20,000 lines: too many; 9,000: at most 20 errors printed, the rest counted
+    toml.write_text(f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvary = {{ cd = [\n'
+                    + ",\n".join(['"x"'] * 20_000) + "] }\n")
+    with pytest.raises(SourceError, match=r"an array of 20000 values: at most 10000 \(limit MAX_ARRAY_ITEMS\)"):
+        load_matrix(toml)
+    toml.write_text(f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvary = {{ cd = [\n'
+                    + ",\n".join(['"x"'] * 9_000) + "] }\n")
+    with pytest.raises(SourceErrors) as many:
+        load_matrix(toml)
+    shown = str(many.value)
+    assert shown.count(": error: ") == 20 and shown.endswith("8980 more errors not shown (limit MAX_ERRORS_SHOWN)")
+    assert len(shown) < 10_000
+    # a quoted field over csv's own limit, in a trace and in a profile
+    big = '"' + "y\n" * 70_000 + '"'
+    with pytest.raises(SourceError, match=r"trace.csv:\d+:1: error: "):
+        parse_csv(f"time_s,speed_kmh\n0,0\n1,{big}\n", "trace.csv", "t")
+    with pytest.raises(SourceError, match=r"trace.csv:3:1: error: not a finite number in this row"):
+        parse_csv("time_s,speed_kmh\n0,0\ninf,5\n", "trace.csv", "t")
+    with pytest.raises(SourceError, match=r"trace.csv:4:1: error: not a finite number in this row"):
+        parse_csv("time_s,speed_kmh\n0,0\n1,5\nnan,5\n", "trace.csv", "t")
+
+
+def test_the_same_error_is_rendered_once():
+    e = ConfigFileError("f.toml", Span(1, 1, 1), "bad", source="x = 1\n")
+    assert SourceErrors([e, e, ConfigFileError("f.toml", Span(1, 1, 1), "bad", source="x = 1\n")]).render() == e.render()
+
+
+def test_non_finite_numbers_are_refused_where_a_finite_one_is_meant(tmp_path):
+    with pytest.raises(SourceError, match=r"s.mnv:2:10: error: the number 1e999 is too large"):
+        parse("step a:\n    wait 1e999 s\n", "s.mnv")
+    prof = tmp_path / "p.csv"
+    prof.write_text("distance_m,bend_radius_m\n0,0\n10,inf\n")
+    with pytest.raises(SourceError, match=r"p.csv:3:1: error: not a finite number in this row"):
+        road_profile.load(prof)
+    veh = tmp_path / "v.toml"
+    veh.write_text((VEH / "sedan_1600.toml").read_text().replace("test_mass_kg = 1600.0", "test_mass_kg = nan"))
+    with pytest.raises(SourceError, match=r"v.toml:\d+:\d+: error: mass.test_mass_kg: Input should be a finite number"):
+        load_vehicle(veh)
+    veh.write_text("x = " + "[" * 1000 + "]" * 1000 + "\n" + (VEH / "sedan_1600.toml").read_text())
+    with pytest.raises(SourceError, match=r"v.toml:1:37: error: arrays or tables nested more than 32 deep"):
+        load_vehicle(veh)
+    matrix = tmp_path / "regress.toml"
+    matrix.write_text(f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvary = {{ cd = [0.3, inf] }}\n')
+    with pytest.raises(SourceError, match=r"regress.toml:3:15: error: runs.0.vary.cd.1: Input should be a finite"):
+        load_matrix(matrix)
+
+
+def _expand(path: Path):
+    m, text = load_matrix(path)
+    return b.expand(m, path.parent, str(path), text)
+
+
+def test_matrix_errors_carry_their_position(tmp_path):
+    matrix = tmp_path / "regress.toml"
+    matrix.write_text(f'name = "x"\n\n[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvehicles = ["vehiches/*.toml"]\n')
+    with pytest.raises(SourceError) as e:
+        _expand(matrix)
+    assert str(e.value).startswith(f"{matrix}:5:14: error: no vehicle file matches 'vehiches/*.toml' (in {tmp_path})")
+    assert str(e.value).splitlines()[2] == "                 ^~~~~~~~~~~~~~~"
+    twice = f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\n\n[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\n'
+    matrix.write_text(twice)
+    with pytest.raises(SourceError) as e:
+        _expand(matrix)
+    assert str(e.value).startswith(f"{matrix}:5:{len(str(SEQ)) + 16}: error: the run 'coastdown' is in the matrix twice")
+    matrix.write_text(f'[[runs]]\nsequences = ["{SEQ}/nothere.mnv"]\n')
+    with pytest.raises(SourceError, match=r"regress.toml:2:15: error: no sequence file matches"):
+        _expand(matrix)
+
+
+def test_a_batch_of_too_many_runs_is_refused_at_the_study_that_passes_the_limit(tmp_path, monkeypatch):
+    """All studies summed: each below the limit, together above it (the limit lowered to keep the
+    test small: the check is the same)."""
+    monkeypatch.setattr(b, "MAX_BATCH_RUNS", 10)
+    matrix = tmp_path / "regress.toml"
+    study = 'sample = { n = 6, seed = 1, test_mass_kg = "normal(1600, 15)" }\n'
+    matrix.write_text(f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvehicles = ["{VEH}/sedan_1600.toml"]\n{study}\n'
+                      f'[[runs]]\nsequences = ["{SEQ}/coastdown.mnv"]\nvehicles = ["{VEH}/van_3300.toml"]\n{study}')
+    assert len(_expand_first(matrix)) == 6
+    with pytest.raises(SourceError, match=r"regress.toml:9:10: error: the batch has more than 10 runs with the 6 of "
+                                          r"'coastdown__van_3300' \(limit MAX_BATCH_RUNS, all studies summed\)"):
+        _expand(matrix)
+
+
+def _expand_first(path: Path) -> list[str]:
+    """The runs of the first group alone."""
+    m, text = load_matrix(path)
+    return b.expand(m.model_copy(update={"runs": m.runs[:1]}), path.parent, str(path), text).order
