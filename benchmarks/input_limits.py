@@ -47,10 +47,12 @@ def main() -> None:
     seq = MAX_SEQUENCE_BYTES - 100
     sequences = {
         "holds": fill("    hold 50 km/h for 1 s\n", seq, "step a:\n"),
-        "checks": fill("    check mean speed between 1 km/h and 2 km/h during last 1 s\n", seq, "step a:\n    wait 1 s\n"),
+        "checks": fill("    check mean speed between 1 km/h and 2 km/h during last 1 s\n", seq,
+                       "step a:\n    wait 1 s\n"),
         "conditions": fill("    coast until speed < 5 km/h and accel > 1 m/s^2 or time >= 2 min\n", seq, "step a:\n"),
         "1000 steps": "".join(f"step s{i}:\n    wait 1 s\n" for i in range(1000)),
-        "vary of 10,000 values": "vary test_mass_kg in [" + ", \\\n".join(["1500"] * 10_000) + "]\nstep a:\n    wait 1 s\n",
+        "vary of 10,000 values": "vary test_mass_kg in [" + ", \\\n".join(["1500"] * 10_000)
+                                 + "]\nstep a:\n    wait 1 s\n",
         "comments": fill("# " + "x" * 9990 + "\n", seq, "step a:\n    wait 1 s\n"),
     }
     for name, text in sequences.items():

@@ -70,7 +70,8 @@ def test_the_limits_are_each_a_located_error(tmp_path):
 
 def test_the_same_error_is_rendered_once():
     e = ConfigFileError("f.toml", Span(1, 1, 1), "bad", source="x = 1\n")
-    assert SourceErrors([e, e, ConfigFileError("f.toml", Span(1, 1, 1), "bad", source="x = 1\n")]).render() == e.render()
+    again = ConfigFileError("f.toml", Span(1, 1, 1), "bad", source="x = 1\n")
+    assert SourceErrors([e, e, again]).render() == e.render()
 
 
 def test_non_finite_numbers_are_refused_where_a_finite_one_is_meant(tmp_path):
@@ -109,7 +110,8 @@ def test_matrix_errors_carry_their_position(tmp_path):
     matrix.write_text(twice)
     with pytest.raises(SourceError) as e:
         _expand(matrix)
-    assert str(e.value).startswith(f"{matrix}:5:{len(str(SEQ)) + 16}: error: the run 'coastdown' is in the matrix twice")
+    column = len('sequences = ["') + len(str(SEQ)) + 2  # at the file name in the second group's pattern
+    assert str(e.value).startswith(f"{matrix}:5:{column}: error: the run 'coastdown' is in the matrix twice")
     matrix.write_text(f'[[runs]]\nsequences = ["{SEQ}/nothere.mnv"]\n')
     with pytest.raises(SourceError, match=r"regress.toml:2:15: error: no sequence file matches"):
         _expand(matrix)

@@ -8,7 +8,7 @@ Up to the limits, every parse takes well under a second.
 from __future__ import annotations
 
 # the sizes keep every parse under a second on the slowest reader (lark's, for sequences)
-MAX_SEQUENCE_BYTES = 120_000  # a sequence (.mnv): some 5,000 lines; the shipped ones have under 100
+MAX_SEQUENCE_BYTES = 100_000  # a sequence (.mnv): some 4,000 lines; the shipped ones have under 100
 MAX_FILE_BYTES = 500_000  # a vehicle, bench, calibration or matrix file (TOML); the shipped ones: under 10 KB
 MAX_TABLE_BYTES = 2_000_000  # a trace or a road profile (CSV): some 4 h of a 10 Hz trace
 MAX_LINE_CHARS = 10_000  # one line of any of them
