@@ -35,7 +35,10 @@ def test_the_limits_are_each_a_located_error(tmp_path):
          "MAX_NESTING"),
         (nested("repeat until speed < 1 km/h at most 2:", 300, " "), ":34:1: error: blocks nested more than 32",
          "MAX_NESTING"),
-        ("step a:\n    hold 50 km/h " + "#" * 100_000 + "\n", ":2:10001: error: line 2 has 100017 characters",
+        # the 100,000 '#' after a quantity (95 s): too big a file; 90,000: too long a line
+        ("step a:\n    hold 50 km/h " + "#" * 100_000 + "\n", "s.mnv:1:1: error: the file has 100026 bytes",
+         "MAX_SEQUENCE_BYTES"),
+        ("step a:\n    hold 50 km/h " + "#" * 90_000 + "\n", ":2:10001: error: line 2 has 90017 characters",
          "MAX_LINE_CHARS"),
         ("".join(f"step s{i}:\n    wait 1 s\n" for i in range(1001)), ":2001:1: error: 1001 steps", "MAX_STEPS"),
     ]:
