@@ -81,3 +81,14 @@ def _no_lab_config(tmp_path_factory):
         os.environ.pop("MANEUVER_CONFIG", None)
     else:
         os.environ["MANEUVER_CONFIG"] = old
+
+def pytest_addoption(parser):
+    parser.addoption("--fuzz-long", action="store_true",
+                     help="fuzz every input reader with more than 10,000 inputs (tests/test_fuzz_inputs.py)")
+
+
+def pytest_configure(config):
+    if config.getoption("--fuzz-long"):  # read when tests/test_fuzz_inputs.py is imported
+        import os
+
+        os.environ["MANEUVER_FUZZ_LONG"] = "1"

@@ -5,7 +5,6 @@ was expected in the language's words and, where a keyword or unit was misspelt, 
 from __future__ import annotations
 
 import difflib
-import re
 from functools import lru_cache
 
 from lark import Lark, Token
@@ -102,7 +101,7 @@ def syntax_error(path: str, text: str, err: UnexpectedInput | IndentError) -> Se
         tok = err.token
         line = tok.end_line or tok.line or 1
         found = _tab(text, line) or (Span(line, 1, 1), err.message,
-                                     "indent each block consistently (4 spaces is usual)")
+                                     err.hint or "indent each block consistently (4 spaces is usual)")
     else:
         expected = _expected(err)
         found = _unit_problem(err, expected) or _describe_error(text, err, expected)
@@ -238,8 +237,15 @@ def _bad_token(text: str, tok: Token, expected: set[str]) -> tuple[Span, str, st
 
 
 def _end_of_code(line: str) -> int:
-    """The column just after the last thing written on a line, before any comment."""
-    return len(re.sub(r'#[^"]*$', "", line).rstrip()) + 1
+    """The column just after the last thing written on a line, before any comment (a '#' outside a
+    string). One pass: a regular expression for it backtracks quadratically on a line of '#'."""
+    in_string = False
+    for i, ch in enumerate(line):
+        if ch == '"':
+            in_string = not in_string
+        elif ch == "#" and not in_string:
+            return len(line[:i].rstrip()) + 1
+    return len(line.rstrip()) + 1
 
 
 def _word_at(text: str, pos: int) -> str:

@@ -19,14 +19,15 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
-from maneuver.errors import ConfigFileError, ManeuverError, SourceError, SourceErrors, render
+from maneuver.errors import ConfigFileError, ManeuverError, SourceError, SourceErrors, Span, render
+from maneuver.limits import MAX_BATCH_RUNS
 from maneuver.params.lab import Lab
 from maneuver.plan.files import OutsideRoots, Roots, gate
 from maneuver.plan import variation as variation_m
 from maneuver.regress import baseline as baseline_m
 from maneuver.regress import executors
 from maneuver.regress.figures import key_figures
-from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, locate_key, tolerance_for
+from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variations, locate_key, pattern_span, tolerance_for
 from maneuver.regress.names import MARKER, UnsafeName, check_id, outcome_problem
 from maneuver.record.verdicts import EXIT_CODES, worst as worst_of
 from maneuver.regress.outputs import SCHEMA, studies, write_outputs
@@ -69,9 +70,11 @@ def _record(spec: RunSpec, verdict: str, message: str) -> dict:
 
 
 def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = None,
-           where: Callable[[str], ConfigFileError] | None = None, suffix: str = "") -> list[str]:
+           where: Callable[..., ConfigFileError] | None = None, suffix: str = "") -> list[str]:
     """The files the patterns name, absolute; with `roots` (a matrix's), each inside them and of
-    its kind (`suffix`)."""
+    its kind (`suffix`). A pattern that names none, or a file it may not name, is an error at its
+    place in the matrix (`where(message, pattern)`), or a BatchError for sequences given on the
+    command line."""
     out: list[str] = []
     for p in patterns:
         full = p if Path(p).is_absolute() else str(base / p)
@@ -79,7 +82,8 @@ def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = Non
         hits = [str(Path(h).resolve()) for h in
                 (sorted(glob.glob(full)) if glob.has_magic(full) else ([full] if Path(full).exists() else []))]
         if not hits:
-            raise BatchError(f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else ""))
+            message = f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else "")
+            raise (where(message, p) if where is not None else BatchError(message))
         for h in hits if roots is not None else ():
             try:
                 gate(h, Path(), roots, what)
@@ -116,33 +120,52 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
     (unless `bench_given`: the command line's --bench replaced it)."""
     lab = lab or Lab()
     roots = Roots.of(matrix_path, lab.allow) if matrix_path else None
-    ex = _Expander(base, matrix_path, lab)
+    ex = _Expander(base, matrix_path, lab, matrix_text)
     for gi, group in enumerate(matrix.runs):
-        def where(key: str, gi: int = gi) -> Callable[[str], ConfigFileError]:
-            return lambda msg: ConfigFileError(matrix_path, locate_key(matrix_text, gi, key), msg, source=matrix_text)
+        ex.group = gi
+
+        def where(key: str, gi: int = gi) -> Callable[..., ConfigFileError]:
+            return lambda msg, pattern="": ConfigFileError(matrix_path, pattern_span(matrix_text, gi, key, pattern),
+                                                           msg, source=matrix_text)
 
         extra = group_variations(group, gi, matrix_path, matrix_text)
-        vehicles = _paths(group.vehicles, base, "vehicle file", roots, where("vehicles"), ".toml") if group.vehicles \
-            else [None]
+        has_file = bool(matrix_path and matrix_text)
+        vehicles = _paths(group.vehicles, base, "vehicle file", roots, where("vehicles") if has_file else None,
+                          ".toml") if group.vehicles else [None]
         bench_where = where("bench") if matrix_path and not bench_given else None
         group = group.model_copy(update={"bench": _bench_ref(group.bench, base, lab, bench_where)})
-        for sp in _paths(group.sequences, base, "sequence file", roots, where("sequences"), ".mnv"):
+        for sp in _paths(group.sequences, base, "sequence file", roots, where("sequences") if has_file else None,
+                         ".mnv"):
             ex.sequence(sp, group, vehicles, extra)
     return ex.plan
 
 
 class _Expander:
-    def __init__(self, base: Path, matrix_path: str, lab: Lab):
+    def __init__(self, base: Path, matrix_path: str, lab: Lab, matrix_text: str = ""):
         self.base, self.matrix_path, self.lab = base, matrix_path, lab
+        self.matrix = (matrix_path, matrix_text)
+        self.group = 0  # the matrix's group being expanded
         self.plan = Planned([], [], {})
         self.seen: set[str] = set()
+
+    def where(self, key: str) -> Callable[[str], Span | None]:
+        """Where the current group writes a pattern of `key`, if the batch has a matrix file."""
+        gi, (path, text) = self.group, self.matrix
+        return lambda p: pattern_span(text, gi, key, p) if path and text else None
+
+    def fail(self, message: str, key: str = "sequences", pattern: str = "") -> None:
+        """An error of the matrix at the current group's `key` (a BatchError without a matrix file)."""
+        span = self.where(key)(pattern)
+        if span is None:
+            raise BatchError(message)
+        raise ConfigFileError(self.matrix[0], span, message, source=self.matrix[1])
 
     def add(self, spec: RunSpec, record: dict | None = None) -> None:
         plan = self.plan
         if spec.id in self.seen:
             excluded = plan.decided.get(spec.id, {}).get("message", "").startswith("excluded by the matrix")
             if not excluded:
-                raise BatchError(f"the run '{spec.id}' is in the matrix twice")
+                self.fail(f"the run '{spec.id}' is in the matrix twice", pattern=Path(spec.sequence).name)
             del plan.decided[spec.id]  # a later group runs what an earlier one excluded
             plan.order.remove(spec.id)
         self.seen.add(spec.id)
@@ -210,6 +233,10 @@ class _Expander:
             return self.add(spec, _record(spec, "error", f"{spec.sequence}: {e.message}"))
         if not variations:
             return self.add(spec)
+        if len(self.plan.order) + len(sets) > MAX_BATCH_RUNS:  # before making a run of each
+            self.fail(f"the batch has more than {MAX_BATCH_RUNS} runs with the {len(sets)} of '{spec.id}' "
+                      "(limit MAX_BATCH_RUNS, all studies summed)", "vary" if group.vary else
+                      "sample" if group.sample else "sequences")
         # the matrix's parameters on this pair: a parameter that has no effect here, or a
         # value out of range, is each run's error, kept with its parameters for a rerun
         first = self.refused(seq, vp, group, short=True, variation=sets[0].as_dict()) if extra else None
