@@ -14,7 +14,7 @@ from maneuver.errors import SourceErrors
 from maneuver.scheduler.runner import RunOptions, Runner
 
 from conftest import plan_from_text
-from test_can import peer_on_virtual_bus, run_over_can
+from test_can import lab_for, patient, peer_on_virtual_bus, run_over_can
 
 ROOT = Path(__file__).resolve().parent.parent
 SUV = ROOT / "vehicles" / "awd_suv_ev.toml"
@@ -42,7 +42,7 @@ def test_the_brake_hold_frame_carries_four_pressures():
 
 
 def test_a_blocked_wheel_over_can_stops_its_roller_only(tmp_path):
-    plan = plan_from_text(BLOCK.format(bench="can_4x4"), tmp_path, vehicle=SUV)
+    plan = patient(plan_from_text(BLOCK.format(bench="can_4x4"), tmp_path, vehicle=SUV, lab=lab_for(tmp_path)))
     with peer_on_virtual_bus(plan) as (bus, peer):
         res, bench = run_over_can(plan, bus)
         held = list(peer.vb.car.extra_brake)
@@ -59,5 +59,5 @@ def test_a_blocked_wheel_over_can_stops_its_roller_only(tmp_path):
 
 def test_set_brake_on_a_single_axle_can_bench_is_still_refused(tmp_path):
     with pytest.raises(SourceErrors) as e:
-        plan_from_text(BLOCK.format(bench="can_2wd"), tmp_path, vehicle=SUV)
+        plan_from_text(BLOCK.format(bench="can_2wd"), tmp_path, vehicle=SUV, lab=lab_for(tmp_path))
     assert "brake" in str(e.value)

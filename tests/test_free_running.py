@@ -25,6 +25,8 @@ from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.session import run_plan
 from maneuver.sim.car import CarOnRollers
 
+from test_can import lab_for
+
 ROOT = Path(__file__).resolve().parent.parent
 SEDAN = ROOT / "vehicles" / "sedan_1600.toml"
 COMPACT = ROOT / "vehicles" / "compact_1l0_mt.toml"
@@ -81,7 +83,7 @@ def against_free_peer(tmp_path: Path, text: str, vehicle: Path, *extra: str):
     peer = free_peer(bench, vehicle, *extra)
     try:
         assert peer.stdout.readline().startswith("dyno peer")
-        plan = check_sequence(tmp_path / "s.mnv")
+        plan = check_sequence(tmp_path / "s.mnv", lab=lab_for(tmp_path))  # its bench file is the lab's
         res = run_plan(plan, tmp_path / "out", RunOptions(pacer=RealTimePacer(plan.timestep_s)),
                        bench=CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s))
         out, err = peer.communicate(timeout=30)  # it ends by itself once the host has gone (--idle-exit)

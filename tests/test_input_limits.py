@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from maneuver.params.lab import Lab
 from maneuver.cycles import parse_csv
 from maneuver.dsl.parser import parse
 from maneuver.errors import ConfigFileError, SourceError, SourceErrors, Span
@@ -97,9 +98,14 @@ def test_non_finite_numbers_are_refused_where_a_finite_one_is_meant(tmp_path):
         load_matrix(matrix)
 
 
+def _lab() -> Lab:
+    """The shipped sequences are outside these matrices' project folders: the lab allows them."""
+    return Lab(allow=(str(SEQ),))
+
+
 def _expand(path: Path):
     m, text = load_matrix(path)
-    return b.expand(m, path.parent, str(path), text)
+    return b.expand(m, path.parent, str(path), text, lab=_lab())
 
 
 def test_matrix_errors_carry_their_position(tmp_path):
@@ -137,4 +143,4 @@ def test_a_batch_of_too_many_runs_is_refused_at_the_study_that_passes_the_limit(
 def _expand_first(path: Path) -> list[str]:
     """The runs of the first group alone."""
     m, text = load_matrix(path)
-    return b.expand(m.model_copy(update={"runs": m.runs[:1]}), path.parent, str(path), text).order
+    return b.expand(m.model_copy(update={"runs": m.runs[:1]}), path.parent, str(path), text, lab=_lab()).order

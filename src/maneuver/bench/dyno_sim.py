@@ -154,7 +154,8 @@ class DynoPeer:
         wheels on rollers."""
         car = self.vb.car
         if car is not None and hasattr(car, "extra_brake"):
-            car.extra_brake[:] = [float(v[f"Pressure{w}"]) for w in ("FL", "FR", "RL", "RR")]
+            for i, w in enumerate(("FL", "FR", "RL", "RR")):  # in place: the car's array of doubles
+                car.extra_brake[i] = float(v[f"Pressure{w}"])
 
     def _safe_step(self) -> None:
         """One step of the peer's own ramp to rest (emergency stop, or a host gone silent)."""
