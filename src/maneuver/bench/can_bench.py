@@ -83,11 +83,11 @@ class CanBench(Bench):
                 msg = self.bus.recv(remaining)
             except (can.CanError, OSError) as e:
                 self._fault(f"the CAN bus failed while receiving: {e}")
-            got = self._decode(msg) if msg is not None else None
-            if got is not None and got[0] is self.proto.status:
-                v = got[1]
+            kind = self._known(msg) if msg is not None else None
+            if kind is not None and kind[0] == cp.STATUS:
+                v = kind[2].decode(msg.data)
                 self._check_status(v)
-                if v["Ready"]:
+                if v[0]:  # Ready
                     break
 
     def set_gear(self, gear: int) -> None:
@@ -142,21 +142,24 @@ class CanBench(Bench):
         self.faulted = reason
         raise BenchFault(f"bench fault: {reason}")
 
-    def _decode(self, msg: can.Message):
+    def _known(self, msg: can.Message):
+        """A received frame, counted: (what it is, its roller, its codec), or None if unknown."""
         self.frames["received"] += 1
         try:
-            got = self.proto.decode(msg)
+            kind = self.proto.known(msg)
         except ValueError as e:
             self._fault(f"malformed frame: {e}")
-        if got is None:
+        if kind is None:
             self.frames["unknown"] += 1
-        return got
+        return kind
 
-    def _check_status(self, v: dict) -> None:
-        if v["Fault"]:
-            code = int(v["FaultCode"])
+    def _check_status(self, v: tuple) -> None:
+        """A DYNO_STATUS's values (cp.STATUS_SIGNALS)."""
+        _ready, fault, estop, _standstill, _mode, _alive, code = v
+        if fault:
+            code = int(code)
             self._fault(f"the dyno reports a fault: {cp.FAULT_TEXT.get(code, f'code {code}')}")
-        if v["EStop"]:
+        if estop:
             self._fault("the dyno reports an emergency stop")
 
     def _exchange(self, mode: int, speed: list[float], accel: list[float], force: list[float]) -> None:
@@ -185,19 +188,17 @@ class CanBench(Bench):
         need_vehicle = self.car is not None
         while need or need_vehicle:
             msg = self._receive(deadline, f"DYNO_MEAS_{min(need)}" if need else "VEHICLE_MEAS")
-            got = self._decode(msg) if msg is not None else None
-            if got is None:
+            kind = self._known(msg) if msg is not None else None
+            if kind is None:
                 continue
-            m, v = got
-            if m is self.proto.status:
-                self._check_status(v)
-            elif m is self.proto.vehicle:
-                if need_vehicle and self._vehicle_state(v):
+            tag, r, codec = kind  # only the frames this step waits for are decoded
+            if tag == cp.STATUS:
+                self._check_status(codec.decode(msg.data))
+            elif tag == cp.VEHICLE:
+                if need_vehicle and self._vehicle_state(codec.decode(msg.data)):
                     need_vehicle = False
-            else:
-                r = self.proto.meas_index.get(m.frame_id)
-                if r is not None and r in need and self._measurement(r, m, v):
-                    need.discard(r)
+            elif tag == cp.MEAS and r in need and self._measurement(r, codec.decode(msg.data)):
+                need.discard(r)
 
     def _receive(self, deadline: float, awaited: str) -> can.Message | None:
         """The next frame before the deadline; past it, the bench is faulted (receive watchdog)."""
@@ -211,9 +212,9 @@ class CanBench(Bench):
         except (can.CanError, OSError) as e:
             self._fault(f"the CAN bus failed while receiving: {e}")
 
-    def _vehicle_state(self, v: dict) -> bool:
-        """A VEHICLE_MEAS; -> True if it is a new one (its alive counter moved)."""
-        alive = int(v["AliveCounter"])
+    def _vehicle_state(self, v: tuple) -> bool:
+        """A VEHICLE_MEAS's values (cp.VEHICLE_SIGNALS); -> True if it is a new one (its alive counter moved)."""
+        alive = int(v[4])
         if alive == self._alive_vehicle:
             self._stale = alive
             return False
@@ -221,18 +222,21 @@ class CanBench(Bench):
         self.car.update(v)
         return True
 
-    def _measurement(self, r: int, m, v: dict) -> bool:
-        """A roller's DYNO_MEAS; -> True if it is a new, plausible one (faulted if implausible)."""
-        cell, v_roll = float(v["LoadCell"]), float(v["RollerSpeed"])
+    def _measurement(self, r: int, v: tuple) -> bool:
+        """A roller's DYNO_MEAS values (cp.MEAS_SIGNALS); -> True if it is a new, plausible one (faulted
+        if implausible)."""
+        cell, v_roll, alive, saturated = v
+        cell, v_roll = float(cell), float(v_roll)
         lo, hi = self.proto.load_cell_range
         if not math.isfinite(cell) or not lo <= cell <= hi:
-            self._fault(f"implausible load-cell force {cell!r} N in {m.name} (the DBC allows {lo:g}..{hi:g})")
-        alive = int(v["AliveCounter"])
+            name = self.proto.meas[r].name
+            self._fault(f"implausible load-cell force {cell!r} N in {name} (the DBC allows {lo:g}..{hi:g})")
+        alive = int(alive)
         if alive == self._alive_rx[r]:
             self._stale = alive  # the same frame again: not an answer
             return False
         self._alive_rx[r] = alive
         self.cells[r] = cell
         self.speeds[r] = v_roll
-        self.force_saturated = bool(v["Saturated"])
+        self.force_saturated = bool(saturated)
         return True

@@ -32,12 +32,13 @@ class RemoteCar:
     def engine_rpm(self) -> float:
         return self.pt.engine_rpm
 
-    def update(self, v: dict) -> None:
-        """The car's state from a VEHICLE_MEAS frame."""
+    def update(self, v: tuple) -> None:
+        """The car's state from a VEHICLE_MEAS frame's values (can_protocol.VEHICLE_SIGNALS)."""
+        engine_w, selected, locked, shift_left_s, _alive, manual_gear = v
         pt = self.pt
-        pt.engine_w = float(v["EngineSpeed"])
-        pt.locked = bool(v["Locked"])
+        pt.engine_w = float(engine_w)
+        pt.locked = bool(locked)
         if hasattr(pt, "selected"):
-            pt.selected = int(v["Selected"])
-            pt.shift_left_s = float(v["ShiftLeft"])
-            pt.manual_gear = int(v["ManualGear"]) or None
+            pt.selected = int(selected)
+            pt.shift_left_s = float(shift_left_s)
+            pt.manual_gear = int(manual_gear) or None

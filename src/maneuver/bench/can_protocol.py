@@ -1,21 +1,34 @@
 """The roller-bench protocol on CAN, as the shipped DBC (benches/dyno.dbc) describes it.
 
 One module for both ends, the host adapter (can_bench.py) and the dyno peer (dyno_sim.py), so the
-two cannot disagree. cantools encodes and decodes every frame from the DBC; nothing here packs
-bits by hand. docs/can.md.
+two cannot disagree. cantools reads the DBC; the fixed frames of a control step are then packed and
+unpacked by codecs compiled from its layout (can_codec.py), values in the fixed orders below, with
+no dictionary and no cantools call per frame. docs/can.md.
 """
 
 from __future__ import annotations
 
+import socket
+import sys
 from importlib import resources
 from pathlib import Path
 
 import can
 import cantools
 
+from maneuver.bench.can_codec import FrameCodec
+
 MODE_IDLE, MODE_SPEED, MODE_FORCE = 0, 1, 2
 ALIVE_MOD = 16  # the 4-bit alive counters wrap at 16
 FAULT_NONE, FAULT_DRIVE, FAULT_LOAD_CELL, FAULT_HOST_WATCHDOG, FAULT_OVERSPEED = 0, 1, 2, 3, 4
+# the fixed frames' signals, in the order their codecs take and give them
+CMD_SIGNALS = ("SetSpeed", "SetAccel", "SetForce", "Mode", "Gear", "AliveCounter", "EStop")
+MEAS_SIGNALS = ("LoadCell", "RollerSpeed", "AliveCounter", "Saturated")
+STATUS_SIGNALS = ("Ready", "Fault", "EStop", "Standstill", "Mode", "AliveCounter", "FaultCode")
+ROBOT_SIGNALS = ("Pedal", "Brake", "Clutch", "Gear", "ManualGear", "AliveCounter")
+VEHICLE_SIGNALS = ("EngineSpeed", "Selected", "Locked", "ShiftLeft", "AliveCounter", "ManualGear")
+# what a received frame is (Protocol.known)
+CMD, MEAS, STATUS, ROBOT, VEHICLE, OTHER = range(6)
 FAULT_TEXT = {FAULT_DRIVE: "drive fault", FAULT_LOAD_CELL: "load-cell fault",
               FAULT_HOST_WATCHDOG: "the dyno lost the host's commands", FAULT_OVERSPEED: "over-speed"}
 
@@ -40,57 +53,76 @@ class Protocol:
         self.robot = self.db.get_message_by_name("ROBOT_CMD")
         self.vehicle = self.db.get_message_by_name("VEHICLE_MEAS")
         self.by_id = {m.frame_id: m for m in self.db.messages}
-        self.meas_index = {m.frame_id: r for r, m in enumerate(self.meas)}
-        self.cmd_index = {m.frame_id: r for r, m in enumerate(self.cmd)}
+        self.lengths = {m.frame_id: m.length for m in self.db.messages}
+        self.cmd_codec = [FrameCodec(m, CMD_SIGNALS) for m in self.cmd]
+        self.meas_codec = [FrameCodec(m, MEAS_SIGNALS) for m in self.meas]
+        self.status_codec = FrameCodec(self.status, STATUS_SIGNALS)
+        self.robot_codec = FrameCodec(self.robot, ROBOT_SIGNALS)
+        self.vehicle_codec = FrameCodec(self.vehicle, VEHICLE_SIGNALS)
+        # frame id -> (what it is, its roller, its codec; None for a message without a fixed codec)
+        self.kinds = {m.frame_id: (OTHER, 0, None) for m in self.db.messages}
+        for tag, codecs in ((CMD, self.cmd_codec), (MEAS, self.meas_codec), (STATUS, [self.status_codec]),
+                            (ROBOT, [self.robot_codec]), (VEHICLE, [self.vehicle_codec])):
+            self.kinds.update({c.frame_id: (tag, r, c) for r, c in enumerate(codecs)})
         # the DBC's ranges are the plausibility limits of the values received
         self.load_cell_range = (self.meas[0].get_signal_by_name("LoadCell").minimum,
                                 self.meas[0].get_signal_by_name("LoadCell").maximum)
 
     @staticmethod
     def frame(message, values: dict) -> can.Message:
+        """Any message of the DBC from a dictionary of its signals (cantools encodes it)."""
         return can.Message(arbitration_id=message.frame_id, data=message.encode(values, strict=False),
                            is_extended_id=False)
 
+    @staticmethod
+    def _message(codec: FrameCodec, *values) -> can.Message:
+        return can.Message(arbitration_id=codec.frame_id, data=codec.encode(*values), is_extended_id=False)
+
     def command(self, roller: int, mode: int, speed: float, accel: float, force: float, gear: int, alive: int,
                 estop: bool) -> can.Message:
-        return self.frame(self.cmd[roller], {
-            "SetSpeed": min(max(speed, 0.0), 104.8575), "SetAccel": min(max(accel, -20.48), 20.47),
-            "SetForce": min(max(force, -26214.4), 26214.35), "Mode": mode, "Gear": min(max(gear, 0), 15),
-            "AliveCounter": alive % ALIVE_MOD, "EStop": int(estop)})
+        return self._message(self.cmd_codec[roller], min(max(speed, 0.0), 104.8575), min(max(accel, -20.48), 20.47),
+                             min(max(force, -26214.4), 26214.35), mode, min(max(gear, 0), 15), alive % ALIVE_MOD,
+                             int(estop))
 
     def measurement(self, roller: int, load_cell: float, speed: float, alive: int, saturated: bool) -> can.Message:
-        return self.frame(self.meas[roller], {"LoadCell": load_cell, "RollerSpeed": min(max(speed, 0.0), 104.8575),
-                                              "AliveCounter": alive % ALIVE_MOD, "Saturated": int(saturated)})
+        return self._message(self.meas_codec[roller], load_cell, min(max(speed, 0.0), 104.8575), alive % ALIVE_MOD,
+                             int(saturated))
 
     def status_frame(self, ready: bool, fault: int, estop: bool, standstill: bool, mode: int,
                      alive: int) -> can.Message:
-        return self.frame(self.status, {"Ready": int(ready), "Fault": int(fault != FAULT_NONE), "EStop": int(estop),
-                                        "Standstill": int(standstill), "Mode": mode,
-                                        "AliveCounter": alive % ALIVE_MOD, "FaultCode": fault})
+        return self._message(self.status_codec, int(ready), int(fault != FAULT_NONE), int(estop), int(standstill),
+                             mode, alive % ALIVE_MOD, fault)
 
     def robot_command(self, car, alive: int) -> can.Message:
         """The robot's actuators, as they stand on the host's mirror of the car (can_car.py)."""
         pt = car.pt
-        clamp = lambda x: min(max(x, 0.0), 1.0)  # noqa: E731
-        return self.frame(self.robot, {
-            "Pedal": clamp(pt.pedal), "Brake": clamp(car.brake), "Clutch": clamp(pt.clutch),
-            "Gear": min(max(car.gear, 0), 15), "ManualGear": getattr(pt, "manual_gear", None) or 0,
-            "AliveCounter": alive % ALIVE_MOD})
+        return self._message(self.robot_codec, min(max(pt.pedal, 0.0), 1.0), min(max(car.brake, 0.0), 1.0),
+                             min(max(pt.clutch, 0.0), 1.0), min(max(car.gear, 0), 15),
+                             getattr(pt, "manual_gear", None) or 0, alive % ALIVE_MOD)
 
     def vehicle_state(self, pt, alive: int) -> can.Message:
-        return self.frame(self.vehicle, {
-            "EngineSpeed": min(max(pt.engine_w, 0.0), 1310.7), "Selected": getattr(pt, "selected", 0),
-            "Locked": int(pt.locked), "ShiftLeft": min(max(getattr(pt, "shift_left_s", 0.0), 0.0), 65.5),
-            "AliveCounter": alive % ALIVE_MOD, "ManualGear": getattr(pt, "manual_gear", None) or 0})
+        return self._message(self.vehicle_codec, min(max(pt.engine_w, 0.0), 1310.7), getattr(pt, "selected", 0),
+                             int(pt.locked), min(max(getattr(pt, "shift_left_s", 0.0), 0.0), 65.5),
+                             alive % ALIVE_MOD, getattr(pt, "manual_gear", None) or 0)
+
+    def known(self, msg: can.Message) -> tuple[int, int, FrameCodec | None] | None:
+        """-> (CMD, MEAS, ... or OTHER, roller, codec) for a frame of this protocol, or None for one it
+        does not know; `codec.decode(msg.data)` gives its values. A known frame that does not decode
+        (wrong length) raises ValueError."""
+        kind = self.kinds.get(msg.arbitration_id)
+        if kind is None or msg.is_extended_id or msg.is_error_frame or msg.is_remote_frame:
+            return None
+        if len(msg.data) != self.lengths[msg.arbitration_id]:
+            m = self.by_id[msg.arbitration_id]
+            raise ValueError(f"{m.name} with {len(msg.data)} bytes, the DBC says {m.length}")
+        return kind
 
     def decode(self, msg: can.Message) -> tuple[object, dict] | None:
         """-> (message definition, values), or None for a frame this protocol does not know.
         A known frame that does not decode (wrong length) raises ValueError."""
-        m = self.by_id.get(msg.arbitration_id)
-        if m is None or msg.is_extended_id or msg.is_error_frame or msg.is_remote_frame:
+        if self.known(msg) is None:
             return None
-        if len(msg.data) != m.length:
-            raise ValueError(f"{m.name} with {len(msg.data)} bytes, the DBC says {m.length}")
+        m = self.by_id[msg.arbitration_id]
         return m, m.decode(bytes(msg.data), decode_choices=False)
 
 
@@ -99,4 +131,27 @@ def open_bus(link, **extra) -> can.BusABC:
     kwargs = dict(extra)
     if link.bitrate is not None:
         kwargs["bitrate"] = link.bitrate
-    return can.Bus(interface=link.interface, channel=link.channel, **kwargs)
+    bus = can.Bus(interface=link.interface, channel=link.channel, **kwargs)
+    if link.interface == "udp_multicast":
+        _own_group_only(bus)
+    return bus
+
+
+# Linux's values; Python 3.11 does not name them
+IP_MULTICAST_ALL, IPV6_MULTICAST_ALL = getattr(socket, "IP_MULTICAST_ALL", 49), 29
+
+
+def _own_group_only(bus) -> None:
+    """Linux hands a multicast socket bound to a port every group's datagrams to that port (all
+    udp_multicast buses share python-can's port 43113), so two benches on two groups would hear each
+    other's frames. A socket of ours takes its own group's only. Elsewhere the option is absent."""
+    sock = getattr(getattr(bus, "_multicast", None), "_socket", None)
+    if sock is None or sys.platform != "linux":
+        return
+    try:
+        if sock.family == socket.AF_INET6:
+            sock.setsockopt(socket.IPPROTO_IPV6, IPV6_MULTICAST_ALL, 0)
+        else:
+            sock.setsockopt(socket.IPPROTO_IP, IP_MULTICAST_ALL, 0)
+    except OSError:
+        pass

@@ -50,7 +50,7 @@ class DynoPeer:
             self.vb = VirtualMultiRollerBench(params, FourWheelCar(vehicle), dt, seed, noise)
         else:
             self.vb = VirtualBench(params, CarOnRollers(vehicle) if vehicle is not None else None, dt, seed, noise)
-        self._pending: dict[int, dict] = {}
+        self._pending: dict[int, tuple] = {}  # roller -> its HOST_CMD values of this step
         self.bus = bus
         self.dt = dt
         self.host_timeout_s = link.host_timeout_ms / 1000.0
@@ -107,34 +107,36 @@ class DynoPeer:
     def _top_speed(self) -> float:
         return max(self.vb.v) if self.n > 1 else self.vb.true_speed_mps
 
-    def _apply(self, cmds: list[dict]) -> None:
+    def _apply(self, cmds: list[tuple]) -> None:
+        """Every roller's HOST_CMD values (cp.CMD_SIGNALS: set speed, set acceleration, set force, ...)."""
         vb = self.vb
         if self.n > 1:  # per-roller speed control (the multi-roller rig has no force control)
             if self.mode == cp.MODE_SPEED:
-                vb.step_each([float(c["SetSpeed"]) for c in cmds], [float(c["SetAccel"]) for c in cmds])
+                vb.step_each([float(c[0]) for c in cmds], [float(c[1]) for c in cmds])
             else:
                 vb.step_each(list(vb.v), [0.0] * self.n)
             return
         v = cmds[0]
         if self.mode == cp.MODE_SPEED:
-            vb.step(float(v["SetSpeed"]), float(v["SetAccel"]))
+            vb.step(float(v[0]), float(v[1]))
         elif self.mode == cp.MODE_FORCE:
-            vb.step_force(float(v["SetForce"]))
+            vb.step_force(float(v[2]))
         else:  # idle: the machine is torque-free
             vb.step_force(0.0)
 
-    def _actuate(self, v: dict) -> None:
-        """The driver robot's actuators on the simulated car (ROBOT_CMD)."""
+    def _actuate(self, v: tuple) -> None:
+        """The driver robot's actuators on the simulated car (ROBOT_CMD's values, cp.ROBOT_SIGNALS)."""
         car = self.vb.car
         if car is None or car.pt is None:
             return
+        pedal, brake, clutch, gear, manual_gear, _alive = v
         pt = car.pt
-        pt.pedal = float(v["Pedal"])
-        pt.clutch = float(v["Clutch"])
-        car.brake = float(v["Brake"])
-        car.set_gear(int(v["Gear"]))
+        pt.pedal = float(pedal)
+        pt.clutch = float(clutch)
+        car.brake = float(brake)
+        car.set_gear(int(gear))
         if hasattr(pt, "manual_gear"):
-            pt.manual_gear = int(v["ManualGear"]) or None
+            pt.manual_gear = int(manual_gear) or None
 
     def _safe_step(self) -> None:
         """One step of the peer's own ramp to rest (emergency stop, or a host gone silent)."""
@@ -174,17 +176,19 @@ class DynoPeer:
     def _on_frame(self, msg: can.Message) -> bool:
         """A frame from the bus; -> True if it was a roller command (the host is alive)."""
         try:
-            decoded = self.proto.decode(msg)
+            kind = self.proto.known(msg)
         except ValueError:
             return False
-        if decoded is not None and decoded[0] is self.proto.robot:
+        if kind is None:
+            return False
+        tag, r, codec = kind
+        if tag == cp.ROBOT:
             self._robot = True
-            self._actuate(decoded[1])
+            self._actuate(codec.decode(msg.data))
             return False
-        r = self.proto.cmd_index.get(decoded[0].frame_id) if decoded is not None else None
-        if r is None:
+        if tag != cp.CMD:
             return False
-        self._pending[r] = decoded[1]
+        self._pending[r] = codec.decode(msg.data)
         if len(self._pending) == self.n:  # every roller's command of this step first
             self._serve_step()
         return True
@@ -195,14 +199,14 @@ class DynoPeer:
         self._pending = {}
         self.commands += 1
         v = cmds[0]
-        if any(c["EStop"] for c in cmds):
+        if any(c[6] for c in cmds):  # EStop
             self.estop = True
         if not self._robot:
-            self.vb.set_gear(int(v["Gear"]))  # no robot on the bus: the command's gear actuator
+            self.vb.set_gear(int(v[4]))  # no robot on the bus: the command's gear actuator
         if self.estop or self.fault:
             self._safe_step()
         else:
-            self.mode = int(v["Mode"])
+            self.mode = int(v[3])
             self._apply(cmds)
             self.t += self.dt
         self._reply()
