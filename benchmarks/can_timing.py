@@ -1,7 +1,9 @@
 """The CAN adapter's cost and the real-time pacer's timing on this machine (docs/can.md, performance.md).
 
-    python benchmarks/can_timing.py [can] [process] [paced]      # default: all three
+    python benchmarks/can_timing.py [host] [can] [process] [paced]      # default: all four
 
+0. `host`: the host's own work per control step over CAN (runner, adapter, encoding, decoding), the
+   dyno answering at once in the same thread: no transport, no peer.
 1. `can`: the shipped coastdown through the CAN adapter and the dyno peer on python-can's virtual
    bus, both in this process (the peer in a thread), unpaced: the host's work per control step (the
    CPU time of the runner's thread: runner, adapter, encoding, decoding, the bus) apart from the
@@ -31,6 +33,7 @@ from pathlib import Path
 import can
 
 from maneuver.bench.can_bench import CanBench
+from maneuver.bench.can_protocol import open_bus
 from maneuver.bench.dyno_sim import DynoPeer
 from maneuver.params.bench import resolve_bench
 from maneuver.plan import check_sequence
@@ -50,6 +53,36 @@ def reference() -> str:
     return f"reference: bare Python loop {bare_loop_steps_per_s() / 1e6:.1f} M steps/s; hot loop {hot_loop_state()}"
 
 
+class _Metered:
+    """A python-can bus that counts the CPU time the calling thread spends in its send and recv: the
+    bus's transport (python-can, the interface, the kernel), apart from the host's own work."""
+
+    def __init__(self, bus: can.BusABC):
+        self.bus, self.cpu_s = bus, 0.0
+
+    def send(self, msg, timeout=None):
+        c = time.thread_time()
+        try:
+            return self.bus.send(msg, timeout)
+        finally:
+            self.cpu_s += time.thread_time() - c
+
+    def recv(self, timeout=None):
+        c = time.thread_time()
+        try:
+            return self.bus.recv(timeout)
+        finally:
+            self.cpu_s += time.thread_time() - c
+
+    def shutdown(self):
+        self.bus.shutdown()
+
+
+def _per_step(host_s: float, bus: _Metered, steps: int) -> str:
+    return (f"host {host_s / steps * 1e6:.1f} us CPU (of which the bus's send/recv {bus.cpu_s / steps * 1e6:.1f} us, "
+            f"runner and adapter {(host_s - bus.cpu_s) / steps * 1e6:.1f} us)")
+
+
 def _why(res) -> str:
     return f" ({res.reason})" if res.reason else ""
 
@@ -57,6 +90,55 @@ def _why(res) -> str:
 def _bench_over_can(plan, bus=None) -> CanBench:
     """The CAN bench as the runner builds it: with the car's data sheet (the robot's mirror)."""
     return CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s, bus=bus)
+
+
+class _Answering:
+    """A bus whose dyno answers at once, with frames made beforehand by the protocol (alive counters
+    moving): what is left of a control step is the host's own work, without a transport or a peer."""
+
+    def __init__(self, proto):
+        self.cmd_id, self.queue, self.alive = proto.cmd[0].frame_id, [], 0
+        self.answers = [[proto.measurement(0, 120.0, 20.0, a, False), proto.status_frame(True, 0, False, False, 1, a)]
+                        for a in range(16)]
+
+    def send(self, msg, timeout=None):
+        if msg.arbitration_id == self.cmd_id:
+            self.alive = (self.alive + 1) % 16
+            self.queue = list(self.answers[self.alive])  # popped from the end: the status first
+
+    def recv(self, timeout=None):
+        return self.queue.pop() if self.queue else self.answers[self.alive][1]  # ready, before the first step
+
+    def shutdown(self):
+        pass
+
+
+HOLD = (f'vehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nbench {{bench}}\nstep s:\n    shift neutral\n'
+        "    hold 72 km/h for 1000 s\n")
+
+
+def host_work() -> None:
+    """1000 s of road simulation at 72 km/h through the runner and the CAN adapter, the dyno answering
+    at once (its rollers at 72 km/h): the runner's step, the command's encoding, the answers' decoding
+    and checks; the same hold on the virtual bench for comparison."""
+    with tempfile.TemporaryDirectory() as d:
+        plans = []
+        for bench in ("can_2wd", "single_roller_2wd"):
+            (Path(d) / f"{bench}.mnv").write_text(HOLD.format(bench=bench))
+            plans.append(check_sequence(Path(d) / f"{bench}.mnv"))
+    plan, plain = plans
+    proto = CanBench(plan.bench, None, plan.timestep_s).proto
+    runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan, _Answering(proto)))
+    c0 = time.thread_time()
+    res = runner.run()
+    host = time.thread_time() - c0
+    virtual = Runner(plain, RunOptions(noise=True))
+    c1 = time.thread_time()
+    virtual.run()
+    on_virtual = time.thread_time() - c1
+    print(f"host work of a control step over CAN (the dyno answering at once, no transport): "
+          f"{host / runner.k * 1e6:.1f} us CPU ({runner.k} steps, {res.verdict}); the same hold on the virtual "
+          f"bench {on_virtual / virtual.k * 1e6:.1f} us", flush=True)
 
 
 def over_can() -> None:
@@ -74,7 +156,8 @@ def over_can() -> None:
 
     th = threading.Thread(target=serve, daemon=True)
     th.start()
-    bench = _bench_over_can(plan, host_bus)
+    metered = _Metered(host_bus)
+    bench = _bench_over_can(plan, metered)
     runner = Runner(plan, RunOptions(noise=True), bench=bench)
     c0, t0 = time.thread_time(), time.perf_counter()
     res = runner.run()
@@ -90,7 +173,7 @@ def over_can() -> None:
     on_virtual = time.thread_time() - c1
     print(f"coastdown over CAN (virtual bus, peer in a thread, unpaced): {res.verdict}{_why(res)}, {res.duration_s:.1f} s "
           f"simulated in {wall:.1f} s ({res.duration_s / wall:.0f}x real time), {steps} control steps; per step: "
-          f"host {host / steps * 1e6:.1f} us CPU, peer {peer_cpu[0] / steps * 1e6:.1f} us CPU, "
+          f"{_per_step(host, metered, steps)}, peer {peer_cpu[0] / steps * 1e6:.1f} us CPU, "
           f"{wall / steps * 1e6:.0f} us wall; on the virtual bench {on_virtual / virtual.k * 1e6:.1f} us CPU "
           f"(frames {bench.frames})", flush=True)
 
@@ -116,17 +199,19 @@ def between_processes() -> None:
         try:
             peer.stdout.readline()  # its bus is open
             plan = check_sequence(COASTDOWN, bench=str(bench_file))
-            runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan))
+            metered = _Metered(open_bus(plan.bench.can))
+            runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan, metered))
             c0, t0 = time.process_time(), time.perf_counter()
             res = runner.run()
             wall, host = time.perf_counter() - t0, time.process_time() - c0
+            metered.shutdown()
         finally:
             peer.kill()
             peer.wait(5)
     steps = runner.k
     print(f"coastdown over CAN (udp_multicast, peer in another process, unpaced): {res.verdict}{_why(res)}, "
           f"{res.duration_s:.1f} s simulated in {wall:.1f} s ({res.duration_s / wall:.0f}x real time); per step: "
-          f"host {host / steps * 1e6:.1f} us CPU, {wall / steps * 1e6:.0f} us wall", flush=True)
+          f"{_per_step(host, metered, steps)}, {wall / steps * 1e6:.0f} us wall", flush=True)
 
 
 def paced_loop(period: float, seconds: float) -> None:
@@ -155,7 +240,10 @@ def paced_run() -> None:
 
 
 if __name__ == "__main__":
-    parts = set(sys.argv[1:]) or {"can", "process", "paced"}
+    parts = set(sys.argv[1:]) or {"host", "can", "process", "paced"}
+    if "host" in parts:
+        print(reference(), flush=True)
+        host_work()
     if "can" in parts:
         print(reference(), flush=True)
         over_can()

@@ -31,11 +31,14 @@ def _load(target: str):
     return getattr(importlib.import_module(module), attr)
 
 
-def judges() -> list:
-    """The judges in their order: the shipped ones, then any from entry points."""
+@lru_cache(maxsize=None)
+def judges() -> tuple:
+    """The judges in their order: the shipped ones, then any from entry points. Looked up once a
+    process (reading the installed packages' entry points costs milliseconds: a batch's worker judges
+    thousands of steps)."""
     found = [_load(target) for target in JUDGES.values()]
     found += [ep.load() for ep in entry_points(group="maneuver.criteria") if ep.name not in JUDGES]
-    return found
+    return tuple(found)
 
 
 def judge_step(step, measured, ctx: JudgeContext) -> list[Judgement]:

@@ -16,7 +16,7 @@ from typing import Callable
 
 from maneuver.errors import Interrupted, ManeuverError
 from maneuver.regress.spec import RunSpec
-from maneuver.regress.worker import install_stop_handler, outcome, run_spec, stop_requested
+from maneuver.regress.worker import outcome, run_spec, stop_requested, warm
 
 Done = Callable[[dict], None]
 MAX_ATTEMPTS = 3  # a run whose worker died this many times is reported as an error, not retried again
@@ -31,13 +31,33 @@ def run_here(specs: list[RunSpec], done: Done) -> None:
             raise Interrupted(stop_requested())
 
 
+def _context():
+    """Workers forked from a server process that has imported what a run needs (a clean interpreter
+    with maneuver loaded, as a warm cluster worker is: no state of this process, no threads), so no
+    worker spends its first second importing; spawned where there is no fork server (Windows)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["maneuver.regress.preload"])
+    return ctx
+
+
+def prestart() -> None:
+    """Start the fork server now, so that its imports overlap with the batch's expansion (this
+    process checks the matrix meanwhile); a batch run in this process only never needs it."""
+    ctx = _context()
+    if ctx.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=install_stop_handler)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=_context(), initializer=warm)
 
 
 def run_local(specs: list[RunSpec], workers: int, done: Done) -> None:
-    """A pool of `workers` processes (spawned: a clean interpreter each, as a cluster worker has).
+    """A pool of `workers` processes (each a clean interpreter with maneuver imported: _context).
 
     If a worker process dies (killed, out of memory), the pool breaks. The runs that were in the
     workers' hands then go again one at a time, each in a pool of its own, so that a run that kills

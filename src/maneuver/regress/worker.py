@@ -7,6 +7,7 @@ none). Inputs are read by path: the workers must see the batch's files at the sa
 
 from __future__ import annotations
 
+import os
 import signal
 import tempfile
 import time
@@ -39,9 +40,34 @@ def install_stop_handler() -> None:
     signal.signal(signal.SIGINT, stop)
 
 
+def warm() -> None:
+    """A pool worker's start: the stop handler, and what every run needs loaded (preload.py)."""
+    install_stop_handler()
+    import maneuver.regress.preload  # noqa: F401  (its import does the work, once a process)
+
+
+_PARSED: dict[tuple, object] = {}  # (path, mtime, size) -> the parsed sequence, in this process
+
+
+def _parsed(path: str):
+    """A sequence file parsed once a process (the samples of a study share it; the model is frozen).
+    A file changed on disk since is parsed again."""
+    from maneuver.dsl.parser import parse_file
+
+    try:
+        st = os.stat(path)
+    except OSError:
+        return parse_file(path)  # its own located error
+    key = (path, st.st_mtime_ns, st.st_size)
+    if key not in _PARSED:
+        _PARSED.clear()  # one sequence at a time is what a batch's worker mostly sees
+        _PARSED[key] = parse_file(path)
+    return _PARSED[key]
+
+
 def run_spec(spec_dict: dict) -> dict:
     """Check and run one spec; never raises for anything the run itself does."""
-    from maneuver.plan import check_sequence
+    from maneuver.plan import check_model
     from maneuver.report.reports import write_reports
     from maneuver.session import RunOptions, run_plan
 
@@ -50,8 +76,8 @@ def run_spec(spec_dict: dict) -> dict:
         return outcome(spec, "aborted", "not run: the batch was stopped")
     wall0 = time.perf_counter()
     try:
-        plan = check_sequence(spec.sequence, spec.vehicle, spec.bench, spec.step_s, spec.seed, spec.physics_step_s,
-                              variation=dict(spec.variation) or None)
+        plan = check_model(_parsed(spec.sequence), spec.vehicle, spec.bench, spec.step_s, spec.seed,
+                           spec.physics_step_s, variation=dict(spec.variation) or None)
     except ManeuverError as e:
         return outcome(spec, "error", render(e))
     with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
