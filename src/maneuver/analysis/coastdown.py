@@ -35,11 +35,6 @@ def band_time_exact(c: Coefficients, mass_kg: float, v_high: float, v_low: float
     return value
 
 
-def preload() -> None:
-    """scipy's quadrature imported now (a run does it before its first control step)."""
-    from scipy import integrate  # noqa: F401
-
-
 def target_band_times(c: Coefficients, mass_kg: float, edges: list[tuple[float, float]]) -> list[float]:
     return [band_time_exact(c, mass_kg, hi, lo) for hi, lo in edges]
 

@@ -66,6 +66,10 @@ def _from_inputs(args) -> _Batch:
 def cmd_regress(args, err, out) -> int:
     from maneuver.regress import batch as b
 
+    if args.cluster is None and not args.dry_run and args.workers != 1:
+        from maneuver.regress.executors import prestart
+
+        prestart()  # the workers' server loads while this process reads and checks the matrix
     batch = _rerun(args) if args.rerun_failed is not None else _from_inputs(args)
     plan, name, tolerances, workers = batch.plan, batch.name, batch.tolerances, batch.workers
     matrix, mpath, default_out = batch.matrix, batch.matrix_path, batch.default_out

@@ -78,6 +78,7 @@ def _pool_run(specs: list[RunSpec], workers: int, done: Done) -> tuple[list[RunS
     pool = _pool(min(workers, len(specs)))
     futures: dict = {}
     started: set = set()
+    delivered: set = set()
     try:
         futures = {pool.submit(run_spec, s.as_dict()): s for s in specs}
         waiting = set(futures)
@@ -86,9 +87,15 @@ def _pool_run(specs: list[RunSpec], workers: int, done: Done) -> tuple[list[RunS
             started |= {f for f in waiting if f.running()}  # handed to a worker (or its one-slot queue)
             for f in finished:
                 done(f.result())
+                delivered.add(f)
         return [], []
     except BrokenProcessPool:
-        unfinished = [f for f in futures if not f.done() or f.exception() is not None]
+        # a run that came back before the pool broke is kept, even if the break was found first
+        for f in futures:
+            if f not in delivered and f.done() and not f.cancelled() and f.exception() is None:
+                done(f.result())
+                delivered.add(f)
+        unfinished = [f for f in futures if f not in delivered]
         return ([futures[f] for f in unfinished if f in started],
                 [futures[f] for f in unfinished if f not in started])
     except KeyboardInterrupt:

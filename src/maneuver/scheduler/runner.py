@@ -14,9 +14,7 @@ import math
 import traceback
 from dataclasses import dataclass
 
-from maneuver.analysis import coastdown as cd
 from maneuver.errors import RunAborted
-from maneuver.model import sequence as m
 from maneuver.record.results import RunResult, StepResult
 from maneuver.record.signals import Signals
 from maneuver.record.sinks import Sinks
@@ -35,13 +33,6 @@ class RunOptions:
     noise: bool = True
     pacer: Pacer | None = None
     publish_every_s: float = 1.0  # how often the observer gets a snapshot, in simulated time
-
-
-def _preload(plan) -> None:
-    """What the run's steps import on their way, imported before the bench opens: between two control
-    steps an import of a second would trip a CAN dyno's watchdog on the host's commands (100 ms)."""
-    if any(isinstance(a, m.Coastdown) for s in plan.sequence.steps for a in m.actions(s.body)):
-        cd.preload()
 
 
 class Runner:
@@ -302,7 +293,6 @@ class Runner:
         verdict, reason, reaction = "passed", None, "stop"
         self._running: StepResult | None = None
         bench = self.world.bench
-        _preload(self.plan)
         self.events.emit(0.0, "run_start", sequence=self.plan.sequence.name or self.plan.sequence.path)
         try:
             bench.open()
