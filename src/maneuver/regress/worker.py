@@ -46,6 +46,14 @@ def warm() -> None:
     import maneuver.regress.preload  # noqa: F401  (its import does the work, once a process)
 
 
+def _scratch() -> str | None:
+    """Where a run's private folder goes: memory (tmpfs) where there is one. Its files only go back
+    to the batch as bytes, so the run's fsync of result.json (milliseconds on a disk, up to 100 ms on
+    a busy one) buys nothing there; None: the system's temporary folder."""
+    shm = "/dev/shm"
+    return shm if os.path.isdir(shm) and os.access(shm, os.W_OK | os.X_OK) else None
+
+
 _PARSED: dict[tuple, object] = {}  # (path, mtime, size) -> the parsed sequence, in this process
 
 
@@ -80,7 +88,7 @@ def run_spec(spec_dict: dict) -> dict:
                            spec.physics_step_s, variation=dict(spec.variation) or None)
     except ManeuverError as e:
         return outcome(spec, "error", render(e))
-    with tempfile.TemporaryDirectory(prefix="maneuver-run-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="maneuver-run-", dir=_scratch()) as tmp:
         out = Path(tmp)
         try:
             result = run_plan(plan, out, RunOptions(noise=spec.noise))
