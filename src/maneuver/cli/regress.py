@@ -27,17 +27,19 @@ class _Batch:
 
 
 def _rerun(args) -> _Batch:
+    from maneuver.cli.parser import lab_of
     from maneuver.regress import batch as b
 
     if args.inputs or args.vehicles:
         raise b.BatchError("--rerun-failed DIR takes the runs from DIR/batch.json; give no inputs")
-    plan, earlier = b.rerun_plan(args.rerun_failed)
+    plan, earlier = b.rerun_plan(args.rerun_failed, lab_of(args))
     earlier_dir = args.rerun_failed.resolve()
     return _Batch(plan, earlier["name"] + "-rerun", earlier.get("tolerances"), None,
                   earlier_dir.with_name(earlier_dir.name + "-rerun"))
 
 
 def _from_inputs(args) -> _Batch:
+    from maneuver.cli.parser import lab_of
     from maneuver.regress import batch as b
     from maneuver.regress.matrix import Matrix, RunGroup, load_matrix
 
@@ -56,9 +58,10 @@ def _from_inputs(args) -> _Batch:
         matrix = Matrix(name=Path(inputs[0]).stem if single else "batch",
                         runs=[RunGroup(sequences=inputs, vehicles=args.vehicles)])
         base, mpath, text = Path.cwd(), "", ""
+    _untrusted_matrix(args, matrix, base, mpath or inputs[0], text)
     if args.bench:
         matrix = matrix.model_copy(update={"runs": [r.model_copy(update={"bench": args.bench}) for r in matrix.runs]})
-    return _Batch(b.expand(matrix, base, mpath, text), matrix.name,
+    return _Batch(b.expand(matrix, base, mpath, text, lab_of(args), bench_given=bool(args.bench)), matrix.name,
                   {k: t.model_dump() for k, t in matrix.tolerances.items()}, matrix.workers,
                   Path("runs") / matrix.name, matrix, mpath)
 
@@ -97,6 +100,7 @@ def cmd_regress(args, err, out) -> int:
                   + (f"; {skipped} sequence-vehicle pairs not applicable" if skipped else ""), markup=False)
     wall0, started = time.perf_counter(), time.time()
     result = b.run_batch(plan, b.BatchOptions(out=out_dir, name=name, workers=workers, cluster=args.cluster,
+                                              tls=_tls(args, matrix, mpath),
                                               baseline=args.baseline, update_baseline=args.update_baseline,
                                               tolerances=tolerances, progress=None if args.quiet else progress))
     wall = time.perf_counter() - wall0
@@ -108,6 +112,41 @@ def cmd_regress(args, err, out) -> int:
     from maneuver.history.hook import record_batch
     record_batch(args, out_dir, out, err, started, matrix, mpath)  # after batch.json: never changes the exit code
     return b.exit_code(result)
+
+
+def _untrusted_matrix(args, matrix, base: Path, mpath: str, text: str) -> None:
+    """What a matrix names that becomes a path here: its SQLite file lies inside its allowed folders
+    (it is written where the matrix says), and its name names a folder (the default runs/<name>)."""
+    from maneuver.cli.parser import lab_of
+    from maneuver.errors import ConfigFileError
+    from maneuver.params.tomlfile import locate
+    from maneuver.plan.files import OutsideRoots, Roots, gate
+    from maneuver.regress.names import check_id
+
+    if matrix.db and "://" not in matrix.db and text and not (args.db or args.no_db):
+        try:
+            gate(matrix.db, base, Roots.of(mpath, lab_of(args).allow), "results database")
+        except OutsideRoots as e:
+            raise ConfigFileError(mpath, locate(text, ("db",)), str(e), "or give --db PATH|URL", source=text) from None
+    if matrix.name != "batch":
+        check_id(matrix.name, f"{mpath}: name")
+
+
+def _tls(args, matrix, mpath: str) -> dict:
+    """The certificate files for a tls:// cluster: the command line's, else the matrix's [cluster]
+    table (relative to the matrix, and inside its allowed folders like every file it names)."""
+    from maneuver.cli.parser import lab_of
+    from maneuver.plan.files import Roots, gate
+
+    given = {"ca": args.tls_ca, "cert": args.tls_cert, "key": args.tls_key}
+    conf = getattr(matrix, "cluster", None)
+    if conf is not None and mpath:
+        roots = Roots.of(mpath, lab_of(args).allow)
+        for k in given:
+            named = getattr(conf, f"tls_{k}")
+            if given[k] is None and named is not None:
+                given[k] = gate(named, Path(mpath).parent, roots, f"[cluster] tls_{k}")
+    return {k: str(v) for k, v in given.items() if v is not None}
 
 
 def _dry_run(plan, out) -> int:
@@ -126,7 +165,7 @@ def _dry_run(plan, out) -> int:
         s = specs[rid]
         try:
             check_sequence(s.sequence, s.vehicle, s.bench, s.step_s, s.seed, s.physics_step_s,
-                           variation=dict(s.variation) or None)
+                           variation=dict(s.variation) or None, lab=s.lab)
             out.print(f"{rid}: ok", markup=False, highlight=False, soft_wrap=True)
         except ManeuverError as e:
             worst = EXIT_BAD

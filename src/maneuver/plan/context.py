@@ -21,8 +21,9 @@ from maneuver.model.benches import Layout
 from maneuver.model.constants import DEFAULT_TIMESTEP_S
 from maneuver.model.signals import FIGURES, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
+from maneuver.params.lab import Lab, Limits
 from maneuver.params.vehicle import Vehicle
-from maneuver.plan.files import is_file
+from maneuver.plan.files import OutsideRoots, Roots, gate, is_file
 from maneuver.sim import road_profile
 
 T = TypeVar("T")
@@ -36,9 +37,12 @@ def a(dimension: str) -> str:
 
 
 class Context:
-    def __init__(self, seq: m.Sequence):
+    def __init__(self, seq: m.Sequence, lab: Lab | None = None):
         self.seq = seq
         self.base = Path(seq.path).parent  # what the sequence names is relative to its folder
+        self.lab = lab or Lab()  # the operator's: allowed folders, benches, limits (params/lab.py)
+        self.roots = Roots.of(seq.path, self.lab.allow)  # where the files it names may lie
+        self.lab_limits: Limits | None = None  # the lab's limits file, once read
         self.errors: list[SourceError] = []
         self.dt = DEFAULT_TIMESTEP_S
         # the rig
@@ -117,11 +121,27 @@ class Context:
         """A speed the bench can reach."""
         if not self.dim(q, "speed", role):
             return
-        limit_kmh = self.bench.machine.speed_limit_kmh if self.bench is not None else None
+        limit_kmh, whose = self.speed_limit()
         if q.value < 0.0:
             self.error(q.span, f"{role} cannot be negative, got {q.text}")
         elif limit_kmh is not None and q.value > limit_kmh / 3.6 + 1e-9:
-            self.error(q.span, f"{role} {q.text} exceeds the bench's speed limit of {limit_kmh:g} km/h")
+            self.error(q.span, f"{role} {q.text} exceeds {whose} of {limit_kmh:g} km/h")
+
+    def speed_limit(self) -> tuple[float | None, str]:
+        """The highest speed a set point may ask for, and whose limit it is: the bench's speed limit
+        (the lab's, if lower), or a speed threshold of the lab's limits file that would stop the run
+        below it. The bench file's own [safety] thresholds stay the run's backstop, not checked here."""
+        if self.bench is None:
+            return None, ""
+        machine = self.bench.machine.speed_limit_kmh  # the lab's limits already applied (params/lab.py)
+        lab = self.lab_limits
+        if lab is None:
+            return machine, "the bench's speed limit"
+        whose = f"the lab's speed limit ({self.lab.limits})" if lab.speed_limit_kmh == machine else \
+            "the bench's speed limit"
+        levels = [(v, f"the lab's safety limit ('{name}', {self.lab.limits})") for name in ("hold", "stop", "emergency")
+                  if (v := getattr(lab.safety.speed_kmh, name)) is not None]
+        return min([(machine, whose)] + levels, key=lambda x: x[0])
 
     # ---- signals and conditions -----------------------------------------------------------------
     def signal(self, ref: m.SignalRef) -> str | None:
@@ -221,8 +241,13 @@ class Context:
 
     # ---- files the sequence names ---------------------------------------------------------------
     def input_file(self, name: str, span: Span, what: str) -> Path | None:
-        """A file named relative to the sequence's folder, or None after saying it is not there."""
-        path = self.base / name
+        """A file named relative to the sequence's folder, inside the allowed roots (plan/files.py
+        gate), or None after saying it is not there or not allowed."""
+        try:
+            path = gate(name, self.base, self.roots, what)
+        except OutsideRoots as e:
+            self.error(span, str(e), "give the folder with --allow-path DIR, or put the file in the project")
+            return None
         if not is_file(path):
             self.error(span, f"{what} not found: {path}", "paths are relative to the sequence file's folder")
             return None
