@@ -78,23 +78,23 @@ def line(what: str, workers: str, wall: float, n: int, sim: float, unit: str = "
           f"{sim / wall:.0f} |", flush=True)
 
 
-def study_of(n: int) -> Path:
-    """The shipped study with `n` draws, beside it (a sequence reads files inside its project only);
-    the caller deletes it."""
-    p = STUDY.parent / f".{STUDY.stem}_{n}.benchmark.mnv"
-    p.write_text(STUDY.read_text().replace("n 100", f"n {n}"))
+def study_of(n: int, folder: Path) -> Path:
+    """The shipped study with `n` draws, in a project folder of its own (a `.maneuver` marker, the
+    study's vehicle file beside it): a sequence reads files inside its project only."""
+    project = folder / f"study{n}"
+    project.mkdir()
+    (project / ".maneuver").write_text("")
+    (project / "compact_1l0_mt.toml").write_text((ROOT / "vehicles" / "compact_1l0_mt.toml").read_text())
+    p = project / f"losses_monte_carlo_{n}.mnv"
+    p.write_text(STUDY.read_text().replace("n 100", f"n {n}").replace('"../../vehicles/', '"'))
     return p
 
 
 def monte_carlo(tmp: Path, bare_loop_steps_per_s) -> None:
     for n in (100, 1000):
         ref = bare_loop_steps_per_s() / 1e6
-        seq = STUDY if n == 100 else study_of(n)
-        try:
-            wall, batch = regress([str(seq), "--workers", "2", "--run-reports", "failed"], tmp / f"mc{n}")
-        finally:
-            if seq != STUDY:
-                seq.unlink()
+        seq = STUDY if n == 100 else study_of(n, tmp)
+        wall, batch = regress([str(seq), "--workers", "2", "--run-reports", "failed"], tmp / f"mc{n}")
         cpu = CPU[tmp / f"mc{n}"]
         print(f"| Monte Carlo study, {n} draws | 2 local | {ran(batch)} | {wall:.1f} | {ran(batch) / wall:.1f} samples/s "
               f"| {cpu:.1f} ({ran(batch) / cpu * 2:.1f} samples/s on 2 cores of its own) | {ref:.1f} M steps/s |",
