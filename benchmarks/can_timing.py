@@ -122,11 +122,9 @@ def host_work() -> None:
     at once (its rollers at 72 km/h): the runner's step, the command's encoding, the answers' decoding
     and checks; the same hold on the virtual bench for comparison."""
     with tempfile.TemporaryDirectory() as d:
-        plans = []
-        for bench in ("can_2wd", "single_roller_2wd"):
-            (Path(d) / f"{bench}.mnv").write_text(HOLD.format(bench=bench))
-            plans.append(check_sequence(Path(d) / f"{bench}.mnv"))
-    plan, plain = plans
+        (Path(d) / "hold.mnv").write_text(HOLD.format(bench="single_roller_2wd"))
+        # a real bench is named by the operator, on the command line: here the override
+        plan, plain = check_sequence(Path(d) / "hold.mnv", bench="can_2wd"), check_sequence(Path(d) / "hold.mnv")
     proto = CanBench(plan.bench, None, plan.timestep_s).proto
     runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan, _Answering(proto)))
     c0 = time.thread_time()
