@@ -206,7 +206,7 @@ def test_hover_tells_statements_signals_units_and_benches():
     async def body(ed: Editor):
         uri = ed.open(SEQUENCES / "coastdown.mnv", coastdown)
         hold = await ed.hover(uri, 9, 5)  # `hold` in `hold 80 km/h for 5 min`
-        assert "hold V for D [timeout T]" in hold
+        assert "hold V for D [until CONDITION] [timeout T]" in hold
         assert await ed.hover(uri, 9, 19) == hold  # `for`: the same statement
         assert await ed.hover(uri, 10, 12) == f"**speed** (signal): speed, in km/h\n\n{SIGNALS['speed'].description}"
         assert await ed.hover(uri, 9, 10) == "**80 km/h**: a speed, 22.2222 in SI units (80 km/h)"
@@ -332,6 +332,21 @@ def test_formatting_through_the_server(tmp_path):
         assert edit.new_text == CANONICAL and edit.range.start == lsp.Position(0, 0)
         broken = ed.open(tmp_path / "broken.mnv", "step s:\n    hodl 80 km/h for 5 s\n")
         assert await ed.format(broken) is None  # left as it is; its diagnostics say why
-        assert (await ed.diagnostics(broken))[0].message.startswith("unknown keyword 'hodl'")
+        messages = [d.message for d in await ed.diagnostics(broken)]  # every error at once, by position
+        assert any(msg.startswith("unknown keyword 'hodl'") for msg in messages), messages
 
     session(body)
+
+
+def test_the_editor_checks_with_the_labs_config(tmp_path, monkeypatch):
+    # a real bench a sequence names is refused unless the lab lists it: the editor says what check says
+    from maneuver.lang.diagnose import check_text
+
+    seq = tmp_path / "s.mnv"
+    text = f'vehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nbench can_2wd\nstep s:\n    hold 50 km/h for 10 s\n'
+    monkeypatch.setenv("MANEUVER_CONFIG", str(tmp_path / "none.toml"))
+    assert any("real bench" in str(e) for e in check_text(text, seq))
+    lab = tmp_path / "lab.toml"
+    lab.write_text('real_benches = ["can_2wd"]\nallow_paths = ["' + str(ROOT / "vehicles") + '"]\n')
+    monkeypatch.setenv("MANEUVER_CONFIG", str(lab))
+    assert not [e for e in check_text(text, seq) if "bench" in str(e)]

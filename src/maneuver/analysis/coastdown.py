@@ -7,13 +7,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-import numpy as np
+from functools import lru_cache
+from typing import TYPE_CHECKING
 
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
-# 20-point Gauss-Legendre on each band: exact to rounding for 1/F(v) with F a positive quadratic.
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(20)
+if TYPE_CHECKING:  # numpy is imported where it is used: `maneuver check` needs none of it
+    import numpy as np
+
+
+@lru_cache(maxsize=1)
+def _gauss_legendre():
+    """20-point Gauss-Legendre on each band: exact to rounding for 1/F(v) with F a positive quadratic."""
+    import numpy as np
+
+    return np.polynomial.legendre.leggauss(20)
 
 
 def band_edges(v_start: float, v_end: float, width: float) -> list[tuple[float, float]]:
@@ -28,11 +36,22 @@ def band_edges(v_start: float, v_end: float, width: float) -> list[tuple[float, 
 
 
 def band_time_exact(c: Coefficients, mass_kg: float, v_high: float, v_low: float) -> float:
-    """t = integral of m dv / F(v) from v_low to v_high (adaptive quadrature, no approximation)."""
-    from scipy import integrate  # here, not at import: `maneuver check` never needs scipy
-
-    value, _ = integrate.quad(lambda v: mass_kg / c.force(v), v_low, v_high, epsabs=1e-12, epsrel=1e-12)
-    return value
+    """t = integral of m dv / F(v) from v_low to v_high, in closed form (docs/physics.md CD-2)."""
+    a, b, q = c.si()
+    width = v_high - v_low
+    if q == 0.0:
+        return mass_kg * (width / a if b == 0.0 else math.log1p(b * width / (a + b * v_low)) / b)
+    disc = 4.0 * a * q - b * b
+    if disc > 0.0:  # atan(x_hi) - atan(x_lo) as one atan2: no cancellation for a narrow band
+        root = math.sqrt(disc)
+        x_lo, x_hi = (2.0 * q * v_low + b) / root, (2.0 * q * v_high + b) / root
+        return mass_kg * 2.0 / root * math.atan2(2.0 * q * width / root, 1.0 + x_lo * x_hi)
+    if disc == 0.0:
+        v0 = -b / (2.0 * q)
+        return mass_kg / q * (1.0 / (v_low - v0) - 1.0 / (v_high - v0))
+    root = math.sqrt(-disc)  # two real roots, the band on one side of both
+    v1, v2 = (-b - root) / (2.0 * q), (-b + root) / (2.0 * q)
+    return mass_kg / root * math.log(abs((v_high - v2) * (v_low - v1) / ((v_high - v1) * (v_low - v2))))
 
 
 def target_band_times(c: Coefficients, mass_kg: float, edges: list[tuple[float, float]]) -> list[float]:
@@ -40,13 +59,16 @@ def target_band_times(c: Coefficients, mass_kg: float, edges: list[tuple[float, 
 
 
 def _band_times_gl(si: tuple[float, float, float], mass_kg: float, hi: np.ndarray, lo: np.ndarray) -> np.ndarray:
+    import numpy as np
+
+    gl_x, gl_w = _gauss_legendre()
     mid = 0.5 * (hi + lo)
     half = 0.5 * (hi - lo)
-    v = mid[:, None] + half[:, None] * _GL_X[None, :]
+    v = mid[:, None] + half[:, None] * gl_x[None, :]
     f = si[0] + (si[1] + si[2] * v) * v
     if np.any(f <= 0.0):
         return np.full(len(hi), np.inf)
-    return (mass_kg / f * _GL_W[None, :]).sum(axis=1) * half
+    return (mass_kg / f * gl_w[None, :]).sum(axis=1) * half
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,6 +86,8 @@ def fit_coefficients(edges: list[tuple[float, float]], times_s: list[float], mas
     minimising the relative band-time residuals with the exact band integral, so a run driven by a
     quadratic road load gives back its coefficients without the mid-band bias.
     """
+    import numpy as np
+
     hi = np.array([e[0] for e in edges])
     lo = np.array([e[1] for e in edges])
     t = np.array(times_s, dtype=float)
@@ -175,6 +199,8 @@ def judge_bands(edges: list[tuple[float, float]], measured: list[float | None], 
 
 
 def mean_std(values: list[float]) -> tuple[float, float]:
+    import numpy as np
+
     arr = np.asarray(values, dtype=float)
     if arr.size == 0:
         return (math.nan, math.nan)

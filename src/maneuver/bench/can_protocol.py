@@ -52,6 +52,7 @@ class Protocol:
         self.status = self.db.get_message_by_name("DYNO_STATUS")
         self.robot = self.db.get_message_by_name("ROBOT_CMD")
         self.vehicle = self.db.get_message_by_name("VEHICLE_MEAS")
+        self.brake_hold = self.db.get_message_by_name("BRAKE_HOLD")
         self.by_id = {m.frame_id: m for m in self.db.messages}
         self.lengths = {m.frame_id: m.length for m in self.db.messages}
         self.cmd_codec = [FrameCodec(m, CMD_SIGNALS) for m in self.cmd]
@@ -100,6 +101,12 @@ class Protocol:
                              min(max(pt.clutch, 0.0), 1.0), min(max(car.gear, 0), 15),
                              getattr(pt, "manual_gear", None) or 0, alive % ALIVE_MOD)
 
+    def brake_hold_frame(self, pressures, alive: int) -> can.Message:
+        """The pressure held on each wheel's brake (fl, fr, rl, rr; 0..1): `set brake`."""
+        return self.frame(self.brake_hold, {
+            **{f"Pressure{w}": min(max(p, 0.0), 1.0) for w, p in zip(("FL", "FR", "RL", "RR"), pressures)},
+            "AliveCounter": alive % ALIVE_MOD})
+
     def vehicle_state(self, pt, alive: int) -> can.Message:
         return self._message(self.vehicle_codec, min(max(pt.engine_w, 0.0), 1310.7), getattr(pt, "selected", 0),
                              int(pt.locked), min(max(getattr(pt, "shift_left_s", 0.0), 0.0), 65.5),
@@ -131,6 +138,8 @@ def open_bus(link, **extra) -> can.BusABC:
     kwargs = dict(extra)
     if link.bitrate is not None:
         kwargs["bitrate"] = link.bitrate
+    if link.port is not None:
+        kwargs["port"] = link.port
     bus = can.Bus(interface=link.interface, channel=link.channel, **kwargs)
     if link.interface == "udp_multicast":
         _own_group_only(bus)

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from maneuver import __version__
+from maneuver.inbox import COMMANDS
 from maneuver.units import UNITS
 
 
@@ -46,6 +47,14 @@ def lab_of(args):
     return load_lab(args.allow_path, args.benches, args.limits)
 
 
+def _assignment(text: str) -> tuple[str, str]:
+    """`--set NAME=VALUE`: a parameter of the sequence and its value with its unit (130km/h)."""
+    name, eq, value = text.partition("=")
+    if not eq or not name.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"'{text}': write NAME=VALUE, e.g. v_high=130km/h")
+    return name.strip(), value.strip()
+
+
 def parser() -> argparse.ArgumentParser:
     from maneuver.history.cli import add_db_options, add_parser as add_history_parser
 
@@ -59,6 +68,8 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--bench", help="bench name or file instead of the one the sequence names")
     c.add_argument("--calibration", type=Path, help="a saved parasitic-loss calibration to check against the bench")
     add_lab_options(c)
+    c.add_argument("--set", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="a value for one of the sequence's parameters (param lines), e.g. v_high=130km/h")
 
     r = sub.add_parser("run", help="check, then run a sequence on its bench")
     r.add_argument("file", type=Path)
@@ -72,6 +83,8 @@ def parser() -> argparse.ArgumentParser:
                    help="a saved parasitic-loss calibration (calibration.toml of a calibration run)")
     r.add_argument("--seed", type=int, help="seed of the load-cell noise")
     add_lab_options(r)
+    r.add_argument("--set", type=_assignment, action="append", default=[], metavar="NAME=VALUE",
+                   help="a value for one of the sequence's parameters (param lines), e.g. v_high=130km/h")
     r.add_argument("--no-noise", action="store_true", help="switch the virtual load cell's noise off")
     r.add_argument("--quiet", action="store_true", help="no progress display and no result table")
     r.add_argument("--no-tui", action="store_true", help="plain lines instead of the live display on a terminal")
@@ -133,6 +146,12 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--fault", action="append", default=[], metavar="NAME@SECONDS",
                    help="inject a fault at a time of the peer's clock, e.g. nan_force@5; names: "
                         "silence, stall_alive, fault_bit, nan_force, range_force, garbage, exit")
+    d.add_argument("--free-running", type=float, metavar="HZ",
+                   help="step the physics on the peer's own clock, HZ times a second, not once per command")
+    d.add_argument("--time-scale", type=float, default=1.0, metavar="X",
+                   help="free-running: the peer's clock X times the wall clock's pace (tests; default 1)")
+    d.add_argument("--jitter", type=float, default=0.1, metavar="FRACTION",
+                   help="free-running: each period within +- this fraction of its length (default 0.1)")
     d.add_argument("--idle-exit", type=float, metavar="SECONDS",
                    help="end once the host has been silent this long (default: run until stopped)")
 
@@ -140,6 +159,14 @@ def parser() -> argparse.ArgumentParser:
     f.add_argument("files", nargs="+", type=Path, metavar="FILE", help=".mnv files or folders of them; - for stdin")
     f.add_argument("--check", action="store_true", help="write nothing; exit 1 if a file would change (for CI)")
     f.add_argument("--diff", action="store_true", help="write nothing; print what would change")
+
+    ct = sub.add_parser("ctl", help="a command to a running run: hold, resume, skip ... (docs/console.md)")
+    ct.add_argument("dir", type=Path, help="the run's output folder")
+    ct.add_argument("ctl_command", metavar="command", choices=COMMANDS, help=", ".join(COMMANDS))
+    ct.add_argument("value", nargs="?", default="", help="speed: km/h; answer: yes or no")
+    ct.add_argument("--reason", default="", help="the operator's words, into the event log and result.json")
+    ct.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
+                    help="how long to wait for the run to take the command (default 10; 0: do not wait)")
 
     sub.add_parser("lsp", help="the language server for editors, over stdin and stdout (editors/README.md)")
     return p

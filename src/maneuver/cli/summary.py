@@ -19,7 +19,7 @@ def print_summary(result, out, out_dir: Path, wall_s: float) -> None:
     for col in ("step", "criterion", "expected", "actual", "verdict"):
         t.add_column(col)
     for s in result.steps:
-        t.add_row(Text(s.name, style="bold"), Text(s.message[:80]) if s.verdict != "passed" else "", "",
+        t.add_row(Text(s.name, style="bold"), Text(s.message) if s.verdict != "passed" else "", "",
                   "", verdict_text(s.verdict))
         for c in s.criteria:
             actual = "" if c.actual is None else f"{c.actual:.4g} {c.unit}".strip()
@@ -30,6 +30,11 @@ def print_summary(result, out, out_dir: Path, wall_s: float) -> None:
         _print_coastdowns(s, out)
         _print_statistics(s, out)
         _print_procedures(s, out)
+    if result.operator:  # a touched run says so (docs/console.md)
+        n = len(result.operator)
+        out.print(f"touched by the operator: {n} command{'s' if n != 1 else ''} "
+                  f"({', '.join(o['command'] for o in result.operator[:8])}{' ...' if n > 8 else ''})",
+                  markup=False, highlight=False)
     style = _STYLE.get(result.verdict, "")
     reason = f" ({result.reason})" if result.reason else ""
     factor = result.duration_s / wall_s if wall_s > 0 else float("inf")

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import difflib
 import re
+from functools import lru_cache
 
 from lark import Lark, Token
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
@@ -99,8 +100,9 @@ def syntax_error(path: str, text: str, err: UnexpectedInput | IndentError) -> Se
     """The one error a user sees for a parse that failed."""
     if isinstance(err, IndentError):
         tok = err.token
-        found = (Span(tok.end_line or tok.line or 1, 1, 1), err.message,
-                 "indent each block consistently (4 spaces is usual)")
+        line = tok.end_line or tok.line or 1
+        found = _tab(text, line) or (Span(line, 1, 1), err.message,
+                                     "indent each block consistently (4 spaces is usual)")
     else:
         expected = _expected(err)
         found = _unit_problem(err, expected) or _describe_error(text, err, expected)
@@ -108,7 +110,77 @@ def syntax_error(path: str, text: str, err: UnexpectedInput | IndentError) -> Se
     return SequenceSyntaxError(path, span, message, hint=hint, source=text)
 
 
+def _tab(text: str, line: int) -> tuple[Span, str, str] | None:
+    """An indentation error on a line indented with a tab is most often the tab itself."""
+    lines = text.split("\n")
+    if not 0 < line <= len(lines):
+        return None
+    row = lines[line - 1]
+    indent = row[:len(row) - len(row.lstrip(" \t"))]
+    if "\t" not in indent:
+        return None
+    col = indent.index("\t") + 1
+    return (Span(line, col, 1), f"tab at column {col}: indent with spaces",
+            "a tab counts as 8 spaces, which rarely matches the block's indentation (4 spaces is usual)")
+
+
+def enclosing(lines: list[str], n: int) -> str | None:
+    """The first word of the block opener that line n (1-based) stands in, or None at the top level."""
+    row = lines[n - 1] if 0 < n <= len(lines) else ""
+    own = len(row) - len(row.lstrip(" \t"))
+    for k in range(n - 2, -1, -1):
+        prev = lines[k].expandtabs(8)
+        code = prev.strip()
+        if not code or code.startswith("#"):
+            continue
+        if len(prev) - len(prev.lstrip(" ")) < len(row[:own].expandtabs(8)):
+            return code.split()[0].rstrip(":")
+    return None
+
+
+def _misplaced_check(text: str, tok: Token) -> tuple[Span, str, str] | None:
+    """A `check` line outside a step's statements: in a monitor block, or at the top level."""
+    lines = text.split("\n")
+    line = tok.line or 1
+    row = lines[line - 1] if 0 < line <= len(lines) else ""
+    if row.split()[:1] != ["check"] or enclosing(lines, line) in ("step", "repeat"):
+        return None
+    col = len(row) - len(row.lstrip(" \t")) + 1
+    if enclosing(lines, line) == "monitor":
+        hint = "a monitor block holds conditions, 'speed < 140 km/h else stop'; move the check under a step"
+    else:
+        hint = "indent the check under the step whose measurements it judges"
+    return Span(line, col, 5), "checks belong to a step", hint
+
+
+@lru_cache(maxsize=1)
+def statement_start() -> frozenset[str]:
+    """The terminals a statement can start with (its keywords, and NAME: a procedure's call)."""
+    ip = parser().parse_interactive("step a:\n    wait 1 s\n")
+    for tok in ip.iter_parse():
+        if tok.type == "_INDENT":  # yielded before it is fed
+            ip.feed_token(tok)
+            break
+    return frozenset(ip.accepts())
+
+
+def _not_a_call(text: str, err: UnexpectedInput) -> Token | None:
+    """A statement that starts with a name not followed by '(' is a misspelt keyword ('hodl 80 km/h'),
+    not a call: the error is the name's."""
+    ip = getattr(err, "interactive_parser", None)
+    stack = list(ip.parser_state.value_stack) if ip is not None else []
+    last = stack[-1] if stack else None
+    if not (isinstance(last, Token) and last.type == "NAME" and "LPAR" in _expected(err)):
+        return None
+    lines = text.split("\n")
+    row = lines[last.line - 1] if last.line and 0 < last.line <= len(lines) else ""
+    return last if len(row) - len(row.lstrip(" \t")) + 1 == last.column else None
+
+
 def _describe_error(text: str, err: UnexpectedInput, expected: set[str]) -> tuple[Span, str, str | None]:
+    name = _not_a_call(text, err)
+    if name is not None:
+        return _bad_token(text, name, set(statement_start()) - {"NAME"})
     if isinstance(err, UnexpectedCharacters):
         return _bad_character(text, err, expected)
     if isinstance(err, UnexpectedEOF) or (isinstance(err, UnexpectedToken) and err.token.type == "$END"):
@@ -138,8 +210,12 @@ def _bad_token(text: str, tok: Token, expected: set[str]) -> tuple[Span, str, st
     value = str(tok)
     span = token_span(tok)
     if tok.type == "_INDENT":
-        return (Span(tok.end_line or span.line, 1, 1), "unexpected indentation",
-                "only the statements of a step, a repeat or a monitor block are indented")
+        line = tok.end_line or span.line
+        return _tab(text, line) or (Span(line, 1, 1), "unexpected indentation",
+                                    "only the statements of a step, a repeat or a monitor block are indented")
+    misplaced = _misplaced_check(text, tok)
+    if misplaced is not None:
+        return misplaced
     if tok.type in ("_NL", "_DEDENT"):
         line = tok.line or 1
         lines = text.split("\n")

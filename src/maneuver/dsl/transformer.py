@@ -55,6 +55,22 @@ class ToModel(Transformer):
     def plain_number(self, meta, number: Token) -> m.Quantity:
         return m.Quantity(float(number), "count", str(number), _token_span(number))
 
+    # ---- parameters: a name where a quantity or a count stands (plan/parameters.py gives its value)
+    def param_ref(self, meta, name: Token) -> m.ParamRef:
+        return m.ParamRef(str(name), _token_span(name))
+
+    def count(self, meta, n: Token) -> int:
+        return int(n)
+
+    def count_ref(self, meta, name: Token) -> m.ParamRef:
+        return m.ParamRef(str(name), _token_span(name), "count")
+
+    def h_param(self, meta, name: Token, default):
+        if isinstance(default, m.ParamRef):
+            raise SemanticError(default.span, "a parameter's default is a quantity or a number, not a name",
+                                "e.g. param v_high = 125 km/h, or param repeats = 3")
+        return ("param", m.Param(str(name), default, _token_span(name)))
+
     # ---- header
     def h_sequence(self, meta, s):
         return ("name", m.Setting(str(s)[1:-1], _token_span(s)))
@@ -107,6 +123,26 @@ class ToModel(Transformer):
             raise SemanticError(_span(meta), f"uniform(low, high) needs high above low, got {a:g} and {b:g}")
         return ("vary", m.Sample(key.value, str(dist), a, b, int(n), int(seed), key.span))
 
+    # ---- procedures and `use`
+    def h_use(self, meta, s):
+        return ("use", m.Use(str(s)[1:-1], _token_span(s)))
+
+    def formal(self, meta, name, default):
+        return m.Formal(str(name), default, _token_span(name))
+
+    def argument(self, meta, name, value):
+        return m.Argument(str(name), value, _token_span(name))
+
+    def call(self, meta, name, *arguments):
+        return m.Call(str(name), tuple(a for a in arguments if a is not None), _span(meta), _token_span(name))
+
+    def procedure(self, meta, name, *parts):
+        formals = tuple(p for p in parts if isinstance(p, m.Formal))
+        stmts = [p for p in parts if p is not None and not isinstance(p, m.Formal)]
+        body = tuple(s for s in stmts if not isinstance(s, _CRITERIA))
+        checks = tuple(s for s in stmts if isinstance(s, _CRITERIA))
+        return m.Procedure(str(name), formals, body, checks, _span(meta), _token_span(name))
+
     # ---- blocks
     def step(self, meta, name, timeout, *stmts):
         body = tuple(s for s in stmts if not isinstance(s, _CRITERIA))
@@ -118,13 +154,13 @@ class ToModel(Transformer):
             if isinstance(s, _CRITERIA):
                 raise SemanticError(s.span, "checks belong to the step, not inside a repeat",
                                     "move the check out of the repeat block; it is judged for every repetition")
-        return m.Repeat(int(count), tuple(stmts), _span(meta))
+        return m.Repeat(count, tuple(stmts), _span(meta))
 
     def repeat_until(self, meta, cond, count, *stmts):
         self.repeat(meta, count, *stmts)  # the same rule on checks
-        if int(count) < 1:
+        if isinstance(count, int) and count < 1:
             raise SemanticError(_span(meta), "a repeat until needs at least one pass ('at most 1' or more)")
-        return m.RepeatUntil(cond, int(count), tuple(stmts), _span(meta))
+        return m.RepeatUntil(cond, count, tuple(stmts), _span(meta))
 
     def monitors(self, meta, *mons):
         return ("monitors", tuple(mons))
@@ -148,11 +184,14 @@ class ToModel(Transformer):
     def fit(self, meta, *coefs):
         return tuple(coefs)
 
-    def accelerate(self, meta, speed, rate, timeout):
-        return m.Accelerate(speed, rate, timeout, _span(meta))
+    def until(self, meta, cond):
+        return cond
 
-    def hold(self, meta, speed, duration, timeout):
-        return m.Hold(speed, duration, timeout, _span(meta))
+    def accelerate(self, meta, speed, rate, until, timeout):
+        return m.Accelerate(speed, rate, timeout, _span(meta), until)
+
+    def hold(self, meta, speed, duration, until, timeout):
+        return m.Hold(speed, duration, timeout, _span(meta), until)
 
     def shift_neutral(self, meta):
         return m.ShiftNeutral(_span(meta))
@@ -210,8 +249,8 @@ class ToModel(Transformer):
         return settings.SurfacePart(wheels or "all", settings.TyreLaw(c1, c2, c3, c4, c5), _span(meta))
 
     def set_rolling_resistance(self, meta, x):
-        span = _span(meta)
-        return settings.RollingResistance(x if isinstance(x, m.Quantity) else str(x), span, span)
+        span = _span(meta)  # a name there is a rolling-resistance model's, never a parameter's
+        return settings.RollingResistance(x if isinstance(x, m.Quantity) else x.name, span, span)
 
     def wheels(self, meta, tok):
         return str(tok)
@@ -253,7 +292,7 @@ class ToModel(Transformer):
         return str(tok)
 
     def cycle_repeat(self, meta, n):
-        return int(n)
+        return n
 
     def drive_cycle(self, meta, ref, phase, repeat, timeout):
         name, is_file, span = ref
@@ -302,6 +341,22 @@ class ToModel(Transformer):
     def change_car(self, meta, s, timeout):
         return m.ChangeCar(str(s)[1:-1], _span(meta), _token_span(s), timeout)
 
+    # ---- the operator (docs/console.md)
+    def prompt(self, meta, s, standstill, timeout):
+        return m.Prompt(str(s)[1:-1], standstill is not None, timeout, _span(meta))
+
+    def standstill(self, meta):
+        return True
+
+    def note(self, meta, s):
+        return m.Note(str(s)[1:-1], _span(meta))
+
+    def confirm(self, meta, s, timeout, otherwise):
+        return m.Confirm(str(s)[1:-1], timeout, otherwise, _span(meta))
+
+    def confirm_else(self, meta, tok):
+        return str(tok)
+
     def in_tolerance(self, meta):
         return m.InTolerance(_span(meta))
 
@@ -320,6 +375,9 @@ class ToModel(Transformer):
 
     def all_of(self, meta, *terms):
         return terms[0] if len(terms) == 1 else m.AllOf(tuple(terms), _span(meta))
+
+    def negate(self, meta, term):
+        return m.Not(term, _span(meta))
 
     def _against(self, meta, sig: m.SignalRef, q):
         """`A > B` is `A - B > 0`: a signal on the right becomes a difference on the left."""

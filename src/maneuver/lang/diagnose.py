@@ -1,5 +1,5 @@
 """The checker's errors on an editor's buffer: the unsaved text is parsed and checked as
-`maneuver check` checks a file (dsl.parser.parse, then plan.check_model), and every error becomes an
+`maneuver check` checks a file (plan.check_source: every error at once), and every error becomes an
 LSP diagnostic with a 0-based range and its hint.
 
 An error in a file the sequence names (a vehicle, a trace, a used .mnv file) is shown on the string
@@ -13,18 +13,20 @@ from pathlib import Path
 from lsprotocol import types as lsp
 from pygls import uris
 
-from maneuver.dsl.parser import parse
 from maneuver.errors import ManeuverError, SourceError, SourceErrors, Span
 from maneuver.lang.tokens import pattern
-from maneuver.plan import check_model
+from maneuver.plan import check_source
 
 SOURCE = "maneuver"
 
 
 def check_text(text: str, path: Path) -> list[SourceError | ManeuverError]:
-    """Every error of a sequence's text as the checker reports it; [] when it is fine."""
+    """Every error of a sequence's text as the checker reports it; [] when it is fine. The lab's
+    config file (params/lab.py: its benches, limits, allowed folders) counts as for `maneuver check`."""
+    from maneuver.params.lab import load_lab
+
     try:
-        check_model(parse(text, str(path)))
+        check_source(text, str(path), lab=load_lab())
     except SourceErrors as e:
         return list(e.errors)
     except ManeuverError as e:
@@ -51,15 +53,25 @@ def diagnostic(err: ManeuverError, text: str, path: Path) -> lsp.Diagnostic:
         return lsp.Diagnostic(range=span_range(Span(1, 1, 1)), message=str(err),
                               severity=lsp.DiagnosticSeverity.Error, source=SOURCE)
     message = err.message + (f"\nhint: {err.hint}" if err.hint else "")
+    notes = [lsp.DiagnosticRelatedInformation(_location(n), n.message) for n in err.notes]
     if _same_file(err.path, path):
         return lsp.Diagnostic(range=span_range(err.span), message=message, severity=lsp.DiagnosticSeverity.Error,
-                              source=SOURCE)
-    where = lsp.Location(uri=uris.from_fs_path(str(Path(err.path).resolve())) or err.path,
-                         range=span_range(err.span))
+                              source=SOURCE, related_information=notes or None)
+    where = _location(err)
+    here = next((n for n in err.notes if _same_file(n.path, path)), None)
+    if here is not None:  # an error in a used file: at the call (or the `use`) in this file
+        return lsp.Diagnostic(range=span_range(here.span),
+                              message=f"{err.path}:{err.span.line}:{err.span.column}: {message}",
+                              severity=lsp.DiagnosticSeverity.Error, source=SOURCE,
+                              related_information=[lsp.DiagnosticRelatedInformation(where, err.message)] + notes)
     return lsp.Diagnostic(range=naming(text, path, err.path),
                           message=f"{err.path}:{err.span.line}:{err.span.column}: {message}",
                           severity=lsp.DiagnosticSeverity.Error, source=SOURCE,
                           related_information=[lsp.DiagnosticRelatedInformation(where, err.message)])
+
+
+def _location(err: SourceError) -> lsp.Location:
+    return lsp.Location(uri=uris.from_fs_path(str(Path(err.path).resolve())) or err.path, range=span_range(err.span))
 
 
 def _same_file(a: str, b: Path) -> bool:

@@ -66,12 +66,13 @@ STATEMENTS: dict[str, Doc] = {
                          "(precision, force_error, band_error, coastdowns, band_time within tolerance), "
                          "at most N times."),
     # ---- actions
-    "accelerate": _doc("accelerate to V [at A] [timeout T]",
+    "accelerate": _doc("accelerate to V [at A] [until CONDITION] [timeout T]",
                        "Ramps to V at A (default: the bench's motoring acceleration), motored or driven by the robot; "
-                       "done within 0.2 km/h of V, then holds V. Default timeout 60 s + 2 |V - v| / A."),
-    "hold": _doc("hold V for D [timeout T]",
+                       "done within 0.2 km/h of V (or when the condition holds), then holds V. Default timeout "
+                       "60 s + 2 |V - v| / A."),
+    "hold": _doc("hold V for D [until CONDITION] [timeout T]",
                  "Reaches V at the bench's motoring acceleration, then holds it for D (counted once within "
-                 "0.2 km/h). Default timeout 60 s + D + 2 |V - v| / a."),
+                 "0.2 km/h), or until the condition holds. Default timeout 60 s + D + 2 |V - v| / a."),
     "shift": _doc("shift [to] neutral\nshift [to] gear N\nshift [to] auto",
                   "Neutral (accelerate and hold are then motored), a fixed gear, or the robot's own gear choice. "
                   "Takes no time."),
@@ -106,6 +107,12 @@ STATEMENTS: dict[str, Doc] = {
                       "Parasitic-loss calibration of the unloaded rollers (`vehicle none`): mode 1 against a "
                       "constant force, mode 2 at stationary speeds."),
     "change": _doc('change car "PATH" [timeout T]', "Another car on the rollers; the bench keeps its setting."),
+    "note": _doc('note "TEXT"', "A line in the event log and the report. Takes no time."),
+    "prompt": _doc('prompt "TEXT" [at standstill] [timeout T]',
+                   "Waits for the operator's yes (a key, or `maneuver ctl DIR answer yes`) while the bench holds the "
+                   "speed (or the rollers at rest); no fails the step. A batch answers from its matrix or fails."),
+    "confirm": _doc('confirm "TEXT" [timeout T] else fail|stop',
+                    "A yes-or-no question to the operator: yes goes on, no fails the step or stops the run."),
     # ---- checks
     "check": _doc("check [max|min|mean] SIGNAL OP V [WINDOW]\ncheck [max|min|mean] SIGNAL between A and B [WINDOW]\n"
                   "check [max|min|mean] SIGNAL = Q +- TOL | within TOL [WINDOW]",

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from maneuver.errors import Span
+from maneuver.model.reuse import Argument, Call, Formal, Param, ParamRef, Procedure, Use  # noqa: F401 (re-exported)
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,13 +65,19 @@ class AnyOf:
 
 
 @dataclass(frozen=True, slots=True)
+class Not:
+    term: "Condition"
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
 class InTolerance:
     """`band_time within tolerance`: every band of the last coastdown inside the step's band rule."""
 
     span: Span
 
 
-Condition = Compare | Between | AllOf | AnyOf | InTolerance
+Condition = Compare | Between | AllOf | AnyOf | Not | InTolerance
 
 
 # ---- actions ------------------------------------------------------------------------------------
@@ -80,6 +87,7 @@ class Accelerate:
     rate: Quantity | None
     timeout: Quantity | None
     span: Span
+    until: "Condition | None" = None  # ends the statement early when it holds
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,6 +96,7 @@ class Hold:
     duration: Quantity
     timeout: Quantity | None
     span: Span
+    until: "Condition | None" = None  # ends the statement early when it holds
 
 
 @dataclass(frozen=True, slots=True)
@@ -236,9 +245,38 @@ class ChangeCar:
     timeout: Quantity | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class Prompt:
+    """The operator confirms before the run goes on; the bench holds the speed (or stands still)."""
+
+    text: str
+    standstill: bool
+    timeout: Quantity | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Note:
+    """A line for the event log and the report."""
+
+    text: str
+    span: Span
+    timeout: None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Confirm:
+    """A yes-or-no question to the operator; a no fails the step or stops the run (`otherwise`)."""
+
+    text: str
+    timeout: Quantity | None
+    otherwise: str  # fail | stop
+    span: Span
+
+
 Action = (Accelerate | Hold | ShiftNeutral | ShiftGear | ShiftAuto | Coast | Coastdown | Wait | DriveCycle
           | ShiftManoeuvre | DecelerateWith | SetEnv | WhenSet | CalibrateCoastdown | CalibrateSpeeds | SetDyno
-          | AdjustDyno | ChangeCar)
+          | AdjustDyno | ChangeCar | Prompt | Note | Confirm)
 
 
 @dataclass(frozen=True, slots=True)
@@ -372,6 +410,7 @@ class Step:
     checks: tuple[Criterion, ...]
     timeout: Quantity | None
     span: Span
+    calls: tuple[tuple[str, int], ...] = ()  # the procedures called in it: (name, line of the call)
 
 
 @dataclass(frozen=True, slots=True)
@@ -426,3 +465,6 @@ class Sequence:
     control: Setting | None = None  # "speed" | "force": how the bench simulates the road
     calibration: Setting | None = None  # a saved parasitic-loss calibration (file path)
     variations: tuple[Vary | Sample, ...] = ()  # a study: the runs of maneuver regress (docs/regression.md)
+    params: tuple[Param, ...] = ()  # `param` lines: the values a run may set (plan/parameters.py)
+    uses: tuple[Use, ...] = ()  # `use` lines: files of procedures (plan/library.py)
+    procedures: tuple[Procedure, ...] = ()

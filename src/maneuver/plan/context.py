@@ -15,7 +15,7 @@ from typing import TypeVar
 
 from maneuver import units
 from maneuver.control.rls import max_inertia_ratio
-from maneuver.errors import SequenceSemanticError, SourceError, SourceErrors, Span
+from maneuver.errors import SourceError, SourceErrors, Span, located
 from maneuver.model import sequence as m
 from maneuver.model.benches import Layout
 from maneuver.model.constants import DEFAULT_TIMESTEP_S
@@ -23,7 +23,7 @@ from maneuver.model.signals import FIGURES, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.lab import Lab, Limits
 from maneuver.params.vehicle import Vehicle
-from maneuver.plan.files import OutsideRoots, Roots, gate, is_file
+from maneuver.plan.files import OutsideRoots, Roots, gate, is_file, missing_hint, shown
 from maneuver.sim import road_profile
 
 T = TypeVar("T")
@@ -66,7 +66,9 @@ class Context:
 
     # ---- reporting ------------------------------------------------------------------------------
     def error(self, span: Span, message: str, hint: str | None = None) -> None:
-        self.errors.append(SequenceSemanticError(self.seq.path, span, message, hint, source=self.seq.source))
+        """An error at a span: in the sequence's file, or where the span's origin says (a used file),
+        with the origin's notes (the call, where a parameter's value was given)."""
+        self.errors.append(located(span, self.seq.path, self.seq.source, message, hint))
 
     def collect(self, load: Callable[..., T], *args) -> T | None:
         """load(*args), or None with its errors (in a file the sequence names) kept."""
@@ -187,6 +189,9 @@ class Context:
             for t in cond.terms:
                 self.condition(t, figures)
             return
+        if isinstance(cond, m.Not):
+            self.condition(cond.term, figures)
+            return
         if isinstance(cond, m.InTolerance):
             if not figures:
                 self.error(cond.span, "'band_time within tolerance' is judged on coastdowns: it ends a "
@@ -249,7 +254,8 @@ class Context:
             self.error(span, str(e), "give the folder with --allow-path DIR, or put the file in the project")
             return None
         if not is_file(path):
-            self.error(span, f"{what} not found: {path}", "paths are relative to the sequence file's folder")
+            self.error(span, f"{what} not found: {shown(path)}",
+                       missing_hint(path, "paths are relative to the sequence file's folder"))
             return None
         return path
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 import re
 from fnmatch import fnmatchcase
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -62,6 +63,8 @@ class RunGroup(_Strict):
     vary: dict[str, list[float]] = Field(default_factory=dict)
     sample: dict[str, str | int] = Field(default_factory=dict)
     exclude: dict[str, str] = Field(default_factory=dict, description="run id (or pattern) -> why it does not apply")
+    answers: dict[str, Literal["yes", "no"]] = Field(
+        default_factory=dict, description="a prompt's or confirm's text -> the answer (a batch has no operator)")
 
     def excluded(self, run_id: str) -> str | None:
         return next((why for pattern, why in self.exclude.items() if fnmatchcase(run_id, pattern)), None)
@@ -152,7 +155,8 @@ def group_variations(group: RunGroup, index: int, path: str, text: str) -> tuple
             # each parameter draws from its own stream: the i-th of the table from seed + 1000 i
             out.append(m.Sample(key, mt.group(1), a, b, n, seed + 1000 * i, _locate_in_group(text, index, "sample", key)))
     try:
-        variation.expand(tuple(out))  # names resolve, none twice, the samples' n agree
+        # names resolve (a sequence's own parameter is checked with the sequence), none twice, the samples' n agree
+        variation.expand(tuple(out), params=None)
     except variation.VariationError as e:
         raise ConfigFileError(path, e.span, e.message, e.hint, source=text) from None
     return tuple(out)

@@ -46,6 +46,7 @@ def result_dict(res: RunResult) -> dict:
                      "variation": plan.variation or None},  # a study's run: its varied vehicle parameters
         "verdict": res.verdict,
         "reason": res.reason,
+        **({"operator": list(res.operator)} if res.operator else {}),  # a run the operator touched says so
         "bench_state": {  # what the bench is left with: the dyno setting and the loss calibration
             "dyno_set": None if res.dyno_set is None else res.dyno_set.as_dict(6),
             "calibration": None if res.calibration is None else res.calibration.as_dict(6),
@@ -64,9 +65,12 @@ def result_dict(res: RunResult) -> dict:
                 "traces": s.traces,
                 "shifts": s.shifts,
                 "procedures": s.procedures,
+                **_calls(seq, s.name),
+                **({"energy": s.energy} if s.energy is not None else {}),
             }
             for s in res.steps
         ],
+        **({"energy": res.energy} if res.energy is not None else {}),
         "monitors": [
             {"condition": mon.text, "reaction": mon.reaction, "line": mon.line,
              "triggered": mon.triggered, "first_time_s": mon.first_time_s}
@@ -77,6 +81,14 @@ def result_dict(res: RunResult) -> dict:
         "files": {"recording": "recording.csv", "events": "events.jsonl", "recording_rows": res.recording_rows,
                   **({"not_written": list(res.not_written)} if res.not_written else {})},
     }
+
+
+def _calls(seq, step: str) -> dict:
+    """The procedures a step calls, with the lines of the calls (only for a step that calls one)."""
+    found = next((st for st in seq.steps if st.name == step), None)
+    if found is None or not found.calls:
+        return {}
+    return {"calls": [{"procedure": name, "line": line} for name, line in found.calls]}
 
 
 def write_result(res: RunResult, out_dir: Path) -> Path:

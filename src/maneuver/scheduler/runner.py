@@ -20,12 +20,17 @@ from maneuver.record.signals import Signals
 from maneuver.record.sinks import Sinks
 from maneuver.scheduler.board import Board
 from maneuver.scheduler.clock import Pacer
+from maneuver.scheduler.console import Console
 from maneuver.scheduler.context import RunControls
 from maneuver.scheduler.interpreter import Interpreter
 from maneuver.scheduler.modes import Modes
 from maneuver.scheduler.monitors import Monitors
 from maneuver.scheduler.world import build_world
+from maneuver.sim.energy import energy_dict, since
 from maneuver.sim.powertrain import RPM_PER_RAD_S
+
+
+MONITOR_MARGIN_KMH = 1.0  # a speed set by hand stays this far below a monitor's `speed < V`
 
 
 @dataclass
@@ -33,6 +38,8 @@ class RunOptions:
     noise: bool = True
     pacer: Pacer | None = None
     publish_every_s: float = 1.0  # how often the observer gets a snapshot, in simulated time
+    inbox: object = None  # the operator's commands (maneuver/inbox.py Inbox); None: no operator (a batch)
+    answers: dict | None = None  # without an operator: question text -> yes | no (a batch's matrix)
 
 
 class Runner:
@@ -43,17 +50,21 @@ class Runner:
         self.world = world = build_world(plan, options.noise, bench)
         self.dt = plan.timestep_s
         self.sig = Signals()
+        self.sig.plant_energy = getattr(world.bench, "energy", None)  # the recorder reads the ledgers
+        self.sig.road_energy = world.road.energy
         self.k = 0
         self.modes = Modes(world, self.sig, plan.control == "force")
         self.controls = RunControls(self)
-        self.interpreter = Interpreter(self)
         self.board = Board([st.name for st in plan.sequence.steps])
+        self.console = Console(self, options.inbox, plan.bench.safety.operator_hold_limit_s, options.answers)
+        self.interpreter = Interpreter(self)
         self.monitors = Monitors(plan, self.sig, world.bench, self.events, world.road4 is not None)
         self.driver_on = False
         self.checks: list = []  # (reader, WindowStats) of the step's signal checks
         self.watchers: list[list] = []  # the step's `when ... then set ...`
         self._profile = None  # a road profile being followed (sim/road_profile.py)
         self._pace = options.pacer.wait_until if options.pacer else None
+        self.paced = self._pace is not None
         self._publish_k = max(1, round(options.publish_every_s / self.dt))
         self._a_cmd = 0.0
         self._action_t0 = 0.0
@@ -63,6 +74,7 @@ class Runner:
         self._publish_rows = max(1, round(self._publish_k / self._decim))  # recorded rows per snapshot
         self._publish_left = self._publish_rows
         self._stopping = False
+        self._energy_t0: tuple = (None, None)  # the ledgers' totals at the running step's start
 
     def _attach(self, sinks: Sinks) -> None:
         self.events, self.recorder, self._observer = sinks.events, sinks.recorder, sinks.observer
@@ -72,14 +84,23 @@ class Runner:
         self._action_t0 = self.sig.t_s
         self.sig.step_time_s = 0.0
 
-    def statement_started(self, label: str, line: int) -> None:
+    def statement_started(self, label: str, line: int, **procedure) -> None:
+        """`procedure`: for a statement of a procedure, its name, file and the call's line."""
         self.board.statement = label
-        self.events.emit(self.sig.t_s, "statement", text=label, line=line)
+        self.events.emit(self.sig.t_s, "statement", text=label, line=line, **procedure)
         if self._observer is not None:
             self._publish()
 
+    def energy_totals(self) -> tuple[dict | None, dict | None]:
+        """The ledgers' totals now (EN-1..EN-4): the plant's, if the bench models its physics, and the
+        simulated road's."""
+        plant = getattr(self.world.bench, "energy", None)
+        road = None if self.world.road4 is not None else self.world.road.energy  # not yet per wheel
+        return (None if plant is None else plant.totals()), (None if road is None else road.totals())
+
     def step_started(self, step) -> None:
         t = self.sig.t_s
+        self._energy_t0 = self.energy_totals()
         self._step_t0 = t
         self.board.step_name = step.name
         self.events.emit(t, "step_start", step=step.name)
@@ -87,6 +108,7 @@ class Runner:
         self.board.step_timeout_s = step.timeout.value if step.timeout else None
 
     def step_ended(self, name: str, result: StepResult) -> None:
+        result.energy = _energy_since(self.energy_totals(), self._energy_t0)
         self.events.emit(self.sig.t_s, "step_end", step=name, verdict=result.verdict)
         self.board.step_state(name, result.verdict)
         self.board.decided(name, result.criteria)
@@ -105,6 +127,45 @@ class Runner:
         car.pt.pedal = 0.0
         w.driver.pedal.position = w.driver.brake.position = 0.0
         w.road.extra_N = 0.0
+
+    def hold_here(self) -> tuple:
+        """The operator's hold: speed control at the speed now, the robot's feet off. -> what to
+        go back to (resume_after_hold)."""
+        m, d = self.modes, self.world.driver
+        saved = (m.road_mode, m.braking, m.motoring.v_target, m.motoring.rate, m.constant_brake.force_N,
+                 (d.ref, d.ref_t0) if self.driver_on else None)
+        self.feet_off()
+        m.motor_to(self.sig.speed_mps, self.world.bench.info.motoring_accel_mps2)
+        m.motoring.v_target = m.motoring.v_cmd  # hold where the set point is: no ramp
+        return saved
+
+    def resume_after_hold(self, saved: tuple, held_s: float) -> None:
+        """Back to the mode before the hold, the step's clocks moved on by the time held."""
+        road, braking, v_target, rate, brake_N, driving = saved
+        self._action_t0 += held_s
+        self._step_t0 += held_s
+        m = self.modes
+        if road:
+            m.simulate_road()
+        elif braking:
+            m.brake_with(brake_N)
+        else:
+            m.motor_to(v_target, rate)
+        if driving is not None:  # the robot drives on along its reference, from where it was
+            ref, t0 = driving
+            self.world.driver.follow(ref, t0 + held_s)
+            self.driver_on = True
+
+    def speed_ceiling_kmh(self) -> float:
+        """The highest speed the operator may set by hand: the bench's limit, and below the safety
+        layer's lowest speed threshold and the sequence's monitors of `speed < V`."""
+        top = self.world.bench.info.speed_limit_mps * 3.6
+        lim = self.plan.bench.safety.speed_kmh
+        levels = [x for x in (lim.warn, lim.hold, lim.stop, lim.emergency) if x is not None]
+        monitors = [mon.condition.value.value * 3.6 - MONITOR_MARGIN_KMH for mon in self.plan.sequence.monitors
+                    if getattr(mon.condition, "op", None) in ("<", "<=") and not mon.condition.signal.absolute
+                    and mon.condition.signal.name == "speed" and mon.condition.signal.op is None]
+        return min([top] + levels + monitors)
 
     def shift(self, gear: int | None) -> None:
         """Neutral (0), a fixed gear, or (None) the automatic gear choice of the robot or the TCU."""
@@ -260,8 +321,14 @@ class Runner:
         self.controls.motor_to(0.0, decel)
         self._action_t0 = self.sig.t_s
         limit = self.k + math.ceil((self.sig.speed_mps / decel + 30.0) / self.dt)
+        every = self.console.every_k or limit  # the operator's emergency stop still counts while stopping
+        look = self.k + every
         while (self.sig.speed_mps > 1e-3 or mot.v_cmd > 0.0) and self.k < limit:
             self.tick()
+            if self.k >= look:
+                look = self.k + every
+                if reaction != "emergency" and self.console.estop_while_stopping():
+                    return self._controlled_stop("emergency")
         self.events.emit(self.sig.t_s, "safe_state", how=f"rollers at rest ({reaction})")
 
     def _steps(self, steps: list[StepResult]) -> tuple[str, str | None]:
@@ -280,7 +347,7 @@ class Runner:
             if reason is None:
                 n = sum(c.verdict == "failed" for c in res.criteria)
                 reason = f"step {res.name}: {n} criterion failed" if n == 1 else \
-                    f"step {res.name}: {n} criteria failed"
+                    f"step {res.name}: {n} criteria failed" if n else f"step {res.name}: {res.message}"
         return verdict, reason
 
     def run(self, sinks: Sinks | None = None) -> RunResult:
@@ -313,6 +380,7 @@ class Runner:
             if running is not None and verdict == "aborted":
                 running.verdict = "aborted"
                 running.message = reason or ""
+                running.energy = _energy_since(self.energy_totals(), self._energy_t0)
                 self.events.emit(self.sig.t_s, "step_end", step=running.name, verdict="aborted")
                 self.board.step_state(running.name, "stopping")  # the display: the controlled stop is under way
             try:
@@ -324,7 +392,8 @@ class Runner:
         timing = self.options.pacer.statistics() if hasattr(self.options.pacer, "statistics") else None
         return RunResult(self.plan, verdict, reason, self.sig.t_s, steps, self.monitors.records,
                          self.recorder.rows, self.options.noise, self.world.dyno, bench.info.calibration, timing,
-                         bench.frames, list(self.interpreter.calibrations))
+                         bench.frames, list(self.interpreter.calibrations), operator=self.console.log,
+                         energy=_energy_since(self.energy_totals(), (None, None)))
 
     def _final_snapshot(self, running: StepResult | None) -> None:
         """The display's last picture: the stopped step with its verdict, the rollers at rest."""
@@ -351,3 +420,8 @@ class Runner:
 
 
 __all__ = ["Runner", "RunOptions", "RunResult"]
+
+
+def _energy_since(now: tuple, then: tuple) -> dict | None:
+    """result.json's energy between two moments (a step's start and end; (None, None): the run's start)."""
+    return energy_dict(*(None if n is None else since(n, t) for n, t in zip(now, then)))

@@ -9,10 +9,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from maneuver.model import sequence as m
-from maneuver.scheduler.actions import motion, procedures, settings
+from maneuver.scheduler.actions import motion, operator, procedures, settings
 from maneuver.scheduler.actions.base import Action, Status, statement_text
 from maneuver.scheduler.actions.coastdown import Coastdown
 from maneuver.scheduler.actions.cycle import DriveCycle
+from maneuver.scheduler.actions.motion import ReturnTo
 from maneuver.scheduler.actions.shift import ShiftManoeuvre
 
 
@@ -52,15 +53,22 @@ BUILDERS = {
     m.SetDyno: lambda node, label, n, base: procedures.SetDyno(node, label),
     m.AdjustDyno: lambda node, label, n, base: procedures.AdjustDyno(node, label),
     m.ChangeCar: lambda node, label, n, base: procedures.ChangeCar(node, label),
+    m.Note: lambda node, label, n, base: operator.Note(node, label),
+    m.Prompt: lambda node, label, n, base: operator.Ask(node, label),
+    m.Confirm: lambda node, label, n, base: operator.Ask(node, label),
 }
 
 
 def build(node, source: str, numbering: Numbering, base: Path) -> Action:
-    """The action for a statement, labelled with its text as written."""
+    """The action for a statement, labelled with its text as written (in a used file, if it comes
+    from a procedure there)."""
     make = BUILDERS.get(type(node))
     if make is None:
         raise TypeError(f"no action for {type(node).__name__}")
+    origin = node.span.origin
+    if origin is not None and origin.path is not None:
+        source = origin.source or ""
     return make(node, statement_text(source, node), numbering, base)
 
 
-__all__ = ["Action", "BUILDERS", "Numbering", "Status", "build"]
+__all__ = ["Action", "BUILDERS", "Numbering", "ReturnTo", "Status", "build"]
