@@ -109,7 +109,7 @@ def test_udp_multicast_buses_on_two_groups_do_not_hear_each_other():
 
     a_group = f"239.77.{random.randrange(1, 250)}.{random.randrange(1, 250)}"
     b_group = a_group.rsplit(".", 1)[0] + f".{(int(a_group.rsplit('.', 1)[1]) % 249) + 1}"
-    buses = [cp.open_bus(SimpleNamespace(interface="udp_multicast", channel=g, bitrate=None))
+    buses = [cp.open_bus(SimpleNamespace(interface="udp_multicast", channel=g, bitrate=None, port=None))
              for g in (a_group, b_group, a_group)]
     try:
         buses[0].send(can.Message(arbitration_id=0x200, data=bytes(8), is_extended_id=False))

@@ -78,6 +78,13 @@ class Fit:
     rms_residual_pct: float
 
 
+def preload() -> None:
+    """scipy's least squares imported now: a run does it before its bench opens, since a coastdown's
+    end fits with it between two control steps, where an import (a second or more) would trip a CAN
+    dyno's watchdog on the host's commands (100 ms)."""
+    from scipy import optimize  # noqa: F401
+
+
 def fit_coefficients(edges: list[tuple[float, float]], times_s: list[float], mass_kg: float,
                      terms: tuple[str, ...] = ("f0", "f1", "f2")) -> Fit:
     """Least-squares fit of F0 (F1) F2 to measured band times.

@@ -14,7 +14,9 @@ import math
 import traceback
 from dataclasses import dataclass
 
+from maneuver.analysis import coastdown as cd
 from maneuver.errors import RunAborted
+from maneuver.model import sequence as m
 from maneuver.record.results import RunResult, StepResult
 from maneuver.record.signals import Signals
 from maneuver.record.sinks import Sinks
@@ -40,6 +42,12 @@ class RunOptions:
     publish_every_s: float = 1.0  # how often the observer gets a snapshot, in simulated time
     inbox: object = None  # the operator's commands (maneuver/inbox.py Inbox); None: no operator (a batch)
     answers: dict | None = None  # without an operator: question text -> yes | no (a batch's matrix)
+
+
+def _preload(plan) -> None:
+    """What the run's steps import on their way, imported before the bench opens (coastdown.preload)."""
+    if any(isinstance(a, m.Coastdown) for s in plan.sequence.steps for a in m.actions(s.body)):
+        cd.preload()
 
 
 class Runner:
@@ -360,6 +368,7 @@ class Runner:
         verdict, reason, reaction = "passed", None, "stop"
         self._running: StepResult | None = None
         bench = self.world.bench
+        _preload(self.plan)
         self.events.emit(0.0, "run_start", sequence=self.plan.sequence.name or self.plan.sequence.path)
         try:
             bench.open()
