@@ -1,15 +1,29 @@
 """The CAN adapter's cost and the real-time pacer's timing on this machine (docs/can.md, performance.md).
 
-    python benchmarks/can_timing.py
+    python benchmarks/can_timing.py [host] [can] [process] [paced]      # default: all four
 
-1. One coastdown control step through the CAN adapter and the dyno peer on python-can's virtual bus
-   (both in this process, unpaced): what cantools and the bus add to a step.
-2. The real-time pacer at 100 Hz and 1 kHz: a bare loop paced for 10 s each, and the sedan's
-   coastdown start paced at 1 kHz through the runner, with their lateness statistics.
+0. `host`: the host's own work per control step over CAN (runner, adapter, encoding, decoding), the
+   dyno answering at once in the same thread: no transport, no peer.
+1. `can`: the shipped coastdown through the CAN adapter and the dyno peer on python-can's virtual
+   bus, both in this process (the peer in a thread), unpaced: the host's work per control step (the
+   CPU time of the runner's thread: runner, adapter, encoding, decoding, the bus) apart from the
+   peer's (the CPU time of its thread), and the wall time per step. The car stands on the rollers as
+   `maneuver run` puts it there, so the driver robot's frames go over the bus too.
+2. `process`: the same coastdown with the peer in another process (`maneuver dyno-sim`) on
+   udp_multicast, unpaced, as `maneuver run --no-realtime` drives a bench: real-time factor, the
+   host process's CPU per step, and the wall per step.
+3. `paced`: the real-time pacer at 100 Hz and 1 kHz: a bare loop paced for 10 s each, and the
+   sedan's coastdown start paced at 1 kHz through the runner, with their lateness statistics.
+
+Before each part, the machine reference of benchmarks/realtime.py (a bare Python loop) is measured,
+since this machine is shared and its speed varies by the minute.
 """
 
 from __future__ import annotations
 
+import random
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -19,38 +33,183 @@ from pathlib import Path
 import can
 
 from maneuver.bench.can_bench import CanBench
+from maneuver.bench.can_protocol import open_bus
 from maneuver.bench.dyno_sim import DynoPeer
+from maneuver.params.bench import resolve_bench
 from maneuver.plan import check_sequence
 from maneuver.scheduler.clock import RealTimePacer
 from maneuver.scheduler.runner import RunOptions, Runner
 from maneuver.session import run_plan
+from maneuver.sim.car import CarOnRollers
 
 ROOT = Path(__file__).resolve().parent.parent
+COASTDOWN = ROOT / "sequences" / "coastdown.mnv"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def reference() -> str:
+    from realtime import bare_loop_steps_per_s, hot_loop_state  # benchmarks/realtime.py
+
+    return f"reference: bare Python loop {bare_loop_steps_per_s() / 1e6:.1f} M steps/s; hot loop {hot_loop_state()}"
+
+
+class _Metered:
+    """A python-can bus that counts the CPU time the calling thread spends in its send and recv: the
+    bus's transport (python-can, the interface, the kernel), apart from the host's own work."""
+
+    def __init__(self, bus: can.BusABC):
+        self.bus, self.cpu_s = bus, 0.0
+
+    def send(self, msg, timeout=None):
+        c = time.thread_time()
+        try:
+            return self.bus.send(msg, timeout)
+        finally:
+            self.cpu_s += time.thread_time() - c
+
+    def recv(self, timeout=None):
+        c = time.thread_time()
+        try:
+            return self.bus.recv(timeout)
+        finally:
+            self.cpu_s += time.thread_time() - c
+
+    def shutdown(self):
+        self.bus.shutdown()
+
+
+def _per_step(host_s: float, bus: _Metered, steps: int) -> str:
+    return (f"host {host_s / steps * 1e6:.1f} us CPU (of which the bus's send/recv {bus.cpu_s / steps * 1e6:.1f} us, "
+            f"runner and adapter {(host_s - bus.cpu_s) / steps * 1e6:.1f} us)")
+
+
+def _why(res) -> str:
+    return f" ({res.reason})" if res.reason else ""
+
+
+def _bench_over_can(plan, bus=None) -> CanBench:
+    """The CAN bench as the runner builds it: with the car's data sheet (the robot's mirror)."""
+    return CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s, bus=bus)
+
+
+class _Answering:
+    """A bus whose dyno answers at once, with frames made beforehand by the protocol (alive counters
+    moving): what is left of a control step is the host's own work, without a transport or a peer."""
+
+    def __init__(self, proto):
+        self.cmd_id, self.queue, self.alive = proto.cmd[0].frame_id, [], 0
+        self.answers = [[proto.measurement(0, 120.0, 20.0, a, False), proto.status_frame(True, 0, False, False, 1, a)]
+                        for a in range(16)]
+
+    def send(self, msg, timeout=None):
+        if msg.arbitration_id == self.cmd_id:
+            self.alive = (self.alive + 1) % 16
+            self.queue = list(self.answers[self.alive])  # popped from the end: the status first
+
+    def recv(self, timeout=None):
+        return self.queue.pop() if self.queue else self.answers[self.alive][1]  # ready, before the first step
+
+    def shutdown(self):
+        pass
+
+
+HOLD = (f'vehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nbench {{bench}}\nstep s:\n    shift neutral\n'
+        "    hold 72 km/h for 1000 s\n")
+
+
+def host_work() -> None:
+    """1000 s of road simulation at 72 km/h through the runner and the CAN adapter, the dyno answering
+    at once (its rollers at 72 km/h): the runner's step, the command's encoding, the answers' decoding
+    and checks; the same hold on the virtual bench for comparison."""
+    with tempfile.TemporaryDirectory() as d:
+        (Path(d) / "hold.mnv").write_text(HOLD.format(bench="single_roller_2wd"))
+        # a real bench is named by the operator, on the command line: here the override
+        plan, plain = check_sequence(Path(d) / "hold.mnv", bench="can_2wd"), check_sequence(Path(d) / "hold.mnv")
+    proto = CanBench(plan.bench, None, plan.timestep_s).proto
+    runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan, _Answering(proto)))
+    c0 = time.thread_time()
+    res = runner.run()
+    host = time.thread_time() - c0
+    virtual = Runner(plain, RunOptions(noise=True))
+    c1 = time.thread_time()
+    virtual.run()
+    on_virtual = time.thread_time() - c1
+    print(f"host work of a control step over CAN (the dyno answering at once, no transport): "
+          f"{host / runner.k * 1e6:.1f} us CPU ({runner.k} steps, {res.verdict}); the same hold on the virtual "
+          f"bench {on_virtual / virtual.k * 1e6:.1f} us", flush=True)
 
 
 def over_can() -> None:
-    seq = ROOT / "sequences" / "coastdown.mnv"
-    plan = check_sequence(seq, bench="can_2wd")
+    plan = check_sequence(COASTDOWN, bench="can_2wd")
     channel = uuid.uuid4().hex
     peer_bus, host_bus = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
     stop = threading.Event()
-    peer = DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s)
-    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
+    peer = DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s, seed=plan.seed)
+    peer_cpu = []
+
+    def serve():
+        c0 = time.thread_time()
+        peer.serve(stop)
+        peer_cpu.append(time.thread_time() - c0)
+
+    th = threading.Thread(target=serve, daemon=True)
     th.start()
-    t0 = time.perf_counter()
-    res = Runner(plan, RunOptions(), bench=CanBench(plan.bench, None, plan.timestep_s, bus=host_bus)).run()
-    wall = time.perf_counter() - t0
+    metered = _Metered(host_bus)
+    bench = _bench_over_can(plan, metered)
+    runner = Runner(plan, RunOptions(noise=True), bench=bench)
+    c0, t0 = time.thread_time(), time.perf_counter()
+    res = runner.run()
+    wall, host = time.perf_counter() - t0, time.thread_time() - c0
     stop.set()
     th.join()
     host_bus.shutdown()
     peer_bus.shutdown()
-    steps = round(res.duration_s / plan.timestep_s)
-    t1 = time.perf_counter()
-    Runner(check_sequence(seq), RunOptions()).run()
-    virtual = time.perf_counter() - t1
-    print(f"coastdown over CAN (virtual bus, peer in a thread): {res.verdict}, {res.duration_s:.1f} s simulated in "
-          f"{wall:.1f} s ({res.duration_s / wall:.0f}x real time), {wall / steps * 1e6:.0f} us a control step; "
-          f"on the virtual bench {virtual / steps * 1e6:.1f} us")
+    steps = runner.k
+    virtual = Runner(check_sequence(COASTDOWN), RunOptions(noise=True))
+    c1 = time.thread_time()
+    virtual.run()
+    on_virtual = time.thread_time() - c1
+    print(f"coastdown over CAN (virtual bus, peer in a thread, unpaced): {res.verdict}{_why(res)}, {res.duration_s:.1f} s "
+          f"simulated in {wall:.1f} s ({res.duration_s / wall:.0f}x real time), {steps} control steps; per step: "
+          f"{_per_step(host, metered, steps)}, peer {peer_cpu[0] / steps * 1e6:.1f} us CPU, "
+          f"{wall / steps * 1e6:.0f} us wall; on the virtual bench {on_virtual / virtual.k * 1e6:.1f} us CPU "
+          f"(frames {bench.frames})", flush=True)
+
+
+def _udp_bench(folder: Path) -> Path:
+    """can_2wd on a multicast group of its own; watchdogs wide enough for a loaded machine (the
+    benchmark measures speed, tests/test_can.py the watchdogs)."""
+    group = f"239.76.{random.randrange(1, 250)}.{random.randrange(1, 250)}"
+    text = Path(resolve_bench("can_2wd")).read_text().replace('channel = "239.74.163.2"', f'channel = "{group}"')
+    text = text.replace("watchdog_ms = 50.0", "watchdog_ms = 500.0").replace("host_timeout_ms = 100.0",
+                                                                              "host_timeout_ms = 1000.0")
+    p = folder / "bench.toml"
+    p.write_text(text)
+    return p
+
+
+def between_processes() -> None:
+    with tempfile.TemporaryDirectory() as d:
+        bench_file = _udp_bench(Path(d))
+        peer = subprocess.Popen([sys.executable, "-m", "maneuver", "dyno-sim", "--bench", str(bench_file),
+                                 "--vehicle", str(ROOT / "vehicles" / "sedan_1600.toml"), "--idle-exit", "5"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            peer.stdout.readline()  # its bus is open
+            plan = check_sequence(COASTDOWN, bench=str(bench_file))
+            metered = _Metered(open_bus(plan.bench.can))
+            runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan, metered))
+            c0, t0 = time.process_time(), time.perf_counter()
+            res = runner.run()
+            wall, host = time.perf_counter() - t0, time.process_time() - c0
+            metered.shutdown()
+        finally:
+            peer.kill()
+            peer.wait(5)
+    steps = runner.k
+    print(f"coastdown over CAN (udp_multicast, peer in another process, unpaced): {res.verdict}{_why(res)}, "
+          f"{res.duration_s:.1f} s simulated in {wall:.1f} s ({res.duration_s / wall:.0f}x real time); per step: "
+          f"{_per_step(host, metered, steps)}, {wall / steps * 1e6:.0f} us wall", flush=True)
 
 
 def paced_loop(period: float, seconds: float) -> None:
@@ -79,7 +238,17 @@ def paced_run() -> None:
 
 
 if __name__ == "__main__":
-    over_can()
-    paced_loop(0.01, 10.0)
-    paced_loop(0.001, 10.0)
-    paced_run()
+    parts = set(sys.argv[1:]) or {"host", "can", "process", "paced"}
+    if "host" in parts:
+        print(reference(), flush=True)
+        host_work()
+    if "can" in parts:
+        print(reference(), flush=True)
+        over_can()
+    if "process" in parts:
+        print(reference(), flush=True)
+        between_processes()
+    if "paced" in parts:
+        paced_loop(0.01, 10.0)
+        paced_loop(0.001, 10.0)
+        paced_run()

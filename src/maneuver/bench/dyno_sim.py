@@ -63,7 +63,7 @@ class DynoPeer:
         else:
             self.vb = VirtualBench(params, CarOnRollers(vehicle) if vehicle is not None else None, dt, seed, noise,
                                    physics_dt=h)
-        self._pending: dict[int, dict] = {}
+        self._pending: dict[int, tuple] = {}  # roller -> its HOST_CMD values of this step
         self.bus = bus
         self.dt = dt
         self.host_timeout_s = link.host_timeout_ms / 1000.0
@@ -120,34 +120,36 @@ class DynoPeer:
     def _top_speed(self) -> float:
         return max(self.vb.v) if self.n > 1 else self.vb.true_speed_mps
 
-    def _apply(self, cmds: list[dict]) -> None:
+    def _apply(self, cmds: list[tuple]) -> None:
+        """Every roller's HOST_CMD values (cp.CMD_SIGNALS: set speed, set acceleration, set force, ...)."""
         vb = self.vb
         if self.n > 1:  # per-roller speed control (the multi-roller rig has no force control)
             if self.mode == cp.MODE_SPEED:
-                vb.step_each([float(c["SetSpeed"]) for c in cmds], [float(c["SetAccel"]) for c in cmds])
+                vb.step_each([float(c[0]) for c in cmds], [float(c[1]) for c in cmds])
             else:
                 vb.step_each(list(vb.v), [0.0] * self.n)
             return
         v = cmds[0]
         if self.mode == cp.MODE_SPEED:
-            vb.step(float(v["SetSpeed"]), float(v["SetAccel"]))
+            vb.step(float(v[0]), float(v[1]))
         elif self.mode == cp.MODE_FORCE:
-            vb.step_force(float(v["SetForce"]))
+            vb.step_force(float(v[2]))
         else:  # idle: the machine is torque-free
             vb.step_force(0.0)
 
-    def _actuate(self, v: dict) -> None:
-        """The driver robot's actuators on the simulated car (ROBOT_CMD)."""
+    def _actuate(self, v: tuple) -> None:
+        """The driver robot's actuators on the simulated car (ROBOT_CMD's values, cp.ROBOT_SIGNALS)."""
         car = self.vb.car
         if car is None or car.pt is None:
             return
+        pedal, brake, clutch, gear, manual_gear, _alive = v
         pt = car.pt
-        pt.pedal = float(v["Pedal"])
-        pt.clutch = float(v["Clutch"])
-        car.brake = float(v["Brake"])
-        car.set_gear(int(v["Gear"]))
+        pt.pedal = float(pedal)
+        pt.clutch = float(clutch)
+        car.brake = float(brake)
+        car.set_gear(int(gear))
         if hasattr(pt, "manual_gear"):
-            pt.manual_gear = int(v["ManualGear"]) or None
+            pt.manual_gear = int(manual_gear) or None
 
     def _hold_brakes(self, v: dict) -> None:
         """BRAKE_HOLD: a pressure held on each wheel's brake (`set brake`), where the car has four
@@ -196,20 +198,22 @@ class DynoPeer:
     def _on_frame(self, msg: can.Message) -> bool:
         """A frame from the bus; -> True if it was a roller command (the host is alive)."""
         try:
-            decoded = self.proto.decode(msg)
+            kind = self.proto.known(msg)
         except ValueError:
             return False
-        if decoded is not None and decoded[0] is self.proto.robot:
+        if kind is None:
+            return False
+        tag, r, codec = kind
+        if tag == cp.ROBOT:
             self._robot = True
-            self._actuate(decoded[1])
+            self._actuate(codec.decode(msg.data))
             return False
-        if decoded is not None and decoded[0] is self.proto.brake_hold:
-            self._hold_brakes(decoded[1])
+        if tag == cp.OTHER and msg.arbitration_id == self.proto.brake_hold.frame_id:
+            self._hold_brakes(self.proto.decode(msg)[1])  # not a fixed frame of every step: cantools
             return False
-        r = self.proto.cmd_index.get(decoded[0].frame_id) if decoded is not None else None
-        if r is None:
+        if tag != cp.CMD:
             return False
-        self._pending[r] = decoded[1]
+        self._pending[r] = codec.decode(msg.data)
         if len(self._pending) == self.n:  # every roller's command of this step first
             self._serve_step()
         return True
@@ -220,14 +224,14 @@ class DynoPeer:
         self._pending = {}
         self.commands += 1
         v = cmds[0]
-        if any(c["EStop"] for c in cmds):
+        if any(c[6] for c in cmds):  # EStop
             self.estop = True
         if not self._robot:
-            self.vb.set_gear(int(v["Gear"]))  # no robot on the bus: the command's gear actuator
+            self.vb.set_gear(int(v[4]))  # no robot on the bus: the command's gear actuator
         if self.estop or self.fault:
             self._safe_step()
         else:
-            self.mode = int(v["Mode"])
+            self.mode = int(v[3])
             self._apply(cmds)
             self.t += self.dt
         self._reply()
@@ -244,7 +248,7 @@ class FreeRunningPeer(DynoPeer):
         super().__init__(params, vehicle, bus, 1.0 / rate_hz, seed, noise, faults, dbc)
         self.time_scale, self.jitter = time_scale, jitter
         self._clock = random.Random(seed + 1)  # the peer's own jitter, apart from the load cell's noise
-        self._cmds: list[dict] | None = None  # the set points in force
+        self._cmds: list[tuple] | None = None  # the set points in force (HOST_CMD values, cp.CMD_SIGNALS)
         self._cmd_t = 0.0  # the peer's time of the last command, and the period between commands
         self._cmd_period = 0.01
         self.steps = 0
@@ -292,14 +296,14 @@ class FreeRunningPeer(DynoPeer):
             self._send(self.proto.status_frame(True, cp.FAULT_NONE, False, True, cp.MODE_IDLE, self.alive))
         self.t += self.dt
 
-    def _ramped(self, cmds: list[dict]) -> list[dict]:
+    def _ramped(self, cmds: list[tuple]) -> list[tuple]:
         """In speed control the set point moves between two commands along SetAccel, as a dyno's
         set-point interpolation does: it reaches SetSpeed one command period after the command came
         (where the host's road model has it), and stays there if the next one is late."""
         if self.mode != cp.MODE_SPEED:
             return cmds
         since = min(0.0, self.t - self._cmd_t - self._cmd_period)
-        return [{**c, "SetSpeed": max(0.0, float(c["SetSpeed"]) + float(c["SetAccel"]) * since)} for c in cmds]
+        return [(max(0.0, float(c[0]) + float(c[1]) * since),) + tuple(c[1:]) for c in cmds]  # SetSpeed, SetAccel
 
     def _serve_step(self) -> None:
         """A host's set of commands: the set points from now on, answered with the state now."""
@@ -309,11 +313,11 @@ class FreeRunningPeer(DynoPeer):
             self._cmd_period = min(max(self.t - self._cmd_t, self.dt), 0.1)
         self._cmd_t = self.t
         self.commands += 1
-        if any(c["EStop"] for c in cmds):
+        if any(c[6] for c in cmds):  # EStop
             self.estop = True
         if not self._robot:
-            self.vb.set_gear(int(cmds[0]["Gear"]))
+            self.vb.set_gear(int(cmds[0][4]))  # Gear
         if not (self.estop or self.fault):
-            self.mode = int(cmds[0]["Mode"])
+            self.mode = int(cmds[0][3])  # Mode
             self._cmds = cmds
         self._reply()

@@ -16,7 +16,7 @@ from typing import Callable
 
 from maneuver.errors import Interrupted, ManeuverError
 from maneuver.regress.spec import RunSpec
-from maneuver.regress.worker import install_stop_handler, outcome, run_spec, stop_requested
+from maneuver.regress.worker import outcome, run_spec, stop_requested, warm
 
 Done = Callable[..., None]  # done(outcome[, spec])
 MAX_ATTEMPTS = 3  # a run whose worker died this many times is reported as an error, not retried again
@@ -31,13 +31,33 @@ def run_here(specs: list[RunSpec], done: Done) -> None:
             raise Interrupted(stop_requested())
 
 
+def _context():
+    """Workers forked from a server process that has imported what a run needs (a clean interpreter
+    with maneuver loaded, as a warm cluster worker is: no state of this process, no threads), so no
+    worker spends its first second importing; spawned where there is no fork server (Windows)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["maneuver.regress.preload"])
+    return ctx
+
+
+def prestart() -> None:
+    """Start the fork server now, so that its imports overlap with the batch's expansion (this
+    process checks the matrix meanwhile); a batch run in this process only never needs it."""
+    ctx = _context()
+    if ctx.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=install_stop_handler)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=_context(), initializer=warm)
 
 
 def run_local(specs: list[RunSpec], workers: int, done: Done) -> None:
-    """A pool of `workers` processes (spawned: a clean interpreter each, as a cluster worker has).
+    """A pool of `workers` processes (each a clean interpreter with maneuver imported: _context).
 
     If a worker process dies (killed, out of memory), the pool breaks. The runs that were in the
     workers' hands then go again one at a time, each in a pool of its own, so that a run that kills
@@ -58,6 +78,7 @@ def _pool_run(specs: list[RunSpec], workers: int, done: Done) -> tuple[list[RunS
     pool = _pool(min(workers, len(specs)))
     futures: dict = {}
     started: set = set()
+    delivered: set = set()
     try:
         futures = {pool.submit(run_spec, s.as_dict()): s for s in specs}
         waiting = set(futures)
@@ -66,9 +87,15 @@ def _pool_run(specs: list[RunSpec], workers: int, done: Done) -> tuple[list[RunS
             started |= {f for f in waiting if f.running()}  # handed to a worker (or its one-slot queue)
             for f in finished:
                 done(f.result())
+                delivered.add(f)
         return [], []
     except BrokenProcessPool:
-        unfinished = [f for f in futures if not f.done() or f.exception() is not None]
+        # a run that came back before the pool broke is kept, even if the break was found first
+        for f in futures:
+            if f not in delivered and f.done() and not f.cancelled() and f.exception() is None:
+                done(f.result())
+                delivered.add(f)
+        unfinished = [f for f in futures if f not in delivered]
         return ([futures[f] for f in unfinished if f in started],
                 [futures[f] for f in unfinished if f not in started])
     except KeyboardInterrupt:
