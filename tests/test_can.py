@@ -260,7 +260,7 @@ def test_two_benches_on_two_groups_do_not_hear_each_other():
 
     group = f"239.76.{random.randrange(1, 250)}.{random.randrange(1, 250)}"
     other = group.rsplit(".", 1)[0] + f".{int(group.rsplit('.', 1)[1]) % 249 + 1}"
-    buses = [open_bus(SimpleNamespace(interface="udp_multicast", channel=g, bitrate=None))
+    buses = [open_bus(SimpleNamespace(interface="udp_multicast", channel=g, bitrate=None, port=None))
              for g in (group, other, group)]
     try:
         buses[0].send(can.Message(arbitration_id=0x123, data=b"dyno", is_extended_id=False))

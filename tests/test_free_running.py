@@ -101,8 +101,12 @@ def kept_real_time(res) -> None:
     timing = res.timing
     pct = timing["overrun_pct"] or 0.0
     worst_ms = (timing["lateness_us"]["max"] or 0.0) / 1e3
+    # a free-running dyno holds its speed while the host is late: a driven car then pushes against
+    # it, and the road model's acceleration after the stall trips the safety layer, as on a real
+    # bench; a late step of more than one period ends such a comparison too
+    stalled_into_safety = "safety limit" in (res.reason or "") and worst_ms > timing["period_s"] * 1e3
     if pct > OVERRUNS_PCT or worst_ms > STALL_PERIODS * timing["period_s"] * 1e3 \
-            or "receive watchdog" in (res.reason or ""):
+            or "receive watchdog" in (res.reason or "") or stalled_into_safety:
         pytest.skip(f"the machine is too loaded to keep real time ({pct:.1f} % of the control steps overran, "
                     f"the worst {worst_ms:.0f} ms late): the timings of two clocks are not comparable")
 

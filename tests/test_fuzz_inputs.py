@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 from maneuver.cycles import parse_csv
 
 from maneuver.limits import MAX_ARRAY_ITEMS, MAX_LINE_CHARS, MAX_NESTING, MAX_STEPS
+from maneuver.params.lab import Lab
 from maneuver.regress import batch as b
 from maneuver.regress.matrix import load_matrix
 from maneuver.sim import road_profile
@@ -181,7 +182,7 @@ def check_matrix(folder: Path, text: str):
     with time_limit():
         try:
             m, src = load_matrix(path)
-            plan = b.expand(m, folder, str(path), src)
+            plan = b.expand(m, folder, str(path), src, lab=Lab(allow=(str(SEQ),)))  # the shipped sequences
         except Exception as err:  # noqa: BLE001 - the property is about which exceptions occur
             named = {str(path)} | {str(p) for p in SEQ.glob("*.mnv")} | {str(p) for p in VEH.glob("*.toml")}
             assert_reported(err, named)

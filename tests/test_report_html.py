@@ -338,7 +338,7 @@ def nights(tmp_path_factory) -> dict:
     db = str(d / "results.sqlite")
     outs = []
     for night in range(3):
-        (folder / "tight.mnv").write_text(TIGHT.format(tol="10" if night == 0 else "0.01"))
+        (folder / "tight.mnv").write_text(TIGHT.format(tol="10" if night == 0 else "0.0001"))
         van.write_text(good if night == 0 else re.sub(r"(?m)^(f0_N = )([0-9.]+)", lambda m: f"{m[1]}{float(m[2]) + 15}",
                                                    good, count=1))
         outs.append(d / f"night{night + 1}")
