@@ -113,15 +113,16 @@ class _Answering:
         pass
 
 
-HOLD = (f'vehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nbench {{bench}}\nstep s:\n    shift neutral\n'
-        "    hold 72 km/h for 1000 s\n")
+HOLD = 'vehicle "sedan_1600.toml"\nbench {bench}\nstep s:\n    shift neutral\n    hold 72 km/h for 1000 s\n'
 
 
 def host_work() -> None:
     """1000 s of road simulation at 72 km/h through the runner and the CAN adapter, the dyno answering
     at once (its rollers at 72 km/h): the runner's step, the command's encoding, the answers' decoding
     and checks; the same hold on the virtual bench for comparison."""
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as d:  # a project folder of its own: the sequence and its vehicle
+        (Path(d) / ".maneuver").write_text("")
+        (Path(d) / "sedan_1600.toml").write_text((ROOT / "vehicles" / "sedan_1600.toml").read_text())
         (Path(d) / "hold.mnv").write_text(HOLD.format(bench="single_roller_2wd"))
         # a real bench is named by the operator, on the command line: here the override
         plan, plain = check_sequence(Path(d) / "hold.mnv", bench="can_2wd"), check_sequence(Path(d) / "hold.mnv")
