@@ -35,7 +35,7 @@ def test_aero_force_with_the_wind_component(v, wind, from_deg):
     assert envm.aero_force(rho, cda, v, head) == pytest.approx(0.5 * rho * cda * (v + head) ** 2)
 
 
-# seed 002 eqs. 8-14 as printed there, v in m/s: the test's own transcription of the formulas
+# VW coastdown study eqs. 8-14 as printed there, v in m/s: the test's own transcription of the formulas
 SEED002_ROLLING = {
     "seed002_eq8": lambda v: 0.013 + 6.5 / 3.6 * 1e-6 * v,
     "seed002_eq9": lambda v: 0.011 + 0.01944 * (0.0223694 * v) ** 2.5,
@@ -177,7 +177,7 @@ def test_physical_road_load_needs_the_physical_table(tmp_path):
     assert "has no [physical] table" in e.value.render()
 
 
-# ---- the tyre law of seed 001 -----------------------------------------------------------------------
+# ---- the tyre law of the roller-bench thesis -----------------------------------------------------------------------
 @pytest.mark.parametrize("name", [n for n, s in SURFACES.items() if s.c3 > 0])
 def test_friction_peak_lies_where_the_law_predicts(name):
     """The argmax of the code's own law (Surface.mu at v = 0 and Fz = 0, where the c4 and c5 factors

@@ -25,7 +25,7 @@ def test_longitudinal_and_lateral_load_transfer():
     m, share, h, L, t = 2000.0, 0.5, 0.6, 2.8, 1.6
     fz = wh.normal_loads(m, share, 2.0, 0.0, h, L, t)
     assert sum(fz) == pytest.approx(m * G)
-    assert fz[0] + fz[1] == pytest.approx(m * G * share - m * 2.0 * h / L)  # seed 001 §3.1.1
+    assert fz[0] + fz[1] == pytest.approx(m * G * share - m * 2.0 * h / L)  # roller-bench thesis §3.1.1
     fz = wh.normal_loads(m, share, 0.0, 3.0, h, L, t)  # a left bend loads the right wheels
     assert fz[1] - fz[0] == pytest.approx(m * 3.0 * h / t)  # per axle: half of the total 2 m a_y h / t
 

@@ -36,7 +36,7 @@ def test_locked_clutch_gives_eq6_force_and_inertia():
     f, m = car.drive(v, 0.0, DT)
     w = v / r * n
     full, _ = pt.engine.curves(w)
-    assert f == pytest.approx(full * n * MT.powertrain.efficiency / r, rel=1e-9)  # seed 002 eq. 6, a = 0
+    assert f == pytest.approx(full * n * MT.powertrain.efficiency / r, rel=1e-9)  # VW coastdown study eq. 6, a = 0
     i = MT.powertrain.engine.inertia_kg_m2 + MT.powertrain.gearbox_inertia_kg_m2
     assert m == pytest.approx(i * n * n / r**2, rel=1e-9)
     assert pt.engine_rpm == pytest.approx(w * RPM_PER_RAD_S)

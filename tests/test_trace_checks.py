@@ -85,7 +85,7 @@ def _smooth_twice(x):
 
 
 def _reference_pair(target, driven):
-    """DOMAIN.md section 5 steps 2-3, written out as REVS_SAEJ2951.m has them: both traces smoothed,
+    """docs/physics.md TR-1..3 (the J2951 indices) steps 2-3, written out as REVS_SAEJ2951.m has them: both traces smoothed,
     then both zeroed where the *driven* speed is at or below 0.03 m/s."""
     vt, vd = _smooth_twice(np.asarray(target, float)), _smooth_twice(np.asarray(driven, float))
     still = vd <= 0.03
@@ -95,7 +95,7 @@ def _reference_pair(target, driven):
 
 
 def _reference_terms(v):
-    """Steps 4-8 of DOMAIN.md section 5 on one processed trace, independently of the code."""
+    """Steps 4-8 of docs/physics.md TR-1..3 on one processed trace, independently of the code."""
     a = np.zeros_like(v)
     a[1:-1] = (v[2:] - v[:-2]) / 0.2
     d = v * 0.1

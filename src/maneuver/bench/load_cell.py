@@ -1,5 +1,5 @@
 """The virtual bench's load cells (BENCH-3, BENCH-7): seeded noise, resolution, range, and the dual
-cell of seed 001 section 3.2.3.
+cell of the roller-bench thesis section 3.2.3.
 
 A dual cell is a 5 kN and a 25 kN cell in series: above a few kN a spring takes the small cell out
 of the force path. Switching from one reading to the other would jump (the cells never agree

@@ -1,9 +1,9 @@
 """The virtual roller bench: a full implementation of the bench contract, not a mock.
 
-2WD single axle (seed 001 section 3.2.6): a roller with its inertia and a true quadratic parasitic
+2WD single axle (roller-bench thesis section 3.2.6): a roller with its inertia and a true quadratic parasitic
 loss, an electric machine under a PI speed controller with inertia and loss feed-forward and a
 force limit, a load cell with seeded noise and resolution, an encoder that reports the speed one
-control step late (seed 001 section 4.1), and the simulated car standing on the roller.
+control step late (roller-bench thesis section 4.1), and the simulated car standing on the roller.
 Equations: docs/physics.md, BENCH-1..BENCH-4.
 """
 

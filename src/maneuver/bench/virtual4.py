@@ -1,4 +1,4 @@
-"""The virtual 4x4 and 4x2 roller benches (seed 000 §3.1): four independently speed-controlled
+"""The virtual 4x4 and 4x2 roller benches (IPEK XiL paper §3.1): four independently speed-controlled
 rollers, one per wheel, or two (front and rear), each carrying both wheels of an axle, left and
 right coupled. Each roller has its own machine, PI speed loop, load cell and encoder, as the
 single-axle bench (BENCH-1..4, per roller); the car's four wheels turn on them (CAR-5).

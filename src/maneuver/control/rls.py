@@ -1,4 +1,4 @@
-"""Classic road-load simulation in force control (seed 000 sections 2.3-2.4; docs/physics.md RLS-1).
+"""Classic road-load simulation in force control (IPEK XiL paper sections 2.3-2.4; docs/physics.md RLS-1).
 
 The bench does not simulate a vehicle: it brakes the roller with the road equation's force, and
 adds the inertia the rollers lack electrically, from the measured acceleration:

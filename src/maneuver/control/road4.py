@@ -11,7 +11,7 @@ Each control step (docs/physics.md WH-5, XIL-4):
    a locked differential makes an axle's two wheels one;
 4. the body moves with the sum of the tyre forces less the road load (aero, rolling, grade, curve);
 5. each roller's set point is its virtual wheel's surface speed: the real wheel turns as on the road,
-   slip included (seed 000: slip is played to the car by the roller).
+   slip included (IPEK XiL paper: slip is played to the car by the roller).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ class FourWheelRoadModel:
         self.m_roller = roller_mass_kg
         self.cal = calibration.si()
         # the virtual wheel turns with its own inertia and its roller's: the bench cannot hide the
-        # roller from the tyre faster than its drive can follow (seed 000: the free-spinning roller
+        # roller from the tyre faster than its drive can follow (IPEK XiL paper: the free-spinning roller
         # accelerates at about 10 m/s^2 on ice)
         self._extra = roller_mass_kg / max(len(g) for g in groups)
         self.m_w = wheel_mass_kg + self._extra
@@ -170,7 +170,7 @@ class FourWheelRoadModel:
             else:
                 new_w[a] += h * (drive[a] - forces[a]) / (m_w + h * max(0.0, slopes[a]))
                 new_w[b] += h * (drive[b] - forces[b]) / (m_w + h * max(0.0, slopes[b]))
-        # a roller cannot spin faster than its machine can accelerate it (seed 000: a free-spinning
+        # a roller cannot spin faster than its machine can accelerate it (IPEK XiL paper: a free-spinning
         # roller on ice accelerates at about 10 m/s^2): the virtual wheel is held to that
         lim = self.a_max * h
         a_w = self._a_w

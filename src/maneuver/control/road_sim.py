@@ -1,4 +1,4 @@
-"""The road-load simulation in speed control (vehicle-in-the-loop), seed 001 section 3.2.4.
+"""The road-load simulation in speed control (vehicle-in-the-loop), roller-bench thesis section 3.2.4.
 
 Each control step the tyre force is derived from the load cell, the road-load vehicle model is
 advanced, and its speed becomes the roller set point (docs/physics.md, eqs. XIL-1..XIL-3):

@@ -1,6 +1,6 @@
 """Criteria on what a step's coastdowns measured: the band-time rule and the fitted coefficients.
 
-Every coastdown is judged on its own against the original target (seed 001 section 3.2.5), and a
+Every coastdown is judged on its own against the original target (roller-bench thesis section 3.2.5), and a
 step with several coastdowns also reports the mean and standard deviation of band times and fit.
 """
 
@@ -86,7 +86,7 @@ def judge_coastdowns(step: m.Step, records: list[CoastdownRecord], vehicle: Vehi
 
 
 def _band_criteria(step: m.Step, rec: CoastdownRecord, bands, rule: cd.ToleranceRule) -> list[CriterionResult]:
-    """One criterion per clause of the band rule (seed 001's 5 % / 10 %) for one coastdown."""
+    """One criterion per clause of the band rule (roller-bench thesis's 5 % / 10 %) for one coastdown."""
     tag = f"coastdown {rec.index}"
     out = []
     for op, speed, tol, label in rule.clauses:
@@ -170,7 +170,7 @@ def _fit_dict(fit: cd.Fit | None, rec: CoastdownRecord) -> dict | None:
     out = fit.coefficients.as_dict(6)
     out["terms"] = list(fit.terms)
     out["rms_band_time_residual_pct"] = round(fit.rms_residual_pct, 6)
-    if "f1" in fit.terms:  # seed 002's two-term form, f1 absorbed over the coastdown's range (COR-3)
+    if "f1" in fit.terms:  # VW coastdown study's two-term form, f1 absorbed over the coastdown's range (COR-3)
         eq = absorb_f1(fit.coefficients, *speed_range_kmh(rec.edges))
         out["f0_f2_equivalent"] = {"f0_N": round(eq.f0_N, 6), "f2_N_per_kmh2": round(eq.f2_N_per_kmh2, 6)}
     return out

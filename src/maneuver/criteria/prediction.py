@@ -20,7 +20,7 @@ def mean_fit(tables: list[dict]) -> Coefficients | None:
 
 
 def judge_prediction(step: m.Step, results: dict, car_of_step: dict):
-    """Seed 002's variant prediction from two earlier steps -> (criteria, the prediction table)."""
+    """The VW coastdown study's variant prediction from two earlier steps -> (criteria, the prediction table)."""
     pred = next((c for c in step.checks if isinstance(c, m.Predict)), None)
     if pred is None:
         return [], None

@@ -136,7 +136,7 @@ class DriverRobot:
             self.car.brake = _HOLD_BRAKE
 
     def tip(self, direction: int) -> None:
-        """A tip signal at the steering wheel: the automatic's TCU shifts one gear (seed 000)."""
+        """A tip signal at the steering wheel: the automatic's TCU shifts one gear (IPEK XiL paper)."""
         self.car.pt.tip(direction)
         self.gear_mode, self.fixed_gear = "fixed", self.car.pt.manual_gear
 

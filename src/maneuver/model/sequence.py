@@ -372,7 +372,7 @@ class CorrectToReference:
 
 @dataclass(frozen=True, slots=True)
 class Predict:
-    """Seed 002's variant prediction from a reference step and a variant step."""
+    """The VW coastdown study's variant prediction from a reference step and a variant step."""
 
     reference_step: str
     variant_step: str

@@ -43,7 +43,7 @@ class SpeedController(_Strict):
 
 
 class HighRangeCell(_Strict):
-    """The second, larger cell of a dual load cell (seed 001 section 3.2.3), with the hand-over band."""
+    """The second, larger cell of a dual load cell (roller-bench thesis section 3.2.3), with the hand-over band."""
 
     range_N: float = Field(default=25000.0, gt=0.0, le=200000.0)
     noise_N: float = Field(default=0.0, ge=0.0, le=1000.0)

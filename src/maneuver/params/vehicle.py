@@ -85,7 +85,7 @@ class Physical(_Strict):
 
     cd: float = Field(gt=0.05, le=2.0, description="aerodynamic drag coefficient")
     frontal_area_m2: float = Field(gt=0.5, le=15.0)
-    rolling_resistance: str = Field(default="constant", description="'constant' or a seed 002 model name")
+    rolling_resistance: str = Field(default="constant", description="'constant' or a the VW coastdown study model name")
     rolling_coefficient: float = Field(default=0.01, gt=0.0, le=0.1, description="f_r for 'constant'")
     front_axle_load_share: float = Field(default=0.6, gt=0.2, lt=0.8, description="static weight on the front axle")
     driven_axle: Literal["front", "rear", "both"] = "front"

@@ -1,4 +1,4 @@
-"""Parasitic-loss calibration with unloaded rollers (seed 001 section 3.2.2; docs/physics.md CAL-1..3).
+"""Parasitic-loss calibration with unloaded rollers (roller-bench thesis section 3.2.2; docs/physics.md CAL-1..3).
 
 Mode 1, constant braking force: the rollers coast down against an imposed force F_b, so
 m_R dv/dt = -(F_b + F_p(v)); the band times give the total resisting force, F_b is known from the

@@ -1,4 +1,4 @@
-"""Road-load setting (dyno derivation): seed 000 section 2.4, seed 001 section 3.2.5, GTR 15 style.
+"""Road-load setting (dyno derivation): the IPEK XiL paper section 2.4, roller-bench thesis section 3.2.5, GTR 15 style.
 docs/physics.md RLS-2, RLS-3.
 
 The bench is set with coefficients (A_s, B_s, C_s); a coastdown with the car on the rollers is fitted

@@ -3,7 +3,7 @@
 - The statistical precision of 70/220/EEC: p = t s / sqrt(n) * 100 / T_mean, per band, with the
   directive's Student t for n runs (3.2, 2.8, 2.6, 2.5, 2.4, 2.3 for n = 4..9; 2.2 from 10). Below
   four runs the directive gives no t, so the precision is undefined and a stop rule cannot hold.
-- A Monte Carlo estimate of the spread of the fitted coefficients (seed 002): band times drawn from
+- A Monte Carlo estimate of the spread of the fitted coefficients (VW coastdown study): band times drawn from
   normal distributions with the measured means and standard deviations, each draw fitted.
 """
 

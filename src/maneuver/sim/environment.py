@@ -2,8 +2,8 @@
 
 Pure physics (docs/physics.md, PHY-1..PHY-6): air density from temperature and pressure,
 aerodynamic drag with the wind's component along the driving direction, rolling resistance with
-the models of seed 002 (eqs. 8-14) or a constant, grade, curve resistance in a bend, and the
-roller-curvature correction of rolling resistance on the bench (seed 000 eq. 1).
+the models of the VW coastdown study (eqs. 8-14) or a constant, grade, curve resistance in a bend, and the
+roller-curvature correction of rolling resistance on the bench (IPEK XiL paper eq. 1).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ G = 9.80665  # m/s^2
 R_AIR = 287.058  # J/(kg K), specific gas constant of dry air
 T_REF_K = 293.15  # 20 degC: where a vehicle file's rolling-resistance coefficient holds
 
-#: f_r(V), V in m/s, seed 002 eqs. 8-14 as printed there (eq. 10's constant term reads 0.09e-2)
+#: f_r(V), V in m/s, VW coastdown study eqs. 8-14 as printed there (eq. 10's constant term reads 0.09e-2)
 ROLLING_MODELS: dict[str, Callable[[float], float]] = {
     "seed002_eq8": lambda v: 0.013 + 6.5e-6 / 3.6 * v,
     "seed002_eq9": lambda v: 0.011 + 0.01944 * (0.0223694 * v) ** 2.5,
@@ -44,7 +44,7 @@ def aero_force(rho: float, cd_area_m2: float, v: float, head_wind_mps: float) ->
 
 
 def roller_curvature_factor(wheel_radius_m: float, roller_radius_m: float) -> float:
-    """PHY-5, seed 000 eq. 1: rolling resistance on a drum is (1 + r / R)^(1/2) times the flat road's."""
+    """PHY-5, IPEK XiL paper eq. 1: rolling resistance on a drum is (1 + r / R)^(1/2) times the flat road's."""
     return math.sqrt(1.0 + wheel_radius_m / roller_radius_m)
 
 

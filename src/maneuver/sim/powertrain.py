@@ -208,7 +208,7 @@ class AutomaticPowertrain(_Base):
     """Engine, torque converter with lock-up, and a planetary gearbox shifted by its own TCU.
 
     The robot sets the selector (gear 0 = N, any other value = D) and the pedal; ``tip`` requests
-    a manual up- or downshift, as a tip signal at the steering wheel does (seed 000).
+    a manual up- or downshift, as a tip signal at the steering wheel does (IPEK XiL paper).
     """
 
     kind = "automatic"

@@ -1,9 +1,9 @@
-"""Tyre-road friction against slip, seed 001 section 2.3.2 (docs/physics.md TY-1):
+"""Tyre-road friction against slip, roller-bench thesis section 2.3.2 (docs/physics.md TY-1):
 
     mu(s) = (c1 (1 - exp(-c2 s)) - c3 s) exp(-c4 s v) (1 - c5 Fz^2)
 
 c1..c3 per surface as tabulated for this law (Burckhardt's coefficients: c1 0.05 on ice to 1.37 on dry
-cobblestone, c2 306 to 6.46, c3 0 to 0.67); c4 0.002-0.004 s/m, c5 about 0.00015 kN^-2 (seed 001).
+cobblestone, c2 306 to 6.46, c3 0 to 0.67); c4 0.002-0.004 s/m, c5 about 0.00015 kN^-2 (roller-bench thesis).
 """
 
 from __future__ import annotations

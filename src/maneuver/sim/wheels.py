@@ -16,7 +16,7 @@ LEFT = (True, False, True, False)
 
 def normal_loads(m: float, share_front: float, a_x: float, a_y_left: float, h: float, wheelbase: float,
                  track: float) -> list[float]:
-    """WH-1: static split, longitudinal transfer m a_x h / L off the front axle (seed 001 §3.1.1),
+    """WH-1: static split, longitudinal transfer m a_x h / L off the front axle (roller-bench thesis §3.1.1),
     lateral transfer m a_y h / t onto the outer side, shared equally between the axles."""
     fz_front = m * G * share_front - m * a_x * h / wheelbase
     fz_rear = m * G * (1.0 - share_front) + m * a_x * h / wheelbase

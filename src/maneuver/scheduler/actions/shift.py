@@ -12,7 +12,7 @@ JERK_STEP_S = 0.01  # jerk is differentiated on a 100 Hz grid
 
 
 class ShiftManoeuvre(Action):
-    """Seed 000's shift campaign, one shift: reach the speed in the start gear (decelerating with the
+    """The IPEK XiL paper's shift campaign, one shift: reach the speed in the start gear (decelerating with the
     dyno), hold it, apply the pedal, shift, and measure until the clutch is locked again."""
 
     SETTLE_S = 1.0
