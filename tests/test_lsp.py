@@ -350,3 +350,20 @@ def test_the_editor_checks_with_the_labs_config(tmp_path, monkeypatch):
     lab.write_text('real_benches = ["can_2wd"]\nallow_paths = ["' + str(ROOT / "vehicles") + '"]\n')
     monkeypatch.setenv("MANEUVER_CONFIG", str(lab))
     assert not [e for e in check_text(text, seq) if "bench" in str(e)]
+
+
+def test_the_word_being_typed_is_found_in_one_pass():
+    # the completion's word at the cursor, as the regex [A-Za-z_%][A-Za-z0-9_./^%]*$ finds it (which,
+    # searched from every position, is quadratic on a long line)
+    import random
+    import re
+
+    from maneuver.lang.complete import word_start
+
+    regex = re.compile(r"[A-Za-z_%][A-Za-z0-9_./^%]*$")
+    rnd = random.Random(7)
+    for _ in range(5000):
+        s = "".join(rnd.choice("aZ_%9./^ -#(") for _ in range(rnd.randint(0, 12)))
+        m = regex.search(s)
+        assert word_start(s) == (m.start() if m else None), s
+    assert word_start("a" * 10000 + " ") is None and word_start("x " + "b" * 10000) == 2

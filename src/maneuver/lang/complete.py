@@ -27,7 +27,20 @@ from maneuver.lang.define import Reader, defined
 from maneuver.lang.docs import entry, markdown
 from maneuver.lang.tokens import block_openers, indentation, meaning, pattern, state_at, words
 
-_WORD_BEFORE = re.compile(r"[A-Za-z_%][A-Za-z0-9_./^%]*$")
+_WORD_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_./^%")
+_WORD_FIRST = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_%")
+
+
+def word_start(head: str) -> int | None:
+    """Where the word being typed at the end of `head` starts (a letter, _ or %, then letters,
+    digits and _./^%), or None; one pass from the end (a regex searched from every position would be
+    quadratic on a long line)."""
+    i = len(head)
+    while i > 0 and head[i - 1] in _WORD_CHARS:
+        i -= 1
+    while i < len(head) and head[i] not in _WORD_FIRST:
+        i += 1
+    return i if i < len(head) else None
 _KIND = {"signal": lsp.CompletionItemKind.Variable, "metric": lsp.CompletionItemKind.Variable,
          "figure": lsp.CompletionItemKind.Variable, "unit": lsp.CompletionItemKind.Unit,
          "cycle": lsp.CompletionItemKind.Constant, "phase": lsp.CompletionItemKind.EnumMember,
@@ -60,8 +73,8 @@ def completions(text: str, line: int, character: int, path: Path | None = None,
     where the file is and how to read the files it uses."""
     lines = text.split("\n")
     head = (lines[line] if line < len(lines) else "")[:character]
-    word = _WORD_BEFORE.search(head)
-    start = word.start() if word else character
+    word = word_start(head)
+    start = word if word is not None else character
     before = head[:start]
     ip = state_at("\n".join(lines[:line] + [before]))
     if ip is None:  # the text above does not parse: the line in its blocks' context alone
