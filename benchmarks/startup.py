@@ -87,8 +87,9 @@ def export_revision(rev: str, dest: Path) -> Path:
     for so in (ROOT / "src").rglob("*.so"):
         rel = so.relative_to(ROOT)
         stem = rel.with_name(rel.name.split(".")[0])
-        if all((ROOT / stem.with_suffix(x)).read_bytes() == (dest / stem.with_suffix(x)).read_bytes()
-               for x in (".py", ".pxd") if (ROOT / stem.with_suffix(x)).is_file()):
+        if all((dest / stem.with_suffix(x)).is_file()
+               and (ROOT / stem.with_suffix(x)).read_bytes() == (dest / stem.with_suffix(x)).read_bytes()
+               for x in (".py", ".pxd") if (ROOT / stem.with_suffix(x)).is_file()):  # a module it has, unchanged
             (dest / rel).write_bytes(so.read_bytes())
     return dest / "src"
 
