@@ -15,21 +15,10 @@ from maneuver.scheduler.runner import RunOptions, Runner
 
 from conftest import plan_from_text
 from test_can import lab_for, patient, peer_on_virtual_bus, run_over_can
+from test_four_wheels import BLOCK
 
 ROOT = Path(__file__).resolve().parent.parent
 SUV = ROOT / "vehicles" / "awd_suv_ev.toml"
-BLOCK = """road load physical
-bench {bench}
-step s:
-    shift auto
-    accelerate to 40 km/h
-    shift neutral
-    set brake rear_left 100 %
-    coast until speed < 20 km/h timeout 60 s
-    check max roller_speed.rear_left < 0.5 km/h during last 1 s
-    check min roller_speed.rear_right > 15 km/h during last 1 s
-    check min roller_speed.front_left > 15 km/h during last 1 s
-"""
 
 
 def test_the_brake_hold_frame_carries_four_pressures():

@@ -64,8 +64,9 @@ def test_mu_split_left_slip_exceeds_right():
     assert crit["check max slip.front_right < 0.1 during step"].actual < 0.1
 
 
+# a blocked wheel on its roller (also run over CAN: tests/test_can_brakes.py)
 BLOCK = """road load physical
-bench awd_4x4
+bench {bench}
 step s:
     shift auto
     accelerate to 40 km/h
@@ -79,7 +80,7 @@ step s:
 
 
 def test_blocked_wheel_stops_its_roller_only(tmp_path):
-    res = Runner(plan_from_text(BLOCK, tmp_path, vehicle=SUV), RunOptions(noise=False)).run()
+    res = Runner(plan_from_text(BLOCK.format(bench="awd_4x4"), tmp_path, vehicle=SUV), RunOptions(noise=False)).run()
     assert res.verdict == "passed", [c.message for c in res.steps[0].criteria]
 
 
