@@ -270,3 +270,13 @@ def test_fmt_refuses_a_broken_file_and_leaves_it_alone(tmp_path):
     assert "error: missing.mnv: no such file or folder" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert bad.read_text(encoding="utf-8") == "step s:\n    hold 80 kmh for 5 s\n"
+
+
+def test_a_byte_order_mark_is_read_past_not_a_crash(tmp_path):
+    # check accepts a file an editor saved with a BOM; fmt reads past it too (an internal error before)
+    from maneuver.cli import main
+
+    f = tmp_path / "bom.mnv"
+    f.write_bytes(b'\xef\xbb\xbfsequence "x"\n')
+    assert main(["fmt", "--check", str(f)]) == 0
+    assert main(["fmt", str(f)]) == 0 and f.read_bytes() == b'\xef\xbb\xbfsequence "x"\n'  # already canonical

@@ -293,10 +293,10 @@ def test_a_matrix_cannot_write_its_database_outside(tmp_path, capsys):
 
 
 def test_a_crafted_batch_json_cannot_name_a_file_outside_as_a_vehicle(tmp_path, outside):
-    folder = tmp_path / "batch"
-    folder.mkdir()
+    folder = tmp_path / "project" / "runs" / "batch"  # the batch in its project, beside the sequence
+    folder.mkdir(parents=True)
+    (tmp_path / "project" / ".maneuver").write_text("")
     seq = tmp_path / "project" / "s.mnv"
-    seq.parent.mkdir()
     seq.write_text(f'vehicle "{SEDAN}"\nbench single_roller_2wd\n' + SHORT)
     spec = RunSpec("s", str(seq), vehicle=str(outside / "secret.toml")).record()
     (folder / "batch.json").write_text(json.dumps({"schema": "maneuver.batch/1", "name": "x", "runs": [
@@ -431,3 +431,50 @@ def test_certificates_for_a_plain_address_or_missing_files_are_refused(tmp_path)
         cluster_security("tls://h:1", {"ca": "a"})
     with pytest.raises(ManeuverError, match="no such certificate file"):
         cluster_security("tls://h:1", {"ca": "a", "cert": "b", "key": "c"})
+
+
+def test_a_used_file_outside_the_project_is_refused_and_not_echoed(tmp_path):
+    # `use` goes through the same gate as every other file a sequence names: an absolute path, a
+    # climb out of the project and a link to a secret are refused at the use, and nothing is quoted
+    from maneuver.errors import SourceErrors
+    from maneuver.plan import check_sequence
+
+    project, outside = tmp_path / "project", tmp_path / "outside"
+    project.mkdir()
+    outside.mkdir()
+    (project / ".maneuver").write_text("")
+    (outside / "lib.mnv").write_text("procedure p():\n    SECRETLINE here\n")
+    (project / "link.mnv").symlink_to(outside / "lib.mnv")
+    for name in (str(outside / "lib.mnv"), "../outside/lib.mnv", "link.mnv"):
+        seq = project / "s.mnv"
+        seq.write_text(f'use "{name}"\nvehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nstep s:\n    p()\n')
+        with pytest.raises(SourceErrors) as e:
+            check_sequence(seq)
+        text = str(e.value)
+        assert f"{seq}:1:5: error: used file '{name}' is outside the allowed folders" in text, text
+        assert "SECRETLINE" not in text
+
+
+def test_a_crafted_rerun_names_no_sequence_from_elsewhere_and_no_real_bench(tmp_path):
+    # batch.json is untrusted when read back: a sequence outside the batch's project and a CAN
+    # bench the lab never listed are refused before anything runs
+    import json
+
+    from maneuver.regress.batch import BatchError, rerun_plan
+
+    batch = tmp_path / "project" / "runs" / "nightly"
+    batch.mkdir(parents=True)
+    (tmp_path / "project" / "regress.toml").write_text('name = "n"\n')
+    (tmp_path / "elsewhere.mnv").write_text('sequence "x"\n')
+    ok = tmp_path / "project" / "s.mnv"
+    ok.write_text('sequence "x"\n')
+    cases = ((str(tmp_path / "elsewhere.mnv"), None, "is outside the allowed folders"),
+             (str(ok), "can_2wd", "names a real bench (can_2wd)"))
+    for sequence, bench, said in cases:
+        run = {"id": "s", "verdict": "failed",
+               "spec": {"id": "s", "sequence": sequence, "vehicle": None, "bench": bench}}
+        (batch / "batch.json").write_text(json.dumps({"schema": "maneuver.batch/1", "name": "n", "runs": [run]}))
+        (batch / ".maneuver-batch").write_text("")
+        with pytest.raises(BatchError) as e:
+            rerun_plan(batch)
+        assert said in str(e.value), str(e.value)

@@ -33,7 +33,7 @@ def cmd_fmt(args, err, out) -> int:
     changed = 0
     for f in files:
         try:
-            text = f.read_text(encoding="utf-8")
+            text = f.read_text(encoding="utf-8-sig")  # a byte-order mark is not part of the sequence
             new = format_text(text, str(f))
         except (OSError, UnicodeDecodeError) as e:
             err.file.write(f"error: {f}: cannot read the file: {e}\n")

@@ -40,7 +40,9 @@ class FormatRefused(ManeuverError):
 
 def format_text(text: str, path: str = "<string>") -> str:
     """The canonical layout of a sequence's text. Raises the parser's errors for a text that does
-    not parse, and FormatRefused if the layout would change what the file means or lose a comment."""
+    not parse, and FormatRefused if the layout would change what the file means or lose a comment.
+    A byte-order mark at the start is read past (not part of the sequence)."""
+    text = text.removeprefix("\ufeff")
     before = parse(text, path)  # the user's errors, exactly as `maneuver check` reports them
     out = _render(_Writer().run(stream(text)))
     _prove(text, out, before, path)

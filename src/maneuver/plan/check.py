@@ -11,6 +11,7 @@ from maneuver.dsl.recover import Parsed, parse_all
 from maneuver.errors import SourceError, SourceErrors
 from maneuver.model import sequence as m
 from maneuver.params.lab import Lab
+from maneuver.plan.files import Roots
 from maneuver.plan import header, library, parameters, rig, study
 from maneuver.plan import variation as variation_m
 from maneuver.plan.context import Context
@@ -39,7 +40,8 @@ def check_source(text: str, path: str | Path, *overrides, **named) -> Plan | Non
     None for a file of procedures only (a library a sequence uses), which cannot run by itself."""
     parsed = parse_all(text, path)
     if not parsed.errors and library.holds_procedures_only(parsed.sequence):
-        _, errors = library.expand(parsed.sequence)  # its `use` lines; its procedures are checked at each call
+        # its `use` lines; its procedures are checked at each call
+        _, errors = library.expand(parsed.sequence, _roots(parsed.sequence, named.get("lab")))
         if errors:
             raise SourceErrors(in_order(errors, str(path)))
         return None
@@ -82,6 +84,11 @@ def in_order(errors: list[SourceError], path: str) -> list[SourceError]:
     return sorted(errors, key=key)
 
 
+def _roots(seq: m.Sequence, lab: Lab | None) -> Roots:
+    """Where the files a sequence uses may lie (plan/files.py)."""
+    return Roots.of(seq.path, (lab or Lab()).allow)
+
+
 def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, bench_override: str | None = None,
                 timestep_s: float | None = None, seed: int | None = None,
                 physics_step_s: float | None = None, calibration_override: str | Path | None = None,
@@ -93,7 +100,7 @@ def check_model(seq: m.Sequence, vehicle_override: str | Path | None = None, ben
     `lab`: the lab's folders, benches and limits (params/lab.py)."""
     names = frozenset(p.name for p in seq.params)
     written = seq
-    seq, use_errors = library.expand(seq)
+    seq, use_errors = library.expand(seq, _roots(seq, lab))
     seq, bind_errors = parameters.bind(seq, params, {k: v for k, v in (variation or {}).items() if k in names})
     c = Context(seq, lab)
     c.errors.extend(use_errors + bind_errors)

@@ -48,8 +48,11 @@ class Caller:
 class Library:
     """The procedures a sequence can call: its own and those of the files it uses, transitively."""
 
-    def __init__(self, seq: m.Sequence):
+    def __init__(self, seq: m.Sequence, roots: files.Roots | None = None):
         self.seq = seq
+        # where a used file may lie: the sequence's project folder, the shipped data, the lab's
+        # allowed folders (plan/files.py gate; docs/security.md)
+        self.roots = roots if roots is not None else files.Roots.of(seq.path)
         self.errors: list[SourceError] = []
         self.defined: dict[str, Defined] = {}
         self.loaded: set[Path] = set()
@@ -87,6 +90,14 @@ class Library:
         shown = files.shown(target)
         if not use.path.endswith(".mnv"):
             return self.error(use.span, f"a used file is a .mnv file of procedures, not '{use.path}'", where=here)
+        try:
+            files.gate(use.path, base, self.roots, "used file")
+        except files.OutsideRoots as e:
+            return self.error(use.span, str(e), "give the folder with --allow-path DIR, or put the file in the "
+                                                "project", where=here)
+        if self._key(str(target)).suffix != ".mnv":  # a link named .mnv to a file of another kind
+            return self.error(use.span, f"a used file is a .mnv file of procedures, not what '{use.path}' "
+                                        "links to", where=here)
         if not files.is_file(target):
             return self.error(use.span, f"used file not found: {shown}", files.missing_hint(
                 target, "paths are relative to the folder of the file that uses them"), where=here)
@@ -285,11 +296,12 @@ def _substitute(node, values: dict[str, m.Quantity], noted):
     return node
 
 
-def expand(seq: m.Sequence) -> tuple[m.Sequence, list[SourceError]]:
-    """The sequence with its calls expanded, and the errors of its `use` lines and calls."""
+def expand(seq: m.Sequence, roots: files.Roots | None = None) -> tuple[m.Sequence, list[SourceError]]:
+    """The sequence with its calls expanded, and the errors of its `use` lines and calls; used files
+    must lie inside `roots` (default: the sequence's project folder and the shipped data)."""
     if not seq.uses and not seq.procedures and not _has_call(seq):
         return seq, []
-    lib = Library(seq)
+    lib = Library(seq, roots)
     return lib.expand(), lib.errors
 
 

@@ -459,10 +459,31 @@ def _trusted_again(spec: RunSpec, record: Path) -> None:
         check_id(spec.id, str(record))
         if not isinstance(spec.sequence, str) or not spec.sequence.endswith(".mnv"):
             raise BatchError(f"{record}: the run '{spec.id}' names no .mnv sequence")
+        # the sequence too must lie where the batch could have named it: inside the batch folder's
+        # project (its folder and parents up to regress.toml or .maneuver) or the lab's folders
+        gate(spec.sequence, Path(), Roots.of(record, spec.lab.allow), "sequence file")
         roots = Roots.of(spec.sequence, spec.lab.allow)
         if spec.vehicle is not None:
             gate(spec.vehicle, Path(), roots, "vehicle file")
         if spec.bench is not None and (spec.bench.endswith(".toml") or "/" in spec.bench):
             gate(spec.bench, Path(), Roots.benches(spec.lab.benches), "bench file")
+        if spec.bench is not None:
+            _no_real_bench_unless_listed(spec, record)
     except (UnsafeName, OutsideRoots) as e:
         raise BatchError(f"{record}: {e}") from None
+
+
+def _no_real_bench_unless_listed(spec: RunSpec, record: Path) -> None:
+    """A real bench (CAN) a batch.json names is used again only if the lab lists it: the file is
+    not the operator's command line."""
+    from maneuver.model.benches import bench_kind
+    from maneuver.params.bench import load_bench, resolve_bench
+
+    path = resolve_bench(spec.bench, None, spec.lab.benches)
+    try:
+        real = bench_kind(load_bench(path).kind).real_time
+    except (ManeuverError, OSError):
+        return  # the run's own check says what is wrong with it
+    if real and spec.bench not in spec.lab.real_benches and Path(path).stem not in spec.lab.real_benches:
+        raise BatchError(f"{record}: the run '{spec.id}' names a real bench ({spec.bench}); a rerun uses one "
+                         "only if the lab's configuration lists it (real_benches)")
