@@ -5,6 +5,7 @@ located error, and nothing is read or written outside the allowed places.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -478,3 +479,25 @@ def test_a_crafted_rerun_names_no_sequence_from_elsewhere_and_no_real_bench(tmp_
         with pytest.raises(BatchError) as e:
             rerun_plan(batch)
         assert said in str(e.value), str(e.value)
+
+
+def test_a_vehicles_name_reaches_the_terminal_escaped_and_a_long_line_is_cut(tmp_path):
+    # a name from a file is text for a terminal too: its escape sequences shown, its markup inert;
+    # and an error's echoed line is cut around the error, its caret still under it
+    from maneuver.cli import main
+    from maneuver.errors import SequenceSyntaxError, Span
+
+    car = tmp_path / "car.toml"
+    car.write_text(SEDAN.read_text().replace('name = "', 'name = "\\u001b[2J[red]x[/] ', 1))
+    seq = tmp_path / "s.mnv"
+    seq.write_text(f'vehicle "car.toml"\nbench single_roller_2wd\nstep s:\n    shift neutral\n    wait 1 s\n')
+    out = tmp_path / "out.txt"
+    with out.open("w") as f, contextlib.redirect_stdout(f):
+        assert main(["run", str(seq), "--out", str(tmp_path / "o"), "--no-tui", "--no-db"]) == 0
+    text = out.read_text()
+    assert "\x1b[2J" not in text and "\\x1b[2J[red]x[/]" in text
+    line = "    hold 50 km/h for 1 s # " + "x" * 5000 + "!" + "y" * 5000
+    col = line.index("!") + 1
+    shown = SequenceSyntaxError("l.mnv", Span(2, col, 1), "here", source="step s:\n" + line + "\n").render()
+    echo, caret = shown.splitlines()[1:3]
+    assert len(echo) < 220 and echo[caret.index("^")] == "!"

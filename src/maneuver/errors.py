@@ -89,6 +89,7 @@ class SourceError(ManeuverError):
         if line is not None:
             line = line.expandtabs(1)
             col = max(1, min(self.span.column, len(line) + 1))
+            line, col = _around(line, col)
             width = max(1, min(self.span.length, len(line) - col + 1))
             # the caret stands under the escaped text: its column counts the escapes before it
             before, marked = printable(line[:col - 1]), printable(line[col - 1:col - 1 + width])
@@ -98,6 +99,19 @@ class SourceError(ManeuverError):
             out.append(printable(f"    hint: {self.hint}"))
         out.extend(n.render() for n in self.notes)
         return "\n".join(out)
+
+
+SHOWN_CHARS = 200  # of a source line: a longer one is shown around the error, cut with "..."
+
+
+def _around(line: str, col: int) -> tuple[str, int]:
+    """A line no longer than SHOWN_CHARS around column `col` (1-based), and the column in it."""
+    if len(line) <= SHOWN_CHARS:
+        return line, col
+    start = max(0, min(col - 1 - SHOWN_CHARS // 3, len(line) - SHOWN_CHARS))
+    end = start + SHOWN_CHARS
+    head, tail = ("..." if start > 0 else ""), ("..." if end < len(line) else "")
+    return head + line[start:end] + tail, col - start + len(head)
 
 
 def printable(text: str) -> str:

@@ -4,17 +4,20 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
 from maneuver.cli.console import _STYLE, verdict_text
+from maneuver.errors import printable
 
 
 def print_summary(result, out, out_dir: Path, wall_s: float) -> None:
     seq = result.plan.sequence
     car = result.plan.vehicle.name if result.plan.vehicle is not None else "none (unloaded rollers)"
-    out.print(f"[bold]{seq.name or seq.path}[/]  vehicle: {car}  bench: {result.plan.bench.name}  "
-              f"control: {result.plan.control}")
+    # names come from files a sequence names: no markup of theirs, no control characters (errors.printable)
+    name, car, bench = (escape(printable(str(x))) for x in (seq.name or seq.path, car, result.plan.bench.name))
+    out.print(f"[bold]{name}[/]  vehicle: {car}  bench: {bench}  control: {result.plan.control}")
     t = Table(title="Steps and criteria", show_lines=False)
     for col in ("step", "criterion", "expected", "actual", "verdict"):
         t.add_column(col)
