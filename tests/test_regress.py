@@ -310,31 +310,26 @@ sample = { n = 3, seed = 11, tyre_pressure_bar = "normal(2.3, 0.1)" }
     assert [dict(s.variation)["wheels.tyre_pressure_bar"] for s in plan.specs[:3]] == list(draws)
 
 
-def test_a_local_worker_killed_mid_batch_costs_only_its_unfinished_runs(tmp_path, monkeypatch):
-    """A worker process dies after the first run came back: the pool breaks, and the runs not yet
-    finished go again in a fresh pool."""
+def test_a_local_worker_killed_mid_batch_costs_only_the_run_in_its_hands(tmp_path):
+    """A worker process dies (kill -9) after the first run came back: the run it had goes again in a
+    fresh worker; every run passes and each has its folder."""
+    import multiprocessing
     import signal
-
-    from maneuver.regress import executors
 
     short(tmp_path, "cd", header="vary test_mass_kg in [1500, 1550, 1600, 1650, 1700, 1750]")
     plan = b.expand(Matrix(runs=[RunGroup(sequences=[str(tmp_path / "cd.mnv")])]), tmp_path)
-    pools, kills = [], []
-
-    class Recorded(executors.ProcessPoolExecutor):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            pools.append(self)
+    kills, seen = [], set()
 
     def kill_one(i, n, rec):
+        seen.update(p.pid for p in multiprocessing.active_children() if p.name == "maneuver-worker")
         if not kills:
-            pid = next(iter(pools[-1]._processes))
-            os.kill(pid, signal.SIGKILL)
-            kills.append(pid)
+            victim = next(p for p in multiprocessing.active_children() if p.name == "maneuver-worker")
+            os.kill(victim.pid, signal.SIGKILL)
+            kills.append(victim.pid)
 
-    monkeypatch.setattr(executors, "ProcessPoolExecutor", Recorded)
     batch = b.run_batch(plan, b.BatchOptions(out=tmp_path / "out", workers=2, progress=kill_one))
-    assert kills and len(pools) >= 2 and batch["counts"] == {"passed": 6}
+    assert kills and batch["counts"] == {"passed": 6}
+    assert len(seen) >= 3  # the two first workers and the one that took the killed one's place
     assert sorted(p.name for p in (tmp_path / "out" / "runs").iterdir()) == [f"cd__{i:04d}" for i in range(6)]
 
 

@@ -8,18 +8,15 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import signal
 import uuid
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from typing import Callable
 
 from maneuver.errors import Interrupted, ManeuverError
+from maneuver.regress.local_pool import Pool
 from maneuver.regress.spec import RunSpec
 from maneuver.regress.worker import outcome, run_spec, stop_requested, warm
 
 Done = Callable[..., None]  # done(outcome[, spec])
-MAX_ATTEMPTS = 3  # a run whose worker died this many times is reported as an error, not retried again
 CONNECT_TIMEOUT_S = 20.0  # how long to wait for the Dask scheduler to answer
 
 
@@ -52,91 +49,22 @@ def prestart() -> None:
         forkserver.ensure_running()
 
 
-def _pool(workers: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(max_workers=workers, mp_context=_context(), initializer=warm)
-
-
 def run_local(specs: list[RunSpec], workers: int, done: Done) -> None:
-    """A pool of `workers` processes (each a clean interpreter with maneuver imported: _context).
-
-    If a worker process dies (killed, out of memory), the pool breaks. The runs that were in the
-    workers' hands then go again one at a time, each in a pool of its own, so that a run that kills
-    its worker every time is found and reported (after MAX_ATTEMPTS) without taking the others with
-    it; the runs that had not started go back to a fresh pool.
-    """
+    """`workers` processes (each a clean interpreter with maneuver imported: _context), each with a
+    pipe of its own (local_pool.py). A worker that dies (killed, out of memory) costs only the run it
+    had in hand: that run goes again in a fresh worker, and a run that killed its worker
+    MAX_ATTEMPTS times is reported as an error; the other workers carry on."""
     if workers <= 1 or len(specs) <= 1:
         return run_here(specs, done)
-    pending = list(specs)
-    while pending:
-        suspects, pending = _pool_run(pending, workers, done)
-        for spec in suspects:
-            _isolated(spec, done)
+
+    def answered(spec: RunSpec, answer, error: str | None) -> None:
+        done(answer if error is None else outcome(spec, "error", error))
+
+    Pool(_context(), workers, _run, answered, initializer=warm).run(specs)
 
 
-def _pool_run(specs: list[RunSpec], workers: int, done: Done) -> tuple[list[RunSpec], list[RunSpec]]:
-    """Run in one pool until it ends or breaks: ([], []) or (runs in hand, runs not started)."""
-    pool = _pool(min(workers, len(specs)))
-    futures: dict = {}
-    started: set = set()
-    delivered: set = set()
-    try:
-        futures = {pool.submit(run_spec, s.as_dict()): s for s in specs}
-        waiting = set(futures)
-        while waiting:
-            finished, waiting = wait(waiting, timeout=0.2, return_when=FIRST_COMPLETED)
-            started |= {f for f in waiting if f.running()}  # handed to a worker (or its one-slot queue)
-            for f in finished:
-                done(f.result())
-                delivered.add(f)
-        return [], []
-    except BrokenProcessPool:
-        # a run that came back before the pool broke is kept, even if the break was found first
-        for f in futures:
-            if f not in delivered and f.done() and not f.cancelled() and f.exception() is None:
-                done(f.result())
-                delivered.add(f)
-        unfinished = [f for f in futures if f not in delivered]
-        return ([futures[f] for f in unfinished if f in started],
-                [futures[f] for f in unfinished if f not in started])
-    except KeyboardInterrupt:
-        _stop(pool, futures, done)
-        raise
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _isolated(spec: RunSpec, done: Done) -> None:
-    for _ in range(MAX_ATTEMPTS):
-        pool = _pool(1)
-        try:
-            done(pool.submit(run_spec, spec.as_dict()).result())
-            return
-        except BrokenProcessPool:
-            continue
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-    done(outcome(spec, "error", f"its worker process died {MAX_ATTEMPTS} times running it alone; not retried"))
-
-
-def _stop(pool: ProcessPoolExecutor, futures: dict, done: Done) -> None:
-    """Ctrl-C or SIGTERM: queued runs are dropped; running ones get SIGINT, so that each runner
-    takes its controlled stop and sends back its files (a terminal's Ctrl-C reaches them anyway,
-    a SIGTERM to this process alone would not)."""
-    for f in futures:
-        f.cancel()
-    for pid in list(getattr(pool, "_processes", None) or {}):  # the pool keeps its workers by pid
-        try:
-            os.kill(pid, signal.SIGINT)
-        except OSError:
-            pass
-    for f in futures:
-        if f.cancelled():
-            continue
-        try:
-            res = f.result(timeout=60)
-        except BaseException:  # the worker died or was interrupted outside the run
-            continue
-        done(res)
+def _run(spec: RunSpec) -> dict:
+    return run_spec(spec.as_dict())
 
 
 TLS_KEYS = ("ca", "cert", "key")  # the CA certificate, this client's certificate and its private key

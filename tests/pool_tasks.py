@@ -1,0 +1,21 @@
+"""Tasks for tests/test_local_pool.py, in a module of their own so that a worker process can import them."""
+
+import os
+import time
+
+
+def work(task):
+    """("echo", x): x. ("big", n, pidfile): its pid into pidfile, then n bytes, half a second later.
+    ("die", _): the worker process dies. ("raise", _): an exception."""
+    kind, *args = task
+    if kind == "echo":
+        return args[0]
+    if kind == "big":
+        n, pidfile = args
+        with open(pidfile, "w") as f:
+            f.write(str(os.getpid()))
+        time.sleep(0.5)
+        return b"x" * n
+    if kind == "die":
+        os._exit(3)
+    raise ValueError("a task that fails")

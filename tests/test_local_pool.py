@@ -1,0 +1,67 @@
+"""The local worker pool (maneuver/regress/local_pool.py): a worker's death costs only its task,
+whenever it happens, and never hangs the pool. Real worker processes, from the batch's fork server."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import pool_tasks
+
+from maneuver.regress import executors
+from maneuver.regress.local_pool import MAX_ATTEMPTS, Pool
+
+
+def _wchan(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/wchan").read_text()
+    except OSError:
+        return ""
+
+
+def test_a_worker_killed_halfway_through_its_answer_costs_that_task_only(tmp_path):
+    """The answer is 8 MB; the pool is busy with another answer meanwhile, so the worker stops, its
+    pipe full, some way in, and is killed there (docs/regression.md: the hang of a shared result
+    pipe this pool replaces). The task goes again and comes back whole."""
+    pidfile = tmp_path / "pid"
+    big = ("big", 8_000_000, str(pidfile))
+    got, killed = [], []
+
+    def done(task, answer, error):
+        got.append((task[0], len(answer) if isinstance(answer, bytes) else answer, error))
+        if task[0] == "echo":  # the big one is on its way meanwhile: wait till its pipe is full, then kill
+            deadline = time.monotonic() + 30
+            while not pidfile.exists() and time.monotonic() < deadline:
+                time.sleep(0.01)
+            time.sleep(2.0)
+            pid = int(pidfile.read_text())
+            killed.append((pid, _wchan(pid)))
+            os.kill(pid, signal.SIGKILL)
+
+    pool = Pool(executors._context(), 2, pool_tasks.work, done)
+    pool.run([("echo", "small"), big])
+    assert got == [("echo", "small", None), ("big", 8_000_000, None)]
+    assert len(killed) == 1 and pool.deaths == {1: 1}
+    if killed[0][1] not in ("", "0"):  # the kernel says where it waited: sending into its full pipe
+        assert any(k in killed[0][1] for k in ("sock", "unix", "pipe")), killed[0][1]
+
+
+def test_a_task_that_kills_its_worker_every_time_is_given_up_and_the_rest_carry_on():
+    got = []
+    tasks = [("echo", 1), ("die", 0), ("echo", 2), ("echo", 3)]
+    pool = Pool(executors._context(), 2, pool_tasks.work, lambda t, a, e: got.append((t, a, e)))
+    pool.run(tasks)
+    assert sorted(a for t, a, e in got if t[0] == "echo") == [1, 2, 3]
+    [(_, answer, why)] = [g for g in got if g[0][0] == "die"]
+    assert answer is None and f"died {MAX_ATTEMPTS} times" in why
+    assert pool.deaths == {1: MAX_ATTEMPTS}
+
+
+def test_a_task_that_raises_comes_back_as_its_error_and_its_worker_stays():
+    got = []
+    pool = Pool(executors._context(), 2, pool_tasks.work, lambda t, a, e: got.append((t[0], a, e)))
+    pool.run([("raise", 0), ("echo", 1), ("echo", 2)])
+    assert ("raise", None, "ValueError: a task that fails") in got and pool.deaths == {}
+    assert sorted(a for k, a, e in got if k == "echo") == [1, 2]
