@@ -67,8 +67,9 @@ def test_an_ieee_float_signal_carries_nan_and_infinities_as_cantools_does():
     message = DB.get_message_by_name("DYNO_MEAS_0")
     codec = FrameCodec(message, cp.MEAS_SIGNALS)
     for cell in (math.nan, math.inf, -math.inf, 1e40, -1e40, 29999.9):
-        ref = message.encode({"LoadCell": cell, "RollerSpeed": 12.5, "AliveCounter": 7, "Saturated": 1}, strict=False)
-        assert codec.encode(cell, 12.5, 7, 1) == ref
+        ref = message.encode({"LoadCell": cell, "RollerSpeed": 12.5, "AliveCounter": 7, "Saturated": 1,
+                              "CmdCounter": 6}, strict=False)
+        assert codec.encode(cell, 12.5, 7, 1, 6) == ref
         got, want = codec.decode(ref)[0], message.decode(ref)["LoadCell"]
         assert (math.isnan(got) and math.isnan(want)) or got == want
 

@@ -123,9 +123,6 @@ def test_a_coastdown_against_a_dyno_on_its_own_clock(tmp_path):
         assert a["t_measured_s"] == pytest.approx(b["t_measured_s"], rel=0.005)
 
 
-@pytest.mark.xfail(reason="known, open (issue 18 item 3): against a free-running dyno the driven warm-up's "
-                          "simulated acceleration peaks just above the bench's 5 m/s^2 safety limit (5.1-5.8 m/s^2 "
-                          "measured, also on a quiet machine), so the run takes the controlled stop", strict=False)
 def test_a_driven_warm_up_against_a_dyno_on_its_own_clock(tmp_path):
     res, ref, clock = against_free_peer(tmp_path, WARMUP, COMPACT)
     kept_real_time(res)
@@ -153,3 +150,43 @@ def test_dyno_sim_refuses_bad_free_running_options(args, message):
     proc = subprocess.run([sys.executable, "-m", "maneuver", "dyno-sim", "--bench", "can_2wd", "--vehicle", str(SEDAN),
                            *args], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and proc.stderr.strip() == f"error: {message}"
+
+
+@pytest.mark.parametrize("free_running", [False, True], ids=["lockstep", "free-running"])
+def test_a_measurement_names_the_command_it_was_taken_under(tmp_path, free_running):
+    """A lockstep peer steps under a command, then measures: its answer names that command. A
+    free-running one answers at once, with what it measured since the command before: it names
+    that one. The host pairs the load cell with the set acceleration of the command named (XIL-1);
+    paired with the last one sent, a free-running dyno's launch read a roller inertia force one
+    command stale, and the road model's acceleration overshot into the safety limit."""
+    import threading
+    import uuid
+
+    import can
+
+    from maneuver.bench.dyno_sim import DynoPeer, FreeRunningPeer
+    from test_can import plan_of
+
+    plan = plan_of(tmp_path)
+    channel = f"maneuver-test-{uuid.uuid4().hex}"
+    peer_bus, host_bus = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
+    peer = FreeRunningPeer(plan.bench, plan.vehicle, peer_bus, 1000.0) if free_running else \
+        DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s)
+    stop = threading.Event()
+    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
+    th.start()
+    bench = CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s, bus=host_bus)
+    try:
+        bench.open()
+        accels = [0.25, 0.5, 0.75, 1.0, 1.25]
+        named = []
+        for k, a in enumerate(accels):
+            bench.step(0.1 * (k + 1), a)
+            named.append(bench.accel_in_force_mps2)
+    finally:
+        bench.close()
+        stop.set()
+        th.join(5.0)
+        host_bus.shutdown()
+        peer_bus.shutdown()
+    assert named == ([0.0] + accels[:-1] if free_running else accels)

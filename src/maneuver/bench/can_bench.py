@@ -57,6 +57,11 @@ class CanBench(Bench):
         self.frames = {"sent": 0, "received": 0, "unknown": 0}
         self._watchdog_s = self.link.watchdog_ms / 1000.0
         self._alive_tx = 0
+        # the set accelerations sent with each alive counter: a measurement names the command it was
+        # taken under (CmdCounter), and the road model pairs its load cell with that command's (XIL-1)
+        self._sent_accels: list[list[float]] = [[0.0] * n for _ in range(cp.ALIVE_MOD)]
+        self.accels_in_force = [0.0] * n  # per roller: the set acceleration while it was measured
+        self.accel_in_force_mps2 = 0.0  # roller 0's
         self._gear = 0
         self.force_saturated = False
         self.speed_mps = 0.0
@@ -134,6 +139,7 @@ class CanBench(Bench):
               estop: bool = False) -> None:
         """One command per roller, all with this step's alive counter."""
         self._alive_tx = (self._alive_tx + 1) % cp.ALIVE_MOD
+        self._sent_accels[self._alive_tx] = list(accels)
         for r in range(self.n):
             self.bus.send(self.proto.command(r, mode, speeds[r], accels[r], forces[r], self._gear, self._alive_tx,
                                              estop))
@@ -230,7 +236,7 @@ class CanBench(Bench):
     def _measurement(self, r: int, v: tuple) -> bool:
         """A roller's DYNO_MEAS values (cp.MEAS_SIGNALS); -> True if it is a new, plausible one (faulted
         if implausible)."""
-        cell, v_roll, alive, saturated = v
+        cell, v_roll, alive, saturated, under = v
         cell, v_roll = float(cell), float(v_roll)
         lo, hi = self.proto.load_cell_range
         if not math.isfinite(cell) or not lo <= cell <= hi:
@@ -243,5 +249,8 @@ class CanBench(Bench):
         self._alive_rx[r] = alive
         self.cells[r] = cell
         self.speeds[r] = v_roll
+        a = self.accels_in_force[r] = self._sent_accels[int(under)][r]
+        if r == 0:
+            self.accel_in_force_mps2 = a
         self.force_saturated = bool(saturated)
         return True

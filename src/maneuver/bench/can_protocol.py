@@ -23,7 +23,7 @@ ALIVE_MOD = 16  # the 4-bit alive counters wrap at 16
 FAULT_NONE, FAULT_DRIVE, FAULT_LOAD_CELL, FAULT_HOST_WATCHDOG, FAULT_OVERSPEED = 0, 1, 2, 3, 4
 # the fixed frames' signals, in the order their codecs take and give them
 CMD_SIGNALS = ("SetSpeed", "SetAccel", "SetForce", "Mode", "Gear", "AliveCounter", "EStop")
-MEAS_SIGNALS = ("LoadCell", "RollerSpeed", "AliveCounter", "Saturated")
+MEAS_SIGNALS = ("LoadCell", "RollerSpeed", "AliveCounter", "Saturated", "CmdCounter")
 STATUS_SIGNALS = ("Ready", "Fault", "EStop", "Standstill", "Mode", "AliveCounter", "FaultCode")
 ROBOT_SIGNALS = ("Pedal", "Brake", "Clutch", "Gear", "ManualGear", "AliveCounter")
 VEHICLE_SIGNALS = ("EngineSpeed", "Selected", "Locked", "ShiftLeft", "AliveCounter", "ManualGear")
@@ -85,9 +85,11 @@ class Protocol:
                              min(max(force, -26214.4), 26214.35), mode, min(max(gear, 0), 15), alive % ALIVE_MOD,
                              int(estop))
 
-    def measurement(self, roller: int, load_cell: float, speed: float, alive: int, saturated: bool) -> can.Message:
+    def measurement(self, roller: int, load_cell: float, speed: float, alive: int, saturated: bool,
+                    cmd_counter: int = 0) -> can.Message:
+        """`cmd_counter`: the alive counter of the host command in force while this was measured."""
         return self._message(self.meas_codec[roller], load_cell, min(max(speed, 0.0), 104.8575), alive % ALIVE_MOD,
-                             int(saturated))
+                             int(saturated), cmd_counter % ALIVE_MOD)
 
     def status_frame(self, ready: bool, fault: int, estop: bool, standstill: bool, mode: int,
                      alive: int) -> can.Message:

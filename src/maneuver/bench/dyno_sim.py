@@ -78,6 +78,7 @@ class DynoPeer:
         self._rng = random.Random(seed)
         self._garbage_sent = False
         self._robot = False  # a driver robot on the bus (ROBOT_CMD) works the car's actuators
+        self.measured_under = 0  # the AliveCounter of the command the next measurement was taken under
 
     def _due(self, name: str) -> bool:
         at = self.faults.get(name)
@@ -101,7 +102,7 @@ class DynoPeer:
                 data = bytes(self._rng.randrange(256) for _ in range(self._rng.randrange(0, 9)))
                 self._send(can.Message(arbitration_id=ident, data=data, is_extended_id=False))
         vb = self.vb
-        cells, speeds = list(vb.cells), list(vb.speeds)
+        cells, speeds = self._measured_cells(), list(vb.speeds)
         if self._due("nan_force"):
             cells[0] = math.nan
         elif self._due("range_force"):
@@ -111,11 +112,14 @@ class DynoPeer:
         fault = cp.FAULT_DRIVE if self._due("fault_bit") else self.fault
         saturated = vb.force_saturated
         for r in range(self.n):
-            self._send(self.proto.measurement(r, cells[r], speeds[r], self.alive, saturated))
+            self._send(self.proto.measurement(r, cells[r], speeds[r], self.alive, saturated, self.measured_under))
         car = self.vb.car
         if car is not None and car.pt is not None:
             self._send(self.proto.vehicle_state(car.pt, self.alive))
         self._send(self.proto.status_frame(True, fault, self.estop, self._top_speed() <= 1e-3, self.mode, self.alive))
+
+    def _measured_cells(self) -> list[float]:
+        return list(self.vb.cells)
 
     def _top_speed(self) -> float:
         return max(self.vb.v) if self.n > 1 else self.vb.true_speed_mps
@@ -234,6 +238,7 @@ class DynoPeer:
             self.mode = int(v[3])
             self._apply(cmds)
             self.t += self.dt
+        self.measured_under = int(v[5])  # stepped under this command, then measured
         self._reply()
 
 
@@ -253,6 +258,8 @@ class FreeRunningPeer(DynoPeer):
         self._cmd_period = 0.01
         self.steps = 0
         self.late = 0  # times the clock fell 100 periods behind the wall clock (a loaded machine)
+        self._cell_sum = [0.0] * self.n  # each load cell summed over the steps since the last answer
+        self._cell_n = 0
 
     def serve(self, stop: threading.Event | None = None, idle_exit_s: float | None = None) -> None:
         self.vb.open()
@@ -292,6 +299,9 @@ class FreeRunningPeer(DynoPeer):
             return
         if self._cmds is not None:
             self._apply(self._ramped(self._cmds))
+            for r, f in enumerate(self.vb.cells):
+                self._cell_sum[r] += f
+            self._cell_n += 1
         elif self.steps % max(1, round(0.01 / self.dt)) == 0:  # no host yet: ready, every 10 ms
             self._send(self.proto.status_frame(True, cp.FAULT_NONE, False, True, cp.MODE_IDLE, self.alive))
         self.t += self.dt
@@ -302,8 +312,20 @@ class FreeRunningPeer(DynoPeer):
         (where the host's road model has it), and stays there if the next one is late."""
         if self.mode != cp.MODE_SPEED:
             return cmds
-        since = min(0.0, self.t - self._cmd_t - self._cmd_period)
+        since = self.t - self._cmd_t - self._cmd_period
+        if since >= 0.0:  # there, and the next command late: held, without the ramp's feedforward
+            return [(float(c[0]), 0.0) + tuple(c[2:]) for c in cmds]
         return [(max(0.0, float(c[0]) + float(c[1]) * since),) + tuple(c[1:]) for c in cmds]  # SetSpeed, SetAccel
+
+    def _measured_cells(self) -> list[float]:
+        """Each load cell's mean over the dyno's steps since its last answer (its measuring chain
+        averages between two frames, as an anti-aliasing filter does), or the latest if none."""
+        if not self._cell_n:
+            return list(self.vb.cells)
+        cells = [f / self._cell_n for f in self._cell_sum]
+        self._cell_sum = [0.0] * self.n
+        self._cell_n = 0
+        return cells
 
     def _serve_step(self) -> None:
         """A host's set of commands: the set points from now on, answered with the state now."""
@@ -320,4 +342,5 @@ class FreeRunningPeer(DynoPeer):
         if not (self.estop or self.fault):
             self.mode = int(cmds[0][3])  # Mode
             self._cmds = cmds
-        self._reply()
+        self._reply()  # measured since the last command came: under that one (measured_under)
+        self.measured_under = int(cmds[0][5])  # AliveCounter: the next answer's window is this one's

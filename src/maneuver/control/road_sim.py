@@ -3,7 +3,9 @@
 Each control step the tyre force is derived from the load cell, the road-load vehicle model is
 advanced, and its speed becomes the roller set point (docs/physics.md, eqs. XIL-1..XIL-3):
 
-    F_x    = F_cell + F_p,cal(v_fbk) + m_R a_set[k-1]        (load cell -> tyre force)
+    F_x    = F_cell + F_p,cal(v_fbk) + m_R a_set[j]           (load cell -> tyre force; j: the
+                                                               command it was read under, k-1
+                                                               on a bench that steps then reads)
     a      = (F_x - F_M,set(V_mid) - F_dyno) / m_sim           (road equation; F_dyno: DRV-3;
                                                                V_mid = V[k] + a[k-1] dt / 2)
     V[k+1] = V[k] + a dt                                       (set point for the rollers)
@@ -50,9 +52,11 @@ class RoadLoadSimulator:
         self.V = v_mps
         self.a = a_mps2
 
-    def update(self, load_cell_N: float, v_fbk: float) -> float:
-        """One control step; returns the new speed set point (m/s). ``self.a`` is its acceleration."""
-        fx = tyre_force(self.cal, self.m_roller, load_cell_N, v_fbk, self.a)
+    def update(self, load_cell_N: float, v_fbk: float, a_cell: float | None = None) -> float:
+        """One control step; returns the new speed set point (m/s). ``self.a`` is its acceleration.
+        `a_cell`: the set acceleration in force while the load cell was read, where the bench names
+        it (a dyno answering at once with its latest reading); None: the last one set, ``self.a``."""
+        fx = tyre_force(self.cal, self.m_roller, load_cell_N, v_fbk, self.a if a_cell is None else a_cell)
         V = self.V
         fn = self.force_fn
         # F_M at the step's middle, predicted with the last acceleration (XIL-3): taken at its

@@ -69,10 +69,15 @@ class Motoring:
 class RoadSpeedControl:
     def __init__(self, world):
         self.bench, self.road = world.bench, world.road
+        # a dyno that answers at once measured under an earlier command than the last: it says which
+        self.named = world.bench.accel_in_force_mps2 is not None
 
     def step(self, a_prev: float):
         bench, road = self.bench, self.road
-        v_set = road.update(bench.load_cell_N, bench.speed_mps)
+        if self.named:
+            v_set = road.update(bench.load_cell_N, bench.speed_mps, bench.accel_in_force_mps2)
+        else:
+            v_set = road.update(bench.load_cell_N, bench.speed_mps)
         a_set = road.a
         bench.step(v_set, a_set)
         return bench.speed_mps, v_set, a_set, road.force_N
