@@ -19,3 +19,8 @@ def work(task):
     if kind == "die":
         os._exit(3)
     raise ValueError("a task that fails")
+
+
+def die_at_start():
+    """An initializer after which no worker lives: each dies before it can take a task."""
+    os._exit(5)

@@ -152,6 +152,64 @@ def test_dyno_sim_refuses_bad_free_running_options(args, message):
     assert proc.returncode == 2 and proc.stderr.strip() == f"error: {message}"
 
 
+class _SilentCounter:
+    """A dyno whose firmware leaves CmdCounter at 0 (a DBC from before the signal, on the peer's side)."""
+    measured_under = property(lambda self: 0, lambda self, v: None)
+
+
+def _exchange(tmp_path, peer_kind, accels, dbc=None, pause_s=0.05):
+    """Open a CAN bench against an in-process peer on a virtual bus and step it with `accels`;
+    -> the set acceleration each answer was paired with (bench.accel_in_force_mps2)."""
+    import threading
+    import time
+    import uuid
+
+    import can
+
+    from test_can import plan_of
+
+    plan = plan_of(tmp_path)
+    if dbc is not None:
+        plan = plan.__class__(**{**plan.__dict__, "bench": plan.bench.model_copy(
+            update={"can": plan.bench.can.model_copy(update={"dbc": str(dbc)})})})
+    channel = f"maneuver-test-{uuid.uuid4().hex}"
+    peer_bus, host_bus = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
+    peer = peer_kind(plan, peer_bus)
+    stop = threading.Event()
+    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
+    th.start()
+    bench = CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s, bus=host_bus)
+    named = []
+    try:
+        bench.open()
+        for k, a in enumerate(accels):
+            bench.step(0.1 * (k + 1), a)
+            named.append(bench.accel_in_force_mps2)
+            time.sleep(pause_s)  # a free-running peer's clock steps meanwhile
+    finally:
+        bench.close()
+        stop.set()
+        th.join(5.0)
+        host_bus.shutdown()
+        peer_bus.shutdown()
+    return named
+
+
+def _lockstep(plan, bus, dbc=None):
+    from maneuver.bench.dyno_sim import DynoPeer
+
+    return DynoPeer(plan.bench, plan.vehicle, bus, plan.timestep_s, dbc=dbc)
+
+
+def _free_running(plan, bus):
+    from maneuver.bench.dyno_sim import FreeRunningPeer
+
+    return FreeRunningPeer(plan.bench, plan.vehicle, bus, 1000.0)
+
+
+ACCELS = [0.25, 0.5, 0.75, 1.0, 1.25]
+
+
 @pytest.mark.parametrize("free_running", [False, True], ids=["lockstep", "free-running"])
 def test_a_measurement_names_the_command_it_was_taken_under(tmp_path, free_running):
     """A lockstep peer steps under a command, then measures: its answer names that command. A
@@ -159,34 +217,27 @@ def test_a_measurement_names_the_command_it_was_taken_under(tmp_path, free_runni
     that one. The host pairs the load cell with the set acceleration of the command named (XIL-1);
     paired with the last one sent, a free-running dyno's launch read a roller inertia force one
     command stale, and the road model's acceleration overshot into the safety limit."""
-    import threading
-    import uuid
+    named = _exchange(tmp_path, _free_running if free_running else _lockstep, ACCELS)
+    assert named == ([0.0] + ACCELS[:-1] if free_running else ACCELS)
 
-    import can
 
-    from maneuver.bench.dyno_sim import DynoPeer, FreeRunningPeer
-    from test_can import plan_of
+def test_a_dbc_without_cmd_counter_pairs_with_the_last_command(tmp_path):
+    from maneuver.bench import can_protocol as cp
 
-    plan = plan_of(tmp_path)
-    channel = f"maneuver-test-{uuid.uuid4().hex}"
-    peer_bus, host_bus = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
-    peer = FreeRunningPeer(plan.bench, plan.vehicle, peer_bus, 1000.0) if free_running else \
-        DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s)
-    stop = threading.Event()
-    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
-    th.start()
-    bench = CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s, bus=host_bus)
-    try:
-        bench.open()
-        accels = [0.25, 0.5, 0.75, 1.0, 1.25]
-        named = []
-        for k, a in enumerate(accels):
-            bench.step(0.1 * (k + 1), a)
-            named.append(bench.accel_in_force_mps2)
-    finally:
-        bench.close()
-        stop.set()
-        th.join(5.0)
-        host_bus.shutdown()
-        peer_bus.shutdown()
-    assert named == ([0.0] + accels[:-1] if free_running else accels)
+    old = tmp_path / "old.dbc"
+    old.write_text("\n".join(line for line in cp.dbc_path("dyno.dbc").read_text().splitlines() if "CmdCounter" not in line))
+    named = _exchange(tmp_path, lambda plan, bus: _lockstep(plan, bus, dbc=old), ACCELS, dbc=old, pause_s=0.0)
+    assert named == [None] * len(ACCELS)  # no pairing: the road model takes its last set acceleration
+
+
+def test_a_dyno_that_does_not_fill_cmd_counter_faults_the_bench(tmp_path):
+    from maneuver.bench.can_bench import MAX_MEASUREMENT_LAG
+    from maneuver.bench.dyno_sim import DynoPeer
+    from maneuver.errors import BenchFault
+
+    silent = type("SilentPeer", (_SilentCounter, DynoPeer), {})
+    with pytest.raises(BenchFault) as e:
+        _exchange(tmp_path, lambda plan, bus: silent(plan.bench, plan.vehicle, bus, plan.timestep_s),
+                  [0.5] * (MAX_MEASUREMENT_LAG + 2), pause_s=0.0)
+    assert f"DYNO_MEAS_0 names command 0, sent {MAX_MEASUREMENT_LAG} commands ago: the dyno does not fill " \
+           "CmdCounter" in str(e.value)

@@ -65,3 +65,15 @@ def test_a_task_that_raises_comes_back_as_its_error_and_its_worker_stays():
     pool.run([("raise", 0), ("echo", 1), ("echo", 2)])
     assert ("raise", None, "ValueError: a task that fails") in got and pool.deaths == {}
     assert sorted(a for k, a, e in got if k == "echo") == [1, 2]
+
+
+def test_workers_that_die_at_start_answer_every_task_with_why_and_never_hang():
+    """Every worker dies before its first task (a broken installation, say): each task still gets
+    an answer (its workers died running it, or none could be had), and the pool returns."""
+    got = []
+    pool = Pool(executors._context(), 2, pool_tasks.work, lambda t, a, e: got.append((t, a, e)),
+                initializer=pool_tasks.die_at_start)
+    tasks = [("echo", i) for i in range(5)]
+    pool.run(tasks)
+    assert sorted(t for t, _, _ in got) == sorted(tasks) and all(a is None for _, a, _ in got)
+    assert all("died" in e or "no worker process could be had" in e for _, _, e in got), got

@@ -28,6 +28,9 @@ from maneuver.model.benches import BENCH_KINDS
 from maneuver.params.bench import Bench as BenchParams
 
 
+MAX_MEASUREMENT_LAG = 8  # commands; a dyno answers under the last one or the one before (docs/can.md)
+
+
 class CanBench(Bench):
     KIND = BENCH_KINDS["can"]
 
@@ -61,7 +64,7 @@ class CanBench(Bench):
         # taken under (CmdCounter), and the road model pairs its load cell with that command's (XIL-1)
         self._sent_accels: list[list[float]] = [[0.0] * n for _ in range(cp.ALIVE_MOD)]
         self.accels_in_force = [0.0] * n  # per roller: the set acceleration while it was measured
-        self.accel_in_force_mps2 = 0.0  # roller 0's
+        self.accel_in_force_mps2 = 0.0 if self.proto.cmd_counter else None  # roller 0's (None: no CmdCounter)
         self._gear = 0
         self.force_saturated = False
         self.speed_mps = 0.0
@@ -236,7 +239,7 @@ class CanBench(Bench):
     def _measurement(self, r: int, v: tuple) -> bool:
         """A roller's DYNO_MEAS values (cp.MEAS_SIGNALS); -> True if it is a new, plausible one (faulted
         if implausible)."""
-        cell, v_roll, alive, saturated, under = v
+        cell, v_roll, alive, saturated, *under = v
         cell, v_roll = float(cell), float(v_roll)
         lo, hi = self.proto.load_cell_range
         if not math.isfinite(cell) or not lo <= cell <= hi:
@@ -249,8 +252,20 @@ class CanBench(Bench):
         self._alive_rx[r] = alive
         self.cells[r] = cell
         self.speeds[r] = v_roll
-        a = self.accels_in_force[r] = self._sent_accels[int(under)][r]
+        self.force_saturated = bool(saturated)
+        if under:
+            self._pair(r, int(under[0]))
+        return True
+
+    def _pair(self, r: int, under: int) -> None:
+        """The set acceleration of the command this measurement names (CmdCounter). A dyno answers
+        under the command just sent or the one before (two, after a stall of its own): one naming a
+        command sent MAX_MEASUREMENT_LAG or more commands ago does not fill the signal, and a wrong
+        pairing would put a stale inertia force into the road model (XIL-1), so the bench faults."""
+        lag = (self._alive_tx - under) % cp.ALIVE_MOD
+        if lag >= MAX_MEASUREMENT_LAG:
+            self._fault(f"{self.proto.meas[r].name} names command {under}, sent {lag} commands ago: the dyno does "
+                        "not fill CmdCounter (docs/can.md; a DBC without the signal pairs with the last command)")
+        a = self.accels_in_force[r] = self._sent_accels[under][r]
         if r == 0:
             self.accel_in_force_mps2 = a
-        self.force_saturated = bool(saturated)
-        return True

@@ -56,7 +56,11 @@ class Protocol:
         self.by_id = {m.frame_id: m for m in self.db.messages}
         self.lengths = {m.frame_id: m.length for m in self.db.messages}
         self.cmd_codec = [FrameCodec(m, CMD_SIGNALS) for m in self.cmd]
-        self.meas_codec = [FrameCodec(m, MEAS_SIGNALS) for m in self.meas]
+        # CmdCounter (the command a measurement was taken under) is optional: a DBC without it pairs
+        # each measurement with the last command sent, as a dyno that steps and then measures would
+        self.cmd_counter = all("CmdCounter" in {s.name for s in m.signals} for m in self.meas)
+        meas_signals = MEAS_SIGNALS if self.cmd_counter else MEAS_SIGNALS[:-1]
+        self.meas_codec = [FrameCodec(m, meas_signals) for m in self.meas]
         self.status_codec = FrameCodec(self.status, STATUS_SIGNALS)
         self.robot_codec = FrameCodec(self.robot, ROBOT_SIGNALS)
         self.vehicle_codec = FrameCodec(self.vehicle, VEHICLE_SIGNALS)
@@ -88,8 +92,8 @@ class Protocol:
     def measurement(self, roller: int, load_cell: float, speed: float, alive: int, saturated: bool,
                     cmd_counter: int = 0) -> can.Message:
         """`cmd_counter`: the alive counter of the host command in force while this was measured."""
-        return self._message(self.meas_codec[roller], load_cell, min(max(speed, 0.0), 104.8575), alive % ALIVE_MOD,
-                             int(saturated), cmd_counter % ALIVE_MOD)
+        values = (load_cell, min(max(speed, 0.0), 104.8575), alive % ALIVE_MOD, int(saturated))
+        return self._message(self.meas_codec[roller], *values, *((cmd_counter % ALIVE_MOD,) if self.cmd_counter else ()))
 
     def status_frame(self, ready: bool, fault: int, estop: bool, standstill: bool, mode: int,
                      alive: int) -> can.Message:

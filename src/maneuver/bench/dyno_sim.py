@@ -258,6 +258,7 @@ class FreeRunningPeer(DynoPeer):
         self._cmd_period = 0.01
         self.steps = 0
         self.late = 0  # times the clock fell 100 periods behind the wall clock (a loaded machine)
+        self._latest = 0  # the AliveCounter of the latest command received
         self._cell_sum = [0.0] * self.n  # each load cell summed over the steps since the last answer
         self._cell_n = 0
 
@@ -289,6 +290,7 @@ class FreeRunningPeer(DynoPeer):
 
     def _own_step(self, silent_wall_s: float) -> None:
         """One period of the dyno's clock: its watchdog, then the ramp to rest or the set points."""
+        self.measured_under = self._latest  # this step's measurement is taken under the latest command
         if self.commands and not self.fault and silent_wall_s * self.time_scale >= self.host_timeout_s:
             self.fault = cp.FAULT_HOST_WATCHDOG
         self.steps += 1
@@ -342,5 +344,5 @@ class FreeRunningPeer(DynoPeer):
         if not (self.estop or self.fault):
             self.mode = int(cmds[0][3])  # Mode
             self._cmds = cmds
-        self._reply()  # measured since the last command came: under that one (measured_under)
-        self.measured_under = int(cmds[0][5])  # AliveCounter: the next answer's window is this one's
+        self._reply()  # what its steps since the last command measured, under the one then in force
+        self._latest = int(cmds[0][5])  # AliveCounter: the command in force from the next step on

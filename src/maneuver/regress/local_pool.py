@@ -38,7 +38,10 @@ def _serve(conn, fn: Callable, initializer: Callable | None) -> None:
             answer = (True, fn(task))
         except Exception as e:  # the task's own failure goes back; the worker stays
             answer = (False, f"{type(e).__name__}: {e}")
-        conn.send(answer)
+        try:
+            conn.send(answer)
+        except OSError:  # the pool has gone (it stopped and left this answer behind)
+            return
 
 
 class _Worker:
@@ -50,23 +53,26 @@ class _Worker:
         self.task: int | None = None  # the number of the task in hand
 
     def give(self, i: int, task) -> bool:
+        self.task = i  # before the send: a stop that lands just after it still finds the task in hand
         try:
             self.conn.send(task)
         except OSError:  # it died while idle
+            self.task = None
             return False
-        self.task = i
         return True
 
     def leave(self) -> None:
+        """Asked to leave and its pipe closed: an idle worker exits at once, a busy one once its task
+        ends (its answer has nowhere to go); one still there after EXIT_WAIT_S is killed."""
         try:
             self.conn.send(None)
         except OSError:
             pass
+        self.conn.close()
         self.proc.join(EXIT_WAIT_S)
         if self.proc.is_alive():
             self.proc.kill()
-            self.proc.join()
-        self.conn.close()
+            self.proc.join(EXIT_WAIT_S)
 
 
 Done = Callable[[Any, Any, "str | None"], None]  # done(task, answer, error): error is why it has no answer
@@ -74,51 +80,78 @@ Done = Callable[[Any, Any, "str | None"], None]  # done(task, answer, error): er
 
 class Pool:
     """`run(tasks)`: each task to a free worker, `done(task, answer, None)` as each comes back, in the
-    order they finish; a task whose worker died MAX_ATTEMPTS times: `done(task, None, why)`."""
+    order they finish; a task whose worker died MAX_ATTEMPTS times: `done(task, None, why)`; the
+    tasks left when no worker can be started any more: `done(task, None, why)` too."""
 
     def __init__(self, ctx, workers: int, fn: Callable, done: Done, initializer: Callable | None = None):
         self.ctx, self.n, self.fn, self.done, self.initializer = ctx, workers, fn, done, initializer
         self.tasks: list = []
         self.workers: list[_Worker] = []
         self.deaths: dict[int, int] = {}  # task number -> how many workers died running it
+        self.lost_idle = 0  # workers found dead before they took a task
+        self.start_error = ""  # why the last worker could not be started
 
     def run(self, tasks: list) -> None:
         self.tasks = list(tasks)
         queue = deque(range(len(self.tasks)))
         try:
             for _ in range(min(self.n, len(self.tasks))):
-                self.workers.append(self._start())
+                self._add()
             while queue or self._busy():
-                for w in self.workers:
-                    if w.task is None and queue:
-                        self._give(w, queue)
-                self._collect(queue, timeout=None)
+                with held():  # a task is either given or still queued when a stop lands
+                    for w in list(self.workers):
+                        if w.task is None and queue:
+                            self._give(w, queue)
+                    if queue and (not self.workers or self.lost_idle > MAX_ATTEMPTS * self.n):
+                        self._give_up(queue)
+                if self._busy():
+                    self._collect(queue, timeout=None)
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM: nothing more starts; the runs in hand stop
             self._stop()
             raise
         finally:
-            for w in self.workers:
-                w.leave()
+            with held():
+                for w in self.workers:
+                    w.leave()
 
-    def _start(self) -> _Worker:
-        return _Worker(self.ctx, self.fn, self.initializer)
+    def _start(self) -> _Worker | None:
+        try:
+            return _Worker(self.ctx, self.fn, self.initializer)
+        except (OSError, EOFError, RuntimeError) as e:  # no process (fork failed, the fork server gone)
+            self.start_error = f"{type(e).__name__}: {e}"
+            return None
+
+    def _add(self) -> None:
+        w = self._start()
+        if w is not None:
+            self.workers.append(w)
 
     def _busy(self) -> list[_Worker]:
         return [w for w in self.workers if w.task is not None]
 
     def _give(self, w: _Worker, queue: deque) -> None:
         i = queue.popleft()
-        if not w.give(i, self.tasks[i]):  # it died idle, before this task: not an attempt
+        if not w.give(i, self.tasks[i]):  # it died idle, before this task: not an attempt of the task's
             queue.appendleft(i)
+            self.lost_idle += 1
             self._replace(w)
+
+    def _give_up(self, queue: deque) -> None:
+        """No worker can be had (none starts, or they die before taking a task): the tasks left are
+        answered with why, so that the caller still has an answer for every task."""
+        why = self.start_error or f"worker processes died {self.lost_idle} times before taking a task"
+        while queue:
+            self.done(self.tasks[queue.popleft()], None, f"not run: no worker process could be had ({why})")
 
     def _collect(self, queue: deque | None, timeout: float | None) -> None:
         """Wait for answers or deaths and handle every one that is ready; `queue` None: stopping
-        (a dead worker is not replaced, its task not tried again)."""
+        (a dead worker is not replaced, its task not tried again). A worker's death is the end of
+        its pipe; its process sentinel is not waited on (with the fork server gone, every sentinel
+        reads ready while the workers still run)."""
         busy = self._busy()
-        ready = set(wait([w.conn for w in busy] + [w.proc.sentinel for w in busy], timeout))
+        ready = set(wait([w.conn for w in busy], timeout))
         for w in busy:
-            if w.conn in ready or w.proc.sentinel in ready:
+            if w.conn in ready:
                 with held():  # a stop waits until the answer is read and its files are written
                     died = self._answer(w, queue)
                 if died and queue is not None:
@@ -143,19 +176,27 @@ class Pool:
 
     def _replace(self, w: _Worker) -> None:
         w.leave()
-        self.workers[self.workers.index(w)] = self._start()
+        new = self._start()
+        if new is None:
+            self.workers.remove(w)
+        else:
+            self.workers[self.workers.index(w)] = new
 
     def _stop(self) -> None:
         """SIGINT to each worker with a task (a SIGTERM to this process alone does not reach them):
-        each run takes its controlled stop and sends back its files, for up to STOP_WAIT_S."""
-        for w in self._busy():
-            try:
-                os.kill(w.proc.pid, signal.SIGINT)
-            except OSError:
-                pass
+        each run takes its controlled stop and sends back its files, for up to STOP_WAIT_S. A second
+        Ctrl-C meanwhile changes nothing: the answers on their way are still waited for."""
+        with held():
+            for w in self._busy():
+                try:
+                    os.kill(w.proc.pid, signal.SIGINT)
+                except OSError:
+                    pass
         deadline = time.monotonic() + STOP_WAIT_S
-        while self._busy() and time.monotonic() < deadline:
+        while True:
             try:
+                if not self._busy() or time.monotonic() >= deadline:
+                    return
                 self._collect(None, timeout=max(0.0, deadline - time.monotonic()))
-            except KeyboardInterrupt:  # a second Ctrl-C: the answers on their way are still waited for
+            except KeyboardInterrupt:
                 continue

@@ -31,13 +31,15 @@ def stop_requested() -> str:
 
 
 def install_stop_handler() -> None:
-    """For a pool's worker process: SIGINT means the batch stops. A run in hand takes its controlled
-    stop (the run looks at the request every control step, and writes its files); every run after
-    it is not started. The handler never raises: the pool's own loop must go on to send results."""
+    """For a pool's worker process: SIGINT or SIGTERM (the pool's, a terminal's Ctrl-C, a CI job
+    cancelled: a signal to the whole process group) means the batch stops. A run in hand takes its
+    controlled stop (the run looks at the request every control step, and writes its files); every
+    run after it is not started. The handler never raises: the worker must go on to send results."""
     def stop(signum, frame):
         STOP.request("interrupted: the batch was stopped", raise_now=False)
 
-    signal.signal(signal.SIGINT, stop)
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, stop)
 
 
 def warm() -> None:
