@@ -7,6 +7,7 @@ Each batch runs through `maneuver regress` into a temporary folder; the wall tim
 own (start-up, checking, running, merging), and runs per hour count the runs that ran. `mc`: the
 shipped Monte Carlo study (100 draws) and the same study with 1000 draws, on 2 local workers, as
 samples per second (issue 16 item 7); the machine reference is measured before each.
+MC_DRAWS=100 (a comma-separated list) runs only those sizes.
 """
 
 from __future__ import annotations
@@ -91,7 +92,7 @@ def study_of(n: int, folder: Path) -> Path:
 
 
 def monte_carlo(tmp: Path, bare_loop_steps_per_s) -> None:
-    for n in (100, 1000):
+    for n in [int(x) for x in os.environ.get("MC_DRAWS", "100,1000").split(",")]:
         ref = bare_loop_steps_per_s() / 1e6
         seq = STUDY if n == 100 else study_of(n, tmp)
         wall, batch = regress([str(seq), "--workers", "2", "--run-reports", "failed"], tmp / f"mc{n}")

@@ -40,6 +40,9 @@ def install_stop_handler() -> None:
 
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, stop)
+    # a fork server started while its parent held these signals back (stopping.held) passes the
+    # mask on to every worker: a stop would never reach them
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 def warm() -> None:
