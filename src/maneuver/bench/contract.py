@@ -60,6 +60,7 @@ class Bench(ABC):
     # the bench says which command that was (a bus bench: CmdCounter); None: the last one sent,
     # as on a bench that steps each command and then measures
     accel_in_force_mps2: float | None = None
+    accels_in_force: list[float] | None = None  # the same per roller, where there are several
 
     groups: tuple[tuple[int, ...], ...]  # the wheels each roller carries (0 fl, 1 fr, 2 rl, 3 rr)
     roller_of: tuple[int, ...]  # the roller under each wheel

@@ -27,12 +27,12 @@ cdef class FourWheelRoadModel:
     cdef void _tyre_laws(self)
 
     @cython.locals(h=double, m=double, f_road=double, f_tyre="double[::1]")
-    cpdef list update(self, object cells, object speeds)
+    cpdef list update(self, object cells, object speeds, object accels=*)
 
     @cython.locals(m_roller=double, m_wheel=double, w="double[::1]", a_w="double[::1]", a_roll="double[::1]",
                    drive="double[::1]", total_fx=double, j=Py_ssize_t, v=double, fx=double, n=int,
                    q=Py_ssize_t, i=Py_ssize_t, est=double)
-    cdef double _drive_forces(self, object cells, object speeds)
+    cdef double _drive_forces(self, object cells, object speeds, object accels)
 
     @cython.locals(V=double, radius=double, left=bint, a_y=double, fz=list, path=list, w="double[::1]",
                    slips="double[::1]", coef="double[::1]", i=Py_ssize_t, s=double, k=Py_ssize_t)

@@ -97,12 +97,14 @@ class FourWheelRoadModel:
                 for k, c in enumerate(surface_law(x).coefficients()):
                     self._coef[5 * i + k] = c
 
-    def update(self, cells: list[float], speeds: list[float]) -> list[float]:
-        """One control step: load cells and encoders of each roller -> set points of each roller."""
+    def update(self, cells: list[float], speeds: list[float], accels: list[float] | None = None) -> list[float]:
+        """One control step: load cells and encoders of each roller -> set points of each roller.
+        `accels`: each roller's set acceleration in force while its cell was read, where the bench
+        names it (a dyno answering at once); None: the last ones set (``a_roll``)."""
         self._tyre_laws()
         h = self.dt
         m = self.load.mass_kg()
-        self.force_N = self._drive_forces(cells, speeds)
+        self.force_N = self._drive_forces(cells, speeds, accels)
         self._tyres(m)
         self._wheels(h)
         # 4. the body: tyre forces less the road load (the drum estimate was added to the wheels)
@@ -113,7 +115,7 @@ class FourWheelRoadModel:
         # 5. one set point per roller: the mean of the virtual wheels it carries
         return self._set_points()
 
-    def _drive_forces(self, cells, speeds) -> float:
+    def _drive_forces(self, cells, speeds, accels) -> float:
         """1. each wheel's drive force from its roller's load cell (XIL-1), its inertia and its share
         of the drum-loss estimate; -> the sum of the rollers' tyre forces."""
         cal = self.cal
@@ -122,7 +124,7 @@ class FourWheelRoadModel:
         total_fx = 0.0
         for j in range(len(self.groups)):
             v = speeds[j]
-            fx = tyre_force(cal, m_roller, cells[j], v, a_roll[j])  # XIL-1
+            fx = tyre_force(cal, m_roller, cells[j], v, a_roll[j] if accels is None else accels[j])  # XIL-1
             total_fx += fx
             n = self._g_n[j]
             for q in range(self._g_first[j], self._g_first[j] + n):

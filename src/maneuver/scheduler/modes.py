@@ -114,11 +114,12 @@ class ConstantBrake:
 class PerWheelRoad:
     def __init__(self, world, sig):
         self.bench, self.road, self.road4, self.sig = world.bench, world.road, world.road4, sig
+        self.named = world.bench.accel_in_force_mps2 is not None  # as RoadSpeedControl's
 
     def step(self, a_prev: float):
         bench, road4 = self.bench, self.road4
         road4.extra_N = self.road.extra_N
-        set_points = road4.update(bench.cells, bench.speeds)
+        set_points = road4.update(bench.cells, bench.speeds, bench.accels_in_force if self.named else None)
         v_set = road4.V
         a_set = road4.a
         force = road4.force_N
