@@ -157,18 +157,20 @@ class _SilentCounter:
     measured_under = property(lambda self: 0, lambda self, v: None)
 
 
-def _exchange(tmp_path, peer_kind, accels, dbc=None, pause_s=0.05):
-    """Open a CAN bench against an in-process peer on a virtual bus and step it with `accels`;
-    -> the set acceleration each answer was paired with (bench.accel_in_force_mps2)."""
+def _exchange(tmp_path, peer_kind, accels, dbc=None, pause_s=0.05, plan=None):
+    """Open a CAN bench against an in-process peer on a virtual bus and step it with `accels` (one
+    per step; on a bench of several rollers, a list per step); -> the set acceleration each answer
+    was paired with (bench.accel_in_force_mps2, or per roller bench.accels_in_force)."""
     import threading
     import time
     import uuid
 
     import can
 
+    from maneuver.sim.car import FourWheelCar
     from test_can import plan_of
 
-    plan = plan_of(tmp_path)
+    plan = plan or plan_of(tmp_path)
     if dbc is not None:
         plan = plan.__class__(**{**plan.__dict__, "bench": plan.bench.model_copy(
             update={"can": plan.bench.can.model_copy(update={"dbc": str(dbc)})})})
@@ -178,13 +180,19 @@ def _exchange(tmp_path, peer_kind, accels, dbc=None, pause_s=0.05):
     stop = threading.Event()
     th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
     th.start()
-    bench = CanBench(plan.bench, CarOnRollers(plan.vehicle), plan.timestep_s, bus=host_bus)
+    multi = isinstance(accels[0], list)
+    car = (FourWheelCar if multi else CarOnRollers)(plan.vehicle)
+    bench = CanBench(plan.bench, car, plan.timestep_s, bus=host_bus)
     named = []
     try:
         bench.open()
         for k, a in enumerate(accels):
-            bench.step(0.1 * (k + 1), a)
-            named.append(bench.accel_in_force_mps2)
+            if multi:
+                bench.step_each([0.1 * (k + 1)] * len(a), a)
+                named.append(list(bench.accels_in_force))
+            else:
+                bench.step(0.1 * (k + 1), a)
+                named.append(bench.accel_in_force_mps2)
             time.sleep(pause_s)  # a free-running peer's clock steps meanwhile
     finally:
         bench.close()
@@ -219,6 +227,20 @@ def test_a_measurement_names_the_command_it_was_taken_under(tmp_path, free_runni
     command stale, and the road model's acceleration overshot into the safety limit."""
     named = _exchange(tmp_path, _free_running if free_running else _lockstep, ACCELS)
     assert named == ([0.0] + ACCELS[:-1] if free_running else ACCELS)
+
+
+@pytest.mark.parametrize("free_running", [False, True], ids=["lockstep", "free-running"])
+def test_each_roller_of_a_4x4_names_its_command(tmp_path, free_running):
+    """The same per roller: the per-wheel road model pairs each roller's cell with its own."""
+    from maneuver.bench.dyno_sim import DynoPeer, FreeRunningPeer
+    from test_can import patient
+
+    plan = patient(check_sequence(ROOT / "sequences" / "mu_split.mnv", bench="can_4x4"))
+    accels = [[0.1 * k + 0.01 * r for r in range(4)] for k in range(1, 6)]
+    peer = (lambda p, bus: FreeRunningPeer(p.bench, p.vehicle, bus, 1000.0)) if free_running else \
+        (lambda p, bus: DynoPeer(p.bench, p.vehicle, bus, p.timestep_s))
+    named = _exchange(tmp_path, peer, accels, plan=plan)
+    assert named == ([[0.0] * 4] + accels[:-1] if free_running else accels)
 
 
 def test_a_dbc_without_cmd_counter_pairs_with_the_last_command(tmp_path):
