@@ -66,12 +66,14 @@ def wait_for(predicate, timeout_s: float = 60.0) -> bool:
 
 
 @contextlib.contextmanager
-def peer_on_virtual_bus(plan, faults=None):
-    """A dyno peer serving in a thread on a fresh virtual bus; yields (the host's bus, the peer)."""
+def peer_on_virtual_bus(plan, faults=None, make=None):
+    """A dyno peer serving in a thread on a fresh virtual bus; yields (the host's bus, the peer).
+    `make(plan, bus)`: another peer than the lockstep one."""
     channel = f"maneuver-test-{uuid.uuid4().hex}"
     peer_bus = can.Bus(interface="virtual", channel=channel)
     host_bus = can.Bus(interface="virtual", channel=channel)
-    peer = DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s, seed=plan.seed, faults=faults)
+    peer = make(plan, peer_bus) if make is not None else \
+        DynoPeer(plan.bench, plan.vehicle, peer_bus, plan.timestep_s, seed=plan.seed, faults=faults)
     stop = threading.Event()
     th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
     th.start()

@@ -160,46 +160,33 @@ class _SilentCounter:
 def _exchange(tmp_path, peer_kind, accels, dbc=None, pause_s=0.05, plan=None):
     """Open a CAN bench against an in-process peer on a virtual bus and step it with `accels` (one
     per step; on a bench of several rollers, a list per step); -> the set acceleration each answer
-    was paired with (bench.accel_in_force_mps2, or per roller bench.accels_in_force)."""
-    import threading
+    was paired with (roller 0's, or every roller's: bench.accels_in_force; None: no pairing)."""
     import time
-    import uuid
-
-    import can
 
     from maneuver.sim.car import FourWheelCar
-    from test_can import plan_of
+    from test_can import peer_on_virtual_bus, plan_of
 
     plan = plan or plan_of(tmp_path)
     if dbc is not None:
         plan = plan.__class__(**{**plan.__dict__, "bench": plan.bench.model_copy(
             update={"can": plan.bench.can.model_copy(update={"dbc": str(dbc)})})})
-    channel = f"maneuver-test-{uuid.uuid4().hex}"
-    peer_bus, host_bus = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
-    peer = peer_kind(plan, peer_bus)
-    stop = threading.Event()
-    th = threading.Thread(target=peer.serve, args=(stop,), daemon=True)
-    th.start()
     multi = isinstance(accels[0], list)
-    car = (FourWheelCar if multi else CarOnRollers)(plan.vehicle)
-    bench = CanBench(plan.bench, car, plan.timestep_s, bus=host_bus)
     named = []
-    try:
-        bench.open()
-        for k, a in enumerate(accels):
-            if multi:
-                bench.step_each([0.1 * (k + 1)] * len(a), a)
-                named.append(list(bench.accels_in_force))
-            else:
-                bench.step(0.1 * (k + 1), a)
-                named.append(bench.accel_in_force_mps2)
-            time.sleep(pause_s)  # a free-running peer's clock steps meanwhile
-    finally:
-        bench.close()
-        stop.set()
-        th.join(5.0)
-        host_bus.shutdown()
-        peer_bus.shutdown()
+    with peer_on_virtual_bus(plan, make=peer_kind) as (host_bus, _):
+        bench = CanBench(plan.bench, (FourWheelCar if multi else CarOnRollers)(plan.vehicle), plan.timestep_s,
+                         bus=host_bus)
+        try:
+            bench.open()
+            for k, a in enumerate(accels):
+                if multi:
+                    bench.step_each([0.1 * (k + 1)] * len(a), a)
+                else:
+                    bench.step(0.1 * (k + 1), a)
+                paired = bench.accels_in_force
+                named.append(None if paired is None else list(paired) if multi else paired[0])
+                time.sleep(pause_s)  # a free-running peer's clock steps meanwhile
+        finally:
+            bench.close()
     return named
 
 

@@ -63,8 +63,8 @@ class CanBench(Bench):
         # the set accelerations sent with each alive counter: a measurement names the command it was
         # taken under (CmdCounter), and the road model pairs its load cell with that command's (XIL-1)
         self._sent_accels: list[list[float]] = [[0.0] * n for _ in range(cp.ALIVE_MOD)]
-        self.accels_in_force = [0.0] * n  # per roller: the set acceleration while it was measured
-        self.accel_in_force_mps2 = 0.0 if self.proto.cmd_counter else None  # roller 0's (None: no CmdCounter)
+        # per roller: the set acceleration while it was measured (None: the DBC has no CmdCounter)
+        self.accels_in_force = [0.0] * n if self.proto.cmd_counter else None
         self._gear = 0
         self.force_saturated = False
         self.speed_mps = 0.0
@@ -266,6 +266,4 @@ class CanBench(Bench):
         if lag >= MAX_MEASUREMENT_LAG:
             self._fault(f"{self.proto.meas[r].name} names command {under}, sent {lag} commands ago: the dyno does "
                         "not fill CmdCounter (docs/can.md; a DBC without the signal pairs with the last command)")
-        a = self.accels_in_force[r] = self._sent_accels[under][r]
-        if r == 0:
-            self.accel_in_force_mps2 = a
+        self.accels_in_force[r] = self._sent_accels[under][r]

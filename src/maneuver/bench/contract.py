@@ -56,11 +56,10 @@ class Bench(ABC):
     saturated_steps: int = 0  # control periods at the force limit since the bench was opened
     faulted: str | None = None  # why the adapter lost the bench; then only emergency_stop() and close()
     frames: dict | None = None  # a bus bench's frame counts (sent, received, unknown)
-    # the set acceleration that was in force while the last measurement was taken (XIL-1), where
-    # the bench says which command that was (a bus bench: CmdCounter); None: the last one sent,
-    # as on a bench that steps each command and then measures
-    accel_in_force_mps2: float | None = None
-    accels_in_force: list[float] | None = None  # the same per roller, where there are several
+    # per roller, the set acceleration that was in force while the last measurement was taken
+    # (XIL-1), where the bench says which command that was (a bus bench: CmdCounter); None: the
+    # last one sent, as on a bench that steps each command and then measures
+    accels_in_force: list[float] | None = None
 
     groups: tuple[tuple[int, ...], ...]  # the wheels each roller carries (0 fl, 1 fr, 2 rl, 3 rr)
     roller_of: tuple[int, ...]  # the roller under each wheel

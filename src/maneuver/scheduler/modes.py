@@ -70,12 +70,12 @@ class RoadSpeedControl:
     def __init__(self, world):
         self.bench, self.road = world.bench, world.road
         # a dyno that answers at once measured under an earlier command than the last: it says which
-        self.named = world.bench.accel_in_force_mps2 is not None
+        self.named = world.bench.accels_in_force is not None
 
     def step(self, a_prev: float):
         bench, road = self.bench, self.road
         if self.named:
-            v_set = road.update(bench.load_cell_N, bench.speed_mps, bench.accel_in_force_mps2)
+            v_set = road.update(bench.load_cell_N, bench.speed_mps, bench.accels_in_force[0])
         else:
             v_set = road.update(bench.load_cell_N, bench.speed_mps)
         a_set = road.a
@@ -114,12 +114,11 @@ class ConstantBrake:
 class PerWheelRoad:
     def __init__(self, world, sig):
         self.bench, self.road, self.road4, self.sig = world.bench, world.road, world.road4, sig
-        self.named = world.bench.accel_in_force_mps2 is not None  # as RoadSpeedControl's
 
     def step(self, a_prev: float):
         bench, road4 = self.bench, self.road4
         road4.extra_N = self.road.extra_N
-        set_points = road4.update(bench.cells, bench.speeds, bench.accels_in_force if self.named else None)
+        set_points = road4.update(bench.cells, bench.speeds, bench.accels_in_force)
         v_set = road4.V
         a_set = road4.a
         force = road4.force_N
