@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pool_tasks
 
-from maneuver.regress import executors
+from maneuver.regress import fork_server
 from maneuver.regress.local_pool import MAX_ATTEMPTS, Pool
 
 
@@ -40,7 +40,7 @@ def test_a_worker_killed_halfway_through_its_answer_costs_that_task_only(tmp_pat
             killed.append((pid, _wchan(pid)))
             os.kill(pid, signal.SIGKILL)
 
-    pool = Pool(executors._context(), 2, pool_tasks.work, done)
+    pool = Pool(fork_server.context(), 2, pool_tasks.work, done)
     pool.run([("echo", "small"), big])
     assert got == [("echo", "small", None), ("big", 8_000_000, None)]
     assert len(killed) == 1 and pool.deaths == {1: 1}
@@ -51,7 +51,7 @@ def test_a_worker_killed_halfway_through_its_answer_costs_that_task_only(tmp_pat
 def test_a_task_that_kills_its_worker_every_time_is_given_up_and_the_rest_carry_on():
     got = []
     tasks = [("echo", 1), ("die", 0), ("echo", 2), ("echo", 3)]
-    pool = Pool(executors._context(), 2, pool_tasks.work, lambda t, a, e: got.append((t, a, e)))
+    pool = Pool(fork_server.context(), 2, pool_tasks.work, lambda t, a, e: got.append((t, a, e)))
     pool.run(tasks)
     assert sorted(a for t, a, e in got if t[0] == "echo") == [1, 2, 3]
     [(_, answer, why)] = [g for g in got if g[0][0] == "die"]
@@ -61,7 +61,7 @@ def test_a_task_that_kills_its_worker_every_time_is_given_up_and_the_rest_carry_
 
 def test_a_task_that_raises_comes_back_as_its_error_and_its_worker_stays():
     got = []
-    pool = Pool(executors._context(), 2, pool_tasks.work, lambda t, a, e: got.append((t[0], a, e)))
+    pool = Pool(fork_server.context(), 2, pool_tasks.work, lambda t, a, e: got.append((t[0], a, e)))
     pool.run([("raise", 0), ("echo", 1), ("echo", 2)])
     assert ("raise", None, "ValueError: a task that fails") in got and pool.deaths == {}
     assert sorted(a for k, a, e in got if k == "echo") == [1, 2]
@@ -71,7 +71,7 @@ def test_workers_that_die_at_start_answer_every_task_with_why_and_never_hang():
     """Every worker dies before its first task (a broken installation, say): each task still gets
     an answer (its workers died running it, or none could be had), and the pool returns."""
     got = []
-    pool = Pool(executors._context(), 2, pool_tasks.work, lambda t, a, e: got.append((t, a, e)),
+    pool = Pool(fork_server.context(), 2, pool_tasks.work, lambda t, a, e: got.append((t, a, e)),
                 initializer=pool_tasks.die_at_start)
     tasks = [("echo", i) for i in range(5)]
     pool.run(tasks)

@@ -203,7 +203,7 @@ def test_the_index_links_every_run_report_and_shows_the_study(batch_dir):
     links = [x for x in re.findall(r"href='([^']+)'", html) if not x.startswith("#")]  # not the page's own parts
     assert "runs/passing__sedan/report.html" in links
     assert all((d / "out" / link).is_file() for link in links)
-    assert "Study study" in html and "data:image/png;base64" in html
+    assert "Study study" in html and html.count("<svg class='hist'") >= 1 and "mean " in html
 
 
 def test_a_study_is_summarised_as_distributions(batch_dir):

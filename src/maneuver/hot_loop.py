@@ -19,6 +19,7 @@ MODULES = (
     "maneuver.sim.friction",
     "maneuver.sim.wheels",
     "maneuver.sim.physical_load",
+    "maneuver.sim.energy",
     "maneuver.bench.virtual",
     "maneuver.bench.virtual4",
     "maneuver.bench.load_cell",

@@ -69,15 +69,15 @@ def _from_inputs(args) -> _Batch:
 def _prestart(args) -> None:
     """Local workers' server started now: it loads while this process reads and checks the matrix."""
     if args.cluster is None and not args.dry_run and args.workers != 1:
-        from maneuver.regress.executors import prestart
+        from maneuver.regress.fork_server import prestart
 
         prestart()
 
 
 def cmd_regress(args, err, out) -> int:
+    _prestart(args)  # before the batch's own imports: the server loads beside them
     from maneuver.regress import batch as b
 
-    _prestart(args)
     batch = _rerun(args) if args.rerun_failed is not None else _from_inputs(args)
     plan, name, tolerances, workers = batch.plan, batch.name, batch.tolerances, batch.workers
     matrix, mpath, default_out = batch.matrix, batch.matrix_path, batch.default_out

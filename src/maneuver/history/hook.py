@@ -36,11 +36,11 @@ def _when(epoch_s: float) -> datetime:
 def record_run(args, out_dir: Path, out, err, started: float, wall_s: float) -> None:
     """`maneuver run`: the run in out_dir, under the id a batch would give it (the sequence's file
     name, and with --vehicle the vehicle's: coastdown__sedan_1600)."""
-    from maneuver.history.record import RunContext, write_run
-
     tgt = choose(args.no_db, args.db)
     if tgt is None:
         return
+    from maneuver.history.record import RunContext, write_run  # SQLAlchemy: only when there is a database
+
     run_id = args.file.stem + (f"__{Path(args.vehicle).stem}" if args.vehicle else "")
     try:
         result = json.loads((out_dir / "result.json").read_text(encoding="utf-8"))
@@ -63,12 +63,12 @@ def record_batch(args, out_dir: Path, out, err, started: float, matrix=None, mat
     """`maneuver regress`: the batch in out_dir (batch.json, timing.json and each run's result.json),
     into --db, else the matrix's `db` (a path relative to the matrix's folder, or a URL), else the
     default database."""
-    from maneuver.history.record import BatchContext, begin_batch, write_batch_runs
-
     base = Path(matrix_path).parent if matrix_path else None
     tgt = choose(args.no_db, args.db, getattr(matrix, "db", None), base)
     if tgt is None:
         return
+    from maneuver.history.record import BatchContext, begin_batch, write_batch_runs  # only with a database
+
     pk = None
     try:
         batch = json.loads((out_dir / "batch.json").read_text(encoding="utf-8"))

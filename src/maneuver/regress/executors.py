@@ -6,12 +6,12 @@ them back in its own order. A lost worker costs only the runs it had not finishe
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import uuid
 from typing import Callable
 
 from maneuver.errors import Interrupted, ManeuverError
+from maneuver.regress.fork_server import context
 from maneuver.regress.local_pool import Pool
 from maneuver.regress.spec import RunSpec
 from maneuver.regress.worker import outcome, run_spec, stop_requested, warm
@@ -28,29 +28,8 @@ def run_here(specs: list[RunSpec], done: Done) -> None:
             raise Interrupted(stop_requested())
 
 
-def _context():
-    """Workers forked from a server process that has imported what a run needs (a clean interpreter
-    with maneuver loaded, as a warm cluster worker is: no state of this process, no threads), so no
-    worker spends its first second importing; spawned where there is no fork server (Windows)."""
-    if "forkserver" not in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("spawn")
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["maneuver.regress.preload"])
-    return ctx
-
-
-def prestart() -> None:
-    """Start the fork server now, so that its imports overlap with the batch's expansion (this
-    process checks the matrix meanwhile); a batch run in this process only never needs it."""
-    ctx = _context()
-    if ctx.get_start_method() == "forkserver":
-        from multiprocessing import forkserver
-
-        forkserver.ensure_running()
-
-
 def run_local(specs: list[RunSpec], workers: int, done: Done) -> None:
-    """`workers` processes (each a clean interpreter with maneuver imported: _context), each with a
+    """`workers` processes (each a clean interpreter with maneuver imported: fork_server.context), each with a
     pipe of its own (local_pool.py). A worker that dies (killed, out of memory) costs only the run it
     had in hand: that run goes again in a fresh worker, and a run that killed its worker
     MAX_ATTEMPTS times is reported as an error; the other workers carry on."""
@@ -60,7 +39,7 @@ def run_local(specs: list[RunSpec], workers: int, done: Done) -> None:
     def answered(spec: RunSpec, answer, error: str | None) -> None:
         done(answer if error is None else outcome(spec, "error", error))
 
-    Pool(_context(), workers, _run, answered, initializer=warm).run(specs)
+    Pool(context(), workers, _run, answered, initializer=warm).run(specs)
 
 
 def _run(spec: RunSpec) -> dict:

@@ -29,7 +29,7 @@ header.answer.passed{border-color:#17702a}header.answer.failed,header.answer.abo
 header.answer.drifted{border-color:#b00020}.verdict{font-size:1.6em;font-weight:700;margin:.1em 0}
 header.passed .verdict{color:#17702a}header.failed .verdict,header.aborted .verdict,header.error .verdict,
 header.drifted .verdict{color:#b00020}.context,.counts{color:#555;margin:.2em 0}.new{color:#b00020;font-weight:700}
-.drifted{color:#b36b00;font-weight:600}table.drifts td{font-size:.85em}svg.spark{vertical-align:middle}
+.drifted{color:#b36b00;font-weight:600}table.drifts td{font-size:.85em}svg.spark{vertical-align:middle}svg.hist{margin:.4em .4em .4em 0;border:1px solid #ddd}
 nav a{margin-right:1em}"""
 
 
@@ -175,6 +175,39 @@ def _spark(points: list[list]) -> str:
     return (f"<svg class='spark' width='{w}' height='{h}' role='img'><polyline fill='none' stroke='#3182bd' "
             f"stroke-width='1.5' points='{pts}'/><circle cx='{xs[-1]:.1f}' cy='{ys[-1]:.1f}' r='2.5' fill='#e6550d'/>"
             "</svg>")
+
+
+def histogram(name: str, d: dict) -> str:
+    """A study figure's distribution as bars, its mean as a line, no script (an inline SVG; a bar's
+    tooltip gives its bin and count). Written as text, so the same figures give the same bytes."""
+    edges, counts = d["histogram"]["edges"], d["histogram"]["counts"]
+    w, h, left, right, top, bottom = 380, 210, 38, 12, 22, 34
+    pw, ph = w - left - right, h - top - bottom
+    lo, hi = edges[0], edges[-1]
+    if hi == lo:  # every sample the same: one bar, a percent of the value wide
+        half = abs(lo) * 0.01 or 0.01
+        lo, hi = lo - 2 * half, hi + 2 * half
+        bins = [(edges[0] - half, edges[0] + half, counts[0])]
+    else:
+        bins = list(zip(edges[:-1], edges[1:], counts))
+    top_count = max(counts) or 1
+
+    def x(v: float) -> float:
+        return left + (v - lo) / (hi - lo) * pw
+
+    bars = "".join(f"<rect x='{x(a):.1f}' y='{top + ph - c / top_count * ph:.1f}' width='{x(b) - x(a):.1f}' "
+                   f"height='{c / top_count * ph:.1f}' fill='#9ecae1' stroke='#3182bd'><title>{a:.6g} to {b:.6g}: "
+                   f"{c}</title></rect>" for a, b, c in bins)
+    mx = x(d["mean"])
+    axis = (f"<line x1='{left}' y1='{top + ph}' x2='{left + pw}' y2='{top + ph}' stroke='#555'/>"
+            f"<text x='{left}' y='{h - 18}' text-anchor='start'>{lo:.6g}</text>"
+            f"<text x='{left + pw}' y='{h - 18}' text-anchor='end'>{hi:.6g}</text>"
+            f"<text x='{mx:.1f}' y='{h - 4}' text-anchor='middle' fill='#e6550d'>mean {d['mean']:.6g}</text>"
+            f"<text x='{left - 4}' y='{top + 4}' text-anchor='end'>{top_count}</text>"
+            f"<text x='{left - 4}' y='{top + ph}' text-anchor='end'>0</text>")
+    return (f"<svg class='hist' width='{w}' height='{h}' role='img' font-size='10' font-family='sans-serif'>"
+            f"<title>{_e(name)}</title><text x='{w / 2:.0f}' y='13' text-anchor='middle'>{_e(name)}</text>{bars}"
+            f"<line x1='{mx:.1f}' y1='{top}' x2='{mx:.1f}' y2='{top + ph}' stroke='#e6550d'/>{axis}</svg>")
 
 
 def trends(history: dict | None) -> str:

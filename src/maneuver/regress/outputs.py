@@ -14,7 +14,7 @@ import numpy as np
 from maneuver.params.overrides import short_name
 from maneuver.regress import index as ix
 from maneuver.regress.figures import describe, numeric
-from maneuver.report.html import _e, _num, _png, _table
+from maneuver.report.html import _e, _num, _table
 
 SCHEMA = "maneuver.batch/1"
 # worst first: the batch's exit code is the worst run's
@@ -149,27 +149,9 @@ def junit_batch(out: Path, batch: dict) -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def _histogram(plt, name: str, d: dict) -> str:
-    fig, ax = plt.subplots(figsize=(4.2, 2.4))
-    edges, counts = d["histogram"]["edges"], d["histogram"]["counts"]
-    if len(edges) > 2 or edges[0] != edges[-1]:
-        ax.stairs(counts, edges, fill=True, color="#9ecae1", edgecolor="#3182bd")
-    else:
-        ax.bar([edges[0]], counts, width=abs(edges[0]) * 0.01 or 0.01, color="#9ecae1")
-    ax.axvline(d["mean"], color="#e6550d", linewidth=1.0)
-    ax.set_title(name, fontsize=8)
-    ax.tick_params(labelsize=7)
-    return _png(fig)
-
-
 def index_html(batch: dict, out: Path | None = None, context: dict | None = None, history: dict | None = None) -> str:
     """The morning page (regress/index.py): `out` the batch folder (the runs' check names), `context`
     the date, software version and host, `history` what the results database knows of earlier nights."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     parts = [ix.header(batch, context), ix.attention(batch, out, history), ix.trends(history)]
     parts += _baseline_html(batch.get("baseline"))
     for st in batch["studies"]:
@@ -182,7 +164,7 @@ def index_html(batch: dict, out: Path | None = None, context: dict | None = None
                                                                                "min", "max")] for k, d in moving.items()]))
         shown = [k for k in moving if k.startswith("parameter/") or "/fit/" in k or "/statistics/" in k
                  or "rmsse" in k][:12]
-        parts += [_histogram(plt, k, moving[k]) for k in shown]
+        parts += [ix.histogram(k, moving[k]) for k in shown]
     parts += [ix.not_applicable(batch), ix.runs_table(batch, summary_rows(batch["runs"]))]
     return ix.page(batch, parts)
 

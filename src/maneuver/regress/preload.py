@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 
 MODULES = ("maneuver.plan", "maneuver.session", "maneuver.report.reports", "maneuver.report.html",
-           "maneuver.report.junit", "maneuver.bench.virtual", "maneuver.bench.load_cell", "scipy.integrate")
+           "maneuver.report.junit", "maneuver.bench.virtual", "maneuver.bench.load_cell", "scipy.optimize")
 
 
 def warm() -> None:

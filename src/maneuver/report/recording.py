@@ -8,12 +8,25 @@ from __future__ import annotations
 
 import csv
 import io
+import operator
 from pathlib import Path
 
 from maneuver.model.signals import RECORDED
 from maneuver.record.signals import Signals
 
 FLUSH_EVERY_S = 1.0  # at most a second of samples is ever unwritten (a run killed with SIGKILL)
+# the decimals of RECORDED's columns
+_ROW = "%.3f,%.5f,%.5f,%.3f,%.3f,%.6f,%s,%.5f,%.3f,%.3f,%.3f,%.1f"
+
+
+def _tuple_of(attrs: list[str]):
+    """A reader of these (dotted) attributes of the signals, always as a tuple."""
+    if len(attrs) > 1:
+        return operator.attrgetter(*attrs)
+    if attrs:
+        one = operator.attrgetter(attrs[0])
+        return lambda sig: (one(sig),)
+    return lambda sig: ()
 
 
 class CsvRecorder:
@@ -22,9 +35,14 @@ class CsvRecorder:
         self.path = path
         self._f: io.TextIOWrapper | None = open(path, "w", encoding="utf-8", newline="\n")
         self._f.write(",".join(col for col, _, _ in RECORDED + extra) + "\n")
-        self._extra = [(attr, 3.6 if unit == "km/h" else 1.0) for _, attr, unit in extra if "." not in attr]
+        plain = [(attr, unit) for _, attr, unit in extra if "." not in attr]
+        self._extra = _tuple_of([attr for attr, _ in plain])
+        self._extra_k = [3.6 if unit == "km/h" else 1.0 for _, unit in plain]
         # the energy ledgers' components: "ledger slot.component", cumulative J written in kJ
-        self._ledgers = [tuple(attr.split(".")) for _, attr, _ in extra if "." in attr]
+        ledgers = [attr for _, attr, _ in extra if "." in attr]
+        self._ledgers = _tuple_of(ledgers)
+        # one format for the whole row (a % of one tuple costs about half the f-string's pieces)
+        self._fmt = _ROW + ",%.5f" * len(plain) + ",%.3f" * len(ledgers) + "\n"
         self.rows = 0
         self._flushed_t = 0.0
 
@@ -34,14 +52,11 @@ class CsvRecorder:
         if f is None:
             return
         t = sig.t_s
-        f.write(f"{t:.3f},{sig.speed_mps * 3.6:.5f},{sig.set_speed_mps * 3.6:.5f},{sig.force_N:.3f},"
-                f"{sig.load_cell_N:.3f},{sig.accel_mps2:.6f},{sig.gear},{sig.target_speed_mps * 3.6:.5f},"
-                f"{sig.pedal * 100:.3f},{sig.brake * 100:.3f},{sig.clutch * 100:.3f},{sig.engine_rpm:.1f}")
-        for attr, k in self._extra:
-            f.write(f",{getattr(sig, attr) * k:.5f}")
-        for slot, part in self._ledgers:
-            f.write(f",{getattr(getattr(sig, slot), part) / 1000.0 + 0.0:.3f}")
-        f.write("\n")
+        f.write(self._fmt % ((t, sig.speed_mps * 3.6, sig.set_speed_mps * 3.6, sig.force_N, sig.load_cell_N,
+                              sig.accel_mps2, sig.gear, sig.target_speed_mps * 3.6, sig.pedal * 100, sig.brake * 100,
+                              sig.clutch * 100, sig.engine_rpm)
+                             + tuple([v * k for v, k in zip(self._extra(sig), self._extra_k)])
+                             + tuple([v / 1000.0 + 0.0 for v in self._ledgers(sig)])))
         self.rows += 1
         if t - self._flushed_t >= FLUSH_EVERY_S:
             f.flush()

@@ -26,7 +26,7 @@ from maneuver.report.html.data import RunFolder
 from maneuver.report.html.details import criteria_table, details_section, wheels_chart
 from maneuver.report.html.energy import energy_section
 from maneuver.report.html.findings import answer, events_section, failures
-from maneuver.report.html.markup import _CSS, _e, _num, _png, _table, _verdict  # noqa: F401 (the batch index's)
+from maneuver.report.html.markup import _CSS, _e, _num, _table, _verdict  # noqa: F401 (the batch index's)
 from maneuver.report.html.procedures import calibration_points, procedure_figures, shift_figures, shift_list
 from maneuver.report.html.traces import trace_figures, window_lists
 

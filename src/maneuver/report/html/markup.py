@@ -3,9 +3,7 @@ verdicts, tables, the base style."""
 
 from __future__ import annotations
 
-import base64
 import html
-import io
 
 _CSS = """body{font-family:system-ui,sans-serif;margin:2em;max-width:1150px;color:#222}
 table{border-collapse:collapse;margin:.6em 0 1.2em}td,th{border:1px solid #ccc;padding:.25em .6em;font-size:.9em}
@@ -31,17 +29,6 @@ def _table(head: list[str], rows: list[list[str]], cls: str = "") -> str:
     out = [f"<table{attr}><tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>"]
     out += ["<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows]
     return "".join(out) + "</table>"
-
-
-def _png(fig) -> str:
-    """A matplotlib figure as an embedded PNG (the batch index's plots; report.html draws its own)."""
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    return f'<img alt="plot" src="data:image/png;base64,{base64.b64encode(buf.getvalue()).decode()}">'
 
 
 def pct(x, fmt: str = "+.2f") -> str:
