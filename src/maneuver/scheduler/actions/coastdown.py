@@ -26,16 +26,21 @@ class BandTimer:
 
     def observe(self, v: float, t: float) -> bool:
         """-> True once the last edge is crossed."""
-        thr = self.thresholds
         i = self.i
-        while i < len(thr) and v <= thr[i]:
+        thr = self.thresholds
+        n = len(thr)
+        if i < n and v > thr[i]:  # most steps: no edge crossed
+            self._v_prev = v
+            self._t_prev = t
+            return False
+        while i < n and v <= thr[i]:
             vp = self._v_prev
             frac = (vp - thr[i]) / (vp - v) if vp > v else 1.0
             self.crossings[i] = self._t_prev + frac * (t - self._t_prev)
             i += 1
         self.i = i
         self._v_prev, self._t_prev = v, t
-        return i == len(thr)
+        return i == n
 
     def band_times(self) -> list[float | None]:
         c = self.crossings
