@@ -13,6 +13,7 @@ from maneuver.cycles import parse_csv
 from maneuver.dsl.parser import parse
 from maneuver.errors import ConfigFileError, SourceError, SourceErrors, Span
 from maneuver.params.vehicle import load_vehicle
+from maneuver.plan import check_sequence
 from maneuver.regress import batch as b
 from maneuver.regress.matrix import load_matrix
 from maneuver.sim import road_profile
@@ -144,3 +145,48 @@ def _expand_first(path: Path) -> list[str]:
     """The runs of the first group alone."""
     m, text = load_matrix(path)
     return b.expand(m.model_copy(update={"runs": m.runs[:1]}), path.parent, str(path), text, lab=_lab()).order
+
+
+def test_a_fifo_a_folder_and_a_huge_file_are_refused_without_reading_them(tmp_path):
+    """A FIFO would block a reader for ever and a huge file cost its size in memory: each is refused
+    at once, located, for a sequence and for the files a sequence names."""
+    import os
+    import time
+
+    from maneuver.limits import MAX_SEQUENCE_BYTES, MAX_TABLE_BYTES
+
+    os.mkfifo(tmp_path / "fifo.mnv")
+    (tmp_path / "folder.mnv").mkdir()
+    with open(tmp_path / "huge.mnv", "wb") as f:  # sparse: 1 GB that costs nothing until read
+        f.truncate(1 << 30)
+    t0 = time.monotonic()
+    out = {}
+    for name in ("fifo.mnv", "folder.mnv", "huge.mnv"):
+        with pytest.raises((SourceError, SourceErrors)) as e:
+            check_sequence(tmp_path / name)
+        out[name] = e.value.render()
+    assert "1:1: error" in out["fifo.mnv"] and "not a regular file" in out["fifo.mnv"]
+    assert "1:1: error" in out["folder.mnv"] and "not found" not in out["folder.mnv"]
+    assert f"the file has {1 << 30} bytes: at most {MAX_SEQUENCE_BYTES} are read" in out["huge.mnv"]
+    os.mkfifo(tmp_path / "trace.csv")
+    seq = tmp_path / "s.mnv"
+    seq.write_text(f'vehicle "{VEH / "compact_1l0_mt.toml"}"\nbench single_roller_2wd\nstep a:\n'
+                   '    drive cycle "trace.csv"\n')
+    with pytest.raises((SourceError, SourceErrors)) as e:
+        check_sequence(seq)
+    assert "trace.csv is not a regular file (a FIFO, a socket or a device)" in e.value.render()
+    with open(tmp_path / "big.csv", "wb") as f:
+        f.truncate(MAX_TABLE_BYTES + 1)
+    seq.write_text(seq.read_text().replace("trace.csv", "big.csv"))
+    with pytest.raises((SourceError, SourceErrors)) as e:
+        check_sequence(seq)
+    assert f"at most {MAX_TABLE_BYTES} are read (limit MAX_TABLE_BYTES)" in e.value.render()
+    assert time.monotonic() - t0 < 60  # nothing waited for a writer (a hang would never get here)
+
+
+def test_invalid_utf8_is_located_at_its_line_and_column(tmp_path):
+    p = tmp_path / "bad.mnv"
+    p.write_bytes(b'sequence "x"\n\nstep a:\n    wait 1 s  # caf\xe9\n')
+    with pytest.raises((SourceError, SourceErrors)) as e:
+        check_sequence(p)
+    assert e.value.render().startswith(f"{p}:4:20: error: cannot read the file: not UTF-8 text: byte 0xe9")

@@ -206,6 +206,22 @@ def test_the_index_links_every_run_report_and_shows_the_study(batch_dir):
     assert "Study study" in html and html.count("<svg class='hist'") >= 1 and "mean " in html
 
 
+def test_a_study_histogram_is_an_svg_of_its_bins_with_the_mean_and_escaped_names():
+    from maneuver.regress.index import histogram
+    from maneuver.regress.outputs import distribution
+
+    d = distribution([1.0, 2.0, 2.0, 3.0, 5.0])
+    svg = histogram("parameter/<script>", d)
+    assert svg.startswith("<svg class='hist'") and svg.endswith("</svg>") and "<script>" not in svg
+    tips = re.findall(r"<title>([-\d.e+]+) to ([-\d.e+]+): (\d+)</title>", svg)
+    assert len(tips) == len(d["histogram"]["counts"]) and sum(int(c) for *_, c in tips) == 5
+    assert float(tips[0][0]) == 1.0 and float(tips[-1][1]) == 5.0
+    assert f"mean {d['mean']:.6g}" in svg
+    same = histogram("f0", distribution([7.0, 7.0, 7.0]))  # no spread: one bar of all three
+    assert re.findall(r": (\d+)</title>", same) == ["3"] and "nan" not in same
+    assert histogram("x", d) == histogram("x", d)  # text, the same bytes each time
+
+
 def test_a_study_is_summarised_as_distributions(batch_dir):
     d, _ = batch_dir
     batch = json.loads((d / "out" / "batch.json").read_text())

@@ -151,6 +151,36 @@ def test_a_matrix_names_files_only_inside_its_project(project, outside, tmp_path
     assert "does not end in .mnv" in render(e.value) and SECRET not in render(e.value)
 
 
+@pytest.mark.parametrize("pattern", ["{outside}/*.mnv", "../outside/*", "*/../../outside/c*", "seqs/../../outside/*"])
+def test_a_matrix_pattern_lists_nothing_outside_and_names_nothing_found_there(project, outside, tmp_path, pattern):
+    from maneuver.regress.matrix import load_matrix
+
+    shutil.copy(ROOT / "sequences" / "coastdown.mnv", outside / "hidden_name_42.mnv")
+    (project / "seqs" / "a.mnv").write_text('sequence "a"\n' + BODY)
+    matrix = project / "regress.toml"
+    matrix.write_text(f'name = "m"\n\n[[runs]]\nsequences = ["{pattern.format(outside=outside)}"]\n')
+    m, text = load_matrix(matrix)
+    with pytest.raises(Exception) as e:
+        b.expand(m, project, str(matrix), text)
+    message = render(e.value)
+    assert message.startswith(f"{matrix}:4:") and "pattern" in message
+    assert "hidden_name_42" not in message and "car.toml" not in message and "secret" not in message
+
+
+def test_a_pattern_through_a_link_inside_names_the_pattern_not_the_file(project, outside):
+    from maneuver.regress.matrix import load_matrix
+
+    shutil.copy(ROOT / "sequences" / "coastdown.mnv", outside / "hidden_name_42.mnv")
+    (project / "seqs" / "link.mnv").symlink_to(outside / "hidden_name_42.mnv")
+    matrix = project / "regress.toml"
+    matrix.write_text('name = "m"\n\n[[runs]]\nsequences = ["seqs/*.mnv"]\n')
+    m, text = load_matrix(matrix)
+    with pytest.raises(Exception) as e:
+        b.expand(m, project, str(matrix), text)
+    message = render(e.value)
+    assert "matches a file outside the allowed folders" in message and "hidden_name_42" not in message
+
+
 # ---- 2. safety is the lab's ----------------------------------------------------------------------
 def loose_can_bench(folder: Path) -> Path:
     """A sequence's own bench file: a real interface, a 400 km/h limit, a safety stop at 399."""

@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from maneuver.limits import MAX_ERRORS_SHOWN
+from maneuver.limits import MAX_ERRORS_SHOWN, MAX_FILE_BYTES, Unreadable, read_text
 
 
 class ManeuverError(Exception):
@@ -232,12 +232,16 @@ def render(e: BaseException) -> str:
     return f"error: {e}"
 
 
-def read_user_file(path, what: str) -> str:
-    """A file a user names (vehicle, bench, trace, road profile), or a located ConfigFileError."""
-    p = Path(path)
+def read_user_file(path, what: str, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """A file a user names (vehicle, bench, trace, road profile), read no further than its limit, or a
+    located ConfigFileError (its line is not echoed: it may not be text)."""
     try:
-        return p.read_text(encoding="utf-8-sig")  # a byte-order mark at the start is no character of the file
+        return read_text(path, max_bytes)
     except FileNotFoundError:
         raise ConfigFileError(str(path), Span(1, 1, 1), f"{what} file not found", source="") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigFileError(str(path), Span(1, 1, 1), f"cannot read the {what} file: {e}", source="") from None
+    except Unreadable as e:
+        raise ConfigFileError(str(path), Span(e.line, e.column, 1), f"cannot read the {what} file: {e}",
+                              source="") from None
+    except OSError as e:
+        raise ConfigFileError(str(path), Span(1, 1, 1), f"cannot read the {what} file: {e.strerror or e}",
+                              source="") from None

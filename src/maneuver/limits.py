@@ -7,6 +7,9 @@ Up to the limits, every parse takes well under a second.
 
 from __future__ import annotations
 
+import os
+import stat
+
 # the sizes keep every parse under a second on the slowest reader (lark's, for sequences)
 MAX_SEQUENCE_BYTES = 100_000  # a sequence (.mnv): some 4,000 lines; the shipped ones have under 100
 MAX_FILE_BYTES = 500_000  # a vehicle, bench, calibration or matrix file (TOML); the shipped ones: under 10 KB
@@ -54,3 +57,36 @@ def oversize(text: str, max_bytes: int) -> tuple[int, int, int, str] | None:
 
 def _name(value: int) -> str:
     return next((k for k, (v, _) in LIMITS.items() if v == value and k.endswith("BYTES")), "MAX_FILE_BYTES")
+
+
+class Unreadable(Exception):
+    """Why a file cannot be read as text, and where: `line`, `column` (1-based) and the message."""
+
+    def __init__(self, message: str, line: int = 1, column: int = 1):
+        super().__init__(message)
+        self.line, self.column = line, column
+
+
+def read_text(path, max_bytes: int) -> str:
+    """A file's text (UTF-8, a byte-order mark dropped), never more than `max_bytes` of it read: a
+    file that is larger, not a regular file (a FIFO would block, a device never end), or not UTF-8
+    raises Unreadable, an invalid byte at its line and column. FileNotFoundError passes through."""
+    # O_NONBLOCK: opening a FIFO does not wait for a writer; the check below then refuses it
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, a socket or a device)"
+            raise Unreadable(f"it is {kind}: only a regular file is read")
+        data = f.read(max_bytes + 1)
+    if len(data) > max_bytes:  # (a file that grew since its size was taken has more than the limit)
+        size = f"{st.st_size}" if st.st_size > max_bytes else f"more than {max_bytes}"
+        raise Unreadable(f"the file has {size} bytes: at most {max_bytes} are read (limit {_name(max_bytes)})")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        start = data.rfind(b"\n", 0, e.start) + 1
+        column = len(data[start:e.start].decode("utf-8", "replace")) + 1
+        raise Unreadable(f"not UTF-8 text: byte 0x{data[e.start]:02x} at byte {e.start} ({e.reason})", line,
+                         column) from None

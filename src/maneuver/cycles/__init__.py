@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from maneuver import tabular
 from maneuver.errors import ConfigFileError, Span, read_user_file
+from maneuver.limits import MAX_TABLE_BYTES
 from maneuver.units import KMH, MPH
 
 if TYPE_CHECKING:  # numpy is imported when a trace is read: checking a coastdown reads none
@@ -93,7 +94,7 @@ def shipped(name: str) -> Trace:
 
 
 def load(path: str | Path) -> Trace:
-    return parse_csv(read_user_file(path, "trace"), str(path), Path(path).stem)
+    return parse_csv(read_user_file(path, "trace", MAX_TABLE_BYTES), str(path), Path(path).stem)
 
 
 def parse_csv(text: str, path: str, name: str) -> Trace:

@@ -16,7 +16,7 @@ from maneuver.dsl.grammar import IndentError, parser
 from maneuver.dsl.syntax import syntax_error
 from maneuver.dsl.transformer import SemanticError, ToModel
 from maneuver.errors import SequenceSemanticError, SequenceSyntaxError, Span
-from maneuver.limits import MAX_ARRAY_ITEMS, MAX_SEQUENCE_BYTES, MAX_STEPS, oversize
+from maneuver.limits import MAX_ARRAY_ITEMS, MAX_SEQUENCE_BYTES, MAX_STEPS, Unreadable, oversize, read_text
 from maneuver.model import sequence as m
 
 _HEADER_WORDS = {"name": "sequence", "control": "control", "calibration": "calibration", "record_rate": "record at",
@@ -106,11 +106,14 @@ def _within_limits(path: str, text: str, blocks: dict[str, list]) -> None:
 def read_source(path: str | Path) -> str:
     """A sequence file's text, or a located SequenceSyntaxError."""
     try:
-        return Path(path).read_text(encoding="utf-8-sig")
+        return read_text(path, MAX_SEQUENCE_BYTES)
     except FileNotFoundError:
         raise SequenceSyntaxError(str(path), Span(1, 1, 1), "no such file", source="") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise SequenceSyntaxError(str(path), Span(1, 1, 1), f"cannot read the file: {e}", source="") from None
+    except Unreadable as e:
+        raise SequenceSyntaxError(str(path), Span(e.line, e.column, 1), f"cannot read the file: {e}", source="") from None
+    except OSError as e:
+        raise SequenceSyntaxError(str(path), Span(1, 1, 1), f"cannot read the file: {e.strerror or e}",
+                                  source="") from None
 
 
 def parse_file(path: str | Path) -> m.Sequence:

@@ -17,6 +17,7 @@ from lsprotocol import types as lsp
 from pygls import uris
 
 from maneuver.lang.tokens import pattern
+from maneuver.limits import MAX_SEQUENCE_BYTES, Unreadable, read_text
 
 #: the keywords that define a name at the start of a line
 DEFINING = ("step", "procedure", "param")
@@ -25,14 +26,15 @@ USE = "use"
 Reader = Callable[[Path], "str | None"]
 
 
-def _read_disk(path: Path) -> str | None:
+def read_disk(path: Path) -> str | None:
+    """A library file as on disk, within a sequence's limit; None if it cannot be (a FIFO, too large)."""
     try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
+        return read_text(path, MAX_SEQUENCE_BYTES)
+    except (OSError, Unreadable):
         return None
 
 
-def definition(text: str, line: int, character: int, path: Path, read: Reader = _read_disk) -> list[lsp.Location]:
+def definition(text: str, line: int, character: int, path: Path, read: Reader = read_disk) -> list[lsp.Location]:
     """Where what is at a 0-based line and character (code points) is defined; [] if nowhere."""
     lines = text.split("\n")
     if not 0 <= line < len(lines):
@@ -53,7 +55,7 @@ def definition(text: str, line: int, character: int, path: Path, read: Reader = 
     return []
 
 
-def defined(text: str, path: Path, keyword: str, read: Reader = _read_disk) -> list[tuple[str, Path, int]]:
+def defined(text: str, path: Path, keyword: str, read: Reader = read_disk) -> list[tuple[str, Path, int]]:
     """Every name a `keyword` line defines (`procedure`, `param`) in this file and the files it
     uses: (name, file, 0-based line)."""
     out = []

@@ -21,7 +21,7 @@ from pygls.lsp.server import LanguageServer
 from maneuver import __version__
 from maneuver.errors import ManeuverError
 from maneuver.lang.complete import completions
-from maneuver.lang.define import definition
+from maneuver.lang.define import definition, read_disk
 from maneuver.lang.diagnose import diagnostics
 from maneuver.lang.fmt import format_text
 from maneuver.lang.hover import hover
@@ -56,10 +56,7 @@ class MnvServer(LanguageServer):
         doc = self.workspace.text_documents.get(uris.from_fs_path(str(path)) or "")
         if doc is not None:
             return doc.source
-        try:
-            return path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
-            return None
+        return read_disk(path)
 
     @staticmethod
     def _to_client(doc, diag: lsp.Diagnostic) -> lsp.Diagnostic:

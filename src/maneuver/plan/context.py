@@ -23,7 +23,7 @@ from maneuver.model.signals import FIGURES, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.lab import Lab, Limits
 from maneuver.params.vehicle import Vehicle
-from maneuver.plan.files import OutsideRoots, Roots, gate, is_file, missing_hint, shown
+from maneuver.plan.files import OutsideRoots, Roots, gate, missing_hint, not_a_file, shown
 from maneuver.sim import road_profile
 
 T = TypeVar("T")
@@ -253,9 +253,13 @@ class Context:
         except OutsideRoots as e:
             self.error(span, str(e), "give the folder with --allow-path DIR, or put the file in the project")
             return None
-        if not is_file(path):
+        problem = not_a_file(path)
+        if problem == "not found":
             self.error(span, f"{what} not found: {shown(path)}",
                        missing_hint(path, "paths are relative to the sequence file's folder"))
+            return None
+        if problem is not None:
+            self.error(span, f"{what} {shown(path)} is {problem}: only a regular file is read")
             return None
         return path
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import difflib
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,6 +38,18 @@ def is_file(path: str | Path) -> bool:
         return Path(path).is_file()
     except (OSError, ValueError):
         return False
+
+
+def not_a_file(path: str | Path) -> str | None:
+    """None for a regular file; else what it is instead, for the message: 'not found', or a folder
+    or a FIFO, a socket or a device (which a reader must not open: a FIFO would block it)."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return "not found"
+    if stat.S_ISREG(mode):
+        return None
+    return "a folder, not a file" if stat.S_ISDIR(mode) else "not a regular file (a FIFO, a socket or a device)"
 
 
 def _resolved(path: str | Path) -> Path:

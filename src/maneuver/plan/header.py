@@ -16,7 +16,7 @@ from maneuver.params.lab import load_limits, tighten
 from maneuver.params.tomlfile import locate
 from maneuver.params.vehicle import ROTATING_SHARE_ESTIMATE, Vehicle, load_vehicle
 from maneuver.plan.context import Context
-from maneuver.plan.files import OutsideRoots, Roots, gate, is_file, missing_hint, shown
+from maneuver.plan.files import OutsideRoots, Roots, gate, is_file, missing_hint, not_a_file, shown
 from maneuver.procedures import calibration as calibration_file
 from maneuver.sim.roadload import Coefficients
 
@@ -141,8 +141,10 @@ def _bench_file(c: Context, ref: str, overridden: bool) -> BenchParams:
     if not overridden:  # a path as the sequence writes it, a name as the file it names
         named = path == c.base / ref
         path = gate(ref if named else path, c.base if named else Path(), Roots.benches(c.lab.benches), "bench file")
-    if not is_file(path):
-        raise PluginNotFound(f"bench file not found: {shown(path)}")
+    problem = not_a_file(path)
+    if problem is not None:
+        raise PluginNotFound(f"bench file not found: {shown(path)}" if problem == "not found"
+                             else f"bench file {shown(path)} is {problem}: only a regular file is read")
     params = load_bench(path)
     kind = bench_kind(params.kind)  # an unknown kind: PluginNotFound, reported at the bench line
     c.capabilities = kind.capabilities

@@ -98,9 +98,12 @@ class Library:
         if self._key(str(target)).suffix != ".mnv":  # a link named .mnv to a file of another kind
             return self.error(use.span, f"a used file is a .mnv file of procedures, not what '{use.path}' "
                                         "links to", where=here)
-        if not files.is_file(target):
+        problem = files.not_a_file(target)
+        if problem == "not found":
             return self.error(use.span, f"used file not found: {shown}", files.missing_hint(
                 target, "paths are relative to the folder of the file that uses them"), where=here)
+        if problem is not None:
+            return self.error(use.span, f"used file {shown} is {problem}: only a regular file is read", where=here)
         key = self._key(str(target))
         keys = [k for k, _ in chain]
         if key in keys:

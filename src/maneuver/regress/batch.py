@@ -79,8 +79,11 @@ def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = Non
     for p in patterns:
         full = p if Path(p).is_absolute() else str(base / p)
         # absolute: a Dask worker or a rerun may start in another folder
+        magic = glob.has_magic(full)
+        if magic and roots is not None:
+            _glob_stays_inside(full, p, roots, what, lambda m, p=p: where(m, p) if where is not None else BatchError(m))
         hits = [str(Path(h).resolve()) for h in
-                (sorted(glob.glob(full)) if glob.has_magic(full) else ([full] if Path(full).exists() else []))]
+                (sorted(glob.glob(full)) if magic else ([full] if Path(full).exists() else []))]
         if not hits:
             message = f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else "")
             raise (where(message, p) if where is not None else BatchError(message))
@@ -88,11 +91,30 @@ def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = Non
             try:
                 gate(h, Path(), roots, what)
             except OutsideRoots as e:
+                if magic:  # (a link inside the folder): the message names no file the matrix did not name
+                    message = f"{what} pattern '{p}' matches a file outside the allowed folders: {roots.rule}"
+                    raise (where(message, p) if where is not None else BatchError(message)) from None
                 raise (where or BatchError)(str(e).replace(f"'{h}'", f"'{p}'", 1)) from None
             if not h.endswith(suffix):  # any other file would be read as one, and its lines quoted
                 raise (where or BatchError)(f"{what} '{h}' does not end in {suffix}")
         out += [h for h in hits if h not in out]
     return out
+
+
+def _glob_stays_inside(full: str, p: str, roots: Roots, what: str, err: Callable[[str], Exception]) -> None:
+    """A matrix's pattern is listed only inside the allowed folders: its folder before the first
+    wildcard lies in them, and it does not go up ('..') after one. Else an error naming the pattern
+    alone, before any folder outside is read (so nothing outside is listed, named or told to exist)."""
+    parts = Path(full).parts
+    k = next(i for i, x in enumerate(parts) if glob.has_magic(x))
+    if ".." in parts[k:]:
+        raise err(f"{what} pattern '{p}' goes up ('..') after a wildcard: name the folder before the wildcard")
+    try:
+        folder = Path(*parts[:k]).resolve()
+    except (OSError, RuntimeError, ValueError):
+        folder = Path(*parts[:k]).absolute()
+    if not roots.holds(folder):
+        raise err(f"{what} pattern '{p}' lists a folder outside the allowed folders: {roots.rule}")
 
 
 def _run_id(stem: str, source: str) -> str:

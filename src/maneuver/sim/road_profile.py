@@ -13,6 +13,7 @@ from pathlib import Path
 
 from maneuver import tabular
 from maneuver.errors import ConfigFileError, Span, read_user_file
+from maneuver.limits import MAX_TABLE_BYTES
 from maneuver.sim.tyre import SURFACES
 
 COLUMNS = ("distance_m", "grade_pct", "bend_radius_m", "surface")
@@ -32,7 +33,7 @@ class RoadProfile:
 
 def load(path: str | Path) -> RoadProfile:
     p = Path(path)
-    text = read_user_file(p, "road profile")
+    text = read_user_file(p, "road profile", MAX_TABLE_BYTES)
     rows = tabular.rows(text, str(p))
     col = _columns([r for _, r in rows[:1]], str(p), text)
     d, g, b, s = [], [], [], []
