@@ -17,7 +17,7 @@ import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from maneuver.regress import executors
+from maneuver.regress import fork_server
 from maneuver.regress.local_pool import Pool
 
 
@@ -30,7 +30,7 @@ def _kill_later(pid: int, after_s: float) -> None:
 
 
 def executor(n: int, wait_s: float) -> str:
-    pool = ProcessPoolExecutor(1, mp_context=executors._context())
+    pool = ProcessPoolExecutor(1, mp_context=fork_server.context())
     pool.submit(int, 0).result()  # its worker is up
     f = pool.submit(answer, n)
     _kill_later(next(iter(pool._processes)), 1.0)
@@ -45,7 +45,7 @@ def executor(n: int, wait_s: float) -> str:
 
 def local_pool(n: int, wait_s: float) -> str:
     got: list = []
-    pool = Pool(executors._context(), 1, answer, lambda t, a, e: got.append((a, e)))
+    pool = Pool(fork_server.context(), 1, answer, lambda t, a, e: got.append((a, e)))
     killer = threading.Thread(target=lambda: (time.sleep(0.5), _kill_later(pool.workers[0].proc.pid, 0.5)))
     killer.start()
     t0 = time.monotonic()

@@ -187,7 +187,7 @@ def histogram(name: str, d: dict) -> str:
     if hi == lo:  # every sample the same: one bar, a percent of the value wide
         half = abs(lo) * 0.01 or 0.01
         lo, hi = lo - 2 * half, hi + 2 * half
-        bins = [(edges[0] - half, edges[0] + half, counts[0])]
+        bins = [(edges[0] - half, edges[0] + half, sum(counts))]  # (edges rounded together: all in one bar)
     else:
         bins = list(zip(edges[:-1], edges[1:], counts))
     top_count = max(counts) or 1

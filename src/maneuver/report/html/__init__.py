@@ -30,7 +30,7 @@ from maneuver.report.html.markup import _CSS, _e, _num, _table, _verdict  # noqa
 from maneuver.report.html.procedures import calibration_points, procedure_figures, shift_figures, shift_list
 from maneuver.report.html.traces import trace_figures, window_lists
 
-__all__ = ["html_report", "_CSS", "_e", "_num", "_png", "_table", "_verdict"]
+__all__ = ["html_report", "_CSS", "_e", "_num", "_table", "_verdict"]
 
 _PAGE_CSS = """header.answer{border-left:.5em solid #777;padding:.2em 1em;margin-bottom:1.2em;background:#fafafa}
 header.answer.passed{border-color:#17702a}header.answer.failed,header.answer.aborted{border-color:#b00020}
