@@ -9,9 +9,10 @@
    CPU time of the runner's thread: runner, adapter, encoding, decoding, the bus) apart from the
    peer's (the CPU time of its thread), and the wall time per step. The car stands on the rollers as
    `maneuver run` puts it there, so the driver robot's frames go over the bus too.
-2. `process`: the same coastdown with the peer in another process (`maneuver dyno-sim`) on
-   udp_multicast, unpaced, as `maneuver run --no-realtime` drives a bench: real-time factor, the
-   host process's CPU per step, and the wall per step.
+2. `process`: the same coastdown with the peer in another process (`maneuver dyno-sim`), unpaced, as
+   `maneuver run --no-realtime` drives a bench, once on python-can's udp_multicast and once on
+   maneuver's unix_dgram (bench/unix_bus.py): real-time factor, the host process's CPU per step, the
+   peer process's, and the wall per step.
 3. `paced`: the real-time pacer at 100 Hz and 1 kHz: a bare loop paced for 10 s each, and the
    sedan's coastdown start paced at 1 kHz through the runner, with their lateness statistics.
 
@@ -177,11 +178,17 @@ def over_can() -> None:
           f"(frames {bench.frames})", flush=True)
 
 
-def _udp_bench(folder: Path) -> Path:
-    """can_2wd on a multicast group of its own; watchdogs wide enough for a loaded machine (the
-    benchmark measures speed, tests/test_can.py the watchdogs)."""
-    group = f"239.76.{random.randrange(1, 250)}.{random.randrange(1, 250)}"
-    text = Path(resolve_bench("can_2wd")).read_text().replace('channel = "239.74.163.2"', f'channel = "{group}"')
+def _bench_on(folder: Path, interface: str) -> Path:
+    """can_2wd on a bus of its own: udp_multicast on a group of its own, or unix_dgram in a folder of
+    its own; watchdogs wide enough for a loaded machine (the benchmark measures speed,
+    tests/test_can.py the watchdogs)."""
+    text = Path(resolve_bench("can_2wd")).read_text()
+    if interface == "udp_multicast":
+        group = f"239.76.{random.randrange(1, 250)}.{random.randrange(1, 250)}"
+        text = text.replace('channel = "239.74.163.2"', f'channel = "{group}"')
+    else:
+        text = text.replace('interface = "udp_multicast"', f'interface = "{interface}"')
+        text = text.replace('channel = "239.74.163.2"', f'channel = "{folder / "bus"}"')
     text = text.replace("watchdog_ms = 50.0", "watchdog_ms = 500.0").replace("host_timeout_ms = 100.0",
                                                                               "host_timeout_ms = 1000.0")
     p = folder / "bench.toml"
@@ -189,28 +196,46 @@ def _udp_bench(folder: Path) -> Path:
     return p
 
 
-def between_processes() -> None:
-    with tempfile.TemporaryDirectory() as d:
-        bench_file = _udp_bench(Path(d))
-        peer = subprocess.Popen([sys.executable, "-m", "maneuver", "dyno-sim", "--bench", str(bench_file),
-                                 "--vehicle", str(ROOT / "vehicles" / "sedan_1600.toml"), "--idle-exit", "5"],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            peer.stdout.readline()  # its bus is open
-            plan = check_sequence(COASTDOWN, bench=str(bench_file))
-            metered = _Metered(open_bus(plan.bench.can))
-            runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan, metered))
-            c0, t0 = time.process_time(), time.perf_counter()
-            res = runner.run()
-            wall, host = time.perf_counter() - t0, time.process_time() - c0
-            metered.shutdown()
-        finally:
-            peer.kill()
-            peer.wait(5)
-    steps = runner.k
-    print(f"coastdown over CAN (udp_multicast, peer in another process, unpaced): {res.verdict}{_why(res)}, "
-          f"{res.duration_s:.1f} s simulated in {wall:.1f} s ({res.duration_s / wall:.0f}x real time); per step: "
-          f"{_per_step(host, metered, steps)}, {wall / steps * 1e6:.0f} us wall", flush=True)
+def between_processes(interface: str = "udp_multicast") -> None:
+    """Twice: as `maneuver run --no-realtime` drives it (the real-time factor), then with the bus's
+    calls metered (two clock reads a call) for the split of the host's CPU."""
+    for metering in (False, True):
+        with tempfile.TemporaryDirectory() as d:
+            bench_file = _bench_on(Path(d), interface)
+            peer = subprocess.Popen([sys.executable, "-m", "maneuver", "dyno-sim", "--bench", str(bench_file),
+                                     "--vehicle", str(ROOT / "vehicles" / "sedan_1600.toml"), "--idle-exit", "5"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            try:
+                peer.stdout.readline()  # its bus is open
+                plan = check_sequence(COASTDOWN, bench=str(bench_file))
+                bus = open_bus(plan.bench.can)
+                metered = _Metered(bus) if metering else bus
+                runner = Runner(plan, RunOptions(noise=True), bench=_bench_over_can(plan, metered))
+                c0, t0 = time.process_time(), time.perf_counter()
+                res = runner.run()
+                wall, host = time.perf_counter() - t0, time.process_time() - c0
+                metered.shutdown()
+            finally:
+                peer.kill()
+                _, peer_cpu = peer.wait(5), _child_cpu_s()
+        steps = runner.k
+        split = _per_step(host, metered, steps) if metering else f"host {host / steps * 1e6:.1f} us CPU"
+        print(f"coastdown over CAN ({interface}, peer in another process, unpaced{', metered' if metering else ''}): "
+              f"{res.verdict}{_why(res)}, {res.duration_s:.1f} s simulated in {wall:.1f} s ({res.duration_s / wall:.0f}x "
+              f"real time); per step: {split}, peer process {peer_cpu / steps * 1e6:.1f} us CPU (with its start), "
+              f"{wall / steps * 1e6:.0f} us wall", flush=True)
+
+
+def _child_cpu_s() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)  # the waited-for children of this process so far
+    used = r.ru_utime + r.ru_stime
+    seen, _CHILD_CPU[0] = _CHILD_CPU[0], used
+    return used - seen
+
+
+_CHILD_CPU = [0.0]
 
 
 def paced_loop(period: float, seconds: float) -> None:
@@ -248,7 +273,9 @@ if __name__ == "__main__":
         over_can()
     if "process" in parts:
         print(reference(), flush=True)
-        between_processes()
+        between_processes("udp_multicast")
+        print(reference(), flush=True)
+        between_processes("unix_dgram")
     if "paced" in parts:
         paced_loop(0.01, 10.0)
         paced_loop(0.001, 10.0)
