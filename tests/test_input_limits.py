@@ -190,3 +190,42 @@ def test_invalid_utf8_is_located_at_its_line_and_column(tmp_path):
     with pytest.raises((SourceError, SourceErrors)) as e:
         check_sequence(p)
     assert e.value.render().startswith(f"{p}:4:20: error: cannot read the file: not UTF-8 text: byte 0xe9")
+
+
+def test_a_bom_then_invalid_utf8_is_located_where_the_byte_is(tmp_path):
+    p = tmp_path / "bom.mnv"
+    p.write_bytes(b'\xef\xbb\xbfsequence "x"\nstep a:\n    wait 1 s  # \xff\n')
+    with pytest.raises((SourceError, SourceErrors)) as e:
+        check_sequence(p)
+    assert e.value.render().startswith(f"{p}:3:17: error: cannot read the file: not UTF-8 text: byte 0xff at byte 40")
+
+
+def test_crlf_line_ends_read_as_before(tmp_path):
+    p = tmp_path / "crlf.mnv"
+    p.write_bytes((f'vehicle "{VEH / "sedan_1600.toml"}"\nbench single_roller_2wd\nstep a:\n    wait 1 s\n')
+                  .replace("\n", "\r\n").encode())
+    plan = check_sequence(p)
+    assert plan.sequence.steps[0].name == "a" and "\r" not in plan.sequence.source
+
+
+def test_fmt_reads_within_the_limit_and_refuses_a_fifo(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    os.mkfifo(tmp_path / "f.mnv")
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "fmt", str(tmp_path / "f.mnv")], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and "not a regular file" in proc.stderr and "Traceback" not in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "maneuver", "fmt", "-"], input=b"#" * 300_000, capture_output=True,
+                          timeout=60)
+    assert proc.returncode == 2 and b"at most 100000 are read" in proc.stderr
+
+
+def test_a_matrix_name_the_os_refuses_is_a_located_error(tmp_path):
+    m = tmp_path / "regress.toml"
+    m.write_text('name = "m"\n\n[[runs]]\nsequences = ["' + "x" * 300 + '.mnv"]\n')
+    matrix, text = load_matrix(m)
+    with pytest.raises(ConfigFileError) as e:
+        b.expand(matrix, tmp_path, str(m), text)
+    assert e.value.render().startswith(f"{m}:4:") and "no sequence file matches" in e.value.render()

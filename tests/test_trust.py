@@ -95,7 +95,7 @@ def test_a_symlink_out_of_the_project_is_refused_and_allow_path_admits_it(projec
     seq = project / "s.mnv"
     seq.write_text('vehicle "car.toml"\nbench single_roller_2wd\n' + BODY)
     text = errors_of(seq)
-    assert f"vehicle file 'car.toml' is outside the allowed folders ({outside / 'car.toml'})" in text
+    assert "vehicle file 'car.toml' is outside the allowed folders: " in text and str(outside) not in text
     assert check_sequence(seq, lab=Lab(allow=(str(outside),))).vehicle.name  # the operator's --allow-path
     assert main(["check", str(seq), "--allow-path", str(outside)]) == 0
     assert main(["check", str(seq)]) == 2
@@ -142,7 +142,7 @@ def test_a_matrix_names_files_only_inside_its_project(project, outside, tmp_path
     m, text = load_matrix(matrix)
     with pytest.raises(Exception) as e:
         b.expand(m, project, str(matrix), text)
-    assert render(e.value).startswith(f"{matrix}:4:13: error: sequence file '../outside/c.mnv' is outside")
+    assert render(e.value).startswith(f"{matrix}:4:15: error: sequence file '../outside/c.mnv' is outside")
     (project / "notes.txt").write_text(f"{SECRET}\n")  # inside, but not a sequence: never parsed, never quoted
     matrix.write_text('name = "m"\n\n[[runs]]\nsequences = ["notes.txt"]\n')
     m, text = load_matrix(matrix)
@@ -167,7 +167,7 @@ def test_a_matrix_pattern_lists_nothing_outside_and_names_nothing_found_there(pr
     assert "hidden_name_42" not in message and "car.toml" not in message and "secret" not in message
 
 
-def test_a_pattern_through_a_link_inside_names_the_pattern_not_the_file(project, outside):
+def test_a_pattern_through_a_link_inside_leading_out_matches_nothing_there(project, outside):
     from maneuver.regress.matrix import load_matrix
 
     shutil.copy(ROOT / "sequences" / "coastdown.mnv", outside / "hidden_name_42.mnv")
@@ -178,7 +178,60 @@ def test_a_pattern_through_a_link_inside_names_the_pattern_not_the_file(project,
     with pytest.raises(Exception) as e:
         b.expand(m, project, str(matrix), text)
     message = render(e.value)
-    assert "matches a file outside the allowed folders" in message and "hidden_name_42" not in message
+    assert "no sequence file matches 'seqs/*.mnv'" in message and "hidden_name_42" not in message
+
+
+def test_no_matrix_error_tells_whether_a_file_outside_exists(project, outside):
+    """Through a link inside whose target is outside, and by a plain path outside: the same words
+    whether the file is there or not (a pattern with [a-m] could otherwise spell out its name)."""
+    from maneuver.regress.matrix import load_matrix
+
+    shutil.copy(ROOT / "sequences" / "coastdown.mnv", outside / "salary.mnv")
+    (project / "seqs" / "a.mnv").write_text('sequence "a"\n' + BODY)
+    (project / "hole").mkdir()
+    (project / "hole" / "l").symlink_to(outside)
+    said = {}
+    for pattern in ("hole/*/salary.mnv", "hole/*/nothing.mnv", "hole/*/s[a-m]*", "hole/*/x[a-m]*",
+                    "../outside/salary.mnv", "../outside/nothing.mnv", str(outside / "salary.mnv")):
+        matrix = project / "regress.toml"
+        matrix.write_text(f'name = "m"\n\n[[runs]]\nsequences = ["{pattern}"]\n')
+        m, text = load_matrix(matrix)
+        with pytest.raises(Exception) as e:
+            b.expand(m, project, str(matrix), text)
+        said[pattern] = render(e.value).split("\n")[0].replace(pattern, "P")  # (the caret is as long as the pattern)
+        assert "salary" not in said[pattern].replace("P", "")
+    assert said["hole/*/salary.mnv"] == said["hole/*/nothing.mnv"] == said["hole/*/s[a-m]*"] == said["hole/*/x[a-m]*"]
+    assert said["../outside/salary.mnv"] == said["../outside/nothing.mnv"]
+    assert "is outside the allowed folders" in said[str(outside / "salary.mnv")]
+
+
+def test_a_did_you_mean_never_lists_a_folder_outside(project, outside):
+    (outside / "passwd.mnv").write_text('sequence "x"\n')
+    deep = project / "p1" / "a" / "b"
+    deep.mkdir(parents=True)
+    (project / "l").symlink_to(deep)  # l/../.. is the project textually, but p1 on disk
+    seq = project / "s.mnv"
+    rel = os.path.relpath(outside, project)
+    seq.write_text(f'use "l/../../{rel}/passwdd.mnv"\nvehicle "{SEDAN}"\nbench single_roller_2wd\n' + BODY)
+    with pytest.raises(Exception) as e:
+        check_sequence(seq)
+    assert "passwd.mnv" not in render(e.value)
+
+
+def test_the_language_server_follows_no_use_outside_the_allowed_folders(project, outside):
+    from maneuver.lang.define import defined, definition
+
+    (outside / "lib.mnv").write_text("procedure secret_proc:\n    wait 1 s\n")
+    (outside / "notes.txt").write_text("step hidden_step:\n")
+    seq = project / "s.mnv"
+    text = f'use "{outside / "lib.mnv"}"\nuse "{outside / "notes.txt"}"\nvehicle "/etc/passwd"\n' + BODY
+    seq.write_text(text)
+    assert defined(text, seq, "procedure") == []
+    assert definition(text, 2, 11, seq) == []  # on the vehicle's string: not offered
+    assert all(definition(text, 0, c, seq) == [] for c in (6, 12))
+    (project / "lib.mnv").write_text("procedure mine:\n    wait 1 s\n")
+    own = 'use "lib.mnv"\n' + BODY
+    assert [name for name, *_ in defined(own, seq, "procedure")] == ["mine"]
 
 
 # ---- 2. safety is the lab's ----------------------------------------------------------------------

@@ -98,3 +98,36 @@ def test_the_coastdown_over_can_with_the_peer_in_another_process_on_unix_dgram(t
     data = json.loads((tmp_path / "o" / "result.json").read_text())
     assert data["verdict"] == "passed" and data["steps"][0]["coastdowns"][0]["complete"]
     assert not any(p.suffix == ".sock" and p.name.startswith(f"{os.getpid()}-") for p in (tmp_path / "bus").iterdir())
+
+
+def test_a_node_that_does_not_read_never_blocks_a_sender(buses, tmp_path):
+    import socket
+    import time
+
+    a = buses()
+    deaf = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)  # a node that stopped reading (a dyno-sim on Ctrl-Z)
+    deaf.bind(str(tmp_path / "bus" / "deaf.sock"))
+    t0 = time.monotonic()
+    for i in range(2000):  # far more than its queue holds
+        a.send(can.Message(arbitration_id=0x100, data=b"12345678", is_extended_id=False))
+    assert time.monotonic() - t0 < 30  # it returned: frames to the deaf node are lost to it alone
+    deaf.close()
+
+
+def test_a_malformed_datagram_is_dropped_and_a_shared_folder_refused(buses, tmp_path):
+    import socket
+    import struct
+
+    a = buses()
+    other = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+    for junk in (b"", b"x" * 15, b"x" * 17, struct.pack("=IB3x8s", 0x123, 200, b"12345678")):  # dlc 200
+        other.sendto(junk, str(a.path))
+    other.sendto(struct.pack("=IB3x8s", 0x124, 2, b"ok"), str(a.path))
+    m = a.recv(2.0)
+    assert (m.arbitration_id, bytes(m.data)) == (0x124, b"ok") and a.recv(0.05) is None
+    other.close()
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)
+    with pytest.raises(can.CanInitializationError, match="writable by no one else"):
+        can.Bus(interface="unix_dgram", channel=str(shared))

@@ -68,25 +68,29 @@ class Unreadable(Exception):
 
 
 def read_text(path, max_bytes: int) -> str:
-    """A file's text (UTF-8, a byte-order mark dropped), never more than `max_bytes` of it read: a
+    """A file's text (UTF-8, a byte-order mark dropped, line ends as \n), never more than `max_bytes` of it read: a
     file that is larger, not a regular file (a FIFO would block, a device never end), or not UTF-8
     raises Unreadable, an invalid byte at its line and column. FileNotFoundError passes through."""
     # O_NONBLOCK: opening a FIFO does not wait for a writer; the check below then refuses it
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):
+        os.close(fd)
+        kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, a socket or a device)"
+        raise Unreadable(f"it is {kind}: only a regular file is read")
     with os.fdopen(fd, "rb") as f:
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, a socket or a device)"
-            raise Unreadable(f"it is {kind}: only a regular file is read")
         data = f.read(max_bytes + 1)
     if len(data) > max_bytes:  # (a file that grew since its size was taken has more than the limit)
         size = f"{st.st_size}" if st.st_size > max_bytes else f"more than {max_bytes}"
         raise Unreadable(f"the file has {size} bytes: at most {max_bytes} are read (limit {_name(max_bytes)})")
+    bom = 3 if data.startswith(b"\xef\xbb\xbf") else 0  # a byte-order mark is no character of the text
     try:
-        return data.decode("utf-8-sig")
+        text = data[bom:].decode("utf-8")
     except UnicodeDecodeError as e:
-        line = data.count(b"\n", 0, e.start) + 1
-        start = data.rfind(b"\n", 0, e.start) + 1
-        column = len(data[start:e.start].decode("utf-8", "replace")) + 1
-        raise Unreadable(f"not UTF-8 text: byte 0x{data[e.start]:02x} at byte {e.start} ({e.reason})", line,
-                         column) from None
+        at = e.start + bom  # in the file's bytes
+        line = data.count(b"\n", 0, at) + 1
+        start = max(data.rfind(b"\n", 0, at) + 1, bom)
+        column = len(data[start:at].decode("utf-8", "replace")) + 1
+        raise Unreadable(f"not UTF-8 text: byte 0x{data[at]:02x} at byte {at} ({e.reason})", line, column) from None
+    # line ends as Python's text files read them (universal newlines): \r\n and \r are \n
+    return text.replace("\r\n", "\n").replace("\r", "\n") if "\r" in text else text

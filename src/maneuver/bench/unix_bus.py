@@ -47,9 +47,14 @@ class UnixDatagramBus(can.BusABC):
             raise can.CanInterfaceNotImplementedError("unix_dgram does not echo a node's own frames")
         self.folder = Path(channel)
         self.folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = self.folder.stat()
+        if hasattr(os, "getuid") and (st.st_uid != os.getuid() or st.st_mode & 0o022):
+            raise can.CanInitializationError(f"unix_dgram: the channel folder {self.folder} must be this user's own and "
+                                             "writable by no one else (another user could join the bus)")
         self.path = self.folder / f"{os.getpid()}-{id(self):x}.sock"
         self._sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
         self._sock.bind(str(self.path))
+        os.chmod(self.path, 0o600)
         self._poll = select.poll()
         self._poll.register(self._sock.fileno(), select.POLLIN)
         self._peers: list[str] = []
@@ -76,10 +81,10 @@ class UnixDatagramBus(can.BusABC):
         gone = []
         for peer in self._peers:
             try:
-                self._sock.sendto(data, peer)
+                self._sock.sendto(data, socket.MSG_DONTWAIT, peer)  # a node that does not read never blocks the bus
             except (ConnectionRefusedError, FileNotFoundError):  # that node has left the bus
                 gone.append(peer)
-            except BlockingIOError:  # its queue is full: as a CAN frame that no one acknowledged
+            except BlockingIOError:  # its queue is full (it stopped reading): the frame is lost to it alone
                 pass
         if gone:
             self._peers = [p for p in self._peers if p not in gone]
@@ -93,6 +98,8 @@ class UnixDatagramBus(can.BusABC):
         if sender and sender not in self._peers:
             self._peers.append(sender)  # it may not have been there when the folder was read
         ident, dlc, payload = _FRAME.unpack(data)
+        if dlc > 8:
+            return None, False  # no classic frame: dropped, as a controller drops a malformed one
         msg = can.Message(timestamp=time.time(), arbitration_id=ident & _ID_MASK,
                           is_extended_id=bool(ident & _EXTENDED), is_remote_frame=bool(ident & _REMOTE),
                           is_error_frame=bool(ident & _ERROR), dlc=dlc, data=payload[:dlc], channel=self.channel_info,

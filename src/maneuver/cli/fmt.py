@@ -14,7 +14,9 @@ import tempfile
 from pathlib import Path
 
 from maneuver.cli.console import print_errors
+from maneuver.dsl.parser import read_source
 from maneuver.errors import ManeuverError
+from maneuver.limits import MAX_SEQUENCE_BYTES
 from maneuver.record.verdicts import EXIT_BAD, EXIT_CODES, EXIT_OK
 
 EXIT_WOULD_CHANGE = EXIT_CODES["failed"]
@@ -33,12 +35,8 @@ def cmd_fmt(args, err, out) -> int:
     changed = 0
     for f in files:
         try:
-            text = f.read_text(encoding="utf-8-sig")  # a byte-order mark is not part of the sequence
+            text = read_source(f)  # within the sequence's limit; a FIFO or a device refused, not waited on
             new = format_text(text, str(f))
-        except (OSError, UnicodeDecodeError) as e:
-            err.file.write(f"error: {f}: cannot read the file: {e}\n")
-            worst = EXIT_BAD
-            continue
         except ManeuverError as e:
             print_errors(e, err)
             worst = EXIT_BAD
@@ -66,8 +64,18 @@ def _diff(old: str, new: str, name: str) -> str:
 
 
 def _stdin(format_text, err) -> int:
+    data = sys.stdin.buffer.read(MAX_SEQUENCE_BYTES + 1)
+    if len(data) > MAX_SEQUENCE_BYTES:
+        err.file.write(f"error: <stdin>: more than {MAX_SEQUENCE_BYTES} bytes: at most {MAX_SEQUENCE_BYTES} are read "
+                       "(limit MAX_SEQUENCE_BYTES)\n")
+        return EXIT_BAD
     try:
-        sys.stdout.write(format_text(sys.stdin.read(), "<stdin>"))
+        text = data.decode("utf-8-sig").replace("\r\n", "\n").replace("\r", "\n")  # as a text stream reads it
+    except UnicodeDecodeError as e:
+        err.file.write(f"error: <stdin>: not UTF-8 text: byte 0x{data[e.start]:02x} at byte {e.start} ({e.reason})\n")
+        return EXIT_BAD
+    try:
+        sys.stdout.write(format_text(text, "<stdin>"))
     except ManeuverError as e:
         print_errors(e, err)
         return EXIT_BAD
@@ -79,7 +87,7 @@ def _expand(paths: list[Path]) -> tuple[list[Path], list[Path]]:
     for p in paths:
         if p.is_dir():
             files.extend(sorted(q for q in p.rglob("*.mnv") if q.is_file()))
-        elif p.is_file():
+        elif p.exists():  # a FIFO or a device too: read_source says what it is
             files.append(p)
         else:
             missing.append(p)

@@ -18,6 +18,7 @@ from pygls import uris
 
 from maneuver.lang.tokens import pattern
 from maneuver.limits import MAX_SEQUENCE_BYTES, Unreadable, read_text
+from maneuver.plan.files import Roots, not_a_file
 
 #: the keywords that define a name at the start of a line
 DEFINING = ("step", "procedure", "param")
@@ -43,7 +44,8 @@ def definition(text: str, line: int, character: int, path: Path, read: Reader = 
     for match in pattern("STRING").finditer(here):
         if match.start() <= character < match.end():
             named = (path.parent / match.group()[1:-1]).resolve()
-            return [_location(named, 0, 0, 0)] if named.is_file() else []
+            # only where the checker would read it: the sequence's allowed folders
+            return [_location(named, 0, 0, 0)] if _roots(path).holds(named) and not not_a_file(named) else []
     name = _name_at(here, character)
     if name is None:
         return []
@@ -83,7 +85,9 @@ def _uses() -> re.Pattern:
 
 
 def _files(text: str, path: Path, read: Reader):
-    """This file, then every file it uses, breadth first, each once (a cycle of `use` ends)."""
+    """This file, then every file it uses, breadth first, each once (a cycle of `use` ends); a used
+    file only where the checker would read it (a .mnv file inside the sequence's allowed folders)."""
+    roots = _roots(path)
     seen = {path.resolve()}
     queue = [(path.resolve(), text)]
     while queue:
@@ -94,12 +98,25 @@ def _files(text: str, path: Path, read: Reader):
             if not found:
                 continue
             used = (file.parent / found.group(1)[1:-1]).resolve()
-            if used in seen:
+            if used in seen or used.suffix != ".mnv" or not roots.holds(used):
                 continue
             seen.add(used)
             content = read(used)
             if content is not None:
                 queue.append((used, content))
+
+
+def _roots(path: Path) -> Roots:
+    """The folders the checker lets this sequence read: its project, the shipped data, the lab's
+    allowed folders (its config file, as `maneuver check` reads it)."""
+    from maneuver.errors import ManeuverError
+    from maneuver.params.lab import load_lab
+
+    try:
+        allow = load_lab().allow
+    except ManeuverError:  # a broken lab config: the editor's check says so; here, no extra folders
+        allow = ()
+    return Roots.of(path, allow)
 
 
 def _location(path: Path, line: int, start: int, end: int) -> lsp.Location:

@@ -110,7 +110,7 @@ def gate(name: str | Path, base: Path, roots: Roots, what: str) -> Path:
     joined = base / name
     path = _resolved(joined)
     if not roots.holds(path):
-        raise OutsideRoots(f"{what} '{name}' is outside the allowed folders ({path}): {roots.rule}")
+        raise OutsideRoots(f"{what} '{name}' is outside the allowed folders: {roots.rule}")
     return joined
 
 
@@ -123,6 +123,8 @@ def nearest(path: str | Path, n: int = 3) -> list[str]:
     """The names beside a missing file closest to it (in the nearest folder that exists), for a
     did-you-mean."""
     p = Path(shown(path))
+    if _resolved(p) != _resolved(path):  # a link before a '..': the folder the text shows is not the real one
+        return []
     folder, wanted = p.parent, p.name
     try:
         while not folder.is_dir() and folder != folder.parent:

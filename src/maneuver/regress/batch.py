@@ -8,7 +8,6 @@ wrong in itself is an error of the batch.
 
 from __future__ import annotations
 
-import glob
 import json
 import os
 import shutil
@@ -31,6 +30,7 @@ from maneuver.regress.matrix import Matrix, RunGroup, Tolerance, group_variation
 from maneuver.regress.names import MARKER, UnsafeName, check_id, outcome_problem
 from maneuver.record.verdicts import EXIT_CODES, worst as worst_of
 from maneuver.regress.outputs import SCHEMA, studies, write_outputs
+from maneuver.regress.paths import named_files
 from maneuver.regress.spec import RunSpec
 from maneuver.regress.worker import outcome
 
@@ -69,54 +69,6 @@ def _record(spec: RunSpec, verdict: str, message: str) -> dict:
             "report": False, "figures": {}}
 
 
-def _paths(patterns: list[str], base: Path, what: str, roots: Roots | None = None,
-           where: Callable[..., ConfigFileError] | None = None, suffix: str = "") -> list[str]:
-    """The files the patterns name, absolute; with `roots` (a matrix's), each inside them and of
-    its kind (`suffix`). A pattern that names none, or a file it may not name, is an error at its
-    place in the matrix (`where(message, pattern)`), or a BatchError for sequences given on the
-    command line."""
-    out: list[str] = []
-    for p in patterns:
-        full = p if Path(p).is_absolute() else str(base / p)
-        # absolute: a Dask worker or a rerun may start in another folder
-        magic = glob.has_magic(full)
-        if magic and roots is not None:
-            _glob_stays_inside(full, p, roots, what, lambda m, p=p: where(m, p) if where is not None else BatchError(m))
-        hits = [str(Path(h).resolve()) for h in
-                (sorted(glob.glob(full)) if magic else ([full] if Path(full).exists() else []))]
-        if not hits:
-            message = f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else "")
-            raise (where(message, p) if where is not None else BatchError(message))
-        for h in hits if roots is not None else ():
-            try:
-                gate(h, Path(), roots, what)
-            except OutsideRoots as e:
-                if magic:  # (a link inside the folder): the message names no file the matrix did not name
-                    message = f"{what} pattern '{p}' matches a file outside the allowed folders: {roots.rule}"
-                    raise (where(message, p) if where is not None else BatchError(message)) from None
-                raise (where or BatchError)(str(e).replace(f"'{h}'", f"'{p}'", 1)) from None
-            if not h.endswith(suffix):  # any other file would be read as one, and its lines quoted
-                raise (where or BatchError)(f"{what} '{h}' does not end in {suffix}")
-        out += [h for h in hits if h not in out]
-    return out
-
-
-def _glob_stays_inside(full: str, p: str, roots: Roots, what: str, err: Callable[[str], Exception]) -> None:
-    """A matrix's pattern is listed only inside the allowed folders: its folder before the first
-    wildcard lies in them, and it does not go up ('..') after one. Else an error naming the pattern
-    alone, before any folder outside is read (so nothing outside is listed, named or told to exist)."""
-    parts = Path(full).parts
-    k = next(i for i, x in enumerate(parts) if glob.has_magic(x))
-    if ".." in parts[k:]:
-        raise err(f"{what} pattern '{p}' goes up ('..') after a wildcard: name the folder before the wildcard")
-    try:
-        folder = Path(*parts[:k]).resolve()
-    except (OSError, RuntimeError, ValueError):
-        folder = Path(*parts[:k]).absolute()
-    if not roots.holds(folder):
-        raise err(f"{what} pattern '{p}' lists a folder outside the allowed folders: {roots.rule}")
-
-
 def _run_id(stem: str, source: str) -> str:
     """A run's id, made from file names: it must be able to name its folder."""
     try:
@@ -152,12 +104,12 @@ def expand(matrix: Matrix, base: Path, matrix_path: str = "", matrix_text: str =
 
         extra = group_variations(group, gi, matrix_path, matrix_text)
         has_file = bool(matrix_path and matrix_text)
-        vehicles = _paths(group.vehicles, base, "vehicle file", roots, where("vehicles") if has_file else None,
-                          ".toml") if group.vehicles else [None]
+        vehicles = named_files(group.vehicles, base, "vehicle file", roots, where("vehicles") if has_file else None,
+                               ".toml", BatchError) if group.vehicles else [None]
         bench_where = where("bench") if matrix_path and not bench_given else None
         group = group.model_copy(update={"bench": _bench_ref(group.bench, base, lab, bench_where)})
-        for sp in _paths(group.sequences, base, "sequence file", roots, where("sequences") if has_file else None,
-                         ".mnv"):
+        for sp in named_files(group.sequences, base, "sequence file", roots, where("sequences") if has_file else None,
+                              ".mnv", BatchError):
             ex.sequence(sp, group, vehicles, extra)
     return ex.plan
 
