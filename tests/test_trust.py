@@ -564,6 +564,20 @@ def test_a_crafted_rerun_names_no_sequence_from_elsewhere_and_no_real_bench(tmp_
         assert said in str(e.value), str(e.value)
 
 
+def test_a_real_bench_is_the_labs_by_one_rule_for_a_sequence_and_a_rerun(tmp_path):
+    """Listed in real_benches, or a file in the lab's benches folder: the same answer whoever asks."""
+    rig = tmp_path / "lab_benches" / "rig3.toml"
+    rig.parent.mkdir()
+    rig.write_text(CAN_2WD.read_text())
+    elsewhere = tmp_path / "rig4.toml"
+    elsewhere.write_text(CAN_2WD.read_text())
+    lab = Lab(benches=(str(rig.parent),), real_benches=("can_2wd",))
+    assert lab.owns_real_bench("rig3", rig) and lab.owns_real_bench("can_2wd", CAN_2WD)
+    assert not lab.owns_real_bench("rig4.toml", elsewhere) and not Lab().owns_real_bench("can_2wd", CAN_2WD)
+    (rig.parent / "link.toml").symlink_to(elsewhere)  # a link in the folder to a file outside it
+    assert not lab.owns_real_bench("link", rig.parent / "link.toml")
+
+
 def test_a_vehicles_name_reaches_the_terminal_escaped_and_a_long_line_is_cut(tmp_path):
     # a name from a file is text for a terminal too: its escape sequences shown, its markup inert;
     # and an error's echoed line is cut around the error, its caret still under it

@@ -151,16 +151,10 @@ def _bench_file(c: Context, ref: str, overridden: bool) -> BenchParams:
     if params.layout not in kind.layouts:
         raise PluginNotFound(f"the {params.kind} bench has no layout '{params.layout}'; "
                              f"it offers: {', '.join(sorted(kind.layouts))}")
-    if kind.real_time and not overridden and not _lab_real_bench(c, ref, path):
+    if kind.real_time and not overridden and not c.lab.owns_real_bench(ref, path):
         raise PluginNotFound(f"'{ref}' is a real bench ({params.kind}): it is used only when the command line "
                              f"names it (--bench {ref}) or the lab's configuration lists it (real_benches)")
     return params
-
-
-def _lab_real_bench(c: Context, ref: str, path: Path) -> bool:
-    """A real bench a sequence names is the lab's: listed in real_benches, or in its benches folder."""
-    return ref in c.lab.real_benches or Path(path).stem in c.lab.real_benches or \
-        Roots(Roots.benches(c.lab.benches).folders[1:]).holds(Path(path).resolve())
 
 
 def calibration(c: Context, override: str | Path | None) -> tuple[Coefficients | None, str | None]:

@@ -448,8 +448,8 @@ def _trusted_again(spec: RunSpec, record: Path) -> None:
 
 
 def _no_real_bench_unless_listed(spec: RunSpec, record: Path) -> None:
-    """A real bench (CAN) a batch.json names is used again only if the lab lists it: the file is
-    not the operator's command line."""
+    """A real bench (CAN) a batch.json names is used again only if it is the lab's: the file is not
+    the operator's command line."""
     from maneuver.model.benches import bench_kind
     from maneuver.params.bench import load_bench, resolve_bench
 
@@ -458,6 +458,6 @@ def _no_real_bench_unless_listed(spec: RunSpec, record: Path) -> None:
         real = bench_kind(load_bench(path).kind).real_time
     except (ManeuverError, OSError):
         return  # the run's own check says what is wrong with it
-    if real and spec.bench not in spec.lab.real_benches and Path(path).stem not in spec.lab.real_benches:
+    if real and not spec.lab.owns_real_bench(spec.bench, path):  # the rule a sequence's bench is held to
         raise BatchError(f"{record}: the run '{spec.id}' names a real bench ({spec.bench}); a rerun uses one "
-                         "only if the lab's configuration lists it (real_benches)")
+                         "only if it is the lab's (listed in real_benches, or in the lab's benches folder)")
