@@ -184,20 +184,16 @@ def test_a_fifo_a_folder_and_a_huge_file_are_refused_without_reading_them(tmp_pa
     assert time.monotonic() - t0 < 60  # nothing waited for a writer (a hang would never get here)
 
 
-def test_invalid_utf8_is_located_at_its_line_and_column(tmp_path):
+@pytest.mark.parametrize("raw, where", [
+    (b'sequence "x"\n\nstep a:\n    wait 1 s  # caf\xe9\n', "4:20: error: cannot read the file: not UTF-8 text: byte 0xe9"),
+    (b'\xef\xbb\xbfsequence "x"\nstep a:\n    wait 1 s  # \xff\n',  # after a byte-order mark: counted in bytes, not columns
+     "3:17: error: cannot read the file: not UTF-8 text: byte 0xff at byte 40")])
+def test_invalid_utf8_is_located_at_its_line_and_column(tmp_path, raw, where):
     p = tmp_path / "bad.mnv"
-    p.write_bytes(b'sequence "x"\n\nstep a:\n    wait 1 s  # caf\xe9\n')
+    p.write_bytes(raw)
     with pytest.raises((SourceError, SourceErrors)) as e:
         check_sequence(p)
-    assert e.value.render().startswith(f"{p}:4:20: error: cannot read the file: not UTF-8 text: byte 0xe9")
-
-
-def test_a_bom_then_invalid_utf8_is_located_where_the_byte_is(tmp_path):
-    p = tmp_path / "bom.mnv"
-    p.write_bytes(b'\xef\xbb\xbfsequence "x"\nstep a:\n    wait 1 s  # \xff\n')
-    with pytest.raises((SourceError, SourceErrors)) as e:
-        check_sequence(p)
-    assert e.value.render().startswith(f"{p}:3:17: error: cannot read the file: not UTF-8 text: byte 0xff at byte 40")
+    assert e.value.render().startswith(f"{p}:{where}")
 
 
 def test_crlf_line_ends_read_as_before(tmp_path):
