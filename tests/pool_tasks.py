@@ -10,6 +10,8 @@ def work(task):
     kind, *args = task
     if kind == "echo":
         return args[0]
+    if kind == "pid":
+        return os.getpid()
     if kind == "big":
         n, pidfile = args
         with open(pidfile, "w") as f:
@@ -24,3 +26,10 @@ def work(task):
 def die_at_start():
     """An initializer after which no worker lives: each dies before it can take a task."""
     os._exit(5)
+
+
+def slow_start(pidfile):
+    """An initializer that takes its time (as importing and warming does), its pid added to a file first."""
+    with open(pidfile, "a") as f:
+        f.write(f"{os.getpid()}\n")
+    time.sleep(1.5)

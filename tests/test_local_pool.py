@@ -77,3 +77,29 @@ def test_workers_that_die_at_start_answer_every_task_with_why_and_never_hang():
     pool.run(tasks)
     assert sorted(t for t, _, _ in got) == sorted(tasks) and all(a is None for _, a, _ in got)
     assert all("died" in e or "no worker process could be had" in e for _, _, e in got), got
+
+
+def test_a_ctrl_c_while_a_worker_is_still_starting_does_not_kill_it(tmp_path):
+    """Ctrl-C reaches the whole process group. A worker still importing (before its stop handler)
+    ignores it, as its fork server does, instead of dying with a traceback and losing its run."""
+    import functools
+    import threading
+
+    pidfile = tmp_path / "pid"
+    got = []
+
+    def interrupt_the_starting_worker():
+        deadline = time.monotonic() + 60
+        while not (pidfile.exists() and pidfile.read_text()) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if pidfile.exists():
+            os.kill(int(pidfile.read_text().split()[0]), signal.SIGINT)  # inside its 1.5 s start
+
+    t = threading.Thread(target=interrupt_the_starting_worker)
+    t.start()
+    pool = Pool(fork_server.context(), 1, pool_tasks.work, lambda task, a, e: got.append((a, e)),
+                initializer=functools.partial(pool_tasks.slow_start, str(pidfile)))
+    pool.run([("pid",)])
+    t.join()
+    started = [int(x) for x in pidfile.read_text().split()]
+    assert got == [(started[0], None)] and len(started) == 1  # answered by the worker that took the Ctrl-C

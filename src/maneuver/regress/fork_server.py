@@ -16,7 +16,7 @@ def context():
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["maneuver.regress.preload"])
+    ctx.set_forkserver_preload(["maneuver.regress.workers_ignore_sigint", "maneuver.regress.preload"])
     return ctx
 
 
