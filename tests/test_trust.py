@@ -17,7 +17,7 @@ from maneuver.cli import main
 from maneuver.errors import SourceErrors, printable, render
 from maneuver.params.lab import Lab, load_lab
 from maneuver.plan import check_sequence
-from maneuver.plan.files import Roots, gate, OutsideRoots
+from maneuver.plan.files import Roots, gate, OutsideRoots, owns_real_bench
 from maneuver.regress import batch as b
 from maneuver.regress.matrix import Matrix, RunGroup
 from maneuver.regress.names import MARKER
@@ -572,10 +572,10 @@ def test_a_real_bench_is_the_labs_by_one_rule_for_a_sequence_and_a_rerun(tmp_pat
     elsewhere = tmp_path / "rig4.toml"
     elsewhere.write_text(CAN_2WD.read_text())
     lab = Lab(benches=(str(rig.parent),), real_benches=("can_2wd",))
-    assert lab.owns_real_bench("rig3", rig) and lab.owns_real_bench("can_2wd", CAN_2WD)
-    assert not lab.owns_real_bench("rig4.toml", elsewhere) and not Lab().owns_real_bench("can_2wd", CAN_2WD)
+    assert owns_real_bench(lab, "rig3", rig) and owns_real_bench(lab, "can_2wd", CAN_2WD)
+    assert not owns_real_bench(lab, "rig4.toml", elsewhere) and not owns_real_bench(Lab(), "can_2wd", CAN_2WD)
     (rig.parent / "link.toml").symlink_to(elsewhere)  # a link in the folder to a file outside it
-    assert not lab.owns_real_bench("link", rig.parent / "link.toml")
+    assert not owns_real_bench(lab, "link", rig.parent / "link.toml")
 
 
 def test_a_vehicles_name_reaches_the_terminal_escaped_and_a_long_line_is_cut(tmp_path):

@@ -67,22 +67,35 @@ class Unreadable(Exception):
         self.line, self.column = line, column
 
 
+def not_regular(mode: int) -> str | None:
+    """None for a regular file's mode; else what it is, for a message (a FIFO would block a reader,
+    a device never end)."""
+    if stat.S_ISREG(mode):
+        return None
+    return "a folder" if stat.S_ISDIR(mode) else "not a regular file (a FIFO, a socket or a device)"
+
+
 def read_text(path, max_bytes: int) -> str:
-    """A file's text (UTF-8, a byte-order mark dropped, line ends as \n), never more than `max_bytes` of it read: a
-    file that is larger, not a regular file (a FIFO would block, a device never end), or not UTF-8
-    raises Unreadable, an invalid byte at its line and column. FileNotFoundError passes through."""
+    """A file's text (text_of), never more than `max_bytes + 1` of it read; a file that is not a
+    regular file raises Unreadable. FileNotFoundError passes through."""
     # O_NONBLOCK: opening a FIFO does not wait for a writer; the check below then refuses it
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     st = os.fstat(fd)
-    if not stat.S_ISREG(st.st_mode):
+    kind = not_regular(st.st_mode)
+    if kind is not None:
         os.close(fd)
-        kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, a socket or a device)"
         raise Unreadable(f"it is {kind}: only a regular file is read")
     with os.fdopen(fd, "rb") as f:
-        data = f.read(max_bytes + 1)
+        return text_of(f.read(max_bytes + 1), max_bytes, st.st_size)
+
+
+def text_of(data: bytes, max_bytes: int, size: int | None = None) -> str:
+    """The text of at most `max_bytes` of UTF-8 (`data` read up to one byte more; `size` the file's,
+    where known): a byte-order mark dropped, line ends as Python's text files read them. Too much,
+    or not UTF-8 (the first invalid byte at its line and column), raises Unreadable."""
     if len(data) > max_bytes:  # (a file that grew since its size was taken has more than the limit)
-        size = f"{st.st_size}" if st.st_size > max_bytes else f"more than {max_bytes}"
-        raise Unreadable(f"the file has {size} bytes: at most {max_bytes} are read (limit {_name(max_bytes)})")
+        has = f"{size}" if size is not None and size > max_bytes else f"more than {max_bytes}"
+        raise Unreadable(f"the file has {has} bytes: at most {max_bytes} are read (limit {_name(max_bytes)})")
     bom = 3 if data.startswith(b"\xef\xbb\xbf") else 0  # a byte-order mark is no character of the text
     try:
         text = data[bom:].decode("utf-8")
@@ -92,5 +105,5 @@ def read_text(path, max_bytes: int) -> str:
         start = max(data.rfind(b"\n", 0, at) + 1, bom)
         column = len(data[start:at].decode("utf-8", "replace")) + 1
         raise Unreadable(f"not UTF-8 text: byte 0x{data[at]:02x} at byte {at} ({e.reason})", line, column) from None
-    # line ends as Python's text files read them (universal newlines): \r\n and \r are \n
+    # universal newlines: \r\n and \r are \n
     return text.replace("\r\n", "\n").replace("\r", "\n") if "\r" in text else text

@@ -79,18 +79,18 @@ class VirtualBench(Bench):
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """One control period: ``substeps`` physics steps of the drive's speed loop and the plant
         (the set point ramps linearly across them), then one encoder and one load-cell reading."""
-        r = self._roller
-        r.advance(self.substeps, self.physics_dt, set_speed_mps, set_accel_mps2, False, 0.0, self.car, self.energy)
-        self.speed_mps = r.speed_mps
-        self.load_cell_N = r.load_cell_N
-        self.force_saturated = r.saturated
+        self._advance(set_speed_mps, set_accel_mps2, False, 0.0)
 
     def step_force(self, brake_force_N: float) -> None:
         """One control period in force control (BENCH-6): the machine brakes the roller with this
         tangential force (negative: drives it), held over the period, within its limit."""
+        self._advance(self._roller.sp_prev, 0.0, True, -brake_force_N)
+
+    def _advance(self, set_speed_mps: float, set_accel_mps2: float, force_control: bool, force_cmd: float) -> None:
         r = self._roller
-        r.advance(self.substeps, self.physics_dt, r.sp_prev, 0.0, True, -brake_force_N, self.car, self.energy)
-        self.speed_mps = r.speed_mps
+        r.advance(self.substeps, self.physics_dt, set_speed_mps, set_accel_mps2, force_control, force_cmd, self.car,
+                  self.energy)
+        self.speed_mps = r.speed_mps  # the contract's readings, as attributes (read every control step)
         self.load_cell_N = r.load_cell_N
         self.force_saturated = r.saturated
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from maneuver.cli.console import print_errors
 from maneuver.dsl.parser import read_source
 from maneuver.errors import ManeuverError
-from maneuver.limits import MAX_SEQUENCE_BYTES
+from maneuver.limits import MAX_SEQUENCE_BYTES, Unreadable, text_of
 from maneuver.record.verdicts import EXIT_BAD, EXIT_CODES, EXIT_OK
 
 EXIT_WOULD_CHANGE = EXIT_CODES["failed"]
@@ -64,15 +64,10 @@ def _diff(old: str, new: str, name: str) -> str:
 
 
 def _stdin(format_text, err) -> int:
-    data = sys.stdin.buffer.read(MAX_SEQUENCE_BYTES + 1)
-    if len(data) > MAX_SEQUENCE_BYTES:
-        err.file.write(f"error: <stdin>: more than {MAX_SEQUENCE_BYTES} bytes: at most {MAX_SEQUENCE_BYTES} are read "
-                       "(limit MAX_SEQUENCE_BYTES)\n")
-        return EXIT_BAD
     try:
-        text = data.decode("utf-8-sig").replace("\r\n", "\n").replace("\r", "\n")  # as a text stream reads it
-    except UnicodeDecodeError as e:
-        err.file.write(f"error: <stdin>: not UTF-8 text: byte 0x{data[e.start]:02x} at byte {e.start} ({e.reason})\n")
+        text = text_of(sys.stdin.buffer.read(MAX_SEQUENCE_BYTES + 1), MAX_SEQUENCE_BYTES)  # as a file is read
+    except Unreadable as e:
+        err.file.write(f"<stdin>:{e.line}:{e.column}: error: {e}\n")
         return EXIT_BAD
     try:
         sys.stdout.write(format_text(text, "<stdin>"))

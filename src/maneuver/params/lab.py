@@ -58,27 +58,11 @@ class Lab:
     def as_dict(self) -> dict:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
-    def owns_real_bench(self, ref: str, path: str | Path) -> bool:
-        """Whether a real bench that a sequence or a batch names is the lab's: listed in real_benches
-        (by its name or its file's), or a file in the lab's benches folders (links followed). Only
-        then is it used without the command line naming it (docs/security.md)."""
-        if ref in self.real_benches or Path(path).stem in self.real_benches:
-            return True
-        real = _real(path)
-        return any(real == f or real.is_relative_to(f) for f in map(_real, self.benches))
-
     @classmethod
     def from_dict(cls, d: dict | None) -> "Lab":
         d = d or {}
         return cls(tuple(map(str, d.get("allow", ()))), tuple(map(str, d.get("benches", ()))),
                    d.get("limits"), tuple(map(str, d.get("real_benches", ()))), tuple(d.get("sources", ())))
-
-
-def _real(path: str | Path) -> Path:
-    try:
-        return Path(path).resolve()
-    except (OSError, RuntimeError, ValueError):  # a link loop, a name the OS refuses
-        return Path(path).absolute()
 
 
 def config_path() -> Path:

@@ -23,7 +23,7 @@ from maneuver.model.signals import FIGURES, PER_WHEEL, SIGNALS
 from maneuver.params.bench import Bench as BenchParams
 from maneuver.params.lab import Lab, Limits
 from maneuver.params.vehicle import Vehicle
-from maneuver.plan.files import OutsideRoots, Roots, gate, missing_hint, not_a_file, shown
+from maneuver.plan.files import OutsideRoots, Roots, gate, missing_hint, not_a_file, shown, wrong_kind
 from maneuver.sim import road_profile
 
 T = TypeVar("T")
@@ -259,7 +259,7 @@ class Context:
                        missing_hint(path, "paths are relative to the sequence file's folder"))
             return None
         if problem is not None:
-            self.error(span, f"{what} {shown(path)} is {problem}: only a regular file is read")
+            self.error(span, wrong_kind(what, path, problem))
             return None
         return path
 

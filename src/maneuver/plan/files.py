@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import difflib
 import os
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import maneuver
 from maneuver.errors import ManeuverError
+from maneuver.limits import not_regular
 
 MARKERS = ("regress.toml", ".maneuver")  # a folder holding one of these is a project's top
 PACKAGE = Path(maneuver.__file__).resolve().parent
@@ -41,18 +41,23 @@ def is_file(path: str | Path) -> bool:
 
 
 def not_a_file(path: str | Path) -> str | None:
-    """None for a regular file; else what it is instead, for the message: 'not found', or a folder
-    or a FIFO, a socket or a device (which a reader must not open: a FIFO would block it)."""
+    """None for a regular file; else what it is instead, for the message: 'not found', a folder, or
+    a FIFO, a socket or a device (which a reader must not open: a FIFO would block it)."""
     try:
         mode = os.stat(path).st_mode
     except (OSError, ValueError):
         return "not found"
-    if stat.S_ISREG(mode):
-        return None
-    return "a folder, not a file" if stat.S_ISDIR(mode) else "not a regular file (a FIFO, a socket or a device)"
+    return not_regular(mode)
 
 
-def _resolved(path: str | Path) -> Path:
+def wrong_kind(what: str, path: str | Path, problem: str) -> str:
+    """The message for a named file that is there but no regular file (not_a_file's `problem`)."""
+    return f"{what} {shown(path)} is {problem}: only a regular file is read"
+
+
+def resolved(path: str | Path) -> Path:
+    """The path with its links followed and `..` folded; as it stands, made absolute, where the OS
+    refuses (a link loop, a name too long)."""
     try:
         return Path(path).resolve()
     except (OSError, RuntimeError, ValueError):  # a symlink loop, a name the OS refuses
@@ -62,7 +67,7 @@ def _resolved(path: str | Path) -> Path:
 def project_root(path: str | Path) -> Path:
     """The project folder of a sequence (or matrix) file: its folder, or the nearest parent holding
     a marker (regress.toml, .maneuver)."""
-    folder = _resolved(path).parent
+    folder = resolved(path).parent
     for candidate in (folder, *folder.parents):
         if any(is_file(candidate / marker) for marker in MARKERS):
             return candidate
@@ -84,15 +89,24 @@ class Roots:
     def of(cls, source: str | Path, allow: tuple[str | Path, ...] = ()) -> "Roots":
         """What the sequence (or matrix) file `source` may read: its project folder, the shipped
         data and the operator's `allow` folders."""
-        return cls((project_root(source), *SHIPPED, *(_resolved(a) for a in allow)))
+        return cls((project_root(source), *SHIPPED, *(resolved(a) for a in allow)))
 
     @classmethod
     def benches(cls, lab_folders: tuple[str | Path, ...] = ()) -> "Roots":
         """Where a bench file a sequence (or matrix) names may lie: the shipped benches, the lab's."""
-        return cls((PACKAGE / "benches", *(_resolved(f) for f in lab_folders)), BENCH_RULE)
+        return cls((PACKAGE / "benches", *(resolved(f) for f in lab_folders)), BENCH_RULE)
 
     def holds(self, path: Path) -> bool:
         return any(path == root or path.is_relative_to(root) for root in self.folders)
+
+
+def owns_real_bench(lab, ref: str, path: str | Path) -> bool:
+    """Whether a real bench that a sequence or a batch names is the lab's (`lab`: params.lab.Lab):
+    listed in real_benches (by its name or its file's), or a file in the lab's benches folders (links
+    followed). Only then is it used without the command line naming it (docs/security.md)."""
+    if ref in lab.real_benches or Path(path).stem in lab.real_benches:
+        return True
+    return Roots(Roots.benches(lab.benches).folders[1:]).holds(resolved(path))
 
 
 def gate(name: str | Path, base: Path, roots: Roots, what: str) -> Path:
@@ -108,7 +122,7 @@ def gate(name: str | Path, base: Path, roots: Roots, what: str) -> Path:
     sequence that uses it: one project, one set of roots).
     """
     joined = base / name
-    path = _resolved(joined)
+    path = resolved(joined)
     if not roots.holds(path):
         raise OutsideRoots(f"{what} '{name}' is outside the allowed folders: {roots.rule}")
     return joined
@@ -123,7 +137,7 @@ def nearest(path: str | Path, n: int = 3) -> list[str]:
     """The names beside a missing file closest to it (in the nearest folder that exists), for a
     did-you-mean."""
     p = Path(shown(path))
-    if _resolved(p) != _resolved(path):  # a link before a '..': the folder the text shows is not the real one
+    if resolved(p) != resolved(path):  # a link before a '..': the folder the text shows is not the real one
         return []
     folder, wanted = p.parent, p.name
     try:

@@ -16,7 +16,8 @@ from maneuver.params.lab import load_limits, tighten
 from maneuver.params.tomlfile import locate
 from maneuver.params.vehicle import ROTATING_SHARE_ESTIMATE, Vehicle, load_vehicle
 from maneuver.plan.context import Context
-from maneuver.plan.files import OutsideRoots, Roots, gate, is_file, missing_hint, not_a_file, shown
+from maneuver.plan.files import (OutsideRoots, Roots, gate, is_file, missing_hint, not_a_file, owns_real_bench,
+                                 shown, wrong_kind)
 from maneuver.procedures import calibration as calibration_file
 from maneuver.sim.roadload import Coefficients
 
@@ -144,14 +145,14 @@ def _bench_file(c: Context, ref: str, overridden: bool) -> BenchParams:
     problem = not_a_file(path)
     if problem is not None:
         raise PluginNotFound(f"bench file not found: {shown(path)}" if problem == "not found"
-                             else f"bench file {shown(path)} is {problem}: only a regular file is read")
+                             else wrong_kind("bench file", path, problem))
     params = load_bench(path)
     kind = bench_kind(params.kind)  # an unknown kind: PluginNotFound, reported at the bench line
     c.capabilities = kind.capabilities
     if params.layout not in kind.layouts:
         raise PluginNotFound(f"the {params.kind} bench has no layout '{params.layout}'; "
                              f"it offers: {', '.join(sorted(kind.layouts))}")
-    if kind.real_time and not overridden and not c.lab.owns_real_bench(ref, path):
+    if kind.real_time and not overridden and not owns_real_bench(c.lab, ref, path):
         raise PluginNotFound(f"'{ref}' is a real bench ({params.kind}): it is used only when the command line "
                              f"names it (--bench {ref}) or the lab's configuration lists it (real_benches)")
     return params

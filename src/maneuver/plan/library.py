@@ -103,7 +103,7 @@ class Library:
             return self.error(use.span, f"used file not found: {shown}", files.missing_hint(
                 target, "paths are relative to the folder of the file that uses them"), where=here)
         if problem is not None:
-            return self.error(use.span, f"used file {shown} is {problem}: only a regular file is read", where=here)
+            return self.error(use.span, files.wrong_kind("used file", target, problem), where=here)
         key = self._key(str(target))
         keys = [k for k, _ in chain]
         if key in keys:

@@ -21,7 +21,7 @@ from typing import Callable
 from maneuver.errors import ConfigFileError, ManeuverError, SourceError, SourceErrors, Span, render
 from maneuver.limits import MAX_BATCH_RUNS
 from maneuver.params.lab import Lab
-from maneuver.plan.files import OutsideRoots, Roots, gate
+from maneuver.plan.files import OutsideRoots, Roots, gate, owns_real_bench
 from maneuver.plan import variation as variation_m
 from maneuver.regress import baseline as baseline_m
 from maneuver.regress import executors
@@ -458,6 +458,6 @@ def _no_real_bench_unless_listed(spec: RunSpec, record: Path) -> None:
         real = bench_kind(load_bench(path).kind).real_time
     except (ManeuverError, OSError):
         return  # the run's own check says what is wrong with it
-    if real and not spec.lab.owns_real_bench(spec.bench, path):  # the rule a sequence's bench is held to
+    if real and not owns_real_bench(spec.lab, spec.bench, path):  # the rule a sequence's bench is held to
         raise BatchError(f"{record}: the run '{spec.id}' names a real bench ({spec.bench}); a rerun uses one "
                          "only if it is the lab's (listed in real_benches, or in the lab's benches folder)")

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Callable
 
 from maneuver.errors import ConfigFileError
-from maneuver.plan.files import OutsideRoots, Roots, gate
+from maneuver.plan.files import OutsideRoots, Roots, gate, not_a_file, resolved
 
 
 def named_files(patterns: list[str], base: Path, what: str, roots: Roots | None = None,
@@ -31,14 +31,15 @@ def named_files(patterns: list[str], base: Path, what: str, roots: Roots | None 
 
         if roots is not None:  # nothing outside is looked at: not listed, not tested for existence
             _may_look(full, p, roots, what, fail, magic)
-        hits = [str(Path(h).resolve()) for h in (sorted(glob.glob(full)) if magic else ([full] if _exists(full) else []))]
+        hits = [str(resolved(h)) for h in (sorted(glob.glob(full)) if magic else
+                                           ([full] if not_a_file(full) != "not found" else []))]
         if magic and roots is not None:  # a link inside leading out: as if nothing matched there
             hits = [h for h in hits if roots.holds(Path(h))]
         if not hits:
             raise fail(f"no {what} matches '{p}'" + (f" (in {base})" if not Path(p).is_absolute() else ""))
         for h in hits if roots is not None else ():
             if not h.endswith(suffix):  # any other file would be read as one, and its lines quoted
-                raise (where or error)(f"{what} '{h}' does not end in {suffix}")
+                raise fail(f"{what} '{h}' does not end in {suffix}")
         out += [h for h in hits if h not in out]
     return out
 
@@ -55,14 +56,6 @@ def _may_look(full: str, p: str, roots: Roots, what: str, fail: Callable[[str], 
         raise fail(str(e).replace(f"'{full}'", f"'{p}'", 1)) from None
 
 
-def _exists(path: str) -> bool:
-    """Path.exists, but False for a name the OS refuses (one too long)."""
-    try:
-        return Path(path).exists()
-    except (OSError, ValueError):
-        return False
-
-
 def _glob_stays_inside(full: str, p: str, roots: Roots, what: str, err: Callable[[str], Exception]) -> None:
     """A matrix's pattern is listed only inside the allowed folders: its folder before the first
     wildcard lies in them, and it does not go up ('..') after one. Else an error naming the pattern
@@ -71,9 +64,5 @@ def _glob_stays_inside(full: str, p: str, roots: Roots, what: str, err: Callable
     k = next(i for i, x in enumerate(parts) if glob.has_magic(x))
     if ".." in parts[k:]:
         raise err(f"{what} pattern '{p}' goes up ('..') after a wildcard: name the folder before the wildcard")
-    try:
-        folder = Path(*parts[:k]).resolve()
-    except (OSError, RuntimeError, ValueError):
-        folder = Path(*parts[:k]).absolute()
-    if not roots.holds(folder):
+    if not roots.holds(resolved(Path(*parts[:k]))):
         raise err(f"{what} pattern '{p}' lists a folder outside the allowed folders: {roots.rule}")

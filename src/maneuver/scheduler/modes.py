@@ -69,15 +69,12 @@ class Motoring:
 class RoadSpeedControl:
     def __init__(self, world):
         self.bench, self.road = world.bench, world.road
-        # a dyno that answers at once measured under an earlier command than the last: it says which
-        self.named = world.bench.accels_in_force is not None
 
     def step(self, a_prev: float):
         bench, road = self.bench, self.road
-        if self.named:
-            v_set = road.update(bench.load_cell_N, bench.speed_mps, bench.accels_in_force[0])
-        else:
-            v_set = road.update(bench.load_cell_N, bench.speed_mps)
+        # a dyno that answers at once measured under an earlier command than the last: it says which
+        accels = bench.accels_in_force
+        v_set = road.update(bench.load_cell_N, bench.speed_mps, None if accels is None else accels[0])
         a_set = road.a
         bench.step(v_set, a_set)
         return bench.speed_mps, v_set, a_set, road.force_N
