@@ -73,6 +73,50 @@ def test_grade_roller_curvature_and_curve_terms(v):
         envm.curve_resistance(m, v, 50.0, veh.physical.cornering_stiffness_N_per_rad))
 
 
+# the VW coastdown study's eqs. 8-14 as printed, in Python's own float arithmetic: the compiled
+# rolling_coefficient must give these bits (a `**` compiled as a complex power once did not)
+PRINTED_ROLLING = {
+    "seed002_eq8": lambda v: 0.013 + 6.5e-6 / 3.6 * v,
+    "seed002_eq9": lambda v: 0.011 + 0.01944 * (0.0223694 * v) ** 2.5,
+    "seed002_eq10": lambda v: 0.09e-2 + 2e-5 * v / 3.6 + 4e-12 * (v / 3.6) ** 4,
+    "seed002_eq11": lambda v: 0.01 + 2.24e-4 * v,
+    "seed002_eq12": lambda v: 0.0136 + 1.44e-7 * v * v,
+    "seed002_eq13": lambda v: 0.015 + 7e-6 * v * v,
+    "seed002_eq14": lambda v: 0.01 * (1.0 + v / 576.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PRINTED_ROLLING))
+def test_each_rolling_model_gives_the_bits_of_its_printed_formula(name):
+    assert set(envm.ROLLING_MODELS) == set(PRINTED_ROLLING) == set(envm.ROLLING_NAMES)
+    speeds = np.concatenate([np.linspace(0.0, 70.0, 7001), np.linspace(0.0, 1e-3, 101)])
+    got = [envm.ROLLING_MODELS[name](float(v)) for v in speeds]
+    assert got == [PRINTED_ROLLING[name](float(v)) for v in speeds]
+
+
+def test_the_road_load_follows_each_setting_of_the_environment_at_once():
+    """The road model takes the environment's factors again only when a setting changed it
+    (Environment.version): each setting must still act on the very next force."""
+    veh = load_vehicle(SEDAN)
+    env = envm.Environment()
+    load = PhysicalRoadLoad(veh, env, ROLLER_R)
+    v = 25.0
+    seen = [load.road_force(v)]
+    version = env.version
+    for name, value in [("grade", 0.03), ("wind_mps", 5.0), ("temperature_K", 263.15), ("pressure_Pa", 90000.0),
+                        ("cd", 0.5), ("frontal_area_m2", 3.0), ("mass_kg", 2500.0), ("trailer_kg", 700.0),
+                        ("rolling", "seed002_eq9"), ("rolling", 0.02), ("bend_radius_m", 40.0)]:
+        setattr(env, name, value)
+        assert env.version > version, name
+        version = env.version
+        fresh = PhysicalRoadLoad(veh, env, ROLLER_R)  # built after the change: nothing cached before it
+        assert load.road_force(v) == fresh.road_force(v), name
+        assert load.car_on_rollers_estimate(v) == fresh.car_on_rollers_estimate(v), name
+        assert (load.mass_kg(), load.aero_N(v), load.grade_N()) == (fresh.mass_kg(), fresh.aero_N(v), fresh.grade_N())
+        assert load.road_force(v) != seen[-1], f"{name} changed nothing"
+        seen.append(load.road_force(v))
+
+
 def _bands(res, step=0):
     return res.steps[step].coastdowns[0]["bands"]
 

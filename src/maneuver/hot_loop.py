@@ -18,6 +18,7 @@ MODULES = (
     "maneuver.sim.car",
     "maneuver.sim.friction",
     "maneuver.sim.wheels",
+    "maneuver.sim.environment",
     "maneuver.sim.physical_load",
     "maneuver.sim.energy",
     "maneuver.bench.virtual",
@@ -27,6 +28,8 @@ MODULES = (
     "maneuver.control.road4",
     "maneuver.driver.actuators",
     "maneuver.driver.robot",
+    "maneuver.record.reading",
+    "maneuver.record.windows",
 )
 
 # a source edited this long after its binary was built is newer than it (a wheel's files are written

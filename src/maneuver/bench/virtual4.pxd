@@ -4,7 +4,9 @@ cimport cython
 
 # (per-roller arrays are indexed within their length: no bounds or negative-index checks)
 
+from maneuver.bench.load_cell cimport LoadCell
 from maneuver.sim.car cimport FourWheelCar
+from maneuver.sim.energy cimport PlantEnergy
 
 
 @cython.boundscheck(False)
@@ -15,8 +17,15 @@ cdef class Rollers:
     cdef public int[::1] roller_of, g_first, g_n, g_wheels, g_driven
     cdef public double m_roller, p0, p1, p2, kp, ki, f_max
     cdef public double e_tractive, e_rollers, e_robot_brake, e_car_on_rollers, e_bench_parasitic, e_kinetic
+    cdef public list load_cells, encoder, cells
+    cdef list _last_v
+    cdef public double distance_m, speed_mps, load_cell_N
 
-    cpdef void account_into(self, object e)
+    @cython.locals(v_sum=double, f_sum=double, j=Py_ssize_t, cells=list, cell=LoadCell, x=double)
+    cpdef void period(self, int n_sub, double h, FourWheelCar car, object set_speeds, object set_accels,
+                      double c0, double c1, double c2, PlantEnergy energy)
+
+    cpdef void account_into(self, PlantEnergy e)
 
     @cython.locals(w=double, l0=double, l1=double, l2=double, brake_now=double, b_max=double, v_still=double,
                    own=double, brake=double, q=Py_ssize_t, i=Py_ssize_t, vi=double, b=double)
@@ -25,9 +34,6 @@ cdef class Rollers:
 
     @cython.locals(j=Py_ssize_t)
     cpdef list speeds(self)
-
-    @cython.locals(j=Py_ssize_t)
-    cpdef list forces(self)
 
     @cython.locals(nr=Py_ssize_t, v="double[::1]", v_prev="double[::1]", a="double[::1]", integ="double[::1]",
                    sp_prev="double[::1]", set_v="double[::1]", set_a="double[::1]", f_m="double[::1]",

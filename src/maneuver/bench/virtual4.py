@@ -40,16 +40,19 @@ class VirtualMultiRollerBench(Bench):
         self._reset()
 
     def _reset(self) -> None:
-        n = len(self.groups)
         p0, p1, p2 = self._p
         self._rollers = Rollers(self.groups, self.roller_of, self.car.driven, self._m, p0, p1, p2, self._kp,
-                                self._ki, self._f_max)
-        self.speeds = [0.0] * n  # encoder, one control step late
-        self.cells = [0.0] * n
-        self._last_v = [0.0] * n
-        self.distance_m = 0.0
-        self.speed_mps = 0.0
-        self.load_cell_N = 0.0
+                                self._ki, self._f_max, self._cells)
+        self._readings()
+
+    def _readings(self) -> None:
+        """The contract's readings, as attributes (read every control step)."""
+        r = self._rollers
+        self.speeds = r.encoder  # each roller's encoder, one control step late
+        self.cells = r.cells
+        self.distance_m = r.distance_m
+        self.speed_mps = r.speed_mps
+        self.load_cell_N = r.load_cell_N
 
     @property
     def vehicle(self) -> FourWheelCar:
@@ -78,15 +81,9 @@ class VirtualMultiRollerBench(Bench):
 
     def step_each(self, set_speeds: list[float], set_accels: list[float]) -> None:
         c0, c1, c2 = self._cal
-        r = self._rollers
-        self.distance_m += r.advance(self.substeps, self.dt / self.substeps, self.car, set_speeds, set_accels,
-                                     c0, c1, c2)
-        r.account_into(self.energy)
-        self.speeds = self._last_v  # the encoder: the speed at the end of the previous control step
-        self._last_v = r.speeds()
-        self.cells = [cell.read(-f) for cell, f in zip(self._cells, r.forces())]
-        self.speed_mps = sum(self.speeds) / len(self.speeds)
-        self.load_cell_N = sum(self.cells)
+        self._rollers.period(self.substeps, self.dt / self.substeps, self.car, set_speeds, set_accels, c0, c1, c2,
+                             self.energy)
+        self._readings()
 
     def close(self) -> None:
         """Rollers to rest; safe to call twice."""
@@ -98,12 +95,18 @@ class Rollers:
     """Each roller's state, in arrays of doubles (typed when compiled): its surface speed now and
     one physics step before, its acceleration, its drive's integral, its set point at the end of the
     period before; this period's set points and machine forces; and the layout (each roller's wheels
-    in order, how many of them are driven) as int arrays."""
+    in order, how many of them are driven) as int arrays. And what the bench reads at the end of a
+    period: each encoder (one period late) and load cell, their mean and sum, the distance."""
 
     def __init__(self, groups, roller_of, driven, m_roller: float, p0: float, p1: float, p2: float,
-                 kp: float, ki: float, f_max: float):
+                 kp: float, ki: float, f_max: float, load_cells: list):
         n = len(groups)
         self.n = n
+        self.load_cells = list(load_cells)
+        self.encoder = [0.0] * n
+        self.cells = [0.0] * n
+        self._last_v = [0.0] * n
+        self.distance_m = self.speed_mps = self.load_cell_N = 0.0
         self.v, self.v_prev, self.a, self.integ = _zeros(n), _zeros(n), _zeros(n), _zeros(n)
         self.sp_prev, self.set_v, self.set_a, self.f_m = _zeros(n), _zeros(n), _zeros(n), _zeros(n)
         self.wheel_v, self.tyre, self.hold = _zeros(4), _zeros(4), _zeros(4)
@@ -117,6 +120,29 @@ class Rollers:
         # EN-1 over one control period (J), handed to the bench's ledger by account_into
         self.e_tractive = self.e_rollers = self.e_robot_brake = self.e_car_on_rollers = 0.0
         self.e_bench_parasitic = self.e_kinetic = 0.0
+
+    def period(self, n_sub: int, h: float, car, set_speeds, set_accels, c0: float, c1: float, c2: float,
+               energy) -> None:
+        """One control period (advance), its EN-1 sums into the ledger `energy`, and the readings at
+        its end: the encoders show the speeds at the end of the period before, each load cell reads
+        its machine's force."""
+        self.distance_m += self.advance(n_sub, h, car, set_speeds, set_accels, c0, c1, c2)
+        self.account_into(energy)
+        self.encoder = self._last_v
+        self._last_v = self.speeds()
+        v_sum = 0.0
+        for j in range(self.n):
+            v_sum += self.encoder[j]
+        self.speed_mps = v_sum / self.n  # (as sum() / len())
+        cells = []
+        f_sum = 0.0
+        for j in range(self.n):
+            cell = self.load_cells[j]
+            x = cell.read(-self.f_m[j])
+            cells.append(x)
+            f_sum += x
+        self.cells = cells
+        self.load_cell_N = f_sum  # (as sum(): 0.0 + each)
 
     def account_into(self, e) -> None:
         """Add this period's EN-1 sums to the ledger `e` (sim/energy.py PlantEnergy), and start again."""
@@ -132,10 +158,6 @@ class Rollers:
     def speeds(self) -> list[float]:
         """Each roller's surface speed now (m/s)."""
         return [self.v[j] for j in range(self.n)]
-
-    def forces(self) -> list[float]:
-        """Each machine's force over the last physics step (N)."""
-        return [self.f_m[j] for j in range(self.n)]
 
     def advance(self, n_sub: int, h: float, car, set_speeds, set_accels, c0: float, c1: float,
                 c2: float) -> float:

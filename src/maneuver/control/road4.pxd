@@ -34,7 +34,7 @@ cdef class FourWheelRoadModel:
                    q=Py_ssize_t, i=Py_ssize_t, est=double)
     cdef double _drive_forces(self, object cells, object speeds, object accels)
 
-    @cython.locals(V=double, radius=double, left=bint, a_y=double, fz=list, path=list, w="double[::1]",
+    @cython.locals(V=double, radius=double, left=bint, a_y=double, fz="double[::1]", path="double[::1]", w="double[::1]",
                    slips="double[::1]", coef="double[::1]", i=Py_ssize_t, s=double, k=Py_ssize_t)
     cdef void _tyres(self, double m)
 
@@ -46,3 +46,8 @@ cdef class FourWheelRoadModel:
     @cython.locals(w="double[::1]", a_w="double[::1]", a_roll="double[::1]", out=list, j=Py_ssize_t, n=int,
                    sp=double, acc=double, q=Py_ssize_t)
     cdef list _set_points(self)
+
+
+@cython.locals(i=Py_ssize_t, v=object)
+cpdef void wheel_signals(object sig, tuple slots, list rollers, tuple roller_of, FourWheelRoadModel road4,
+                         bint road)

@@ -142,13 +142,12 @@ class FourWheelRoadModel:
         radius = env.bend_radius_m
         left = env.bend_left
         a_y = V * V / radius if radius > 0.0 else 0.0
-        fz = normal_loads(m, self._share, self.a, a_y if left else -a_y, self._cog_m, self._wheelbase_m,
-                             self._track_m)
-        path = path_speeds(V, radius, left, self._track_m)
+        fz, path = self._fz, self._path
+        fz[0], fz[1], fz[2], fz[3] = normal_loads(m, self._share, self.a, a_y if left else -a_y, self._cog_m,
+                                                  self._wheelbase_m, self._track_m)
+        path[0], path[1], path[2], path[3] = path_speeds(V, radius, left, self._track_m)
         w, slips, coef = self._w, self._slip, self._coef
         for i in range(4):
-            self._fz[i] = fz[i]
-            self._path[i] = path[i]
             s = slip(w[i], path[i])
             slips[i] = s
             k = 5 * i
@@ -198,6 +197,22 @@ class FourWheelRoadModel:
             out.append(sp / n)
             a_roll[j] = acc / n
         return out
+
+
+def wheel_signals(sig, slots: tuple, rollers: list, roller_of: tuple, road4: FourWheelRoadModel,
+                  road: bool) -> None:
+    """Per-wheel signals into `sig`, named by `slots` (roller, wheel, slip, tyre force, normal load
+    of each wheel): the measured rollers, and the virtual wheels (while motoring they roll with the
+    rollers, without slip)."""
+    for i in range(4):
+        roller, wheel, slip, force, load = slots[i]
+        v = rollers[roller_of[i]]
+        setattr(sig, roller, v)
+        setattr(sig, wheel, road4._w[i] if road else v)
+        setattr(sig, slip, road4._slip[i] if road else 0.0)
+        if road:
+            setattr(sig, force, road4._f_tyre[i])
+            setattr(sig, load, road4._fz[i])
 
 
 def _zeros(n: int) -> array:

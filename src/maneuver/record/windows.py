@@ -3,6 +3,9 @@
 Every form of check is decided by the minimum, the maximum or the mean of the signal over its
 window ("every sample < L" is "max < L"), so a window keeps only those and when they happened;
 "during last T" keeps a ring of the last T seconds.
+
+Compiled with windows.pxd's C types (the per-step path: docs/performance.md). The minimum, the
+maximum and the last value keep their Python type (a gear is an int), so results read as before.
 """
 
 from __future__ import annotations
@@ -13,11 +16,16 @@ from collections import deque
 from maneuver.model import sequence as m
 
 
-class WindowStats:
-    __slots__ = ("kind", "duration", "n", "total", "vmin", "vmax", "tmin", "tmax", "last", "tlast", "ring")
+def observe_all(checks: list, t_rel: float, t_abs: float) -> None:
+    """Each check's signal now (a record/reading.py Reading) into its window: (reading, window) pairs."""
+    for reading, window in checks:
+        window.observe(t_rel, t_abs, reading.value())
 
+
+class WindowStats:
     def __init__(self, window: m.Window, dt: float):
         self.kind = window.kind
+        self._first = window.kind == "first"
         self.duration = window.duration.value if window.duration is not None else math.inf
         self.n = 0
         self.total = 0.0
@@ -25,14 +33,14 @@ class WindowStats:
         self.vmax = -math.inf
         self.tmin = self.tmax = self.last = self.tlast = math.nan
         size = int(self.duration / dt) + 2 if self.kind == "last" else 0
-        self.ring: deque | None = deque(maxlen=size) if self.kind == "last" else None
+        self.ring = deque(maxlen=size) if self.kind == "last" else None  # (t, value) pairs
 
     def observe(self, t_rel: float, t_abs: float, value: float) -> None:
         if self.ring is not None:
             self.ring.append((t_abs, value))
             return
         self.last, self.tlast = value, t_abs
-        if self.kind == "first" and t_rel > self.duration:
+        if self._first and t_rel > self.duration:
             return
         self._add(value, t_abs)
 

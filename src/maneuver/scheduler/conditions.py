@@ -7,19 +7,13 @@ from collections.abc import Callable
 
 from maneuver.model import sequence as m
 from maneuver.model.signals import SIGNALS
+from maneuver.record.reading import Reading
 from maneuver.record.signals import Signals
 
-def reader(ref: m.SignalRef, sig: Signals, table=SIGNALS) -> Callable[[], float]:
-    get = operator.attrgetter(table[ref.name].attr)
-    if ref.op is not None:  # a difference or a ratio of two signals
-        own = reader(m.SignalRef(ref.name, ref.absolute, ref.span), sig, table)
-        other = reader(ref.other, sig, table)
-        if ref.op == "-":
-            return lambda: own() - other()
-        return lambda: own() / o if (o := other()) != 0.0 else float("inf")
-    if ref.absolute:
-        return lambda: abs(get(sig))
-    return lambda: get(sig)
+def reader(ref: m.SignalRef, sig: Signals, table=SIGNALS) -> Reading:
+    """``reader()`` -> the signal's value now (record/reading.py)."""
+    other = reader(ref.other, sig, table) if ref.op is not None else None
+    return Reading(sig, table[ref.name].attr, ref.absolute, ref.op, other)
 
 
 def compile_condition(cond: m.Condition, sig: Signals, table=SIGNALS) -> Callable[[], bool]:

@@ -14,6 +14,7 @@ it came from. `Modes` switches between them as the statements ask.
 
 from __future__ import annotations
 
+from maneuver.control.road4 import wheel_signals as road4_wheel_signals
 from maneuver.control.road_sim import tyre_force
 
 # per wheel: the signal slots (roller, wheel, slip, tyre force, normal load) of fl, fr, rl, rr
@@ -24,15 +25,7 @@ _WHEEL_SLOTS = tuple(tuple(f"{name}_{w}" for name in ("roller_speed", "wheel_spe
 def wheel_signals(sig, bench, road4, road: bool) -> None:
     """Per-wheel signals: measured rollers, and the virtual wheels (while motoring they roll with
     the rollers, without slip)."""
-    rollers = bench.speeds
-    for i, j in enumerate(bench.roller_of):
-        roller, wheel, slip, force, load = _WHEEL_SLOTS[i]
-        setattr(sig, roller, rollers[j])
-        setattr(sig, wheel, road4.w[i] if road else rollers[j])
-        setattr(sig, slip, road4.slip[i] if road else 0.0)
-        if road:
-            setattr(sig, force, road4.f_tyre[i])
-            setattr(sig, load, road4.fz[i])
+    road4_wheel_signals(sig, _WHEEL_SLOTS, bench.speeds, bench.roller_of, road4, road)
 
 
 class Motoring:

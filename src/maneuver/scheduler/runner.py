@@ -19,6 +19,7 @@ from maneuver.errors import RunAborted
 from maneuver.model import sequence as m
 from maneuver.record.results import RunResult, StepResult
 from maneuver.record.signals import Signals
+from maneuver.record.windows import observe_all
 from maneuver.record.sinks import Sinks
 from maneuver.scheduler.board import Board
 from maneuver.scheduler.clock import Pacer
@@ -274,9 +275,7 @@ class Runner:
             if monitors.violating:  # (a call only when there is something to rearm)
                 monitors.all_fine()
         if self.checks:
-            step_t0 = self._step_t0
-            for read, win in self.checks:
-                win.observe(t - step_t0, t, read())
+            observe_all(self.checks, t - self._step_t0, t)
         if self.watchers:
             self._fire_watchers()
         if self._profile is not None:

@@ -8,6 +8,7 @@ roller-curvature correction of rolling resistance on the bench (IPEK XiL paper e
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 
@@ -15,16 +16,33 @@ G = 9.80665  # m/s^2
 R_AIR = 287.058  # J/(kg K), specific gas constant of dry air
 T_REF_K = 293.15  # 20 degC: where a vehicle file's rolling-resistance coefficient holds
 
-#: f_r(V), V in m/s, VW coastdown study eqs. 8-14 as printed there (eq. 10's constant term reads 0.09e-2)
+#: the rolling-resistance models of the VW coastdown study (eqs. 8-14), by name; their index is the
+#: `model` of rolling_coefficient
+ROLLING_NAMES = ("seed002_eq8", "seed002_eq9", "seed002_eq10", "seed002_eq11", "seed002_eq12", "seed002_eq13",
+                 "seed002_eq14")
+
+
+def rolling_coefficient(model: int, v: float) -> float:
+    """f_r(V), V in m/s, of the model ROLLING_NAMES[model]: VW coastdown study eqs. 8-14 as printed
+    there (eq. 10's constant term reads 0.09e-2)."""
+    if model == 0:
+        return 0.013 + 6.5e-6 / 3.6 * v
+    if model == 1:
+        return 0.011 + 0.01944 * math.pow(0.0223694 * v, 2.5)  # (not **: compiled, a complex power)
+    if model == 2:
+        return 0.09e-2 + 2e-5 * v / 3.6 + 4e-12 * (v / 3.6) ** 4
+    if model == 3:
+        return 0.01 + 2.24e-4 * v
+    if model == 4:
+        return 0.0136 + 1.44e-7 * v * v
+    if model == 5:
+        return 0.015 + 7e-6 * v * v
+    return 0.01 * (1.0 + v / 576.0)
+
+
+#: f_r(V), V in m/s, of each model by name
 ROLLING_MODELS: dict[str, Callable[[float], float]] = {
-    "seed002_eq8": lambda v: 0.013 + 6.5e-6 / 3.6 * v,
-    "seed002_eq9": lambda v: 0.011 + 0.01944 * (0.0223694 * v) ** 2.5,
-    "seed002_eq10": lambda v: 0.09e-2 + 2e-5 * v / 3.6 + 4e-12 * (v / 3.6) ** 4,
-    "seed002_eq11": lambda v: 0.01 + 2.24e-4 * v,
-    "seed002_eq12": lambda v: 0.0136 + 1.44e-7 * v * v,
-    "seed002_eq13": lambda v: 0.015 + 7e-6 * v * v,
-    "seed002_eq14": lambda v: 0.01 * (1.0 + v / 576.0),
-}
+    name: functools.partial(rolling_coefficient, k) for k, name in enumerate(ROLLING_NAMES)}
 
 
 def air_density(temperature_K: float, pressure_Pa: float) -> float:
@@ -63,9 +81,10 @@ class Environment:
     """What the sequence sets: wind, grade, bend, air, surfaces, and changes to the vehicle."""
 
     __slots__ = ("wind_mps", "wind_from_rad", "grade", "bend_radius_m", "bend_left", "temperature_K",
-                 "pressure_Pa", "surface", "cd", "frontal_area_m2", "mass_kg", "trailer_kg", "rolling")
+                 "pressure_Pa", "surface", "cd", "frontal_area_m2", "mass_kg", "trailer_kg", "rolling", "version")
 
     def __init__(self) -> None:
+        object.__setattr__(self, "version", 0)
         self.wind_mps = 0.0
         self.wind_from_rad = 0.0
         self.grade = 0.0
@@ -79,6 +98,13 @@ class Environment:
         self.mass_kg: float | None = None
         self.trailer_kg = 0.0
         self.rolling: str | float | None = None  # None: the vehicle file's model (a name, or f_r)
+
+    def __setattr__(self, name: str, value) -> None:
+        """Each setting counts up `version`: the road model takes its forces' factors again only then
+        (sim/physical_load.py), not each step. (A surface changed in place is seen by the wheels'
+        tyre laws, which compare each wheel's surface each step.)"""
+        object.__setattr__(self, name, value)
+        object.__setattr__(self, "version", self.version + 1)
 
     def head_wind_mps(self) -> float:
         return wind_along(self.wind_mps, self.wind_from_rad)

@@ -1,5 +1,6 @@
 # C types for friction.py when Cython compiles it (pure-Python mode: the .py is the source).
 cimport cython
+from libc cimport math  # the .py's math.exp, math.copysign: the same C functions, without Python calls
 
 
 @cython.locals(s=double, base=double, kn=double)

@@ -1,21 +1,35 @@
 # C types for physical_load.py when Cython compiles it (pure-Python mode: the .py is the source): the
-# per-wheel road model (control/road4.py) calls these five times a control step.
+# road models (control/road_sim.py, control/road4.py) call these each control step.
 cimport cython
+from libc cimport math  # the .py's math.sin etc.: the same C functions, without Python calls
+
+from maneuver.sim.environment cimport aero_force, curve_resistance, rolling_coefficient
 
 
 cdef class PhysicalRoadLoad:
-    cdef public object ph, vehicle, env, _file_f_r
+    cdef public object ph, vehicle, env
     cdef public double k_roller, driven_share, k_pressure
+    cdef int _file_model, _model
+    cdef double _file_c, _c, _drag_N, _drag_N_per_kmh, _fz_driven, _stiffness
+    cdef double _m, _cos_theta, _grade_N, _k_t, _rho, _cd_area, _head_wind, _radius
+    cdef long _seen
 
-    @cython.locals(x=object)
+    cdef void _current(self)
+
+    @cython.locals(theta=double, m=double, cd=double, area=double)
+    cdef void _take_environment(self)
+
     cpdef double f_r(self, double v)
 
     cpdef double mass_kg(self)
 
-    @cython.locals(m=double, theta=double, cd=double, area=double, f=double, k_t=double)
+    @cython.locals(m=double, f=double)
     cpdef double road_force(self, double v)
+
+    cpdef double aero_N(self, double v)
+
+    cpdef double grade_N(self)
 
     cpdef double drive_line_N(self, double v)
 
-    @cython.locals(fz=double)
     cpdef double car_on_rollers_estimate(self, double v)

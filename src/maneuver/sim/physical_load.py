@@ -28,62 +28,90 @@ class PhysicalRoadLoad:
         self.ph = ph
         self.vehicle = vehicle
         self.env = env
-        self._file_f_r = (lambda v, c=ph.rolling_coefficient: c) if ph.rolling_resistance == "constant" \
-            else envm.ROLLING_MODELS[ph.rolling_resistance]
+        # the file's rolling model: its index in ROLLING_NAMES, or -1 and its constant
+        self._file_model = -1 if ph.rolling_resistance == "constant" else \
+            envm.ROLLING_NAMES.index(ph.rolling_resistance)
+        self._file_c = ph.rolling_coefficient
         self.k_roller = envm.roller_curvature_factor(vehicle.wheels.radius_m, roller_radius_m) \
-            if roller_radius_m is not None else math.nan
+            if roller_radius_m is not None else float("nan")
         share = {"front": ph.front_axle_load_share, "rear": 1.0 - ph.front_axle_load_share, "both": 1.0}
         self.driven_share = share[ph.driven_axle]
         self.k_pressure = vehicle.wheels.rolling_pressure_factor  # PHY-8: the test's tyre pressure
+        self._drag_N, self._drag_N_per_kmh = ph.drive_line_drag_N, ph.drive_line_drag_N_per_kmh
+        self._fz_driven = self.driven_share * vehicle.mass.test_mass_kg * envm.G
+        self._stiffness = ph.cornering_stiffness_N_per_rad
+        self._seen = -1
+        self._take_environment()
+
+    def _current(self) -> None:
+        if self.env.version != self._seen:
+            self._take_environment()
+
+    def _take_environment(self) -> None:
+        """What the forces take from the environment and the vehicle, each time a setting changed
+        it (Environment.version): the hot loop then reads numbers, not parameter objects."""
+        env, ph = self.env, self.ph
+        self._seen = env.version
+        x = env.rolling
+        if x is None:
+            self._model, self._c = self._file_model, self._file_c
+        elif isinstance(x, float):
+            self._model, self._c = -1, x
+        else:
+            self._model, self._c = envm.ROLLING_NAMES.index(x), 0.0
+        m = (env.mass_kg if env.mass_kg is not None else self.vehicle.mass.test_mass_kg) + env.trailer_kg
+        self._m = m
+        theta = math.atan(env.grade)
+        self._cos_theta = math.cos(theta)
+        self._grade_N = m * envm.G * math.sin(theta)
+        # PHY-7: warmer tyres roll easier (the road's ambient; the car's own tyres on the drum stay at
+        # the test cell's temperature, so car_on_rollers_estimate has no such factor)
+        self._k_t = 1.0 + ph.rolling_temperature_coefficient_per_K * (env.temperature_K - envm.T_REF_K)
+        cd = env.cd if env.cd is not None else ph.cd
+        area = env.frontal_area_m2 if env.frontal_area_m2 is not None else ph.frontal_area_m2
+        self._rho, self._cd_area, self._head_wind = env.rho(), cd * area, env.head_wind_mps()
+        self._radius = env.bend_radius_m
 
     def f_r(self, v: float) -> float:
         """The tyres' rolling-resistance coefficient: the file's model, or the one the sequence set,
         at the test's tyre pressure (PHY-8)."""
-        x = self.env.rolling
-        if x is None:
-            return self._file_f_r(v) * self.k_pressure
-        return (x if isinstance(x, float) else envm.ROLLING_MODELS[x](v)) * self.k_pressure
+        self._current()
+        return (self._c if self._model < 0 else envm.rolling_coefficient(self._model, v)) * self.k_pressure
 
     def mass_kg(self) -> float:
-        env = self.env
-        return (env.mass_kg if env.mass_kg is not None else self.vehicle.mass.test_mass_kg) + env.trailer_kg
+        self._current()
+        return self._m
 
     def road_force(self, v: float) -> float:
-        """PHY-2..4, 6: aero with wind + rolling (cos theta) + grade (sin theta) + curve + drive line."""
-        env, ph = self.env, self.ph
-        m = self.mass_kg()
-        theta = math.atan(env.grade)
+        """PHY-2..4, 6, 7: aero with wind + rolling (cos theta) + grade (sin theta) + curve + drive line."""
+        self._current()
+        m = self._m
         f = self.aero_N(v)
         if v > 0.0:
-            # PHY-7: warmer tyres roll easier (the road's ambient; the car's own tyres on the drum stay
-            # at the test cell's temperature, so car_on_rollers_estimate has no such factor)
-            k_t = 1.0 + ph.rolling_temperature_coefficient_per_K * (env.temperature_K - envm.T_REF_K)
-            f += self.f_r(v) / k_t * m * envm.G * math.cos(theta) + self.drive_line_N(v)
-            f += envm.curve_resistance(m, v, env.bend_radius_m, ph.cornering_stiffness_N_per_rad)
-        return f + self.grade_N()
+            f += self.f_r(v) / self._k_t * m * envm.G * self._cos_theta + self.drive_line_N(v)
+            f += envm.curve_resistance(m, v, self._radius, self._stiffness)
+        return f + self._grade_N
 
     def aero_N(self, v: float) -> float:
         """The aerodynamic part of road_force (PHY-2), for the energy ledger (EN-3)."""
-        env, ph = self.env, self.ph
-        cd = env.cd if env.cd is not None else ph.cd
-        area = env.frontal_area_m2 if env.frontal_area_m2 is not None else ph.frontal_area_m2
-        return envm.aero_force(env.rho(), cd * area, v, env.head_wind_mps())
+        self._current()
+        return envm.aero_force(self._rho, self._cd_area, v, self._head_wind)
 
     def grade_N(self) -> float:
         """The grade part of road_force (PHY-4), for the energy ledger (EN-3)."""
-        return self.mass_kg() * envm.G * math.sin(math.atan(self.env.grade))
+        self._current()
+        return self._grade_N
 
     def drive_line_N(self, v: float) -> float:
         """The drive line's drag in neutral at the tyre: a constant and its rise with speed; the same on
         the road and on the rollers (the driven wheels turn it in both)."""
-        return self.ph.drive_line_drag_N + self.ph.drive_line_drag_N_per_kmh * v * KMH_PER_MPS
+        return self._drag_N + self._drag_N_per_kmh * v * KMH_PER_MPS
 
     def car_on_rollers_estimate(self, v: float) -> float:
         """PHY-5: the driven axle's rolling resistance on the drum, and the drive-line drag."""
         if v <= 0.0:
             return 0.0
-        fz = self.driven_share * self.vehicle.mass.test_mass_kg * envm.G
-        return self.f_r(v) * fz * self.k_roller + self.drive_line_N(v)
+        return self.f_r(v) * self._fz_driven * self.k_roller + self.drive_line_N(v)
 
     def __call__(self, v: float) -> float:
         return self.road_force(v) - self.car_on_rollers_estimate(v)

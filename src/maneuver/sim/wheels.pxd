@@ -3,10 +3,10 @@ cimport cython
 
 
 @cython.locals(fz_front=double, fz_rear=double, lat=double)
-cpdef list normal_loads(double m, double share_front, double a_x, double a_y_left, double h, double wheelbase,
+cpdef (double, double, double, double) normal_loads(double m, double share_front, double a_x, double a_y_left, double h, double wheelbase,
                         double track)
 
 @cython.locals(inner=double, outer=double)
-cpdef list path_speeds(double v, double radius, bint left, double track)
+cpdef (double, double, double, double) path_speeds(double v, double radius, bint left, double track)
 
 cpdef double slip(double wheel_speed, double path_speed)

@@ -11,27 +11,26 @@ from maneuver.sim.environment import G
 from maneuver.sim.friction import V_MIN_SLIP
 from maneuver.sim.tyre import SURFACES
 
-LEFT = (True, False, True, False)
-
-
 def normal_loads(m: float, share_front: float, a_x: float, a_y_left: float, h: float, wheelbase: float,
-                 track: float) -> list[float]:
+                 track: float) -> tuple[float, float, float, float]:
     """WH-1: static split, longitudinal transfer m a_x h / L off the front axle (roller-bench thesis §3.1.1),
     lateral transfer m a_y h / t onto the outer side, shared equally between the axles."""
     fz_front = m * G * share_front - m * a_x * h / wheelbase
     fz_rear = m * G * (1.0 - share_front) + m * a_x * h / wheelbase
     lat = 0.5 * m * a_y_left * h / track  # a bend to the left loads the right wheels
-    out = [0.5 * fz_front - lat, 0.5 * fz_front + lat, 0.5 * fz_rear - lat, 0.5 * fz_rear + lat]
-    return [max(0.0, f) for f in out]
+    return (max(0.0, 0.5 * fz_front - lat), max(0.0, 0.5 * fz_front + lat), max(0.0, 0.5 * fz_rear - lat),
+            max(0.0, 0.5 * fz_rear + lat))
 
 
-def path_speeds(v: float, radius: float, left: bool, track: float) -> list[float]:
+def path_speeds(v: float, radius: float, left: bool, track: float) -> tuple[float, float, float, float]:
     """WH-2: in a bend of radius R (at the car's centre) the inner wheels run on R - t/2 and the
     outer on R + t/2, so their speeds are v (R -+ t/2) / R; straight ahead all run at v."""
     if radius <= 0.0:
-        return [v, v, v, v]
+        return (v, v, v, v)
     inner, outer = v * (radius - 0.5 * track) / radius, v * (radius + 0.5 * track) / radius
-    return [inner if LEFT[i] == left else outer for i in range(4)]
+    if left:  # the left wheels (front left, rear left) inside
+        return (inner, outer, inner, outer)
+    return (outer, inner, outer, inner)
 
 
 def slip(wheel_speed: float, path_speed: float) -> float:
