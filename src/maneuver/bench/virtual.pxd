@@ -8,8 +8,6 @@ from maneuver.sim.car cimport CarOnRollers
 from maneuver.sim.energy cimport PlantEnergy
 
 
-@cython.boundscheck(False)
-@cython.wraparound(False)
 cdef class Roller:
     cdef public double m_roller, p0, p1, p2, kp, ki, f_max, c0, c1, c2
     cdef public LoadCell cell

@@ -2,15 +2,11 @@
 # source). VirtualMultiRollerBench itself stays a Python class: it implements the bench contract.
 cimport cython
 
-# (per-roller arrays are indexed within their length: no bounds or negative-index checks)
-
 from maneuver.bench.load_cell cimport LoadCell
 from maneuver.sim.car cimport FourWheelCar
 from maneuver.sim.energy cimport PlantEnergy
 
 
-@cython.boundscheck(False)
-@cython.wraparound(False)
 cdef class Rollers:
     cdef public Py_ssize_t n
     cdef public double[::1] v, v_prev, a, integ, sp_prev, set_v, set_a, f_m, wheel_v, tyre, hold

@@ -1,3 +1,5 @@
+# cython: boundscheck=False, wraparound=False
+# (compiled: no index checks; every index here lies within its array by construction, none is negative)
 """The virtual 4x4 and 4x2 roller benches (IPEK XiL paper §3.1): four independently speed-controlled
 rollers, one per wheel, or two (front and rear), each carrying both wheels of an axle, left and
 right coupled. Each roller has its own machine, PI speed loop, load cell and encoder, as the

@@ -1,3 +1,5 @@
+# cython: boundscheck=False, wraparound=False
+# (compiled: no index checks; every index here lies within its array by construction, none is negative)
 """The simulated car standing on the rollers: what it resists with, what it drives with, and what
 turns with it. Pure physics, no clock and no bench (docs/physics.md, CAR-1..CAR-4). The virtual
 bench and the tests use it; a real bench has the real car instead.
