@@ -99,7 +99,8 @@ class _Answering:
 
     def __init__(self, proto):
         self.cmd_id, self.queue, self.alive = proto.cmd[0].frame_id, [], 0
-        self.answers = [[proto.measurement(0, 120.0, 20.0, a, False), proto.status_frame(True, 0, False, False, 1, a)]
+        # each measured under the command just sent (CmdCounter: its alive counter, the same as the answer's)
+        self.answers = [[proto.measurement(0, 120.0, 20.0, a, False, a), proto.status_frame(True, 0, False, False, 1, a)]
                         for a in range(16)]
 
     def send(self, msg, timeout=None):

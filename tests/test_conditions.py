@@ -66,3 +66,28 @@ def test_a_hold_ends_when_its_until_holds_and_an_accelerate_too(tmp_path):
     # the first hold would take 10 minutes; its until ends it at 20 s, the accelerate at 60 km/h (well
     # before 150 km/h), and the last hold's until never holds, so it runs its 5 s
     assert 20.0 < res.duration_s < 120.0
+
+
+def test_a_reading_gives_each_form_of_signal_with_its_own_type():
+    """record/reading.py (compiled): a signal, its absolute value, a difference, a ratio (infinite over
+    zero), read from the live record each time; a gear stays an int, so a check's result reads as before."""
+    from maneuver.record.signals import Signals
+    from maneuver.record.windows import WindowStats, observe_all
+    from maneuver.scheduler.conditions import reader
+
+    sig = Signals()
+    sig.gear, sig.accel_mps2, sig.slip_fl, sig.slip_fr = 3, -2.5, 0.25, 0.0
+    ref = until("gear >= 3").signal
+    gear, accel = reader(ref, sig), reader(until("abs(accel) > 1 m/s^2").signal, sig)
+    diff = reader(until("slip.front_left - slip.front_right > 0.1").signal, sig)
+    ratio = reader(until("slip.front_left / slip.front_right > 2").signal, sig)
+    assert (gear(), type(gear())) == (3, int)
+    assert accel() == 2.5 and diff() == 0.25 and ratio() == float("inf")
+    sig.slip_fr, sig.gear = 0.125, 4
+    assert ratio() == 2.0 and diff() == 0.125 and gear() == 4  # read now, not when made
+    window = WindowStats(m.Window("step", None), 0.01)
+    observe_all([(gear, window)], 0.0, 1.0)
+    sig.gear = 2
+    observe_all([(gear, window)], 0.01, 1.01)
+    assert (window.vmax, window.tmax, window.vmin, window.tmin, window.n) == (4, 1.0, 2, 1.01, 2)
+    assert type(window.vmax) is int and window.total == 6.0
