@@ -6,7 +6,8 @@ import time
 
 def work(task):
     """("echo", x): x. ("big", n, pidfile): its pid into pidfile, then n bytes, half a second later.
-    ("die", _): the worker process dies. ("raise", _): an exception."""
+    ("die", _): the worker process dies. ("raise", _): an exception. ("unpicklable", _): an answer
+    that cannot go back through the pipe."""
     kind, *args = task
     if kind == "echo":
         return args[0]
@@ -20,6 +21,8 @@ def work(task):
         return b"x" * n
     if kind == "die":
         os._exit(3)
+    if kind == "unpicklable":
+        return lambda: None
     raise ValueError("a task that fails")
 
 

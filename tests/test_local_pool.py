@@ -67,6 +67,17 @@ def test_a_task_that_raises_comes_back_as_its_error_and_its_worker_stays():
     assert sorted(a for k, a, e in got if k == "echo") == [1, 2]
 
 
+def test_an_answer_that_does_not_pickle_comes_back_as_its_error_not_as_a_death():
+    """(it used to kill the worker with a traceback; the task was then tried again, as for a death)"""
+    got = []
+    pool = Pool(fork_server.context(), 1, pool_tasks.work, lambda t, a, e: got.append((t[0], a, e)))
+    pool.run([("pid", 0), ("unpicklable", 0), ("pid", 0)])
+    [(_, answer, why)] = [g for g in got if g[0] == "unpicklable"]
+    assert answer is None and why.startswith("its answer could not be sent back (") and pool.deaths == {}
+    pids = [a for k, a, e in got if k == "pid"]
+    assert len(pids) == 2 and pids[0] == pids[1]  # the same worker served on
+
+
 def test_workers_that_die_at_start_answer_every_task_with_why_and_never_hang():
     """Every worker dies before its first task (a broken installation, say): each task still gets
     an answer (its workers died running it, or none could be had), and the pool returns."""
@@ -103,3 +114,25 @@ def test_a_ctrl_c_while_a_worker_is_still_starting_does_not_kill_it(tmp_path):
     t.join()
     started = [int(x) for x in pidfile.read_text().split()]
     assert got == [(started[0], None)] and len(started) == 1  # answered by the worker that took the Ctrl-C
+
+
+def test_the_folders_of_killed_workers_are_swept_and_no_other(tmp_path):
+    """A worker killed mid-run leaves its private folder (in /dev/shm, memory); the next worker that
+    starts removes the folders of workers that are gone, by the process id in their names."""
+    import subprocess
+
+    from maneuver.regress.worker import SCRATCH_PREFIX, sweep_scratch
+
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    dead = tmp_path / f"{SCRATCH_PREFIX}{gone.pid}-abc"
+    (dead / "sub").mkdir(parents=True)
+    (dead / "sub" / "recording.csv").write_text("t\n")
+    live = tmp_path / f"{SCRATCH_PREFIX}{os.getpid()}-def"  # this process: alive
+    live.mkdir()
+    odd = tmp_path / f"{SCRATCH_PREFIX}notapid"
+    odd.mkdir()
+    other = tmp_path / "someone-elses"
+    other.mkdir()
+    sweep_scratch(str(tmp_path))
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, odd.name, other.name])

@@ -39,9 +39,14 @@ def _serve(conn, fn: Callable, initializer: Callable | None) -> None:
         except Exception as e:  # the task's own failure goes back; the worker stays
             answer = (False, f"{type(e).__name__}: {e}")
         try:
-            conn.send(answer)
+            conn.send(answer)  # (pickled whole before a byte is written)
         except OSError:  # the pool has gone (it stopped and left this answer behind)
             return
+        except Exception as e:  # an answer that does not pickle: the task's failure, not a death
+            try:
+                conn.send((False, f"its answer could not be sent back ({type(e).__name__}: {e})"))
+            except OSError:
+                return
 
 
 class _Worker:

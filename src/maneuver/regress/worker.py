@@ -46,8 +46,10 @@ def install_stop_handler() -> None:
 
 
 def warm() -> None:
-    """A pool worker's start: the stop handler, and what every run needs loaded (preload.py)."""
+    """A pool worker's start: the stop handler, what every run needs loaded (preload.py), and the
+    folders that workers killed before it left behind."""
     install_stop_handler()
+    sweep_scratch(_scratch())
     import maneuver.regress.preload  # noqa: F401  (its import does the work, once a process)
 
 
@@ -57,6 +59,41 @@ def _scratch() -> str | None:
     a busy one) buys nothing there; None: the system's temporary folder."""
     shm = "/dev/shm"
     return shm if os.path.isdir(shm) and os.access(shm, os.W_OK | os.X_OK) else None
+
+
+SCRATCH_PREFIX = "maneuver-run-"
+
+
+def sweep_scratch(folder: str | None) -> None:
+    """Remove the private folders of runs whose worker process is gone: a worker killed (SIGKILL, the
+    kernel's OOM killer) leaves its folder behind, in memory where it is tmpfs. A folder is named for
+    its worker's process id; one whose process lives (in this batch or another) is left alone."""
+    import shutil
+
+    root = Path(folder or tempfile.gettempdir())
+    try:
+        entries = [e for e in root.iterdir() if e.name.startswith(SCRATCH_PREFIX)]
+    except OSError:
+        return
+    for e in entries:
+        pid = e.name[len(SCRATCH_PREFIX):].split("-", 1)[0]
+        if not pid.isdigit() or _alive(int(pid)):
+            continue
+        try:
+            if e.is_dir() and not e.is_symlink() and e.stat().st_uid == os.getuid():
+                shutil.rmtree(e, ignore_errors=True)
+        except OSError:
+            pass
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process: alive
+        return True
+    return True
 
 
 _PARSED: dict[tuple, object] = {}  # (path, mtime, size) -> the parsed sequence, in this process
@@ -93,7 +130,8 @@ def run_spec(spec_dict: dict) -> dict:
                            spec.physics_step_s, variation=dict(spec.variation) or None, lab=spec.lab)
     except ManeuverError as e:
         return outcome(spec, "error", render(e))
-    with tempfile.TemporaryDirectory(prefix="maneuver-run-", dir=_scratch()) as tmp:
+    scratch = _scratch()
+    with tempfile.TemporaryDirectory(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir=scratch) as tmp:
         out = Path(tmp)
         try:
             result = run_plan(plan, out, RunOptions(noise=spec.noise, answers=dict(spec.answers)))
