@@ -772,6 +772,37 @@ def test_vehicle_value_out_of_range_points_at_the_value(tmp_path):
                    ^~"""
 
 
+@pytest.mark.parametrize("written, said, hint", [
+    ('"1600"', "a number is wanted here, not text", "\n    hint: write it without quotes"),
+    ("true", "a number is wanted here, not true or false", ""),
+    ("[1600.0]", "a number is wanted here, not a list", ""),
+])
+def test_a_value_of_another_type_is_an_error_never_converted(tmp_path, written, said, hint):
+    """params/strict.py: pydantic's lax mode had taken "1600" for 1600.0 and true for 1.0."""
+    text, veh = vehicle_error(tmp_path, SEDAN_TEXT.replace("test_mass_kg = 1600.0", f"test_mass_kg = {written}"))
+    assert text == f"""\
+{veh}:6:16: error: mass.test_mass_kg: {said}
+    test_mass_kg = {written}
+                   {"^" + "~" * (len(written) - 1)}{hint}"""
+
+
+def test_a_whole_number_is_a_number_but_a_decimal_is_no_whole_number(tmp_path):
+    """A decimal key takes `1600` (TOML's integer) as 1600.0; a whole-number key refuses `2.0`."""
+    import tomllib
+
+    from maneuver.params.bench import Bench, resolve_bench
+    from maneuver.params.vehicle import load_vehicle
+
+    veh = tmp_path / "v.toml"
+    veh.write_text(SEDAN_TEXT.replace("test_mass_kg = 1600.0", "test_mass_kg = 1600"), encoding="utf-8")
+    assert load_vehicle(veh).mass.test_mass_kg == 1600.0
+    table = tomllib.loads(Path(resolve_bench("single_roller_2wd")).read_text(encoding="utf-8"))
+    assert Bench.model_validate({**table, "encoder_delay_steps": 2}).encoder_delay_steps == 2
+    with pytest.raises(ValueError) as info:
+        Bench.model_validate({**table, "encoder_delay_steps": 2.0})
+    assert "encoder_delay_steps" in str(info.value) and "int_type" in str(info.value)
+
+
 def test_vehicle_value_above_range(tmp_path):
     text, veh = vehicle_error(tmp_path, SEDAN_TEXT.replace("radius_m = 0.31", "radius_m = 3.1   # oops"))
     assert text == f"""\
@@ -847,7 +878,7 @@ def test_vehicle_toml_key_given_twice(tmp_path):
 
 def test_vehicle_wrong_type(tmp_path):
     text, veh = vehicle_error(tmp_path, SEDAN_TEXT.replace("test_mass_kg = 1600.0", 'test_mass_kg = "heavy"'))
-    assert text.startswith(f"{veh}:6:16: error: mass.test_mass_kg: Input should be a valid number")
+    assert text.startswith(f"{veh}:6:16: error: mass.test_mass_kg: a number is wanted here, not text")
 
 
 def test_vehicle_override_file_missing(tmp_path):

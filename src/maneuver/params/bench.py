@@ -12,23 +12,20 @@ import difflib
 from importlib import resources
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from maneuver.errors import PluginNotFound
 from maneuver.params import tomlfile
 from maneuver.params.vehicle import RoadLoadCoefficients
+from maneuver.params.strict import Strict
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class Roller(_Strict):
+class Roller(Strict):
     radius_m: float = Field(gt=0.1, le=2.0, description="roller (drum) radius R")
     inertia_kg_m2: float = Field(gt=0.0, le=10000.0, description="roller and machine rotor inertia I_R")
 
 
-class Machine(_Strict):
+class Machine(Strict):
     force_limit_N: float = Field(gt=0.0, le=100000.0, description="tangential force limit at the roller")
     speed_limit_kmh: float = Field(gt=0.0, le=400.0)
     motoring_accel_mps2: float = Field(default=1.0, gt=0.0, le=10.0,
@@ -37,12 +34,12 @@ class Machine(_Strict):
                                    description="ramp of the controlled stop")
 
 
-class SpeedController(_Strict):
+class SpeedController(Strict):
     kp_N_per_mps: float = Field(gt=0.0, le=1e7)
     ki_N_per_m: float = Field(ge=0.0, le=1e8)
 
 
-class HighRangeCell(_Strict):
+class HighRangeCell(Strict):
     """The second, larger cell of a dual load cell (roller-bench thesis section 3.2.3), with the hand-over band."""
 
     range_N: float = Field(default=25000.0, gt=0.0, le=200000.0)
@@ -52,7 +49,7 @@ class HighRangeCell(_Strict):
     blend_to_N: float = Field(default=5000.0, gt=0.0, description="above: the large cell alone")
 
 
-class LoadCell(_Strict):
+class LoadCell(Strict):
     range_N: float = Field(default=1e6, gt=0.0, le=1e6, description="full scale; a reading saturates there")
     noise_N: float = Field(default=0.0, ge=0.0, le=1000.0, description="standard deviation of the reading")
     resolution_N: float = Field(default=0.0, ge=0.0, le=100.0)
@@ -72,7 +69,7 @@ class LoadCell(_Strict):
         return self
 
 
-class CanLink(_Strict):
+class CanLink(Strict):
     """How the CAN bench adapter reaches the dyno (docs/can.md)."""
 
     interface: str = Field(default="virtual", description="python-can interface: socketcan, pcan, vector, kvaser, "
@@ -103,7 +100,7 @@ class CanLink(_Strict):
         return name
 
 
-class Limit(_Strict):
+class Limit(Strict):
     """Graded reactions to one quantity: the highest threshold it passes decides (docs/can.md)."""
 
     warn: float | None = Field(default=None, gt=0.0)
@@ -119,7 +116,7 @@ class Limit(_Strict):
         return self
 
 
-class Safety(_Strict):
+class Safety(Strict):
     """The safety layer's limits, outside any sequence: a sequence cannot loosen them."""
 
     speed_kmh: Limit = Limit()
@@ -132,7 +129,7 @@ class Safety(_Strict):
                                          description="the longest an operator's hold lasts, then the controlled stop")
 
 
-class Bench(_Strict):
+class Bench(Strict):
     name: str
     kind: str = Field(default="virtual", description="bench adapter: virtual, virtual_multi, can")
     can: CanLink | None = Field(default=None, description="the CAN link (kind 'can')")

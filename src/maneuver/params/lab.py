@@ -20,24 +20,21 @@ import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from maneuver.params import tomlfile
 from maneuver.params.bench import Bench, Limit, Safety
+from maneuver.params.strict import Strict
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class LabFile(_Strict):
+class LabFile(Strict):
     benches: list[str] = Field(default_factory=list, description="folders of the lab's bench files")
     limits: str | None = Field(default=None, description="the lab's limits file")
     real_benches: list[str] = Field(default_factory=list, description="real (CAN) benches a sequence may name")
     allow_paths: list[str] = Field(default_factory=list, description="folders a sequence may read from")
 
 
-class Limits(_Strict):
+class Limits(Strict):
     """The lab's limits: each, where given, caps the bench's own (the lower applies)."""
 
     speed_limit_kmh: float | None = Field(default=None, gt=0.0, le=400.0)

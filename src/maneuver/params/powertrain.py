@@ -4,14 +4,11 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+from maneuver.params.strict import Strict
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class Engine(_Strict):
+class Engine(Strict):
     idle_rpm: float = Field(ge=300.0, le=2000.0)
     max_rpm: float = Field(ge=2000.0, le=12000.0)
     inertia_kg_m2: float = Field(gt=0.0, le=5.0, description="crankshaft, flywheel and clutch plate I_e")
@@ -33,7 +30,7 @@ class Engine(_Strict):
         return self
 
 
-class ShiftSchedule(_Strict):
+class ShiftSchedule(Strict):
     """Vehicle speeds of the up- and downshift lines, per gear change, at light and at full pedal."""
 
     upshift_kmh: list[float] = Field(min_length=1, description="1->2, 2->3, ... at light pedal")
@@ -53,7 +50,7 @@ class ShiftSchedule(_Strict):
         return self
 
 
-class TorqueConverter(_Strict):
+class TorqueConverter(Strict):
     capacity_Nm_per_rad2_s2: float = Field(gt=0.0, le=0.1, description="K_c of T_p = K_c w_e (w_e - w_t)")
     stall_torque_ratio: float = Field(default=2.0, ge=1.0, le=4.0)
     coupling_speed_ratio: float = Field(default=0.85, gt=0.3, lt=1.0)
@@ -61,7 +58,7 @@ class TorqueConverter(_Strict):
     lockup_min_gear: int = Field(default=3, ge=1, le=12)
 
 
-class Powertrain(_Strict):
+class Powertrain(Strict):
     type: Literal["manual", "automatic", "electric"]
     final_drive: float = Field(gt=0.5, le=20.0)
     efficiency: float = Field(default=0.9, gt=0.5, le=1.0, description="drive-line efficiency eta_tf")
@@ -105,13 +102,13 @@ class Powertrain(_Strict):
         return 0 if self.type == "electric" else len(self.ratios)
 
 
-class Brakes(_Strict):
+class Brakes(Strict):
     max_force_N: float = Field(gt=0.0, le=100000.0, description="total tyre braking force at full pedal")
     driven_axle_share: float = Field(default=0.7, gt=0.0, le=1.0,
                                      description="share of the braking on the driven axle (the one on the roller)")
 
 
-class Driver(_Strict):
+class Driver(Strict):
     """Tuning of the driver robot; the defaults work for every shipped vehicle (docs/driver.md)."""
 
     preview_s: float = Field(default=0.4, ge=0.0, le=5.0, description="look-ahead on the trace")

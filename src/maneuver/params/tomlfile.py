@@ -224,10 +224,33 @@ def _explain(err: dict, loc: tuple, model: type[BaseModel], what: str) -> tuple[
     if kind in _BOUNDS and isinstance(err.get("input"), (int, float)):
         word, limit = next((w, err["ctx"][k]) for k, w in _BOUNDS[kind].items())
         return f"{keypath} = {err['input']!r} is out of range: it must be {word} {limit:g}", None
+    if kind in _WANTED and "input" in err:  # a value of another type, never converted (params/strict.py)
+        got = err["input"]
+        hint = "write it without quotes" if isinstance(got, str) and kind != "string_type" else None
+        return f"{keypath}: {_WANTED[kind]} is wanted here, not {_type_word(got)}", hint
     if kind == "value_error" and "ctx" in err:
         msg = str(err["ctx"].get("error", msg))
         return (msg if not loc else f"{keypath}: {msg}"), None
     return f"{keypath}: {msg}", None
+
+
+_WANTED = {"float_type": "a number", "int_type": "a whole number", "bool_type": "true or false",
+           "string_type": "text", "list_type": "a list", "model_type": "a table", "dict_type": "a table"}
+
+
+def _type_word(value) -> str:
+    """What a TOML value is, in the words of the messages above."""
+    if isinstance(value, bool):
+        return "true or false"
+    if isinstance(value, str):
+        return "text"
+    if isinstance(value, int):
+        return "a whole number"
+    if isinstance(value, float):
+        return "a number with a decimal point" if value.is_integer() else "a decimal number"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    return "a table" if isinstance(value, dict) else type(value).__name__
 
 
 _BOUNDS = {

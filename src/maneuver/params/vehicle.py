@@ -11,22 +11,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from maneuver.params import tomlfile
 from maneuver.params.powertrain import Brakes, Driver, Powertrain
 from maneuver.sim.roadload import Coefficients
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+from maneuver.params.strict import Strict
 
 
 #: NBR 10312's estimate of the rotating parts' equivalent mass when it is not known: 3 % of M
 ROTATING_SHARE_ESTIMATE = 0.03
 
 
-class Mass(_Strict):
+class Mass(Strict):
     test_mass_kg: float = Field(gt=100.0, le=60000.0, description="test mass (inertia class) M")
     rotating_mass_kg: float | None = Field(
         default=None, ge=0.0, le=5000.0,
@@ -34,7 +31,7 @@ class Mass(_Strict):
                     "J2263) and the modelled rotating parts (MASS-1); never below those parts (checked)")
 
 
-class RoadLoadCoefficients(_Strict):
+class RoadLoadCoefficients(Strict):
     f0_N: float = Field(ge=-2000.0, le=5000.0)
     f1_N_per_kmh: float = Field(default=0.0, ge=-20.0, le=20.0)
     f2_N_per_kmh2: float = Field(ge=-1.0, le=2.0)
@@ -57,7 +54,7 @@ class TargetRoadLoad(RoadLoadCoefficients):
         return self
 
 
-class Wheels(_Strict):
+class Wheels(Strict):
     radius_m: float = Field(gt=0.15, le=0.8, description="dynamic rolling radius of the driven wheels")
     driven_axle_inertia_kg_m2: float = Field(
         ge=0.0, le=50.0, description="inertia turning with the driven wheels on the rollers in neutral")
@@ -80,7 +77,7 @@ class Wheels(_Strict):
         return (self.tyre_pressure_bar / self.tyre_pressure_nominal_bar) ** self.rolling_pressure_exponent
 
 
-class Physical(_Strict):
+class Physical(Strict):
     """The road load in physical form (docs/physics.md PHY-1..9), beside or instead of coefficients."""
 
     cd: float = Field(gt=0.05, le=2.0, description="aerodynamic drag coefficient")
@@ -112,7 +109,7 @@ class Physical(_Strict):
         return self
 
 
-class Vehicle(_Strict):
+class Vehicle(Strict):
     name: str = Field(min_length=1)
     source: str = ""
     mass: Mass
@@ -187,7 +184,7 @@ class Vehicle(_Strict):
         return self.powertrain is not None and self.brakes is not None
 
 
-class DynoSetting(_Strict):
+class DynoSetting(Strict):
     set_f0_N: float = Field(ge=-3000.0, le=5000.0)
     set_f1_N_per_kmh: float = Field(default=0.0, ge=-20.0, le=20.0)
     set_f2_N_per_kmh2: float = Field(ge=-1.0, le=2.0)

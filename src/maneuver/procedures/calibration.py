@@ -12,11 +12,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from maneuver.analysis.coastdown import fit_coefficients
 from maneuver.errors import ConfigFileError, read_user_file
 from maneuver.params import tomlfile
+from maneuver.params.strict import Strict
 from maneuver.params.vehicle import RoadLoadCoefficients
 from maneuver.sim.roadload import KMH_PER_MPS, Coefficients
 
@@ -64,9 +65,7 @@ def from_points(points: list[tuple[float, float]], description: str) -> Calibrat
 
 
 # ---- the saved calibration ---------------------------------------------------------------------
-class CalibrationFile(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
+class CalibrationFile(Strict):
     bench: str = Field(min_length=1, description="the bench it was measured on (its name)")
     procedure: str = ""
     rms_residual_N: float = Field(default=0.0, ge=0.0)

@@ -25,16 +25,17 @@ from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field
 
 from maneuver.errors import ConfigFileError, Span, read_user_file
 from maneuver.model import sequence as m
 from maneuver.plan import variation
 from maneuver.params import tomlfile
+from maneuver.params.strict import Strict
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)  # a number a run uses is finite
+class _Strict(Strict):
+    model_config = ConfigDict(frozen=False)  # (a matrix's runs are filled in as it is read)
 
 
 class Tolerance(_Strict):
