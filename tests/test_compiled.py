@@ -71,6 +71,32 @@ def test_a_source_newer_than_its_binary_is_stale(tmp_path, monkeypatch):
     assert hot_loop.stale() == []
 
 
+def test_a_module_is_stale_when_a_pxd_it_cimports_changed(tmp_path, monkeypatch):
+    """A module is built from the .pxd files it cimports too, directly or through another."""
+    pkg = tmp_path / "pkg_cimports"  # (not "pkg": the test above imported a package of that name)
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    for mod in ("a", "b", "c"):
+        (pkg / f"{mod}.py").write_text("")
+        (pkg / f"{mod}{importlib.machinery.EXTENSION_SUFFIXES[0]}").write_bytes(b"")
+    (pkg / "a.pxd").write_text("from pkg_cimports.b cimport thing\n")
+    (pkg / "b.pxd").write_text("from pkg_cimports.c cimport other\n")
+    (pkg / "c.pxd").write_text("")
+    for f in pkg.iterdir():
+        os.utime(f, (1000.0, 1000.0))
+    monkeypatch.setattr(hot_loop, "MODULES", ("pkg_cimports.a", "pkg_cimports.b", "pkg_cimports.c"))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert hot_loop.stale() == []
+    os.utime(pkg / "c.pxd", (1010.0, 1010.0))  # a's and b's binaries are older than c.pxd, which they use
+    assert hot_loop.stale() == [str(pkg / "c.pxd")]
+    for mod in ("b", "c"):
+        binary = pkg / f"{mod}{importlib.machinery.EXTENSION_SUFFIXES[0]}"
+        os.utime(binary, (1011.0, 1011.0))
+    assert hot_loop.stale() == [str(pkg / "c.pxd")]  # a's still is
+    os.utime(pkg / f"a{importlib.machinery.EXTENSION_SUFFIXES[0]}", (1011.0, 1011.0))
+    assert hot_loop.stale() == []
+
+
 def _run(tmp_path: Path, name: str, pythonpath: str | None) -> Path:
     seq, vehicle, extra = RUNS[name]
     if isinstance(seq, str):

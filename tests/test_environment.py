@@ -340,3 +340,45 @@ def test_road_effects_sequence_shifts_the_band_times_each_way():
     assert still["fit"]["f1_N_per_kmh"] - tail["fit"]["f1_N_per_kmh"] == pytest.approx(df1, rel=0.03)
     grade_N = veh.mass.test_mass_kg * envm.G * math.sin(math.atan(0.02))
     assert up["fit"]["f0_N"] - still["fit"]["f0_N"] == pytest.approx(grade_N, rel=0.02)
+
+
+def test_an_environment_copies_and_a_bad_rolling_name_never_leaves_stale_forces():
+    """(review of the cache: a take cut short by a bad name left the old factors in place; a copy,
+    deepcopy or pickle of an Environment failed; another environment object put in place was not seen)"""
+    import copy
+    import pickle
+
+    veh = load_vehicle(SEDAN)
+    env = envm.Environment()
+    load = PhysicalRoadLoad(veh, env, ROLLER_R)
+    env.grade = 0.1
+    sloped = load.road_force(20.0)
+    for twin in (copy.copy(env), copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        assert twin.grade == 0.1 and PhysicalRoadLoad(veh, twin, ROLLER_R).road_force(20.0) == sloped
+        twin.grade = 0.0
+        assert PhysicalRoadLoad(veh, twin, ROLLER_R).road_force(20.0) < sloped
+    flat = envm.Environment()
+    while flat.version < env.version:  # the same version number: the object is what counts
+        flat.trailer_kg = 0.0
+    load.env = flat
+    assert load.road_force(20.0) == PhysicalRoadLoad(veh, flat, ROLLER_R).road_force(20.0) < sloped
+    load.env = env
+    env.rolling = "seed002_eq99"
+    for _ in range(2):  # every time, not only the first
+        with pytest.raises(KeyError, match="seed002_eq99"):
+            load.road_force(20.0)
+    env.rolling = None
+    assert load.road_force(20.0) == sloped
+
+
+@pytest.mark.parametrize("law, column", [("c1 1 c2 20 c3 0.4 c4 -200", 43), ("c1 1 c2 20 c3 0.4 c5 -1", 43)])
+def test_a_tyre_law_that_grows_with_speed_or_load_is_refused(tmp_path, law, column):
+    """A negative c4 or c5 makes TY-1 grow without bound (exp(-c4 s v)): the compiled law gave inf and
+    NaN where the interpreted one raised, so the checker refuses it at its value."""
+    text = f"road load physical\nbench awd_4x4\nstep s:\n    set surface rear {law}\n    wait 1 s\n"
+    with pytest.raises(SourceErrors) as info:
+        plan_from_text(text, tmp_path, vehicle=ROOT / "vehicles" / "awd_suv_ev.toml")
+    [err] = info.value.errors
+    name = law.split()[-2]
+    assert (err.span.line, err.span.column) == (4, column)
+    assert f"the tyre law needs {name} >= 0" in err.message

@@ -219,3 +219,24 @@ def test_road_profile_with_bend_and_surface_columns_on_a_4x4(tmp_path):
     assert slip == pytest.approx(slip_for("ice"), rel=0.03)
     assert slip > 2.0 * slip_for("dry_asphalt")
     assert abs(np.diff(rec["roller_speed_front_left_kmh"][on_ice])).max() < 0.5  # no spin-up: a steady hold
+
+
+def test_set_points_of_the_wrong_count_are_refused_not_read_past_their_end():
+    """The multi-roller bench and the car index their arrays without checks when compiled: a count
+    from outside that does not fit is an error where it comes in."""
+    from array import array
+
+    from maneuver.bench.virtual4 import VirtualMultiRollerBench
+    from maneuver.params.bench import load_bench, resolve_bench
+    from maneuver.params.vehicle import load_vehicle
+    from maneuver.sim.car import FourWheelCar
+
+    car = FourWheelCar(load_vehicle(ROOT / "vehicles" / "awd_suv_ev.toml"))
+    bench = VirtualMultiRollerBench(load_bench(resolve_bench("awd_4x2")), car, 0.01, physics_dt=0.001)
+    with pytest.raises(ValueError, match="2 rollers need 2 set speeds"):
+        bench.step_each([5.0], [0.0])
+    bench.step_each([5.0, 5.0], [0.0, 0.0])
+    with pytest.raises(ValueError, match="four wheels"):
+        car.wheel_forces([1.0, 2.0], 0.0, 0.001)
+    with pytest.raises(ValueError, match="four wheels"):
+        car.wheel_forces_into(array("d", [1.0] * 4), 0.0, 0.001, array("d", [0.0] * 3), array("d", [0.0] * 4))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib
 import importlib.machinery
 import importlib.util
+import re
 from pathlib import Path
 
 MODULES = (
@@ -43,20 +44,42 @@ def is_compiled(name: str) -> bool:
 
 
 def stale() -> list[str]:
-    """Source files (.py, .pxd) changed after their module was compiled: the old binary still runs
-    until `pip install -e .` builds it again."""
-    out = []
+    """Source files (.py, .pxd) changed after a module was compiled: the old binary still runs until
+    `pip install -e .` builds it again. A module's own .py and .pxd count, and the .pxd of every
+    module of the set it cimports, directly or through another (it is built from those too)."""
+    out: list[str] = []
     for name in MODULES:
         spec = importlib.util.find_spec(name)
         if spec is None or spec.origin is None or not _is_extension(spec.origin):
             continue
         binary = Path(spec.origin)
         built = binary.stat().st_mtime
-        stem = binary.name.split(".")[0]
-        for src in (binary.with_name(stem + ".py"), binary.with_name(stem + ".pxd")):
-            if src.exists() and src.stat().st_mtime > built + _STALE_AFTER_S:
+        for src in [binary.with_name(binary.name.split(".")[0] + ".py"), *_pxds(name)]:
+            if str(src) not in out and src.exists() and src.stat().st_mtime > built + _STALE_AFTER_S:
                 out.append(str(src))
     return out
+
+
+def _pxds(name: str) -> list[Path]:
+    """The .pxd of `name` and of each module of the set its .pxd cimports, transitively."""
+    seen, todo, out = {name}, [name], []
+    while todo:
+        spec = importlib.util.find_spec(todo.pop())
+        if spec is None or spec.origin is None:
+            continue
+        origin = Path(spec.origin)
+        pxd = origin.with_name(origin.name.split(".")[0] + ".pxd")
+        if not pxd.exists():
+            continue
+        out.append(pxd)
+        for dep in _CIMPORT.findall(pxd.read_text(encoding="utf-8")):
+            if dep in MODULES and dep not in seen:
+                seen.add(dep)
+                todo.append(dep)
+    return out
+
+
+_CIMPORT = re.compile(r"^\s*from\s+(\w+(?:\.\w+)+)\s+cimport\b", re.M)
 
 
 def _is_extension(path: str) -> bool:

@@ -1,5 +1,3 @@
-# cython: boundscheck=False, wraparound=False
-# (compiled: no index checks; every index here lies within its array by construction, none is negative)
 """The virtual roller bench: a full implementation of the bench contract, not a mock.
 
 2WD single axle (roller-bench thesis section 3.2.6): a roller with its inertia and a true quadratic parasitic

@@ -1,5 +1,6 @@
 # cython: boundscheck=False, wraparound=False
-# (compiled: no index checks; every index here lies within its array by construction, none is negative)
+# (compiled: no index checks; an index here lies within its array by construction, and the lengths that come
+# from outside are checked where they come in, in Rollers' constructor and advance)
 """The virtual 4x4 and 4x2 roller benches (IPEK XiL paper §3.1): four independently speed-controlled
 rollers, one per wheel, or two (front and rear), each carrying both wheels of an axle, left and
 right coupled. Each roller has its own machine, PI speed loop, load cell and encoder, as the
@@ -103,6 +104,8 @@ class Rollers:
     def __init__(self, groups, roller_of, driven, m_roller: float, p0: float, p1: float, p2: float,
                  kp: float, ki: float, f_max: float, load_cells: list):
         n = len(groups)
+        if len(roller_of) != 4 or any(not 0 <= j < n for j in roller_of) or len(load_cells) != n:
+            raise ValueError(f"a layout of {n} rollers needs each of 4 wheels on one and a load cell each")
         self.n = n
         self.load_cells = list(load_cells)
         self.encoder = [0.0] * n
@@ -174,6 +177,9 @@ class Rollers:
         g_first, g_n, g_wheels, g_driven = self.g_first, self.g_n, self.g_wheels, self.g_driven
         m_roller, p0, p1, p2 = self.m_roller, self.p0, self.p1, self.p2
         kp, ki, f_max = self.kp, self.ki, self.f_max
+        if len(set_speeds) != nr or len(set_accels) != nr:  # (indices are not checked when compiled)
+            raise ValueError(f"{nr} rollers need {nr} set speeds and accelerations, not {len(set_speeds)} and "
+                             f"{len(set_accels)}")
         for j in range(nr):
             set_v[j] = set_speeds[j]
             set_a[j] = set_accels[j]

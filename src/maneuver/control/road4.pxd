@@ -49,5 +49,5 @@ cdef class FourWheelRoadModel:
 
 
 @cython.locals(i=Py_ssize_t, v=object)
-cpdef void wheel_signals(object sig, tuple slots, list rollers, tuple roller_of, FourWheelRoadModel road4,
+cpdef void wheel_signals(object sig, tuple slots, object rollers, tuple roller_of, FourWheelRoadModel road4,
                          bint road)

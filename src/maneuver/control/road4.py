@@ -1,5 +1,3 @@
-# cython: boundscheck=False, wraparound=False
-# (compiled: no index checks; every index here lies within its array by construction, none is negative)
 """Road-load simulation with four virtual wheels, in speed control on a 4x4 (or 4x2) bench.
 
 Each control step (docs/physics.md WH-5, XIL-4):

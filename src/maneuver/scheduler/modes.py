@@ -23,8 +23,7 @@ _WHEEL_SLOTS = tuple(tuple(f"{name}_{w}" for name in ("roller_speed", "wheel_spe
 
 
 def wheel_signals(sig, bench, road4, road: bool) -> None:
-    """Per-wheel signals: measured rollers, and the virtual wheels (while motoring they roll with
-    the rollers, without slip)."""
+    """The per-wheel signals of `bench` and `road4` into `sig` (control/road4.py wheel_signals)."""
     road4_wheel_signals(sig, _WHEEL_SLOTS, bench.speeds, bench.roller_of, road4, road)
 
 

@@ -118,6 +118,10 @@ class RoadSurface(Setting):
                         ctx.dim(q, "count", "a tyre-law coefficient")
                 if law.c1.value <= 0.0 or law.c2.value <= 0.0 or law.c3.value < 0.0:
                     ctx.error(part.span, "the tyre law needs c1 > 0, c2 > 0 and c3 >= 0")
+                # a negative decay would grow without bound with speed or load (TY-1)
+                for name, q in (("c4", law.c4), ("c5", law.c5)):
+                    if q is not None and q.value < 0.0:
+                        ctx.error(q.span, f"the tyre law needs {name} >= 0 (a decay with speed or load)")
             elif law not in SURFACES:
                 ctx.error(part.span, f"unknown road surface '{law}'", did_you_mean(law, SURFACES, "surfaces"))
 

@@ -1,5 +1,6 @@
 # cython: boundscheck=False, wraparound=False
-# (compiled: no index checks; every index here lies within its array by construction, none is negative)
+# (compiled: no index checks; an index here lies within its array by construction, and the arrays that come
+# from outside are checked where they come in, in wheel_forces_into)
 """The simulated car standing on the rollers: what it resists with, what it drives with, and what
 turns with it. Pure physics, no clock and no bench (docs/physics.md, CAR-1..CAR-4). The virtual
 bench and the tests use it; a real bench has the real car instead.
@@ -170,6 +171,8 @@ class FourWheelCar:
         """CAR-5: drive minus brake minus own loss at each tyre (N) into `out`, for the wheel speeds
         given, and for a standing wheel the braking force that holds it into `hold` (static friction:
         the bench decides). Four wheels, in arrays of doubles."""
+        if len(speeds) < 4 or len(out) < 4 or len(hold) < 4:  # (indices are not checked when compiled)
+            raise ValueError("four wheels: speeds, out and hold need four values each")
         inner = self.inner
         drv = self._driven
         v_sum = 0.0

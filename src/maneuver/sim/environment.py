@@ -37,7 +37,9 @@ def rolling_coefficient(model: int, v: float) -> float:
         return 0.0136 + 1.44e-7 * v * v
     if model == 5:
         return 0.015 + 7e-6 * v * v
-    return 0.01 * (1.0 + v / 576.0)
+    if model == 6:
+        return 0.01 * (1.0 + v / 576.0)
+    raise ValueError(f"no rolling-resistance model {model} (ROLLING_NAMES has {len(ROLLING_NAMES)})")
 
 
 #: f_r(V), V in m/s, of each model by name
@@ -104,7 +106,7 @@ class Environment:
         (sim/physical_load.py), not each step. (A surface changed in place is seen by the wheels'
         tyre laws, which compare each wheel's surface each step.)"""
         object.__setattr__(self, name, value)
-        object.__setattr__(self, "version", self.version + 1)
+        object.__setattr__(self, "version", getattr(self, "version", 0) + 1)  # (a copy's, being filled in)
 
     def head_wind_mps(self) -> float:
         return wind_along(self.wind_mps, self.wind_from_rad)

@@ -13,11 +13,12 @@ cdef class PhysicalRoadLoad:
     cdef double _file_c, _c, _drag_N, _drag_N_per_kmh, _fz_driven, _stiffness
     cdef double _m, _cos_theta, _grade_N, _k_t, _rho, _cd_area, _head_wind, _radius
     cdef long _seen
+    cdef object _taken
 
-    cdef void _current(self)
+    cdef void _current(self) except *
 
     @cython.locals(theta=double, m=double, cd=double, area=double)
-    cdef void _take_environment(self)
+    cdef void _take_environment(self) except *
 
     cpdef double f_r(self, double v)
 

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import math
 
 from maneuver.sim import environment as envm
+from maneuver.sim.environment import aero_force, curve_resistance, rolling_coefficient
 from maneuver.sim.roadload import KMH_PER_MPS
 
 if TYPE_CHECKING:  # parameter files are read, never imported, by the plant
@@ -40,25 +41,27 @@ class PhysicalRoadLoad:
         self._drag_N, self._drag_N_per_kmh = ph.drive_line_drag_N, ph.drive_line_drag_N_per_kmh
         self._fz_driven = self.driven_share * vehicle.mass.test_mass_kg * envm.G
         self._stiffness = ph.cornering_stiffness_N_per_rad
-        self._seen = -1
+        self._seen, self._taken = -1, None
         self._take_environment()
 
     def _current(self) -> None:
-        if self.env.version != self._seen:
+        env = self.env
+        if env.version != self._seen or env is not self._taken:
             self._take_environment()
 
     def _take_environment(self) -> None:
         """What the forces take from the environment and the vehicle, each time a setting changed
         it (Environment.version): the hot loop then reads numbers, not parameter objects."""
         env, ph = self.env, self.ph
-        self._seen = env.version
         x = env.rolling
         if x is None:
             self._model, self._c = self._file_model, self._file_c
         elif isinstance(x, float):
             self._model, self._c = -1, x
-        else:
+        elif x in envm.ROLLING_NAMES:
             self._model, self._c = envm.ROLLING_NAMES.index(x), 0.0
+        else:
+            raise KeyError(x)  # (the checker names the known models)
         m = (env.mass_kg if env.mass_kg is not None else self.vehicle.mass.test_mass_kg) + env.trailer_kg
         self._m = m
         theta = math.atan(env.grade)
@@ -71,12 +74,13 @@ class PhysicalRoadLoad:
         area = env.frontal_area_m2 if env.frontal_area_m2 is not None else ph.frontal_area_m2
         self._rho, self._cd_area, self._head_wind = env.rho(), cd * area, env.head_wind_mps()
         self._radius = env.bend_radius_m
+        self._seen, self._taken = env.version, env  # last: a take cut short is taken again
 
     def f_r(self, v: float) -> float:
         """The tyres' rolling-resistance coefficient: the file's model, or the one the sequence set,
         at the test's tyre pressure (PHY-8)."""
         self._current()
-        return (self._c if self._model < 0 else envm.rolling_coefficient(self._model, v)) * self.k_pressure
+        return (self._c if self._model < 0 else rolling_coefficient(self._model, v)) * self.k_pressure
 
     def mass_kg(self) -> float:
         self._current()
@@ -89,13 +93,13 @@ class PhysicalRoadLoad:
         f = self.aero_N(v)
         if v > 0.0:
             f += self.f_r(v) / self._k_t * m * envm.G * self._cos_theta + self.drive_line_N(v)
-            f += envm.curve_resistance(m, v, self._radius, self._stiffness)
+            f += curve_resistance(m, v, self._radius, self._stiffness)
         return f + self._grade_N
 
     def aero_N(self, v: float) -> float:
         """The aerodynamic part of road_force (PHY-2), for the energy ledger (EN-3)."""
         self._current()
-        return envm.aero_force(self._rho, self._cd_area, v, self._head_wind)
+        return aero_force(self._rho, self._cd_area, v, self._head_wind)
 
     def grade_N(self) -> float:
         """The grade part of road_force (PHY-4), for the energy ledger (EN-3)."""
