@@ -47,7 +47,10 @@ sent = []
 def wrapped(*a, **kw):
     if not sent and eval(when, {"a": a, "kw": kw}):
         sent.append(1)
-        os.kill(os.getpid(), signal.SIGTERM)
+        # to this thread (raise(3)): sent to the process, another thread (numpy's BLAS) may take it
+        # and Python would handle it some moments later, at a moment this test did not choose
+        # (stopping.held copes with both; a test must name its moment)
+        signal.raise_signal(signal.SIGTERM)
     return original(*a, **kw)
 setattr(owner, names[-1], wrapped)
 from maneuver.cli import main
@@ -254,3 +257,23 @@ def test_a_batch_stopped_after_its_last_result_is_aborted_and_says_the_baseline_
     assert "neither compared nor written" in batch["baseline"]["skipped"]
     assert not (base / "baseline.json").exists()
     assert "baseline: the batch was interrupted by SIGTERM" in (out / "summary.txt").read_text()
+
+
+def test_a_sigterm_to_the_process_as_the_last_result_comes_in_never_loses_batch_json(tmp_path):
+    """Sent to the process, not to a thread (as `kill` and a CI job's cancel send it), the signal may be
+    taken by another thread (numpy's BLAS), and Python then handles it some moments later: before
+    stopping.held took that into account, it could land while batch.json was being made, and the batch
+    lost it (about three times in five here). Six times: batch.json is there and the exit code agrees."""
+    (tmp_path / "a.mnv").write_text(SEQ)
+    (tmp_path / "b.mnv").write_text(SEQ.replace("hold 40 km/h for 3 s", "hold 40 km/h for 4 s"))
+    driver = DRIVER.replace("signal.raise_signal(signal.SIGTERM)", "os.kill(os.getpid(), signal.SIGTERM)")
+    assert driver != DRIVER
+    when = "__import__('builtins').__dict__.setdefault('_calls', []).append(1) or len(__import__('builtins')._calls) == 2"
+    for i in range(6):
+        out = tmp_path / f"batch{i}"
+        proc = subprocess.run([sys.executable, "-c", driver, "maneuver.regress.batch:key_figures", when, "regress",
+                               str(tmp_path / "a.mnv"), str(tmp_path / "b.mnv"), "--out", str(out), "--workers", "1",
+                               "--quiet", "--no-db"], capture_output=True, text=True, timeout=300)
+        batch = json.loads((out / "batch.json").read_text())
+        assert [r["verdict"] for r in batch["runs"]] == ["passed", "passed"]
+        assert proc.returncode == EXIT_CODES[batch["verdict"]], (batch["verdict"], proc.returncode, proc.stderr)

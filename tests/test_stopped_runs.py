@@ -78,3 +78,26 @@ def test_piped_output_is_never_wrapped(tmp_path):
     last = proc.stdout.rstrip().splitlines()[-1]
     assert last.startswith("verdict: ") and last.endswith(f"{out}/result.json"), proc.stdout[-800:]
     assert json.loads((out / "result.json").read_text())["verdict"] == "passed"
+
+
+def test_a_stop_from_a_speed_no_bench_reaches_ends_and_says_the_rollers_are_not_at_rest(tmp_path, monkeypatch):
+    """A model gone wrong (a review made one with a tyre law the checker now refuses) can leave a set
+    speed far beyond the bench's: the controlled stop's ramp from there took for ever. It is bounded
+    by the bench's top speed, and its event says where the rollers are, never "at rest" untruly."""
+    from conftest import plan_from_text, run
+
+    from maneuver.errors import RunAborted
+    from maneuver.scheduler.runner import Runner
+
+    def runaway(self, steps):
+        self.modes.motor_to(1e30, 1.0)
+        self.modes.motoring.v_cmd = 1e30  # the set speed gone beyond any bench
+        raise RunAborted("a model gone wrong", self.sig.t_s, "stop")
+
+    monkeypatch.setattr(Runner, "_steps", runaway)
+    plan = plan_from_text("step s:\n    shift neutral\n    hold 50 km/h for 1 s\n", tmp_path)
+    res = run(plan, out=tmp_path / "out")
+    assert res.verdict == "aborted" and "a model gone wrong" in res.reason
+    events = [json.loads(x) for x in (tmp_path / "out" / "events.jsonl").read_text().splitlines()]
+    [how] = [e["how"] for e in events if e["event"] == "safe_state"]
+    assert how.startswith("the rollers were not at rest at the end of the ") and "(speed " in how

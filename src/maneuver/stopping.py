@@ -9,6 +9,7 @@ comes after result.json (reports) looks at the request between one report and th
 
 from __future__ import annotations
 
+import os
 import signal
 from contextlib import contextmanager
 
@@ -28,6 +29,9 @@ class StopRequest:
             self.reason = reason
         if raise_now and not self._polled:
             raise Interrupted(reason)
+
+    def is_polled(self) -> bool:
+        return self._polled > 0
 
     def clear(self) -> None:
         self.reason = None
@@ -57,10 +61,41 @@ def install() -> None:
 
 
 @contextmanager
-def held():
-    """SIGINT and SIGTERM wait until the block has run: a stop never leaves half a file written."""
+def held(then_stop: bool = True):
+    """SIGINT and SIGTERM wait until the block has run: a stop never leaves half a file written (also
+    as a decorator: `held()(fn)`). A stop asked for during the block takes effect at its end
+    (`then_stop`), or only counts (`STOP.reason`) for a block after which nothing is left to stop.
+
+    Blocking the signals is not enough where the process has other threads (numpy's BLAS starts
+    some): the kernel hands a signal sent to the process to a thread that does not block it, and
+    Python runs the handler in the main thread whenever that thread has taken it, inside the block
+    or well after it. So the block is a polled region, and at its end a signal still waiting for a
+    thread is taken here."""
+    before = STOP.reason
     blocked = signal.pthread_sigmask(signal.SIG_BLOCK, set(SIGNALS))
+    again = []
     try:
-        yield
+        with STOP.polled():
+            yield
+            again = _take_pending()
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+    for signum in again:  # taken while no Python handler stood for it: its default action, now
+        os.kill(os.getpid(), signum)
+    if then_stop and before is None and STOP.reason is not None and not STOP.is_polled():
+        raise Interrupted(STOP.reason)
+
+
+def _take_pending() -> list[int]:
+    """The stop signals sent to the process and not yet taken by a thread, handled here by their
+    Python handlers; -> those that have none (to be sent again)."""
+    if not hasattr(signal, "sigtimedwait"):
+        return []
+    again = []
+    while (info := signal.sigtimedwait(set(SIGNALS), 0)) is not None:
+        handler = signal.getsignal(info.si_signo)
+        if callable(handler):
+            handler(info.si_signo, None)
+        elif handler != signal.SIG_IGN:
+            again.append(info.si_signo)
+    return again

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import signal
 import socket
 import time
 from dataclasses import dataclass, replace
@@ -33,6 +32,7 @@ from maneuver.regress.outputs import SCHEMA, studies, write_outputs
 from maneuver.regress.paths import named_files
 from maneuver.regress.spec import RunSpec
 from maneuver.regress.worker import outcome
+from maneuver.stopping import held
 
 
 class BatchError(ManeuverError):
@@ -271,16 +271,25 @@ def run_batch(plan: Planned, opt: BatchOptions) -> dict:
             executors.run_local(plan.specs, opt.workers, merge.done)
     except KeyboardInterrupt as e:  # the batch stops; what finished is kept and merged
         interrupted = getattr(e, "reason", "interrupted")
-        for s in plan.specs:
-            if s.id not in merge.records:
-                merge.records[s.id] = _record(s, "aborted", f"not run: the batch was {interrupted}")
     wall = time.perf_counter() - wall0
-    batch = _conclude([merge.records[rid] for rid in plan.order], opt, interrupted)
-    deferring_signals(write_outputs)(out, batch, context)
-    (out / "timing.json").write_text(json.dumps({  # wall-clock figures: not part of the batch's result
-        "wall_s": round(wall, 3), "workers": opt.workers, "cluster": opt.cluster, "cpu_count": os.cpu_count(),
-        "runs": dict(sorted(merge.walls.items()))}, indent=1) + "\n", encoding="utf-8")
-    return batch
+    while True:  # a signal's handler may run late (stopping.held): one landing before the region below counts
+        try:
+            with held(then_stop=False):  # a stop from here on leaves nothing to stop, and no file half
+                batch = _conclude(_records(plan, merge, interrupted), opt, interrupted)
+                write_outputs(out, batch, context)
+                (out / "timing.json").write_text(json.dumps({  # wall-clock figures: not the batch's result
+                    "wall_s": round(wall, 3), "workers": opt.workers, "cluster": opt.cluster,
+                    "cpu_count": os.cpu_count(), "runs": dict(sorted(merge.walls.items()))}, indent=1) + "\n",
+                    encoding="utf-8")
+            return batch
+        except KeyboardInterrupt as e:
+            interrupted = interrupted or getattr(e, "reason", "interrupted")
+
+
+def _records(plan: Planned, merge: _Merge, interrupted: str | None) -> list[dict]:
+    """Every run's record in the matrix's order; a batch stopped: the runs it did not finish, aborted."""
+    return [merge.records[rid] if rid in merge.records or interrupted is None else
+            _record(merge.by_id[rid], "aborted", f"not run: the batch was {interrupted}") for rid in plan.order]
 
 
 def page_context(started_epoch_s: float) -> dict:
@@ -328,7 +337,7 @@ class _Merge:
         self.by_id = {s.id: s for s in plan.specs}
         self.walls: dict[str, float] = {}
         self.total = len(plan.specs)
-        self.done = deferring_signals(self._done)
+        self.done = held()(self._done)  # a stop waits until the run's files are written
 
     def _done(self, res: dict, spec: RunSpec | None = None) -> None:
         """One outcome; `spec`: the run it was asked for (a Dask worker's answer is checked against
@@ -391,17 +400,6 @@ def _baseline(batch: dict, opt: BatchOptions) -> None:
         baseline_m.write_baseline(folder, {**old, **figures})
         if batch["baseline"] is not None:
             batch["baseline"]["updated"] = True
-
-
-def deferring_signals(fn):
-    """Ctrl-C and SIGTERM wait until `fn` has written its files: a stop never leaves half a file."""
-    def wrapped(*args, **kwargs):
-        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-        try:
-            return fn(*args, **kwargs)
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
-    return wrapped
 
 
 def exit_code(batch: dict) -> int:

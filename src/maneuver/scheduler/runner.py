@@ -329,7 +329,11 @@ class Runner:
             bench.info.stop_decel_mps2
         self.controls.motor_to(0.0, decel)
         self._action_t0 = self.sig.t_s
-        limit = self.k + math.ceil((self.sig.speed_mps / decel + 30.0) / self.dt)
+        # bounded by the bench's top speed: a speed beyond it (or not a number: a model gone wrong) must
+        # not make the stop endless
+        top = 1.5 * bench.info.speed_limit_mps
+        v0 = self.sig.speed_mps if math.isfinite(self.sig.speed_mps) else top
+        limit = self.k + math.ceil((min(v0, top) / decel + 30.0) / self.dt)
         every = self.console.every_k or limit  # the operator's emergency stop still counts while stopping
         look = self.k + every
         while (self.sig.speed_mps > 1e-3 or mot.v_cmd > 0.0) and self.k < limit:
@@ -338,7 +342,12 @@ class Runner:
                 look = self.k + every
                 if reaction != "emergency" and self.console.estop_while_stopping():
                     return self._controlled_stop("emergency")
-        self.events.emit(self.sig.t_s, "safe_state", how=f"rollers at rest ({reaction})")
+        v = self.sig.speed_mps
+        if 0.0 <= v <= 1e-3:
+            self.events.emit(self.sig.t_s, "safe_state", how=f"rollers at rest ({reaction})")
+        else:  # not at rest when the time was up, or the speed is no number: said so, never "at rest"
+            self.events.emit(self.sig.t_s, "safe_state", how=f"the rollers were not at rest at the end of the "
+                             f"{reaction} (speed {v:.6g} m/s): the bench's own safety must stop them")
 
     def _steps(self, steps: list[StepResult]) -> tuple[str, str | None]:
         """Run the steps until one stops the run; -> (verdict, reason). `_running` is the step
