@@ -22,6 +22,8 @@ cdef class PhysicalRoadLoad:
 
     cpdef double f_r(self, double v)
 
+    cdef double _rolling(self, double v)
+
     cpdef double mass_kg(self)
 
     @cython.locals(m=double, f=double)

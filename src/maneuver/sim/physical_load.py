@@ -80,6 +80,10 @@ class PhysicalRoadLoad:
         """The tyres' rolling-resistance coefficient: the file's model, or the one the sequence set,
         at the test's tyre pressure (PHY-8)."""
         self._current()
+        return self._rolling(v)
+
+    def _rolling(self, v: float) -> float:
+        """f_r(v) from the factors taken (the public methods see to it that they are current)."""
         return (self._c if self._model < 0 else rolling_coefficient(self._model, v)) * self.k_pressure
 
     def mass_kg(self) -> float:
@@ -90,9 +94,9 @@ class PhysicalRoadLoad:
         """PHY-2..4, 6, 7: aero with wind + rolling (cos theta) + grade (sin theta) + curve + drive line."""
         self._current()
         m = self._m
-        f = self.aero_N(v)
+        f = aero_force(self._rho, self._cd_area, v, self._head_wind)  # aero_N, the factors current
         if v > 0.0:
-            f += self.f_r(v) / self._k_t * m * envm.G * self._cos_theta + self.drive_line_N(v)
+            f += self._rolling(v) / self._k_t * m * envm.G * self._cos_theta + self.drive_line_N(v)
             f += curve_resistance(m, v, self._radius, self._stiffness)
         return f + self._grade_N
 
@@ -115,7 +119,8 @@ class PhysicalRoadLoad:
         """PHY-5: the driven axle's rolling resistance on the drum, and the drive-line drag."""
         if v <= 0.0:
             return 0.0
-        return self.f_r(v) * self._fz_driven * self.k_roller + self.drive_line_N(v)
+        self._current()
+        return self._rolling(v) * self._fz_driven * self.k_roller + self.drive_line_N(v)
 
     def __call__(self, v: float) -> float:
         return self.road_force(v) - self.car_on_rollers_estimate(v)
