@@ -1,6 +1,6 @@
 """The CAN adapter's cost and the real-time pacer's timing on this machine (docs/can.md, performance.md).
 
-    python benchmarks/can_timing.py [host] [can] [process] [paced]      # default: all four
+    python benchmarks/can_timing.py [host] [can] [process] [transport] [paced]      # default: all five
 
 0. `host`: the host's own work per control step over CAN (runner, adapter, encoding, decoding), the
    dyno answering at once in the same thread: no transport, no peer.
@@ -13,7 +13,10 @@
    `maneuver run --no-realtime` drives a bench, once on python-can's udp_multicast and once on
    maneuver's unix_dgram (bench/unix_bus.py): real-time factor, the host process's CPU per step, the
    peer process's, and the wall per step.
-3. `paced`: the real-time pacer at 100 Hz and 1 kHz: a bare loop paced for 10 s each, and the
+3. `transport`: the bus alone, between two processes: one frame out and two back (a control step's
+   frames of the coastdown), no work on either side, through python-can on unix_dgram and over the
+   bare sockets: the floor under `process`.
+4. `paced`: the real-time pacer at 100 Hz and 1 kHz: a bare loop paced for 10 s each, and the
    sedan's coastdown start paced at 1 kHz through the runner, with their lateness statistics.
 
 Before each part, the machine reference of benchmarks/realtime.py (a bare Python loop) is measured,
@@ -227,6 +230,69 @@ def between_processes(interface: str = "udp_multicast") -> None:
               f"{wall / steps * 1e6:.0f} us wall", flush=True)
 
 
+def transport(frames_back: int = 2, n: int = 20000) -> None:
+    """What the bus alone costs a control step of the coastdown over CAN (one command out, a measurement
+    and a status back), between two processes and with no work on either side: over unix_dgram with
+    python-can's Message and BusABC (what the adapter and the peer use), and over the same Unix
+    datagram sockets with nothing but the system calls. Both ends look for a frame without sleeping."""
+    for how in ("bus", "raw"):
+        with tempfile.TemporaryDirectory() as d:
+            echo = subprocess.Popen([sys.executable, __file__, "_echo", how, d, str(frames_back)],
+                                    stdout=subprocess.PIPE, text=True)
+            try:
+                echo.stdout.readline()  # its end is open
+                rt = _round_trips(how, d, frames_back, n)
+            finally:
+                echo.kill()
+                echo.wait(5)
+        print(f"transport between two processes ({'unix_dgram through python-can' if how == 'bus' else 'the same sockets, raw'}"
+              f", 1 frame out and {frames_back} back, no work): {rt * 1e6:.1f} us a round trip", flush=True)
+
+
+def _end(how: str, folder: str, name: str):
+    """(send(frame), receive(), close()) of one end: a python-can unix_dgram bus, or a bare Unix
+    datagram socket."""
+    if how == "bus":
+        bus = can.Bus(interface="unix_dgram", channel=folder)
+        return (lambda frame: bus.send(frame)), (lambda: bus.recv(1.0)), bus.shutdown
+    import socket
+
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+    sock.bind(f"{folder}/{name}")
+    other = f"{folder}/{'a' if name == 'b' else 'b'}"
+
+    def receive():
+        while True:
+            try:
+                return sock.recv(64, socket.MSG_DONTWAIT)
+            except BlockingIOError:
+                pass
+    return (lambda frame: sock.sendto(frame, other)), receive, sock.close
+
+
+def _round_trips(how: str, folder: str, frames_back: int, n: int) -> float:
+    send, receive, close = _end(how, folder, "a")
+    frame = can.Message(arbitration_id=0x100, data=bytes(8), is_extended_id=False) if how == "bus" else bytes(16)
+    for i in range(n // 10 + n):  # the first tenth warms up
+        if i == n // 10:
+            t0 = time.perf_counter()
+        send(frame)
+        for _ in range(frames_back):
+            receive()
+    took = (time.perf_counter() - t0) / n
+    close()
+    return took
+
+
+def _echo(how: str, folder: str, frames_back: int) -> None:
+    send, receive, _close = _end(how, folder, "b")
+    print("open", flush=True)
+    while True:
+        frame = receive()
+        for _ in range(frames_back):
+            send(frame)
+
+
 def _child_cpu_s() -> float:
     import resource
 
@@ -265,7 +331,9 @@ def paced_run() -> None:
 
 
 if __name__ == "__main__":
-    parts = set(sys.argv[1:]) or {"host", "can", "process", "paced"}
+    if sys.argv[1:2] == ["_echo"]:  # the other end of `transport`
+        _echo(sys.argv[2], sys.argv[3], int(sys.argv[4]))
+    parts = set(sys.argv[1:]) or {"host", "can", "process", "transport", "paced"}
     if "host" in parts:
         print(reference(), flush=True)
         host_work()
@@ -277,6 +345,9 @@ if __name__ == "__main__":
         between_processes("udp_multicast")
         print(reference(), flush=True)
         between_processes("unix_dgram")
+    if "transport" in parts:
+        print(reference(), flush=True)
+        transport()
     if "paced" in parts:
         paced_loop(0.01, 10.0)
         paced_loop(0.001, 10.0)

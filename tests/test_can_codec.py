@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import random
+from pathlib import Path
 
 import can
 import cantools
@@ -88,6 +89,8 @@ def test_the_codecs_signal_order_is_the_callers():
 
 def test_the_protocols_frames_and_their_kinds():
     proto = cp.Protocol(cp.dbc_path("dyno.dbc"), rollers=2)
+    codecs = proto.cmd_codec + proto.meas_codec + [proto.status_codec, proto.robot_codec, proto.vehicle_codec]
+    assert all(c.fast for c in codecs)  # every fixed frame of a step takes the fast path
     cmd = proto.command(1, cp.MODE_SPEED, 30.0, 0.5, 0.0, 2, 17, False)
     assert cmd.arbitration_id == proto.cmd[1].frame_id
     tag, roller, codec = proto.known(cmd)
@@ -119,3 +122,97 @@ def test_udp_multicast_buses_on_two_groups_do_not_hear_each_other():
     finally:
         for b in buses:
             b.shutdown()
+
+
+# A DBC of the layouts the shipped one does not have: integer and real scales and offsets, a real
+# offset on an integer scale, signed and unsigned, a float signal with a scale, a 40-bit signal (the
+# general path), a frame shorter than 8 bytes.
+ODD_DBC = """VERSION ""
+BU_: A
+BO_ 256 ODD: 8 A
+ SG_ IntLin : 0|8@1+ (2,1) [1|511] "" A
+ SG_ RealLin : 8|12@1- (0.5,-40) [-1064|983.5] "" A
+ SG_ IntScaleRealOffset : 20|10@1+ (2,0.5) [0.5|2046.5] "" A
+ SG_ Ident : 30|8@1- (1,0) [-128|127] "" A
+ SG_ Flag : 38|1@1+ (1,0) [0|1] "" A
+ SG_ Neg : 39|9@1- (-3,7) [-761|775] "" A
+ SG_ Gap : 48|16@1+ (0.001,0) [0|65.535] "" A
+BO_ 257 FLOATY: 8 A
+ SG_ Scaled : 0|32@1- (2,0.25) [-1e30|1e30] "" A
+ SG_ Small : 32|16@1+ (1,0) [0|65535] "" A
+BO_ 258 WIDE: 8 A
+ SG_ Wide : 0|40@1+ (1,0) [0|1099511627775] "" A
+ SG_ Tail : 40|24@1- (0.25,0) [-2097152|2097151.75] "" A
+BO_ 259 SHORT: 3 A
+ SG_ A : 0|5@1+ (1,0) [0|31] "" A
+ SG_ B : 5|19@1- (0.01,-1) [-2622.44|2620.43] "" A
+SIG_VALTYPE_ 257 Scaled : 1;
+"""
+
+
+def odd_values(message, rng: random.Random) -> list:
+    out = []
+    for s in message.signals:
+        lo, hi = s.minimum, s.maximum
+        pick = rng.random()
+        if pick < 0.05:
+            v = rng.choice([math.nan, math.inf, -math.inf, 2 ** 60, -(2 ** 45), True])
+        elif pick < 0.15:
+            v = rng.choice([lo, hi, 0, 0.5, -0.5, 2.5, 1.5])
+        elif pick < 0.25:
+            v = hi + (hi - lo) * rng.random()
+        elif pick < 0.5:
+            v = rng.randint(int(math.ceil(lo)), int(math.floor(hi)))
+        else:
+            v = rng.uniform(lo, hi)
+        out.append(v)
+    return out
+
+
+@pytest.mark.parametrize("name", ["ODD", "FLOATY", "WIDE", "SHORT"])
+def test_the_fast_and_the_general_path_give_cantools_bytes_and_values(name):
+    """Both paths of a codec (compiled: the C table and Python's numbers) against cantools, on layouts and
+    values the shipped DBC does not have; the fast path must hand what it cannot take to the general one."""
+    message = cantools.database.load_string(ODD_DBC, "dbc").get_message_by_name(name)
+    for codec in (FrameCodec(message), interpreted().FrameCodec(message)):
+        assert codec.fast == (name != "WIDE")  # more than 32 bits: the general path only
+        _both_paths_against_cantools(name, message, codec)
+
+
+def interpreted():
+    """can_codec.py itself, interpreted (beside the compiled module it is when built)."""
+    import importlib.util
+
+    from maneuver.bench import can_codec
+
+    spec = importlib.util.spec_from_file_location("can_codec_interpreted", Path(can_codec.__file__).with_name("can_codec.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _both_paths_against_cantools(name, message, codec):
+    rng = random.Random(name)
+    for _ in range(3000):
+        vals = odd_values(message, rng)
+        ref = outcome(lambda: message.encode(dict(zip(codec.names, vals)), strict=False))
+        general = outcome(lambda: codec._encode_any(tuple(vals)))
+        assert outcome(lambda: codec.encode(*vals)) == general, (name, vals)  # the same bytes, or the same refusal
+        # cantools' bytes, or a refusal too (of its own kind: it converts every value before it checks a range)
+        assert general == ref or (isinstance(general, str) and isinstance(ref, str)), (name, vals)
+        if isinstance(ref, str):
+            continue
+        decoded = message.decode(ref, decode_choices=False)
+        want = [(decoded[n], type(decoded[n])) for n in codec.names]
+        for got in (codec.decode(ref), codec._decode_any(ref)):
+            assert [(v, type(v)) for v in got] == want or all(
+                (math.isnan(v) and math.isnan(w)) or v == w for v, (w, _t) in zip(got, want)), (name, vals)
+    # values given as numpy numbers, and a payload as a bytearray, take the same way
+    import numpy as np
+
+    vals = odd_values(message, random.Random(1))
+    clean = [0 if isinstance(v, float) and not math.isfinite(v) else v for v in vals]
+    ref = outcome(lambda: message.encode(dict(zip(codec.names, clean)), strict=False))
+    if not isinstance(ref, str):
+        assert codec.encode(*[np.float64(v) if isinstance(v, float) else v for v in clean]) == ref
+        assert codec.decode(bytearray(ref)) == codec.decode(ref)

@@ -25,6 +25,7 @@ MODULES = (
     "maneuver.bench.virtual",
     "maneuver.bench.virtual4",
     "maneuver.bench.load_cell",
+    "maneuver.bench.can_codec",
     "maneuver.control.road_sim",
     "maneuver.control.road4",
     "maneuver.driver.actuators",

@@ -201,7 +201,7 @@ class CanBench(Bench):
         need = set(range(self.n))  # the rollers still to answer this step
         need_vehicle = self.car is not None
         while need or need_vehicle:
-            msg = self._receive(deadline, f"DYNO_MEAS_{min(need)}" if need else "VEHICLE_MEAS")
+            msg = self._receive(deadline, need)
             kind = self._known(msg) if msg is not None else None
             if kind is None:
                 continue
@@ -214,10 +214,12 @@ class CanBench(Bench):
             elif tag == cp.MEAS and r in need and self._measurement(r, codec.decode(msg.data)):
                 need.discard(r)
 
-    def _receive(self, deadline: float, awaited: str) -> can.Message | None:
-        """The next frame before the deadline; past it, the bench is faulted (receive watchdog)."""
+    def _receive(self, deadline: float, need: set[int]) -> can.Message | None:
+        """The next frame before the deadline; past it, the bench is faulted (receive watchdog) for the
+        first of the rollers in `need` (or, none left, the car's state)."""
         remaining = deadline - time.perf_counter()
         if remaining <= 0.0:
+            awaited = f"DYNO_MEAS_{min(need)}" if need else "VEHICLE_MEAS"
             what = (f"the alive counter of {awaited} stalled at {self._stale}" if self._stale is not None else
                     f"no valid {awaited}")
             self._fault(f"{what} for {self.link.watchdog_ms:g} ms (receive watchdog)")

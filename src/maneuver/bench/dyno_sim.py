@@ -85,7 +85,7 @@ class DynoPeer:
         return at is not None and self.t >= at
 
     def _send(self, msg: can.Message) -> None:
-        if self._due("silence"):
+        if self.faults and self._due("silence"):
             return
         try:
             self.bus.send(msg)
@@ -93,6 +93,25 @@ class DynoPeer:
             pass  # a full or broken bus: the host's watchdog will say so
 
     def _reply(self) -> None:
+        vb = self.vb
+        cells, speeds = self._measured_cells(), vb.speeds
+        fault = self.fault
+        if self.faults:  # (only asked for in tests and by hand: each looked at, on each reply)
+            fault = self._injected(cells)
+        else:
+            self.alive = (self.alive + 1) % cp.ALIVE_MOD
+        saturated = vb.force_saturated
+        proto, alive = self.proto, self.alive
+        for r in range(self.n):
+            self._send(proto.measurement(r, cells[r], speeds[r], alive, saturated, self.measured_under))
+        car = vb.car
+        if car is not None and car.pt is not None:
+            self._send(proto.vehicle_state(car.pt, alive))
+        self._send(proto.status_frame(True, fault, self.estop, self._top_speed() <= 1e-3, self.mode, alive))
+
+    def _injected(self, cells: list[float]) -> int:
+        """The faults due by now, on the reply being made (its load cells); moves the alive counter
+        unless it is to stall; -> the fault code to report."""
         if self._due("exit"):
             os._exit(3)
         if self._due("garbage") and not self._garbage_sent:
@@ -101,22 +120,13 @@ class DynoPeer:
                 ident = self._rng.choice([self.proto.meas[0].frame_id, self._rng.randrange(0, 0x800)])
                 data = bytes(self._rng.randrange(256) for _ in range(self._rng.randrange(0, 9)))
                 self._send(can.Message(arbitration_id=ident, data=data, is_extended_id=False))
-        vb = self.vb
-        cells, speeds = self._measured_cells(), list(vb.speeds)
         if self._due("nan_force"):
             cells[0] = math.nan
         elif self._due("range_force"):
             cells[0] = 40000.0
         if not self._due("stall_alive"):
             self.alive = (self.alive + 1) % cp.ALIVE_MOD
-        fault = cp.FAULT_DRIVE if self._due("fault_bit") else self.fault
-        saturated = vb.force_saturated
-        for r in range(self.n):
-            self._send(self.proto.measurement(r, cells[r], speeds[r], self.alive, saturated, self.measured_under))
-        car = self.vb.car
-        if car is not None and car.pt is not None:
-            self._send(self.proto.vehicle_state(car.pt, self.alive))
-        self._send(self.proto.status_frame(True, fault, self.estop, self._top_speed() <= 1e-3, self.mode, self.alive))
+        return cp.FAULT_DRIVE if self._due("fault_bit") else self.fault
 
     def _measured_cells(self) -> list[float]:
         return list(self.vb.cells)
