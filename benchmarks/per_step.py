@@ -8,8 +8,9 @@ coastdown there too, and the warm-up (warmup_hwfet) with both steps at 1 ms. Eac
 (best kept) in this process after one warm-up run, load-cell noise on, the recording and event log to
 a temporary folder; the real-time factor is simulated seconds per second of Runner.run(), by the wall
 clock and by this process's CPU time (on a shared machine the CPU time is the steadier one). The
-split times the mode's `step` with process_time around it (its own cost, about a microsecond a step,
-measured and taken off). A bare Python loop of a 1-D vehicle is timed first as the machine reference.
+split comes from one more run with the mode's `step` timed (perf_counter around it, its reading's cost
+taken off): the mode's time a step there, the runner's own the rest of the plain runs' time a step. A
+bare Python loop of a 1-D vehicle is timed first as the machine reference.
 """
 
 from __future__ import annotations
@@ -34,50 +35,73 @@ def bare_loop_steps_per_s(n: int = 2_000_000) -> float:
 
 
 class ModeClock:
-    """process_time spent in the control modes' `step` (bench, road model, per-wheel signals)."""
+    """The time spent in the control modes' `step` (bench, road model, per-wheel signals), by
+    perf_counter around each call, while installed: only in a run of its own, since the wrapper costs
+    its call and two clock reads a step (process_time would cost two system calls, about 2 us a step
+    on this VM: what this benchmark's figures before 2026-12-24 carried in their real-time factor)."""
 
     def __init__(self):
         from maneuver.scheduler import modes
 
+        self.classes = (modes.Motoring, modes.RoadSpeedControl, modes.RoadForceControl, modes.ConstantBrake,
+                        modes.PerWheelRoad)
         self.total = 0.0
-        for cls in (modes.Motoring, modes.RoadSpeedControl, modes.RoadForceControl, modes.ConstantBrake,
-                    modes.PerWheelRoad):
-            cls.step = self._timed(cls.step)
-        t0 = time.process_time()
+        t0 = time.perf_counter()
         for _ in range(100_000):
-            time.process_time()
-        self.overhead = (time.process_time() - t0) / 100_000  # one reading; two wrap each step
+            time.perf_counter()
+        self.overhead = (time.perf_counter() - t0) / 100_000  # one reading; the step's own time has one
+
+    def install(self) -> None:
+        self.total = 0.0
+        for cls in self.classes:
+            cls.step = self._timed(cls.step)
+
+    def remove(self) -> None:
+        for cls in self.classes:
+            cls.step = cls.step.__wrapped__
 
     def _timed(self, step):
         def timed(mode, a_prev):
-            t0 = time.process_time()
+            t0 = time.perf_counter()
             out = step(mode, a_prev)
-            self.total += time.process_time() - t0
+            self.total += time.perf_counter() - t0
             return out
+        timed.__wrapped__ = step
         return timed
 
 
-def run_case(seq: Path, dt: float, h: float, repeat: int, clock: ModeClock) -> dict:
+def _run(seq: Path, dt: float, h: float) -> tuple:
+    """One run of the sequence, the recording and event log to a temporary folder: (result, steps,
+    wall s, CPU s of Runner.run())."""
     from maneuver.plan import check_sequence
     from maneuver.report.sinks import close_sinks, open_sinks
     from maneuver.scheduler.runner import RunOptions, Runner
 
+    plan = check_sequence(seq, timestep_s=dt, physics_step_s=h)
+    with tempfile.TemporaryDirectory() as out:
+        runner = Runner(plan, RunOptions(noise=True))
+        sinks = open_sinks(plan, Path(out))
+        w0, c0 = time.perf_counter(), time.process_time()
+        res = runner.run(sinks)
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        close_sinks(sinks)
+    return res, runner.k, wall, cpu
+
+
+def run_case(seq: Path, dt: float, h: float, repeat: int, clock: ModeClock) -> dict:
+    """The best of `repeat` plain runs (after one that imports what a run needs), then one run with
+    the mode's steps timed for the split."""
     best = None
-    for i in range(repeat + 1):  # the first run imports what the run needs: not counted
-        plan = check_sequence(seq, timestep_s=dt, physics_step_s=h)
-        with tempfile.TemporaryDirectory() as out:
-            runner = Runner(plan, RunOptions(noise=True))
-            sinks = open_sinks(plan, Path(out))
-            clock.total = 0.0
-            w0, c0 = time.perf_counter(), time.process_time()
-            res = runner.run(sinks)
-            wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-            close_sinks(sinks)
-        mode = clock.total - runner.k * 2 * clock.overhead
-        r = {"sim_s": res.duration_s, "steps": runner.k, "wall": wall, "cpu": cpu, "mode": mode,
-             "verdict": res.verdict}
+    for i in range(repeat + 1):
+        res, steps, wall, cpu = _run(seq, dt, h)
         if i and (best is None or cpu < best["cpu"]):
-            best = r
+            best = {"sim_s": res.duration_s, "steps": steps, "wall": wall, "cpu": cpu, "verdict": res.verdict}
+    clock.install()
+    try:
+        _, steps, _, _ = _run(seq, dt, h)
+    finally:
+        clock.remove()
+    best["mode"] = (clock.total - steps * clock.overhead) / steps * best["steps"]
     return best
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import random
+import struct
 from pathlib import Path
 
 import can
@@ -216,3 +217,30 @@ def _both_paths_against_cantools(name, message, codec):
     if not isinstance(ref, str):
         assert codec.encode(*[np.float64(v) if isinstance(v, float) else v for v in clean]) == ref
         assert codec.decode(bytearray(ref)) == codec.decode(ref)
+
+
+def test_a_negative_scale_decodes_zero_as_cantools_does_compiled_or_not():
+    """A zero raw value with a negative scale: 0 * -0.5 is -0.0, and + the offset 0 is 0.0 (Cython 3.3
+    compiled `-0.0 + 0` as -0.0: pyproject.toml keeps Cython below 3.3). Both paths, both builds."""
+    dbc = 'VERSION ""\nBU_: X\nBO_ 100 M: 8 X\n SG_ A : 0|8@1+ (-0.5,0) [-127.5|0] "" X\n' \
+          ' SG_ W : 8|40@1+ (-0.25,0) [-274877906943.75|0] "" X\n'
+    message = cantools.database.load_string(dbc, "dbc").get_message_by_name("M")
+    want = message.decode(bytes(8), decode_choices=False)
+    assert math.copysign(1.0, want["A"]) == 1.0
+    for module in (__import__("maneuver.bench.can_codec", fromlist=["FrameCodec"]), interpreted()):
+        codec = module.FrameCodec(message)
+        for got in (codec.decode(bytes(8)), codec._decode_any(bytes(8)), codec._decode_any(bytes(9))):
+            assert [math.copysign(1.0, v) for v in got] == [1.0, 1.0], (module.__name__, got)
+
+
+def test_a_signal_placed_beyond_its_frame_takes_the_general_path():
+    """cantools reads such a DBC only when told not to be strict; the fast path's C shifts would wrap."""
+    dbc = 'VERSION ""\nBU_: X\nBO_ 100 M: 8 X\n SG_ A : 70|8@1+ (1,0) [0|255] "" X\n SG_ B : 0|8@1+ (1,0) [0|255] "" X\n'
+    message = cantools.database.load_string(dbc, "dbc", strict=False).get_message_by_name("M")
+    for module in (__import__("maneuver.bench.can_codec", fromlist=["FrameCodec"]), interpreted()):
+        codec = module.FrameCodec(message)
+        assert not codec.fast
+        data = bytes(range(1, 9))
+        assert codec.decode(data) == codec._decode_any(data)
+        with pytest.raises(struct.error):  # a payload too wide for its frame, as before
+            codec.encode(1, 2)

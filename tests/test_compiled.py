@@ -133,3 +133,37 @@ def test_compiled_and_interpreted_give_the_same_bytes(name, tmp_path, interprete
     for f in OUTPUTS:
         assert (a / f).read_bytes() == (b / f).read_bytes(), f"{name}: {f} differs"
     assert b"passed" in (a / "result.json").read_bytes()
+
+
+def test_a_bound_decides_as_the_comparison_it_stands_for():
+    """The safety layer's and the speed limit's terms (record/reading.py Bound, compiled: C doubles)
+    against the Python comparisons they replaced, on values a run can have and some it should not."""
+    import math
+    import random
+    from types import SimpleNamespace
+
+    from maneuver.record.reading import Bound, all_hold
+
+    rng = random.Random(5)
+    specials = [0.0, -0.0, math.nan, math.inf, -math.inf, 5e-324, 1e308, -1e308, 3, -3, 0, True, 2 ** 60]
+    sig = SimpleNamespace(x=0.0)
+    forms = [  # (scale, absolute) -> the old lambda's expression
+        (3.6, False, lambda v: v * 3.6), (1.0, True, lambda v: abs(v)), (1.0, False, lambda v: v)]
+    for _ in range(3000):
+        v = rng.choice(specials) if rng.random() < 0.3 else rng.uniform(-300.0, 300.0)
+        limit = rng.choice([0.0, 1.0, 72.0, 250.0, math.inf]) if rng.random() < 0.5 else rng.uniform(-10.0, 300.0)
+        sig.x = v
+        for scale, absolute, old in forms:
+            b = Bound(sig, "x", limit, scale, absolute)
+            assert b.holds() == (old(v) <= limit) == b(), (v, limit, scale, absolute)
+            got, want = b.value(), old(v)
+            assert (got, type(got)) == (want, type(want)) or (math.isnan(got) and math.isnan(want))
+    for v, limit in ((2 ** 53 + 1, 2.0 ** 53), (10 ** 20 + 1, 1e20), (10 ** 400, math.inf), (-(10 ** 400), 0.0)):
+        sig.x = v  # an int beyond a double's precision or range: compared as Python compares
+        assert Bound(sig, "x", limit).holds() == (v <= limit)
+        assert Bound(sig, "x", limit, 1.0, True).holds() == (abs(v) <= limit)
+    never = Bound(sig, "x", -1.0)
+    sig.x = 0.0
+    calls = []
+    assert not all_hold((Bound(sig, "x", 1.0), never, lambda: calls.append(1)))  # stops at the first that fails
+    assert calls == [] and all_hold((Bound(sig, "x", 1.0), lambda: True)) and all_hold(())

@@ -55,11 +55,13 @@ def _filled(x) -> list:
     return [x] * _MAX_SIGNALS
 
 
-def _fast_signal(sig: tuple) -> bool:
-    """Whether the fast path takes a signal (its tuple from _compile)."""
-    _name, _start, mask, _signed, _is_float, _kind, scale, offset, _lo, _hi = sig
-    return mask.bit_length() <= _FAST_BITS and scale != 0 and \
-        all(isinstance(x, float) or abs(x) <= _FAST_FACTOR for x in (scale, offset))
+def _fast_signal(sig: tuple, frame_bits: int) -> bool:
+    """Whether the fast path takes a signal (its tuple from _compile): at most 32 bits, within the frame
+    (a DBC read without cantools' strict checks may place one beyond it: C shifts past 63 bits are
+    undefined), and an integer scale or offset of at most _FAST_FACTOR (any float one)."""
+    _name, start, mask, _signed, _is_float, _kind, scale, offset, _lo, _hi = sig
+    return mask.bit_length() <= _FAST_BITS and 0 <= start and start + mask.bit_length() <= frame_bits and \
+        scale != 0 and all(isinstance(x, float) or abs(x) <= _FAST_FACTOR for x in (scale, offset))
 
 
 def _round_half_even(x: float) -> float:
@@ -77,7 +79,8 @@ class FrameCodec:
 
     Two paths, one arithmetic: the general one walks the signals' tuples with Python numbers; the fast
     one (compiled, a table of C numbers per signal) takes a frame whose signals are all at most 32 bits
-    with small integer scales and offsets, and values that are floats or small ints. A value it does not
+    with float scales and offsets or integer ones of at most 2**20, and values that are floats or ints of
+    at most 2**40: all exact in a double. A value it does not
     take (a big int, NaN or an infinity for an integer signal, one out of its range) goes the general
     way, which gives cantools' refusal with its message."""
 
@@ -114,7 +117,7 @@ class FrameCodec:
         self._start, self._kind, self._mask, self._hi_i = _filled(0), _filled(0), _filled(0), _filled(0)
         self._signed, self._float, self._int_scale = _filled(False), _filled(False), _filled(False)
         self._scale, self._offset, self._lo, self._hi = _filled(0.0), _filled(0.0), _filled(0.0), _filled(0.0)
-        self.fast = self.length <= 8 and n <= _MAX_SIGNALS and all(_fast_signal(s) for s in signals)
+        self.fast = self.length <= 8 and n <= _MAX_SIGNALS and all(_fast_signal(s, 8 * self.length) for s in signals)
         if not self.fast:
             return
         for i, (_name, start, mask, signed, is_float, kind, scale, offset, lo, hi) in enumerate(signals):
@@ -219,5 +222,8 @@ class FrameCodec:
                 raw = _F32.unpack(_U32.pack(raw))[0]
             elif signed and raw > hi:
                 raw -= mask + 1
-            out.append(raw if kind == _IDENTITY else raw * scale + offset)
+            if kind == _LINEAR:  # a float; float(offset) is Python's float + int, and no compiler shortcut
+                out.append(raw * scale + float(offset))  # for an int 0 (Cython 3.3 kept -0.0 + 0 as -0.0)
+            else:
+                out.append(raw if kind == _IDENTITY else raw * scale + offset)
         return tuple(out)

@@ -34,3 +34,51 @@ class Reading:
 
     def __call__(self):
         return self.value()
+
+
+class Bound:
+    """``bound()`` -> whether `scale` times a signal (its absolute value, with `absolute`) is at most
+    `limit`: the bench's speed limit and the safety layer's lowest thresholds, looked at every control
+    step (all_hold), in C doubles when compiled (the same IEEE arithmetic as Python's floats) for a
+    signal that is a float, as Python compares for any other. `limit` is a float. value() is the scaled
+    value as Python computes it, for the message of a limit passed."""
+
+    def __init__(self, sig, attr: str, limit: float, scale: float = 1.0, absolute: bool = False):
+        self.sig = sig
+        self.attr = attr
+        self.limit = limit
+        self.scale = scale
+        self.absolute = absolute
+
+    def value(self):
+        x = getattr(self.sig, self.attr)
+        if self.absolute:
+            x = abs(x)
+        return x * self.scale if self.scale != 1.0 else x
+
+    def holds(self) -> bool:
+        v = getattr(self.sig, self.attr)
+        if not isinstance(v, float):  # an int (exact against the limit, however large) or anything else
+            return self.value() <= self.limit
+        x = v
+        if self.absolute:
+            x = abs(x)
+        if self.scale != 1.0:
+            x = x * self.scale
+        return x <= self.limit
+
+    def __call__(self) -> bool:
+        return self.holds()
+
+
+def all_hold(terms: tuple) -> bool:
+    """Whether every term holds, each looked at in order up to the first that does not: a Bound in C,
+    any other term (a monitor's condition) called."""
+    for term in terms:
+        if isinstance(term, Bound):
+            bound = term
+            if not bound.holds():
+                return False
+        elif not term():
+            return False
+    return True

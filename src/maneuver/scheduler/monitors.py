@@ -1,14 +1,15 @@
 """The sequence's monitors and the limits no sequence can remove (the bench's speed limit, the safety
 layer of the bench file), watched every control step.
 
-In the hot loop only `oks` is looked at: one closure per term, each holding while everything is
-fine. The first one that does not hold sends the runner here to find out which monitor or limit is
+In the hot loop only `oks` is looked at (record/reading.py all_hold): one term each, holding while
+everything is fine (a limit on a signal a compiled Bound, a monitor its condition's closure). The first one that does not hold sends the runner here to find out which monitor or limit is
 violated and to react (scheduler/safety.py for the graded limits).
 """
 
 from __future__ import annotations
 
 from maneuver.errors import RunAborted
+from maneuver.record.reading import Bound
 from maneuver.record.results import MonitorRecord
 from maneuver.scheduler.conditions import compile_condition, describe
 from maneuver.scheduler.safety import SafetyLayer
@@ -33,7 +34,7 @@ class Monitors:
                          for rec, mon in zip(self.records, plan.sequence.monitors)]
         # the bench's own speed limit is a monitor the sequence cannot remove
         self.v_limit = v_limit = bench.info.speed_limit_mps
-        limit = (lambda: max(bench.speeds) <= v_limit) if per_roller else (lambda: sig.speed_mps <= v_limit)
+        limit = (lambda: max(bench.speeds) <= v_limit) if per_roller else Bound(sig, "speed_mps", v_limit)
         self.safety = SafetyLayer(plan.bench.safety, sig, bench, per_roller)
         # everything fine: each of these holds (in this order)
         self.oks = tuple([limit] + self.safety.terms + [w.ok for w in self._watches])

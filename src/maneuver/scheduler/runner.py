@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from maneuver.analysis import coastdown as cd
 from maneuver.errors import RunAborted
 from maneuver.model import sequence as m
+from maneuver.record.reading import all_hold
 from maneuver.record.results import RunResult, StepResult
 from maneuver.record.signals import Signals
 from maneuver.record.windows import observe_all
@@ -267,13 +268,10 @@ class Runner:
                 sig.target_speed_mps = w.driver.v_ref
         # everything fine? only when something is not does each monitor get looked at
         monitors = self.monitors
-        for ok in monitors.oks:
-            if not ok():
-                monitors.find_violations(t, speed, self._stopping)
-                break
-        else:
-            if monitors.violating:  # (a call only when there is something to rearm)
-                monitors.all_fine()
+        if not all_hold(monitors.oks):
+            monitors.find_violations(t, speed, self._stopping)
+        elif monitors.violating:  # (a call only when there is something to rearm)
+            monitors.all_fine()
         if self.checks:
             observe_all(self.checks, t - self._step_t0, t)
         if self.watchers:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from maneuver.errors import RunAborted
 from maneuver.params.bench import Safety
+from maneuver.record.reading import Bound
 from maneuver.scheduler.conditions import conjunction
 
 LEVELS = ("warn", "hold", "stop", "emergency")
@@ -20,23 +21,33 @@ _UNITS = {"speed_kmh": ("speed", "km/h"), "force_N": ("force", "N"), "accel_mps2
 
 class SafetyLayer:
     def __init__(self, safety: Safety, sig, bench, per_roller: bool):
+        # each quantity: a signal's (attribute, scale, absolute), or how to read it
         readers = {
-            "speed_kmh": lambda: sig.speed_mps * 3.6,
-            "force_N": lambda: abs(sig.force_N),
-            "accel_mps2": lambda: abs(sig.accel_mps2),
+            "speed_kmh": ("speed_mps", 3.6, False),
+            "force_N": ("force_N", 1.0, True),
+            "accel_mps2": ("accel_mps2", 1.0, True),
             "roller_speed_difference_kmh": (lambda: (max(bench.speeds) - min(bench.speeds)) * 3.6)
             if per_roller else None,
         }
         self.watched = []  # (key, read, [(level, threshold)])
+        # everything fine: every quantity below its lowest threshold (the runner checks the terms in
+        # its hot loop, with the monitors: a signal's in C, record/reading.py Bound)
+        self.terms = []
         for key, read in readers.items():
             limit = getattr(safety, key)
             levels = [(lv, getattr(limit, lv)) for lv in LEVELS if getattr(limit, lv) is not None]
-            if levels and read is not None:
-                self.watched.append((key, read, levels))
+            if not levels or read is None:
+                continue
+            lowest = levels[0][1]
+            if isinstance(read, tuple):
+                attr, scale, absolute = read
+                term = Bound(sig, attr, lowest, scale, absolute)
+                read = term.value
+            else:
+                term = (lambda r=read, x=lowest: r() <= x)
+            self.watched.append((key, read, levels))
+            self.terms.append(term)
         self._warned: set[str] = set()
-        # everything fine: every quantity below its lowest threshold (the runner checks the terms in
-        # its hot loop, with the monitors)
-        self.terms = [(lambda r=read, x=levels[0][1]: r() <= x) for _, read, levels in self.watched]
         self.ok = conjunction(self.terms) if self.terms else (lambda: True)
 
     def rearm(self) -> None:

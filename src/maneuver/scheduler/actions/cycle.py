@@ -29,15 +29,24 @@ class DriveCycle(Action):
         self.record = TraceRecord(self.label, self.trace.name, ctx.sig.t_s, segments=self.segments())
         self._t0 = ctx.sig.t_s
         self.start_speed_mps = ctx.sig.speed_mps
-        self._next = 0  # index of the next 10 Hz grid point
-        self._prev = (0.0, ctx.sig.speed_mps)
+        self._next = 0  # index of the next 10 Hz grid point, and its time
+        self._t_next = 0.0
+        self._t_prev, self._v_prev = 0.0, ctx.sig.speed_mps  # the step before
+        self._t_end = self.duration - 1e-9
         ctx.drive(self.ref)
 
     def update(self, ctx) -> Status:
-        """Sample the driven speed on the trace's exact 10 Hz grid, interpolating between steps."""
+        """Sample the driven speed on the trace's exact 10 Hz grid, interpolating between steps (once
+        every 0.1 s of a run's time: the rest of the steps only compare)."""
         sig = ctx.sig
         tr = sig.t_s - self._t0
-        t_prev, v_prev = self._prev
+        if self._t_next <= tr + 1e-9:
+            self._sample(sig, tr)
+        self._t_prev, self._v_prev = tr, sig.speed_mps
+        return Status.SUCCEEDED if tr >= self._t_end else Status.RUNNING
+
+    def _sample(self, sig, tr: float) -> None:
+        t_prev, v_prev = self._t_prev, self._v_prev
         rec = self.record
         while self._next * REF_STEP_S <= tr + 1e-9:
             tg = self._next * REF_STEP_S
@@ -47,8 +56,7 @@ class DriveCycle(Action):
             rec.driven.append(v_prev + f * (sig.speed_mps - v_prev))
             rec.full_pedal.append(sig.pedal >= 0.99)
             self._next += 1
-        self._prev = (tr, sig.speed_mps)
-        return Status.SUCCEEDED if tr >= self.duration - 1e-9 else Status.RUNNING
+        self._t_next = self._next * REF_STEP_S
 
     def segments(self) -> list[tuple[str, float, float]]:
         """The parts J2951 is also reported for: each repetition, or each phase of a whole cycle."""
