@@ -1,6 +1,6 @@
 """The CAN adapter's cost and the real-time pacer's timing on this machine (docs/can.md, performance.md).
 
-    python benchmarks/can_timing.py [host] [can] [process] [transport] [paced]      # default: all five
+    python benchmarks/can_timing.py [host] [can] [process] [codec] [transport] [paced]   # default: all six
 
 0. `host`: the host's own work per control step over CAN (runner, adapter, encoding, decoding), the
    dyno answering at once in the same thread: no transport, no peer.
@@ -13,10 +13,12 @@
    `maneuver run --no-realtime` drives a bench, once on python-can's udp_multicast and once on
    maneuver's unix_dgram (bench/unix_bus.py): real-time factor, the host process's CPU per step, the
    peer process's, and the wall per step.
-3. `transport`: the bus alone, between two processes: one frame out and two back (a control step's
+3. `codec`: encoding and decoding one of each fixed frame of a step, and the codec's general path of
+   Python numbers where it has one (`PYTHONPATH=OLD/src` times an older tree's codec).
+4. `transport`: the bus alone, between two processes: one frame out and two back (a control step's
    frames of the coastdown), no work on either side, through python-can on unix_dgram and over the
    bare sockets: the floor under `process`.
-4. `paced`: the real-time pacer at 100 Hz and 1 kHz: a bare loop paced for 10 s each, and the
+5. `paced`: the real-time pacer at 100 Hz and 1 kHz: a bare loop paced for 10 s each, and the
    sedan's coastdown start paced at 1 kHz through the runner, with their lateness statistics.
 
 Before each part, the machine reference of benchmarks/realtime.py (a bare Python loop) is measured,
@@ -230,6 +232,30 @@ def between_processes(interface: str = "udp_multicast") -> None:
               f"{wall / steps * 1e6:.0f} us wall", flush=True)
 
 
+def codecs(n: int = 100_000) -> None:
+    """Encoding and decoding one of each fixed frame of a step (`encode(*values)`, `decode(data)`), and
+    where the codec has one (since its compiled fast path), its general path of Python numbers: run it
+    with PYTHONPATH at an older tree for the codec as it was."""
+    import timeit
+
+    from maneuver import hot_loop
+
+    proto = CanBench(check_sequence(COASTDOWN, bench="can_2wd").bench).proto
+    frames = {"HOST_CMD": (proto.cmd_codec[0], (27.5, -0.35, 0.0, 1, 0, 7, 0)),
+              "DYNO_MEAS": (proto.meas_codec[0], (-312.25, 27.4, 7, 0, 6)),
+              "DYNO_STATUS": (proto.status_codec, (1, 0, 0, 0, 1, 7, 0))}
+    compiled = "compiled" if hot_loop.is_compiled("maneuver.bench.can_codec") else "interpreted"
+    for name, (codec, values) in frames.items():
+        data = codec.encode(*values)
+        t = [timeit.timeit(f, number=n) / n * 1e6 for f in (lambda: codec.encode(*values), lambda: codec.decode(data))]
+        line = f"{name} ({compiled}): encode {t[0]:.2f} us, decode {t[1]:.2f} us"
+        if hasattr(codec, "_encode_any"):
+            g = [timeit.timeit(f, number=n) / n * 1e6 for f in (lambda: codec._encode_any(values),
+                                                                lambda: codec._decode_any(data))]
+            line += f" (its general path: {g[0]:.2f} us, {g[1]:.2f} us)"
+        print(line, flush=True)
+
+
 def transport(frames_back: int = 2, n: int = 20000) -> None:
     """What the bus alone costs a control step of the coastdown over CAN (one command out, a measurement
     and a status back), between two processes and with no work on either side: over unix_dgram with
@@ -333,7 +359,7 @@ def paced_run() -> None:
 if __name__ == "__main__":
     if sys.argv[1:2] == ["_echo"]:  # the other end of `transport`
         _echo(sys.argv[2], sys.argv[3], int(sys.argv[4]))
-    parts = set(sys.argv[1:]) or {"host", "can", "process", "transport", "paced"}
+    parts = set(sys.argv[1:]) or {"host", "can", "process", "codec", "transport", "paced"}
     if "host" in parts:
         print(reference(), flush=True)
         host_work()
@@ -345,6 +371,9 @@ if __name__ == "__main__":
         between_processes("udp_multicast")
         print(reference(), flush=True)
         between_processes("unix_dgram")
+    if "codec" in parts:
+        print(reference(), flush=True)
+        codecs()
     if "transport" in parts:
         print(reference(), flush=True)
         transport()

@@ -185,9 +185,7 @@ class FrameCodec:
             elif not lo <= raw <= hi:
                 raise OverflowError(f"{self.message.name}.{name}: raw value {raw} out of range {lo}..{hi}")
             word |= (raw & mask) << start
-        if self.length == 8:
-            return self._word.pack(word)
-        return word.to_bytes(self.length, "little")
+        return self._pack(word)
 
     def decode(self, data: bytes) -> tuple:
         if not self.fast or len(data) > 8:
