@@ -359,24 +359,15 @@ def paced_run() -> None:
 if __name__ == "__main__":
     if sys.argv[1:2] == ["_echo"]:  # the other end of `transport`
         _echo(sys.argv[2], sys.argv[3], int(sys.argv[4]))
-    parts = set(sys.argv[1:]) or {"host", "can", "process", "codec", "transport", "paced"}
-    if "host" in parts:
-        print(reference(), flush=True)
-        host_work()
-    if "can" in parts:
-        print(reference(), flush=True)
-        over_can()
-    if "process" in parts:
-        print(reference(), flush=True)
-        between_processes("udp_multicast")
-        print(reference(), flush=True)
-        between_processes("unix_dgram")
-    if "codec" in parts:
-        print(reference(), flush=True)
-        codecs()
-    if "transport" in parts:
-        print(reference(), flush=True)
-        transport()
+    # each part's runs, each after the machine reference of its moment
+    runs = {"host": [host_work], "can": [over_can],
+            "process": [lambda: between_processes("udp_multicast"), lambda: between_processes("unix_dgram")],
+            "codec": [codecs], "transport": [transport]}
+    parts = set(sys.argv[1:]) or {*runs, "paced"}
+    for part, part_runs in runs.items():
+        for run in part_runs if part in parts else []:
+            print(reference(), flush=True)
+            run()
     if "paced" in parts:
         paced_loop(0.01, 10.0)
         paced_loop(0.001, 10.0)
