@@ -9,8 +9,9 @@ coastdown there too, and the warm-up (warmup_hwfet) with both steps at 1 ms. Eac
 a temporary folder; the real-time factor is simulated seconds per second of Runner.run(), by the wall
 clock and by this process's CPU time (on a shared machine the CPU time is the steadier one). The
 split comes from one more run with the mode's `step` timed (perf_counter around it, its reading's cost
-taken off): the mode's time a step there, the runner's own the rest of the plain runs' time a step. A
-bare Python loop of a 1-D vehicle is timed first as the machine reference.
+taken off): the mode's time a step there, the runner's own the rest of the plain runs' time a step; the
+same run times each row the recorder writes (recording.csv, part of the runner's own). A bare Python
+loop of a 1-D vehicle is timed first as the machine reference.
 """
 
 from __future__ import annotations
@@ -70,9 +71,9 @@ class ModeClock:
         return timed
 
 
-def _run(seq: Path, dt: float, h: float) -> tuple:
+def _run(seq: Path, dt: float, h: float, rows: dict | None = None) -> tuple:
     """One run of the sequence, the recording and event log to a temporary folder: (result, steps,
-    wall s, CPU s of Runner.run())."""
+    wall s, CPU s of Runner.run()). `rows`: the recording's rows are timed into it (n, s)."""
     from maneuver.plan import check_sequence
     from maneuver.report.sinks import close_sinks, open_sinks
     from maneuver.scheduler.runner import RunOptions, Runner
@@ -81,11 +82,22 @@ def _run(seq: Path, dt: float, h: float) -> tuple:
     with tempfile.TemporaryDirectory() as out:
         runner = Runner(plan, RunOptions(noise=True))
         sinks = open_sinks(plan, Path(out))
+        if rows is not None:
+            sinks.recorder.write = _timed_rows(sinks.recorder.write, rows)
         w0, c0 = time.perf_counter(), time.process_time()
         res = runner.run(sinks)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         close_sinks(sinks)
     return res, runner.k, wall, cpu
+
+
+def _timed_rows(write, rows: dict):
+    def timed(sig):
+        t0 = time.perf_counter()
+        write(sig)
+        rows["s"] += time.perf_counter() - t0
+        rows["n"] += 1
+    return timed
 
 
 def run_case(seq: Path, dt: float, h: float, repeat: int, clock: ModeClock) -> dict:
@@ -97,11 +109,14 @@ def run_case(seq: Path, dt: float, h: float, repeat: int, clock: ModeClock) -> d
         if i and (best is None or cpu < best["cpu"]):
             best = {"sim_s": res.duration_s, "steps": steps, "wall": wall, "cpu": cpu, "verdict": res.verdict}
     clock.install()
+    rows = {"n": 0, "s": 0.0}
     try:
-        _, steps, _, _ = _run(seq, dt, h)
+        _, steps, _, _ = _run(seq, dt, h, rows)
     finally:
         clock.remove()
     best["mode"] = (clock.total - steps * clock.overhead) / steps * best["steps"]
+    best["row_us"] = (rows["s"] / rows["n"] - clock.overhead) * 1e6 if rows["n"] else 0.0
+    best["steps_a_row"] = steps / rows["n"] if rows["n"] else 0.0
     return best
 
 
@@ -119,12 +134,16 @@ def main() -> None:
     print("| sequence | control / physics | x real time (wall) | x real time (CPU) | us / control step (CPU) "
           "| of which the mode's step | the runner's own | verdict |")
     print("|---|---|---|---|---|---|---|---|")
+    rows = []
     for case in a.cases:
         name, dt_ms, h_ms = case.split(":")
         r = run_case(ROOT / "sequences" / f"{name}.mnv", float(dt_ms) / 1000, float(h_ms) / 1000, a.repeat, clock)
         us, us_mode = 1e6 * r["cpu"] / r["steps"], 1e6 * r["mode"] / r["steps"]
         print(f"| {name} | {dt_ms} ms / {h_ms} ms | {r['sim_s'] / r['wall']:.0f} | {r['sim_s'] / r['cpu']:.0f} | "
               f"{us:.1f} | {us_mode:.1f} | {us - us_mode:.1f} | {r['verdict']} |", flush=True)
+        rows.append(f"{name}: a row of recording.csv {r['row_us']:.1f} us, one every {r['steps_a_row']:.0f} control "
+                    f"steps ({r['row_us'] / max(r['steps_a_row'], 1.0):.2f} us a step; in the runner's own)")
+    print("\n".join(rows))
 
 
 if __name__ == "__main__":

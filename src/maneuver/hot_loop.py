@@ -32,6 +32,7 @@ MODULES = (
     "maneuver.driver.robot",
     "maneuver.record.reading",
     "maneuver.record.windows",
+    "maneuver.record.decimals",
 )
 
 # a source edited this long after its binary was built is newer than it (a wheel's files are written

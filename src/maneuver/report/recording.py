@@ -12,11 +12,12 @@ import operator
 from pathlib import Path
 
 from maneuver.model.signals import RECORDED
+from maneuver.record.decimals import row_formatter
 from maneuver.record.signals import Signals
 
 FLUSH_EVERY_S = 1.0  # at most a second of samples is ever unwritten (a run killed with SIGKILL)
-# the decimals of RECORDED's columns
-_ROW = "%.3f,%.5f,%.5f,%.3f,%.3f,%.6f,%s,%.5f,%.3f,%.3f,%.3f,%.1f"
+# the decimals of RECORDED's columns (negative: an integer, as "%s")
+_PLACES = (3, 5, 5, 3, 3, 6, -1, 5, 3, 3, 3, 1)
 
 
 def _tuple_of(attrs: list[str]):
@@ -41,8 +42,8 @@ class CsvRecorder:
         # the energy ledgers' components: "ledger slot.component", cumulative J written in kJ
         ledgers = [attr for _, attr, _ in extra if "." in attr]
         self._ledgers = _tuple_of(ledgers)
-        # one format for the whole row (a % of one tuple costs about half the f-string's pieces)
-        self._fmt = _ROW + ",%.5f" * len(plain) + ",%.3f" * len(ledgers) + "\n"
+        # the whole row in one call (record/decimals.py: compiled, Python's digits written in C)
+        self._row = row_formatter(_PLACES + (5,) * len(plain) + (3,) * len(ledgers))
         self.rows = 0
         self._flushed_t = 0.0
 
@@ -52,7 +53,7 @@ class CsvRecorder:
         if f is None:
             return
         t = sig.t_s
-        f.write(self._fmt % ((t, sig.speed_mps * 3.6, sig.set_speed_mps * 3.6, sig.force_N, sig.load_cell_N,
+        f.write(self._row((t, sig.speed_mps * 3.6, sig.set_speed_mps * 3.6, sig.force_N, sig.load_cell_N,
                               sig.accel_mps2, sig.gear, sig.target_speed_mps * 3.6, sig.pedal * 100, sig.brake * 100,
                               sig.clutch * 100, sig.engine_rpm)
                              + tuple([v * k for v, k in zip(self._extra(sig), self._extra_k)])
