@@ -29,13 +29,13 @@ def near_tie(rng: random.Random, p: int) -> float:
 
 SPECIAL = [0.0, -0.0, 5e-324, -5e-324, 1e-300, 0.5, 1.5, 2.5, -2.5, 0.125, 0.375, 0.0005, 0.0015, 1e15, 4.5e12,
            4503599627370495.5, 4503599627370496.0, 2.0 ** 52 / 1000, math.nextafter(2.0 ** 52 / 1000, 0.0), 1e300,
-           -1e300, math.inf, -math.inf, math.nan, -math.nan, 7, -3, True, None, "text", 2 ** 70]
+           -1e300, math.inf, -math.inf, math.nan, -math.nan, 7, -3, True, None, "text", 2 ** 70, "Kraftstoß"]
 
 
 def value(rng: random.Random, p: int):
     c = rng.random()
     if p < 0:
-        return rng.choice([0, 3, -1, 12, 2.0, None])
+        return rng.choice([0, 3, -1, 12, 2.0, None, "Gang 3 ü", 2 ** 70])
     if c < 0.35:
         return near_tie(rng, p)
     if c < 0.45:

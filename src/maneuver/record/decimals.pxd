@@ -4,7 +4,6 @@ from libc cimport math  # the .py's math.floor, fmod, fabs, copysign: C function
 
 cdef double _SPLIT, _FAST_LIMIT
 cdef Py_ssize_t _BUFFER
-cdef bytearray buf
 
 
 @cython.locals(c=double, a_hi=double, a_lo=double, b_hi=double, b_lo=double)
@@ -17,7 +16,7 @@ cdef double _rounded(double a, double scale)
 
 @cython.locals(n=Py_ssize_t, at=Py_ssize_t, i=Py_ssize_t, p=int, x=double, a=double, scale=double,
                digits=cython.longlong)
-cpdef str _c_row(tuple values, tuple places)
+cpdef str _c_row(tuple values, tuple places, bytearray buf)
 
 
 @cython.locals(width=int, rest=cython.longlong, end=Py_ssize_t, i=Py_ssize_t, k=int)

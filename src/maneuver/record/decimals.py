@@ -57,11 +57,12 @@ def row_formatter(places: tuple):
     places = tuple(places)
     if not COMPILED:
         return (",".join("%s" if p < 0 else f"%.{p}f" for p in places) + "\n").__mod__
-    return lambda values: _c_row(values, places)
+    out = bytearray(_BUFFER)  # this formatter's own (a "%s" of an object may run Python code, and a thread)
+    return lambda values: _c_row(values, places, out)
 
 
-def _c_row(values: tuple, places: tuple) -> str:
-    """The compiled row: digits written into one buffer (only run compiled)."""
+def _c_row(values: tuple, places: tuple, buf: bytearray) -> str:
+    """The compiled row: digits written into `buf` (only run compiled)."""
     n = len(values)
     if len(places) < n:
         n = len(places)
@@ -93,7 +94,7 @@ def _c_row(values: tuple, places: tuple) -> str:
             at += 1
         at = _digits(buf, at, digits, p)
     buf[at] = 10  # "\n"
-    return buf[:at + 1].decode("ascii")
+    return buf[:at + 1].decode("utf-8")
 
 
 def _digits(out, at: int, digits: int, places: int) -> int:
@@ -121,7 +122,7 @@ def _digits(out, at: int, digits: int, places: int) -> int:
 
 def _copy(out, at: int, text: str) -> int:
     """Python's own formatting of one value copied in; -> the new end, or -1 if it does not fit."""
-    data = text.encode("ascii")
+    data = text.encode("utf-8")  # ("%s" of a str may be any text)
     if at + len(data) > _BUFFER - 2:
         return -1
     for j in range(len(data)):
@@ -130,4 +131,3 @@ def _copy(out, at: int, text: str) -> int:
 
 
 COMPILED = not __file__.endswith(".py")  # this module's own binary runs, not its source
-buf = bytearray(_BUFFER) if COMPILED else None  # (compiled: the row's buffer)
