@@ -220,8 +220,5 @@ class FrameCodec:
                 raw = _F32.unpack(_U32.pack(raw))[0]
             elif signed and raw > hi:
                 raw -= mask + 1
-            if kind == _LINEAR:  # a float; float(offset) is Python's float + int, and no compiler shortcut
-                out.append(raw * scale + float(offset))  # for an int 0 (Cython 3.3 kept -0.0 + 0 as -0.0)
-            else:
-                out.append(raw if kind == _IDENTITY else raw * scale + offset)
+            out.append(raw if kind == _IDENTITY else raw * scale + offset)
         return tuple(out)

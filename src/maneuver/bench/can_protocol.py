@@ -81,7 +81,7 @@ class Protocol:
 
     @staticmethod
     def _message(codec: FrameCodec, *values) -> can.Message:
-        return can.Message(arbitration_id=codec.frame_id, data=codec.encode(*values), is_extended_id=False)
+        return can.Message(arbitration_id=codec.frame_id, data=codec.encode_values(values), is_extended_id=False)
 
     def command(self, roller: int, mode: int, speed: float, accel: float, force: float, gear: int, alive: int,
                 estop: bool) -> can.Message:

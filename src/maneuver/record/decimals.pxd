@@ -14,9 +14,8 @@ cdef double _product_error(double a, double b, double hi)
 cdef double _rounded(double a, double scale)
 
 
-@cython.locals(n=Py_ssize_t, at=Py_ssize_t, i=Py_ssize_t, p=int, x=double, a=double, scale=double,
-               digits=cython.longlong)
-cpdef str _c_row(tuple values, tuple places, bytearray buf)
+@cython.locals(n=Py_ssize_t, at=Py_ssize_t, i=Py_ssize_t, p=int, x=double, a=double, scale=double)
+cpdef str _c_row(tuple values, tuple places, tuple columns, object python, bytearray buf)
 
 
 @cython.locals(width=int, rest=cython.longlong, end=Py_ssize_t, i=Py_ssize_t, k=int)

@@ -21,11 +21,6 @@ _POW10 = (1.0, 10.0, 100.0, 1000.0, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9)
 _BUFFER = 4096  # bytes of a row built in C; a longer row is formatted by Python
 
 
-def _python_row(values: tuple, places: tuple) -> str:
-    """The row as Python formats it: "%.Nf" for N >= 0, "%s" for N < 0, comma-separated, a newline."""
-    return ",".join(("%.*f" % (p, v)) if p >= 0 else ("%s" % (v,)) for v, p in zip(values, places)) + "\n"
-
-
 def _product_error(a: float, b: float, hi: float) -> float:
     """The exact error of hi = fl(a * b): a * b = hi + the result (Dekker; no overflow for |a|, |b| < 2**500)."""
     c = _SPLIT * a
@@ -55,44 +50,43 @@ def row_formatter(places: tuple):
     """-> f(values) -> one CSV row: each value with its number of decimals (`places`; a negative one:
     as "%s"), comma-separated, then a newline. Interpreted, one Python format string for the row."""
     places = tuple(places)
+    columns = tuple("%s" if p < 0 else f"%.{p}f" for p in places)  # each column's Python format
+    python = (",".join(columns) + "\n").__mod__
     if not COMPILED:
-        return (",".join("%s" if p < 0 else f"%.{p}f" for p in places) + "\n").__mod__
+        return python
     out = bytearray(_BUFFER)  # this formatter's own (a "%s" of an object may run Python code, and a thread)
-    return lambda values: _c_row(values, places, out)
+    return lambda values: _c_row(values, places, columns, python, out)
 
 
-def _c_row(values: tuple, places: tuple, buf: bytearray) -> str:
-    """The compiled row: digits written into `buf` (only run compiled)."""
-    n = len(values)
-    if len(places) < n:
-        n = len(places)
+def _c_row(values: tuple, places: tuple, columns: tuple, python, buf: bytearray) -> str:
+    """The compiled row: digits written into `buf` (only run compiled). A value the exact path does not
+    take is formatted by its column's Python format; a row that does not fit (or has another number of
+    values than columns: Python's error) by `python`."""
+    n = len(places)
+    if len(values) != n:
+        return python(values)
     at = 0
     for i in range(n):
-        v = values[i]
-        p = places[i]
         if at > _BUFFER - 64:  # no room for one more number
-            return _python_row(values, places)
+            return python(values)
         if i:
             buf[at] = 44  # ","
             at += 1
-        if p < 0 or p > 9 or not isinstance(v, float):
-            at = _copy(buf, at, ("%.*f" % (p, v)) if p >= 0 else ("%s" % (v,)))
-            if at < 0:
-                return _python_row(values, places)
-            continue
-        x = v
-        a = math.fabs(x)
-        scale = _POW10[p]
-        if not a * scale < _FAST_LIMIT:  # NaN, an infinity, or too large for the exact path
-            at = _copy(buf, at, "%.*f" % (p, v))
-            if at < 0:
-                return _python_row(values, places)
-            continue
-        digits = int(_rounded(a, scale))
-        if math.copysign(1.0, x) < 0.0:  # Python keeps the sign of a value that rounds to zero
-            buf[at] = 45  # "-"
-            at += 1
-        at = _digits(buf, at, digits, p)
+        v = values[i]
+        p = places[i]
+        if 0 <= p <= 9 and isinstance(v, float):
+            x = v
+            a = math.fabs(x)
+            scale = _POW10[p]
+            if a * scale < _FAST_LIMIT:  # (not NaN, an infinity or a value too large for the exact path)
+                if math.copysign(1.0, x) < 0.0:  # Python keeps the sign of a value that rounds to zero
+                    buf[at] = 45  # "-"
+                    at += 1
+                at = _digits(buf, at, int(_rounded(a, scale)), p)
+                continue
+        at = _copy(buf, at, columns[i] % (v,))
+        if at < 0:
+            return python(values)
     buf[at] = 10  # "\n"
     return buf[:at + 1].decode("utf-8")
 

@@ -37,7 +37,7 @@ class Monitors:
         limit = (lambda: max(bench.speeds) <= v_limit) if per_roller else Bound(sig, "speed_mps", v_limit)
         self.safety = SafetyLayer(plan.bench.safety, sig, bench, per_roller)
         # everything fine: each of these holds (in this order)
-        self.oks = tuple([limit] + self.safety.terms + [w.ok for w in self._watches])
+        self.oks = (limit, *self.safety.terms, *[w.ok for w in self._watches])
         self.violating = False  # a monitor or a warning stands: rearm once everything is fine again
 
     def all_fine(self) -> None:

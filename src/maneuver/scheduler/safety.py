@@ -11,8 +11,7 @@ from __future__ import annotations
 
 from maneuver.errors import RunAborted
 from maneuver.params.bench import Safety
-from maneuver.record.reading import Bound
-from maneuver.scheduler.conditions import conjunction
+from maneuver.record.reading import Bound, all_hold
 
 LEVELS = ("warn", "hold", "stop", "emergency")
 _UNITS = {"speed_kmh": ("speed", "km/h"), "force_N": ("force", "N"), "accel_mps2": ("acceleration", "m/s^2"),
@@ -32,7 +31,7 @@ class SafetyLayer:
         self.watched = []  # (key, read, [(level, threshold)])
         # everything fine: every quantity below its lowest threshold (the runner checks the terms in
         # its hot loop, with the monitors: a signal's in C, record/reading.py Bound)
-        self.terms = []
+        terms = []
         for key, read in readers.items():
             limit = getattr(safety, key)
             levels = [(lv, getattr(limit, lv)) for lv in LEVELS if getattr(limit, lv) is not None]
@@ -46,9 +45,13 @@ class SafetyLayer:
             else:
                 term = (lambda r=read, x=lowest: r() <= x)
             self.watched.append((key, read, levels))
-            self.terms.append(term)
+            terms.append(term)
+        self.terms = tuple(terms)
         self._warned: set[str] = set()
-        self.ok = conjunction(self.terms) if self.terms else (lambda: True)
+
+    def ok(self) -> bool:
+        """Every quantity below its lowest threshold."""
+        return all_hold(self.terms)
 
     def rearm(self) -> None:
         """Every quantity is below its thresholds again: the next excursion warns again."""
