@@ -39,36 +39,45 @@ class ModeClock:
     """The time spent in the control modes' `step` (bench, road model, per-wheel signals), by
     perf_counter around each call, while installed: only in a run of its own, since the wrapper costs
     its call and two clock reads a step (process_time would cost two system calls, about 2 us a step
-    on this VM: what this benchmark's figures before 2026-12-24 carried in their real-time factor)."""
+    on this VM: what this benchmark's figures before 2026-12-24 carried in their real-time factor).
+    Installed, the mode the runner reads (`Modes.mode`) is a timed one wrapping the mode selected: a
+    subclass of modes.Mode, so the compiled control step calls it as it would the mode."""
 
     def __init__(self):
-        from maneuver.scheduler import modes
-
-        self.classes = (modes.Motoring, modes.RoadSpeedControl, modes.RoadForceControl, modes.ConstantBrake,
-                        modes.PerWheelRoad)
-        self.total = 0.0
         t0 = time.perf_counter()
         for _ in range(100_000):
             time.perf_counter()
         self.overhead = (time.perf_counter() - t0) / 100_000  # one reading; the step's own time has one
+        self.total = 0.0
 
     def install(self) -> None:
+        from maneuver.scheduler import modes
+
         self.total = 0.0
-        for cls in self.classes:
-            cls.step = self._timed(cls.step)
+        clock, timed = self, {}
+
+        class Timed(getattr(modes, "Mode", object)):
+            def __init__(self, inner):
+                self.inner = inner
+
+            def step(self, a_prev):
+                t0 = time.perf_counter()
+                out = self.inner.step(a_prev)
+                clock.total += time.perf_counter() - t0
+                return out
+
+        def get(owner):
+            inner = owner.__dict__["mode"]
+            if id(inner) not in timed:
+                timed[id(inner)] = Timed(inner)
+            return timed[id(inner)]
+
+        modes.Modes.mode = property(get, lambda owner, mode: owner.__dict__.__setitem__("mode", mode))
 
     def remove(self) -> None:
-        for cls in self.classes:
-            cls.step = cls.step.__wrapped__
+        from maneuver.scheduler import modes
 
-    def _timed(self, step):
-        def timed(mode, a_prev):
-            t0 = time.perf_counter()
-            out = step(mode, a_prev)
-            self.total += time.perf_counter() - t0
-            return out
-        timed.__wrapped__ = step
-        return timed
+        del modes.Modes.mode
 
 
 def _run(seq: Path, dt: float, h: float, rows: dict | None = None) -> tuple:

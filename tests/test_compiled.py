@@ -167,3 +167,19 @@ def test_a_bound_decides_as_the_comparison_it_stands_for():
     calls = []
     assert not all_hold((Bound(sig, "x", 1.0), never, lambda: calls.append(1)))  # stops at the first that fails
     assert calls == [] and all_hold((Bound(sig, "x", 1.0), lambda: True)) and all_hold(())
+
+
+def test_the_signal_record_holds_every_live_signal_compiled_or_not():
+    """record/signals.py compiled is a C struct (signals.pxd): each live signal a sequence can name has
+    its slot there, a float one reads back as a float and a gear as an int, and a misspelt name is
+    refused as by the interpreted record's __slots__."""
+    from maneuver.model.signals import SIGNALS
+    from maneuver.record.signals import Signals
+
+    sig = Signals()
+    for info in SIGNALS.values():
+        value = 3 if info.attr == "gear" else 0.25
+        setattr(sig, info.attr, value)
+        assert (getattr(sig, info.attr), type(getattr(sig, info.attr))) == (value, type(value)), info.attr
+    with pytest.raises(AttributeError):
+        sig.speed_kmh = 1.0

@@ -61,7 +61,7 @@ MOMENTS = {
     # the last step has ended: the final controlled stop begins
     "final_stop": ("maneuver.scheduler.runner:Runner._controlled_stop", "True"),
     # in the middle of the final controlled stop
-    "during_stop": ("maneuver.scheduler.runner:Runner.tick", "a[0]._stopping and a[0].k % 50 == 0"),
+    "during_stop": ("maneuver.scheduler.runner:Runner.tick", "a[0].stopping and a[0].k % 50 == 0"),
     # the run_end event is being written
     "run_end": ("maneuver.report.sinks:GuardedEvents.emit", "a[2] == 'run_end'"),
     # between the run's end and result.json
@@ -109,8 +109,9 @@ def test_a_sigterm_at_the_end_of_a_run_leaves_its_result_and_a_consistent_exit_c
 def test_a_sigterm_during_a_step_aborts_it_and_still_leaves_everything(tmp_path):
     (tmp_path / "s.mnv").write_text(SEQ)
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-c", DRIVER, "maneuver.scheduler.runner:Runner.tick",
-                           "a[0].k == 200", "run", str(tmp_path / "s.mnv"), "--out", str(out), "--quiet", "--no-db"],
+    # (the statement's update, each control step: the steps themselves run compiled, scheduler/tick.py)
+    proc = subprocess.run([sys.executable, "-c", DRIVER, "maneuver.scheduler.actions.motion:Accelerate.update",
+                           "a[1].sig.t_s >= 2.0", "run", str(tmp_path / "s.mnv"), "--out", str(out), "--quiet", "--no-db"],
                           capture_output=True, text=True, timeout=300)
     result = _check_complete(out)
     assert result["verdict"] == "aborted" and result["reason"] == "interrupted by SIGTERM"

@@ -30,9 +30,12 @@ MODULES = (
     "maneuver.control.road4",
     "maneuver.driver.actuators",
     "maneuver.driver.robot",
+    "maneuver.record.signals",
     "maneuver.record.reading",
     "maneuver.record.windows",
     "maneuver.record.decimals",
+    "maneuver.scheduler.modes",
+    "maneuver.scheduler.tick",
 )
 
 # a source edited this long after its binary was built is newer than it (a wheel's files are written

@@ -1,6 +1,8 @@
 # C types for load_cell.py when Cython compiles it (pure-Python mode: the .py is the source).
 cimport cython
 
+cdef Py_ssize_t _BLOCK  # draws at a time (a C integer: compared every reading)
+
 
 cdef class _Cell:
     cdef public double sigma, res, limit

@@ -16,11 +16,17 @@ cdef class Roller:
     cdef public Py_ssize_t hn, hi
     cdef public bint saturated
     cdef public long saturated_steps
+    cdef public int n  # physics steps a control period, of h s, the car (or None) and the ledger (period)
+    cdef public double h
+    cdef public CarOnRollers car
+    cdef public PlantEnergy energy
 
     cpdef void calibrate(self, double c0, double c1, double c2)
 
     @cython.locals(i=Py_ssize_t)
     cpdef void stop(self)
+
+    cpdef void period(self, double set_speed_mps, double set_accel_mps2, bint force_control, double force_cmd)
 
     @cython.locals(sp0=double, dsp=double, ff0=double, l0=double, l1=double, l2=double, m_static=double,
                    mounted=CarOnRollers, c1=double, c2=double, kp=double, ki=double, f_max=double, v=double,

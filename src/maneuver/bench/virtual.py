@@ -43,6 +43,9 @@ class VirtualBench(Bench):
         self._roller.calibrate(*self.info.calibration.si())
         self._opened = False
         self.energy = PlantEnergy()  # where the energy on the rollers went (EN-1, EN-2)
+        # what every period of the roller's needs, held by it (one call a control step, no lookups here)
+        r = self._roller
+        r.n, r.h, r.car, r.energy = self.substeps, self.physics_dt, car, self.energy
         self.speed_mps = 0.0
         self.load_cell_N = 0.0
         self.force_saturated = False
@@ -61,7 +64,7 @@ class VirtualBench(Bench):
 
     def mount(self, car: CarOnRollers | None) -> None:
         """Another car on the rollers (at rest), or none."""
-        self.car = car
+        self.car = self._roller.car = car
 
     @property
     def vehicle(self) -> CarOnRollers | None:
@@ -88,8 +91,7 @@ class VirtualBench(Bench):
 
     def _advance(self, set_speed_mps: float, set_accel_mps2: float, force_control: bool, force_cmd: float) -> None:
         r = self._roller
-        r.advance(self.substeps, self.physics_dt, set_speed_mps, set_accel_mps2, force_control, force_cmd, self.car,
-                  self.energy)
+        r.period(set_speed_mps, set_accel_mps2, force_control, force_cmd)
         self.speed_mps = r.speed_mps  # the contract's readings, as attributes (read every control step)
         self.load_cell_N = r.load_cell_N
         self.force_saturated = r.saturated
@@ -136,6 +138,7 @@ class Roller:
         self.distance_m = 0.0
         self.saturated = False
         self.saturated_steps = 0
+        self.n, self.h, self.car, self.energy = 1, 0.0, None, None  # the bench's (VirtualBench)
 
     def calibrate(self, c0: float, c1: float, c2: float) -> None:
         self.c0, self.c1, self.c2 = c0, c1, c2
@@ -146,6 +149,10 @@ class Roller:
         self.speed_mps = 0.0
         for i in range(self.hn):
             self.history[i] = 0.0
+
+    def period(self, set_speed_mps: float, set_accel_mps2: float, force_control: bool, force_cmd: float) -> None:
+        """One control period: `advance` with the physics steps, the car and the ledger the bench gave."""
+        self.advance(self.n, self.h, set_speed_mps, set_accel_mps2, force_control, force_cmd, self.car, self.energy)
 
     def advance(self, n: int, h: float, set_speed_mps: float, set_accel_mps2: float, force_control: bool,
                 force_cmd: float, car: CarOnRollers | None, energy) -> None:

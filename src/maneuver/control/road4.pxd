@@ -2,6 +2,7 @@
 cimport cython
 
 from maneuver.control.road_sim cimport tyre_force
+from maneuver.record.signals cimport Signals
 from maneuver.sim.friction cimport force_and_slope
 from maneuver.sim.physical_load cimport PhysicalRoadLoad
 from maneuver.sim.wheels cimport normal_loads, path_speeds, slip
@@ -48,6 +49,6 @@ cdef class FourWheelRoadModel:
     cdef list _set_points(self)
 
 
-@cython.locals(i=Py_ssize_t, v=object)
-cpdef void wheel_signals(object sig, tuple slots, object rollers, tuple roller_of, FourWheelRoadModel road4,
-                         bint road)
+@cython.locals(fl=double, fr=double, rl=double, rr=double, w="double[::1]", s="double[::1]", f="double[::1]",
+               z="double[::1]")
+cpdef void wheel_signals(Signals sig, object rollers, object roller_of, FourWheelRoadModel road4, bint road)

@@ -199,20 +199,21 @@ class FourWheelRoadModel:
         return out
 
 
-def wheel_signals(sig, slots: tuple, rollers: list, roller_of: tuple, road4: FourWheelRoadModel,
-                  road: bool) -> None:
-    """Per-wheel signals into `sig`, named by `slots` (roller, wheel, slip, tyre force, normal load
-    of each wheel): the measured rollers, and the virtual wheels (while motoring they roll with the
-    rollers, without slip)."""
-    for i in range(4):
-        roller, wheel, slip, force, load = slots[i]
-        v = rollers[roller_of[i]]
-        setattr(sig, roller, v)
-        setattr(sig, wheel, road4._w[i] if road else v)
-        setattr(sig, slip, road4._slip[i] if road else 0.0)
-        if road:
-            setattr(sig, force, road4._f_tyre[i])
-            setattr(sig, load, road4._fz[i])
+def wheel_signals(sig, rollers, roller_of, road4: FourWheelRoadModel, road: bool) -> None:
+    """Per-wheel signals into `sig` (record/signals.py): the measured rollers, and the virtual wheels
+    (while motoring they roll with the rollers, without slip; their tyre forces and loads stay as they
+    were). Each slot by name: compiled, each is a store of a C double."""
+    fl, fr, rl, rr = rollers[roller_of[0]], rollers[roller_of[1]], rollers[roller_of[2]], rollers[roller_of[3]]
+    sig.roller_speed_fl, sig.roller_speed_fr, sig.roller_speed_rl, sig.roller_speed_rr = fl, fr, rl, rr
+    if not road:
+        sig.wheel_speed_fl, sig.wheel_speed_fr, sig.wheel_speed_rl, sig.wheel_speed_rr = fl, fr, rl, rr
+        sig.slip_fl = sig.slip_fr = sig.slip_rl = sig.slip_rr = 0.0
+        return
+    w, s, f, z = road4._w, road4._slip, road4._f_tyre, road4._fz
+    sig.wheel_speed_fl, sig.wheel_speed_fr, sig.wheel_speed_rl, sig.wheel_speed_rr = w[0], w[1], w[2], w[3]
+    sig.slip_fl, sig.slip_fr, sig.slip_rl, sig.slip_rr = s[0], s[1], s[2], s[3]
+    sig.tyre_force_fl, sig.tyre_force_fr, sig.tyre_force_rl, sig.tyre_force_rr = f[0], f[1], f[2], f[3]
+    sig.normal_load_fl, sig.normal_load_fr, sig.normal_load_rl, sig.normal_load_rr = z[0], z[1], z[2], z[3]
 
 
 def _zeros(n: int) -> array:

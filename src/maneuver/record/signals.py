@@ -1,6 +1,8 @@
 """The live signal values of a run: one mutable record, updated in place every control step.
 
-Slots, not a dict, so conditions and monitors read a value with one attribute access.
+Slots, not a dict, so conditions and monitors read a value with one attribute access. Compiled
+(signals.pxd), each float signal is a C double the control step (scheduler/tick.py) writes directly.
+A new signal has its slot in both files (tests/test_compiled.py holds them to model/signals.py).
 """
 
 from __future__ import annotations

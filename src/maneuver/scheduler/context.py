@@ -114,7 +114,7 @@ class RunControls:
     def change_car(self, vehicle, path: str) -> None:
         """Another car on the rollers, at rest; the bench keeps its setting and inertia."""
         self._world.change_car(vehicle)
-        self._run.driver_on = False
+        self._run.car_changed()
         self.sig.gear = 0
         self._run.events.emit(self.sig.t_s, "change_car", vehicle=vehicle.name, path=path)
 

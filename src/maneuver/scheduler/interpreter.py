@@ -73,9 +73,10 @@ class Interpreter:
                 deadline = min(deadline, step_deadline_k)
             # one comparison per control step: the deadline, or the next look at the operator's inbox
             look = deadline if every is None else min(deadline, run.k + every)
-            update, tick, running, stop = a.update, run.tick, Status.RUNNING, STOP  # bound once: the hot loop
+            update, steps, running, stop = a.update, run.run_action_steps, Status.RUNNING, STOP
             while True:
-                status = update(ctx)
+                # update, step, update ... until the action ends, a stop is asked for or k reaches look
+                status = steps(update, ctx, look, stop)
                 if status is not running:
                     break
                 if stop.reason is not None:  # Ctrl-C or SIGTERM: the controlled stop, at a safe point
@@ -95,7 +96,7 @@ class Interpreter:
                         status, message = outcome
                         break
                     look = min(deadline, run.k + every)
-                tick()
+                run.tick()
             if status is Status.FAILED and not message:
                 message = a.failure or "failed"
         finally:

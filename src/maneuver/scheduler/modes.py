@@ -9,7 +9,8 @@
 
 `step(a_prev)` computes the set point, drives the bench one period and returns (speed, set speed,
 set acceleration, tyre force); `a_prev` is the set acceleration of the period before, whatever mode
-it came from. `Modes` switches between them as the statements ask.
+it came from. `Modes` switches between them as the statements ask. The modes are compiled with
+modes.pxd's C types (the control step, scheduler/tick.py, calls `step` as a C method).
 """
 
 from __future__ import annotations
@@ -17,17 +18,20 @@ from __future__ import annotations
 from maneuver.control.road4 import wheel_signals as road4_wheel_signals
 from maneuver.control.road_sim import tyre_force
 
-# per wheel: the signal slots (roller, wheel, slip, tyre force, normal load) of fl, fr, rl, rr
-_WHEEL_SLOTS = tuple(tuple(f"{name}_{w}" for name in ("roller_speed", "wheel_speed", "slip", "tyre_force",
-                                                       "normal_load")) for w in ("fl", "fr", "rl", "rr"))
-
 
 def wheel_signals(sig, bench, road4, road: bool) -> None:
     """The per-wheel signals of `bench` and `road4` into `sig` (control/road4.py wheel_signals)."""
-    road4_wheel_signals(sig, _WHEEL_SLOTS, bench.speeds, bench.roller_of, road4, road)
+    road4_wheel_signals(sig, bench.speeds, bench.roller_of, road4, road)
 
 
-class Motoring:
+class Mode:
+    """A control mode: `step(a_prev)` -> (speed, set speed, set acceleration, tyre force)."""
+
+    def step(self, a_prev: float) -> tuple:
+        raise NotImplementedError
+
+
+class Motoring(Mode):
     def __init__(self, world, sig):
         self.bench, self.road, self.road4, self.sig = world.bench, world.road, world.road4, sig
         self.dt = world.dt
@@ -35,7 +39,7 @@ class Motoring:
         self.v_target = 0.0
         self.rate = world.bench.info.motoring_accel_mps2
 
-    def step(self, a_prev: float):
+    def step(self, a_prev: float) -> tuple:
         bench, road = self.bench, self.road
         dt = self.dt
         v = self.v_cmd
@@ -58,11 +62,11 @@ class Motoring:
         return bench.speed_mps, v, a_set, force
 
 
-class RoadSpeedControl:
+class RoadSpeedControl(Mode):
     def __init__(self, world):
         self.bench, self.road = world.bench, world.road
 
-    def step(self, a_prev: float):
+    def step(self, a_prev: float) -> tuple:
         bench, road = self.bench, self.road
         # a dyno that answers at once measured under an earlier command than the last: it says which
         accels = bench.accels_in_force
@@ -72,11 +76,11 @@ class RoadSpeedControl:
         return bench.speed_mps, v_set, a_set, road.force_N
 
 
-class RoadForceControl:
+class RoadForceControl(Mode):
     def __init__(self, world):
         self.bench, self.road, self.rls = world.bench, world.road, world.rls
 
-    def step(self, a_prev: float):
+    def step(self, a_prev: float) -> tuple:
         bench, road, rls = self.bench, self.road, self.rls
         rls.extra_N = road.extra_N
         v_set = bench.speed_mps
@@ -87,12 +91,12 @@ class RoadForceControl:
         return bench.speed_mps, v_set, a_set, force
 
 
-class ConstantBrake:
+class ConstantBrake(Mode):
     def __init__(self, world):
         self.bench = world.bench
         self.force_N = 0.0
 
-    def step(self, a_prev: float):
+    def step(self, a_prev: float) -> tuple:
         bench = self.bench
         v_set = bench.speed_mps
         force = bench.load_cell_N
@@ -100,11 +104,11 @@ class ConstantBrake:
         return bench.speed_mps, v_set, 0.0, force
 
 
-class PerWheelRoad:
+class PerWheelRoad(Mode):
     def __init__(self, world, sig):
         self.bench, self.road, self.road4, self.sig = world.bench, world.road, world.road4, sig
 
-    def step(self, a_prev: float):
+    def step(self, a_prev: float) -> tuple:
         bench, road4 = self.bench, self.road4
         road4.extra_N = self.road.extra_N
         set_points = road4.update(bench.cells, bench.speeds, bench.accels_in_force)

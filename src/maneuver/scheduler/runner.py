@@ -3,7 +3,8 @@
     driver robot  ->  the control mode's step (set point -> bench.step)  ->  signals  ->  monitors
     ->  active checks  ->  recording (decimated)
 
-The statement interpreter (interpreter.py) runs the steps; the world (world.py) is what is driven;
+That step and the run's per-step state are tick.py's (compiled); the runner owns them and what is done
+less often. The statement interpreter (interpreter.py) runs the steps; the world (world.py) is what is driven;
 the sinks (event log, recorder, observer) are the caller's. Whatever happens, the bench is brought
 to rest and the event log gets the run's end (``finally``).
 """
@@ -17,10 +18,8 @@ from dataclasses import dataclass
 from maneuver.analysis import coastdown as cd
 from maneuver.errors import RunAborted
 from maneuver.model import sequence as m
-from maneuver.record.reading import all_hold
 from maneuver.record.results import RunResult, StepResult
 from maneuver.record.signals import Signals
-from maneuver.record.windows import observe_all
 from maneuver.record.sinks import Sinks
 from maneuver.scheduler.board import Board
 from maneuver.scheduler.clock import Pacer
@@ -29,11 +28,12 @@ from maneuver.scheduler.context import RunControls
 from maneuver.scheduler.interpreter import Interpreter
 from maneuver.scheduler.modes import Modes
 from maneuver.scheduler.monitors import Monitors
+from maneuver.scheduler.tick import Tick
 from maneuver.scheduler.world import build_world
 from maneuver.sim.energy import energy_dict, since
-from maneuver.sim.powertrain import RPM_PER_RAD_S
 
 
+K_NEVER = 2 ** 62  # a control step no run reaches (146,000 years at 1 us): a timeout beyond it never comes
 MONITOR_MARGIN_KMH = 1.0  # a speed set by hand stays this far below a monitor's `speed < V`
 
 
@@ -52,46 +52,55 @@ def _preload(plan) -> None:
         cd.preload()
 
 
+def _on_tick(name: str, doc: str, settable: bool = True) -> property:
+    """A field of the run's Tick (tick.py) as the runner's attribute."""
+    def setter(run, value) -> None:
+        setattr(run._tick, name, value)
+    return property(lambda run: getattr(run._tick, name), setter if settable else None, doc=doc)
+
+
 class Runner:
     def __init__(self, plan, options: RunOptions | None = None, bench=None):
         self.plan = plan
         self.options = options = options or RunOptions()
-        self._attach(Sinks())
+        sinks = Sinks()
+        self.events = sinks.events
         self.world = world = build_world(plan, options.noise, bench)
         self.dt = plan.timestep_s
         self.sig = Signals()
         self.sig.plant_energy = getattr(world.bench, "energy", None)  # the recorder reads the ledgers
         self.sig.road_energy = world.road.energy
-        self.k = 0
         self.modes = Modes(world, self.sig, plan.control == "force")
+        self.monitors = Monitors(plan, self.sig, world.bench, self.events, world.road4 is not None)
+        pacer = options.pacer
+        self._pace = pacer.wait_until if pacer else None
+        self.paced = self._pace is not None
+        decim = max(1, round(1.0 / (plan.record_hz * self.dt)))  # control steps a recorded row
+        publish_k = max(1, round(options.publish_every_s / self.dt))
+        # the per-step state and the control step (tick.py); rows counted to a snapshot
+        self._tick = Tick(self, world, self.sig, self.modes, self.monitors, self.dt, decim,
+                          max(1, round(publish_k / decim)))
+        self._attach(sinks)
         self.controls = RunControls(self)
         self.board = Board([st.name for st in plan.sequence.steps])
         self.console = Console(self, options.inbox, plan.bench.safety.operator_hold_limit_s, options.answers)
         self.interpreter = Interpreter(self)
-        self.monitors = Monitors(plan, self.sig, world.bench, self.events, world.road4 is not None)
-        self.driver_on = False
-        self.checks: list = []  # (reader, WindowStats) of the step's signal checks
-        self.watchers: list[list] = []  # the step's `when ... then set ...`
-        self._profile = None  # a road profile being followed (sim/road_profile.py)
-        self._pace = options.pacer.wait_until if options.pacer else None
-        self.paced = self._pace is not None
-        self._publish_k = max(1, round(options.publish_every_s / self.dt))
-        self._a_cmd = 0.0
-        self._action_t0 = 0.0
-        self._step_t0 = 0.0
-        self._decim = max(1, round(1.0 / (plan.record_hz * self.dt)))
-        self._decim_left = self._decim  # control steps to the next recorded row (k % decim == 0)
-        self._publish_rows = max(1, round(self._publish_k / self._decim))  # recorded rows per snapshot
-        self._publish_left = self._publish_rows
-        self._stopping = False
         self._energy_t0: tuple = (None, None)  # the ledgers' totals at the running step's start
 
     def _attach(self, sinks: Sinks) -> None:
         self.events, self.recorder, self._observer = sinks.events, sinks.recorder, sinks.observer
+        self._tick.attach(sinks.recorder.write, sinks.observer, self._pace)
+
+    # ---- the run's per-step state (tick.py), as the interpreter, the console and the controls see it
+    k = _on_tick("k", "Control steps run: t = k * dt.", settable=False)
+    driver_on = _on_tick("driver_on", "The robot drives.")
+    checks = _on_tick("checks", "(reading, WindowStats) of the step's signal checks.")
+    watchers = _on_tick("watchers", "The step's `when ... then set ...`: [condition, setting, text].")
+    stopping = _on_tick("stopping", "The controlled stop at the run's end is under way.", settable=False)
 
     # ---- what the interpreter and the controls tell the runner
     def action_started(self) -> None:
-        self._action_t0 = self.sig.t_s
+        self._tick.action_t0 = self.sig.t_s
         self.sig.step_time_s = 0.0
 
     def statement_started(self, label: str, line: int, **procedure) -> None:
@@ -99,7 +108,7 @@ class Runner:
         self.board.statement = label
         self.events.emit(self.sig.t_s, "statement", text=label, line=line, **procedure)
         if self._observer is not None:
-            self._publish()
+            self.publish()
 
     def energy_totals(self) -> tuple[dict | None, dict | None]:
         """The ledgers' totals now (EN-1..EN-4): the plant's, if the bench models its physics, and the
@@ -111,7 +120,7 @@ class Runner:
     def step_started(self, step) -> None:
         t = self.sig.t_s
         self._energy_t0 = self.energy_totals()
-        self._step_t0 = t
+        self._tick.step_t0 = t
         self.board.step_name = step.name
         self.events.emit(t, "step_start", step=step.name)
         self.board.step_state(step.name, "running")
@@ -123,7 +132,7 @@ class Runner:
         self.board.step_state(name, result.verdict)
         self.board.decided(name, result.criteria)
         if self._observer is not None:
-            self._publish()
+            self.publish()
 
     def feet_off(self) -> None:
         """The robot stops driving: pedal and brake released, no dyno braking."""
@@ -137,6 +146,11 @@ class Runner:
         car.pt.pedal = 0.0
         w.driver.pedal.position = w.driver.brake.position = 0.0
         w.road.extra_N = 0.0
+
+    def car_changed(self) -> None:
+        """Another car is on the rollers (World.change_car): the step drives it, the robot not yet."""
+        self._tick.remount()
+        self.driver_on = False
 
     def hold_here(self) -> tuple:
         """The operator's hold: speed control at the speed now, the robot's feet off. -> what to
@@ -152,8 +166,8 @@ class Runner:
     def resume_after_hold(self, saved: tuple, held_s: float) -> None:
         """Back to the mode before the hold, the step's clocks moved on by the time held."""
         road, braking, v_target, rate, brake_N, driving = saved
-        self._action_t0 += held_s
-        self._step_t0 += held_s
+        self._tick.action_t0 += held_s
+        self._tick.step_t0 += held_s
         m = self.modes
         if road:
             m.simulate_road()
@@ -205,12 +219,13 @@ class Runner:
 
     def follow_profile(self, profile) -> None:
         """From here on, the road changes with the distance driven (sim/road_profile.py)."""
-        self._profile = profile
         self._profile_d0 = self.sig.distance_m
         self._profile_i = -1
+        self._tick.profile = profile
 
-    def _follow_profile(self) -> None:
-        prof = self._profile
+    def track_profile(self) -> None:
+        """(every control step while a profile is followed) The road's row at the distance driven now."""
+        prof = self._tick.profile
         i = prof.index_at(self.sig.distance_m - self._profile_d0)
         if i == self._profile_i:
             return
@@ -225,75 +240,26 @@ class Runner:
             env.surface = [prof.surface[i]] * 4
         self.events.emit(self.sig.t_s, "road_profile", row=i, distance_m=round(prof.distance_m[i], 3))
 
-    def _fire_watchers(self) -> None:
+    def fire_watchers(self) -> None:
+        """(every control step while the step has a `when`) Apply the setting of each that holds now."""
         for w in list(self.watchers):
             if w[0]():
                 self.watchers.remove(w)
                 self.events.emit(self.sig.t_s, "when", condition=w[2])
                 self.apply_setting(w[1])
 
-    # ---- the hot loop ---------------------------------------------------------------------------
+    # ---- the hot loop (tick.py) ------------------------------------------------------------------
     def tick(self) -> None:
-        w = self.world
-        sig = self.sig
-        dt = self.dt
-        if self.driver_on and self.k % w.drv_every == 0:
-            d = w.driver
-            d.update(self.k * dt, sig.speed_mps)
-            w.road.extra_N = d.dyno_force_N
-        speed, v_set, a_set, force = self.modes.mode.step(self._a_cmd)
-        self._a_cmd = a_set
-        k = self.k + 1
-        self.k = k
-        t = k * dt
-        sig.t_s = t
-        sig.step_time_s = t - self._action_t0
-        # speed: the roller's; on a per-wheel bench in road simulation, the vehicle's (the rollers
-        # under spinning wheels run faster than the car)
-        sig.speed_mps = speed
-        sig.set_speed_mps = v_set
-        sig.load_cell_N = w.bench.load_cell_N
-        sig.force_N = force
-        sig.accel_mps2 = a_set
-        sig.distance_m += speed * dt  # the car's distance: on a per-wheel bench wheel spin does not count
-        car = w.car
-        if car is not None:
-            pt = car.pt
-            sig.pedal = pt.pedal
-            sig.brake = car.brake
-            sig.clutch = pt.clutch
-            sig.engine_rpm = pt.engine_w * RPM_PER_RAD_S
-            sig.gear = pt.selected if w.automatic else car.gear  # an automatic: the TCU's gear
-            if self.driver_on:
-                sig.target_speed_mps = w.driver.v_ref
-        # everything fine? only when something is not does each monitor get looked at
-        monitors = self.monitors
-        if not all_hold(monitors.oks):
-            monitors.find_violations(t, speed, self._stopping)
-        elif monitors.violating:  # (a call only when there is something to rearm)
-            monitors.all_fine()
-        if self.checks:
-            observe_all(self.checks, t - self._step_t0, t)
-        if self.watchers:
-            self._fire_watchers()
-        if self._profile is not None:
-            self._follow_profile()
-        left = self._decim_left - 1
-        if left == 0:
-            left = self._decim
-            self.recorder.write(sig)
-            if self._observer is not None:  # every few rows (counted: a tick cut short by a stop keeps the count)
-                p = self._publish_left - 1
-                if p == 0:
-                    p = self._publish_rows
-                    self._publish()
-                self._publish_left = p
-        self._decim_left = left
-        if self._pace is not None:
-            self._pace(t)
+        """One control step (outside a statement: the operator's hold, the controlled stop)."""
+        self._tick.step()
 
-    def _publish(self) -> None:
-        self._observer(self.board.snapshot(self.sig, self._step_t0, self.driver_on, self.world.bench,
+    def run_action_steps(self, update, ctx, look: int, stop):
+        """The statement interpreter's inner loop (tick.py Tick.run)."""
+        return self._tick.run(update, ctx, min(look, K_NEVER), stop)
+
+    def publish(self) -> None:
+        """A snapshot of the run to the observer (the live display)."""
+        self._observer(self.board.snapshot(self.sig, self._tick.step_t0, self.driver_on, self.world.bench,
                                            self.world.road4 is not None, self.monitors.records))
 
     # ---- the end of a run -------------------------------------------------------------------------
@@ -311,7 +277,7 @@ class Runner:
             self.controls.coast()
             self.world.driver.set_gear_mode("neutral")
             self.world.driver.put_in_gear_now(0, self.sig.speed_mps)
-        self._stopping = True
+        self._tick.stopping = True
         self.checks = []
         self.board.step_name, self.board.statement = "(end)", "controlled stop"
         mot = self.modes.motoring
@@ -326,7 +292,7 @@ class Runner:
         decel = self.plan.bench.safety.emergency_decel_mps2 if reaction == "emergency" else \
             bench.info.stop_decel_mps2
         self.controls.motor_to(0.0, decel)
-        self._action_t0 = self.sig.t_s
+        self._tick.action_t0 = self.sig.t_s
         # bounded by the bench's top speed: a speed beyond it (or not a number: a model gone wrong) must
         # not make the stop endless
         top = 1.5 * bench.info.speed_limit_mps
@@ -418,7 +384,7 @@ class Runner:
             self.board.step_state(running.name, "aborted")
         self.board.statement = "rollers at rest"
         if self._observer is not None:
-            self._publish()
+            self.publish()
 
     def _stop_safely(self, reaction: str, verdict: str, reason: str | None) -> tuple[str, str | None]:
         """The controlled stop; if it fails (the bench's own limit, or the bench lost during it), the

@@ -3,6 +3,8 @@ cimport cython
 
 from maneuver.sim.powertrain cimport ElectricPowertrain, _Base
 
+cdef double _STILL
+
 
 cdef class CarOnRollers:
     cdef public object vehicle

@@ -21,6 +21,7 @@ if TYPE_CHECKING:  # parameter files are read, never imported, by the plant
 # Below this speed the car's constant loss fades linearly to zero, so a car at rest feels no force,
 # and a brake holds the car statically: it takes up the drive force up to its own (CAR-3).
 STANDSTILL_MPS = 0.1
+_STILL = STANDSTILL_MPS  # the same, a C double when compiled (car.pxd): compared every physics step
 
 
 def brake_force_on_rollers_N(vehicle: Vehicle, all_wheels: bool) -> float:
@@ -61,7 +62,7 @@ class CarOnRollers:
         """CAR-1: the car's own losses on the rollers."""
         if v_mps <= 0.0:
             return 0.0
-        c0 = self.c0 if v_mps >= STANDSTILL_MPS else self.c0 * v_mps / STANDSTILL_MPS
+        c0 = self.c0 if v_mps >= _STILL else self.c0 * v_mps / _STILL
         return c0 + (self.c1 + self.c2 * v_mps) * v_mps
 
     def drive(self, v: float, a_prev: float, dt: float) -> tuple[float, float]:
@@ -73,7 +74,7 @@ class CarOnRollers:
         b = self.brake
         if b > 0.0 and (v > 0.0 or f > 0.0):
             fb = b * self.brake_force_max_N
-            if v < STANDSTILL_MPS:  # at a standstill the brake holds: static, up to its force
+            if v < _STILL:  # at a standstill the brake holds: static, up to its force
                 fb = min(fb, max(0.0, f))
             if self._electric:  # CAR-4: regeneration takes what it can of the driven axle's share
                 ept = self.pt
@@ -194,12 +195,12 @@ class FourWheelCar:
             f = per if drv[i] != 0.0 else 0.0
             b = brake * share[i] + extra[i] * 0.5
             fb = b * b_max if b > 0.0 else 0.0
-            if v < STANDSTILL_MPS:  # a standing wheel: the brake holds it, up to its force
+            if v < _STILL:  # a standing wheel: the brake holds it, up to its force
                 hold[i] = fb
             else:
                 hold[i] = 0.0
                 f -= fb
             if v > 0.0:
-                c0 = l0 if v >= STANDSTILL_MPS else l0 * v / STANDSTILL_MPS
+                c0 = l0 if v >= _STILL else l0 * v / _STILL
                 f -= c0 + (l1 + l2 * v) * v
             out[i] = f

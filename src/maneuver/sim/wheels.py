@@ -11,12 +11,15 @@ from maneuver.sim.environment import G
 from maneuver.sim.friction import V_MIN_SLIP
 from maneuver.sim.tyre import SURFACES
 
+_V_MIN, _G = V_MIN_SLIP, G  # the same, C doubles when compiled (wheels.pxd): read every physics step
+
+
 def normal_loads(m: float, share_front: float, a_x: float, a_y_left: float, h: float, wheelbase: float,
                  track: float) -> tuple[float, float, float, float]:
     """WH-1: static split, longitudinal transfer m a_x h / L off the front axle (roller-bench thesis §3.1.1),
     lateral transfer m a_y h / t onto the outer side, shared equally between the axles."""
-    fz_front = m * G * share_front - m * a_x * h / wheelbase
-    fz_rear = m * G * (1.0 - share_front) + m * a_x * h / wheelbase
+    fz_front = m * _G * share_front - m * a_x * h / wheelbase
+    fz_rear = m * _G * (1.0 - share_front) + m * a_x * h / wheelbase
     lat = 0.5 * m * a_y_left * h / track  # a bend to the left loads the right wheels
     return (max(0.0, 0.5 * fz_front - lat), max(0.0, 0.5 * fz_front + lat), max(0.0, 0.5 * fz_rear - lat),
             max(0.0, 0.5 * fz_rear + lat))
@@ -35,7 +38,7 @@ def path_speeds(v: float, radius: float, left: bool, track: float) -> tuple[floa
 
 def slip(wheel_speed: float, path_speed: float) -> float:
     """WH-3: s = (w r - v) / v, positive when the wheel drives, taken against at least V_MIN_SLIP."""
-    return (wheel_speed - path_speed) / max(abs(path_speed), V_MIN_SLIP)
+    return (wheel_speed - path_speed) / max(abs(path_speed), _V_MIN)
 
 
 def surface_law(surface):
