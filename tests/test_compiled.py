@@ -169,6 +169,40 @@ def test_a_bound_decides_as_the_comparison_it_stands_for():
     assert calls == [] and all_hold((Bound(sig, "x", 1.0), lambda: True)) and all_hold(())
 
 
+def test_a_comparison_and_a_max_bound_decide_as_python_compares():
+    """A monitor's or an until's comparison (record/reading.py Comparison, compiled: C doubles where
+    the signal and the limit are floats) and the per-wheel bench's speed limit (MaxBound) against the
+    Python expressions they replaced, on floats, NaN, infinities, ints beyond a double and a gear."""
+    import math
+    import operator
+    import random
+    from types import SimpleNamespace
+
+    from maneuver.record.reading import Comparison, MaxBound, all_hold
+
+    rng = random.Random(7)
+    ops = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge}
+    specials = [0.0, -0.0, math.nan, math.inf, -math.inf, 5e-324, 1e308, -1e308, 3, -3, 0, True, 2 ** 60, 2 ** 53 + 1]
+    sig = SimpleNamespace(x=0.0, speeds=[0.0])
+    for _ in range(3000):
+        v = rng.choice(specials) if rng.random() < 0.3 else rng.uniform(-300.0, 300.0)
+        limit = rng.choice([0.0, 1.0, 3, 2.0 ** 53, math.inf, math.nan]) if rng.random() < 0.5 else rng.uniform(-10, 300)
+        sig.x = v
+        for name, op in ops.items():
+            for absolute in (False, True):
+                want = bool(op(abs(v) if absolute else v, limit))
+                c = Comparison(sig, "x", name, limit, absolute)
+                assert c.holds() == c() == want, (v, name, limit, absolute)
+        speeds = [rng.choice(specials) if rng.random() < 0.2 else rng.uniform(0.0, 60.0) for _ in range(4)]
+        sig.speeds = speeds
+        cap = rng.uniform(0.0, 60.0)
+        assert MaxBound(sig, "speeds", cap).holds() == (max(speeds) <= cap), (speeds, cap)
+    sig.x = 1.0
+    calls = []
+    assert not all_hold((Comparison(sig, "x", "<", 2.0), Comparison(sig, "x", ">", 2.0), lambda: calls.append(1)))
+    assert calls == [] and all_hold((Comparison(sig, "x", "<=", 1.0), MaxBound(sig, "speeds", math.inf)))
+
+
 def test_the_signal_record_holds_every_live_signal_compiled_or_not():
     """record/signals.py compiled is a C struct (signals.pxd): each live signal a sequence can name has
     its slot there, a float one reads back as a float and a gear as an int, and a misspelt name is

@@ -35,6 +35,7 @@ MODULES = (
     "maneuver.record.windows",
     "maneuver.record.decimals",
     "maneuver.scheduler.modes",
+    "maneuver.scheduler.actions.trace_grid",
     "maneuver.scheduler.tick",
 )
 

@@ -37,3 +37,7 @@ cdef class Roller:
                    hi=Py_ssize_t)
     cpdef void advance(self, int n, double h, double set_speed_mps, double set_accel_mps2, bint force_control,
                        double force_cmd, CarOnRollers car, PlantEnergy energy)
+
+
+cdef void _period(object bench, Roller r, double set_speed_mps, double set_accel_mps2, bint force_control,
+                  double force_cmd)

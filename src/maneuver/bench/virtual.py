@@ -82,19 +82,13 @@ class VirtualBench(Bench):
     def step(self, set_speed_mps: float, set_accel_mps2: float) -> None:
         """One control period: ``substeps`` physics steps of the drive's speed loop and the plant
         (the set point ramps linearly across them), then one encoder and one load-cell reading."""
-        self._advance(set_speed_mps, set_accel_mps2, False, 0.0)
+        _period(self, self._roller, set_speed_mps, set_accel_mps2, False, 0.0)
 
     def step_force(self, brake_force_N: float) -> None:
         """One control period in force control (BENCH-6): the machine brakes the roller with this
         tangential force (negative: drives it), held over the period, within its limit."""
-        self._advance(self._roller.sp_prev, 0.0, True, -brake_force_N)
-
-    def _advance(self, set_speed_mps: float, set_accel_mps2: float, force_control: bool, force_cmd: float) -> None:
         r = self._roller
-        r.period(set_speed_mps, set_accel_mps2, force_control, force_cmd)
-        self.speed_mps = r.speed_mps  # the contract's readings, as attributes (read every control step)
-        self.load_cell_N = r.load_cell_N
-        self.force_saturated = r.saturated
+        _period(self, r, r.sp_prev, 0.0, True, -brake_force_N)
 
     @property
     def distance_m(self) -> float:
@@ -246,3 +240,12 @@ class Roller:
         self.hi = hi
         self.speed_mps = self.history[hi]  # the oldest entry
         self.load_cell_N = self.cell.read(-f_m)
+
+
+def _period(bench: VirtualBench, r: Roller, set_speed_mps: float, set_accel_mps2: float, force_control: bool,
+            force_cmd: float) -> None:
+    """The roller's period, then the contract's readings as the bench's attributes (read every step)."""
+    r.period(set_speed_mps, set_accel_mps2, force_control, force_cmd)
+    bench.speed_mps = r.speed_mps
+    bench.load_cell_N = r.load_cell_N
+    bench.force_saturated = r.saturated

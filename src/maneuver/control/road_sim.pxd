@@ -4,6 +4,7 @@ cimport cython
 
 from maneuver.sim.energy cimport RoadEnergy
 
+@cython.locals(c0=double, c1=double, c2=double)
 cpdef double tyre_force(tuple cal, double m_roller, double cell_N, double v_fbk, double a_prev)
 
 

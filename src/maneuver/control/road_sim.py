@@ -23,7 +23,8 @@ from maneuver.sim.roadload import Coefficients
 def tyre_force(cal: tuple[float, float, float], m_roller: float, cell_N: float, v_fbk: float,
                 a_prev: float) -> float:
     """XIL-1: the tyre force from a roller's load cell, its calibrated loss and its inertia."""
-    return cell_N + cal[0] + (cal[1] + cal[2] * v_fbk) * v_fbk + m_roller * a_prev
+    c0, c1, c2 = cal[0], cal[1], cal[2]  # (C doubles when compiled: road_sim.pxd)
+    return cell_N + c0 + (c1 + c2 * v_fbk) * v_fbk + m_roller * a_prev
 
 
 class RoadLoadSimulator:

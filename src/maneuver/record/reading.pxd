@@ -25,5 +25,29 @@ cdef class Bound:
     cpdef bint holds(self)
 
 
-@cython.locals(term=object, bound=Bound)
+cdef tuple _OPS
+
+
+cdef class Comparison:
+    cdef public object sig, limit
+    cdef public str attr
+    cdef public int op
+    cdef public bint absolute
+    cdef bint _float_limit
+    cdef double _limit
+
+    @cython.locals(v=object, x=double, f=double, lim=object, op=int)
+    cpdef bint holds(self)
+
+
+cdef class MaxBound:
+    cdef public object obj
+    cdef public str attr
+    cdef public double limit
+
+    @cython.locals(x=double)
+    cpdef bint holds(self)
+
+
+@cython.locals(term=object, bound=Bound, comparison=Comparison, most=MaxBound)
 cpdef bint all_hold(tuple terms)

@@ -71,13 +71,66 @@ class Bound:
         return self.holds()
 
 
+_OPS = ("<", "<=", ">", ">=")
+
+
+class Comparison:
+    """``comparison()`` -> whether a signal (its absolute value, with `absolute`) compares with
+    `limit` by `op` ("<", "<=", ">", ">="): a monitor's or a statement's `until` condition, looked at
+    every control step. In C doubles when compiled where the signal and the limit are floats (the same
+    IEEE comparison as Python's, NaN comparing false), as Python compares for anything else."""
+
+    def __init__(self, sig, attr: str, op: str, limit, absolute: bool = False):
+        self.sig, self.attr, self.limit, self.absolute = sig, attr, limit, absolute
+        self.op = _OPS.index(op)
+        self._float_limit = isinstance(limit, float)
+        self._limit = limit if self._float_limit else 0.0
+
+    def holds(self) -> bool:
+        v = getattr(self.sig, self.attr)
+        if self.absolute:
+            v = abs(v)
+        op = self.op
+        if self._float_limit and isinstance(v, float):
+            x, f = v, self._limit
+            return x < f if op == 0 else x <= f if op == 1 else x > f if op == 2 else x >= f
+        lim = self.limit
+        return v < lim if op == 0 else v <= lim if op == 1 else v > lim if op == 2 else v >= lim
+
+    def __call__(self) -> bool:
+        return self.holds()
+
+
+class MaxBound:
+    """``bound()`` -> whether the largest of a sequence of floats (a per-wheel bench's roller speeds,
+    the attribute `attr` of `obj`) is at most `limit`."""
+
+    def __init__(self, obj, attr: str, limit: float):
+        self.obj, self.attr, self.limit = obj, attr, limit
+
+    def holds(self) -> bool:
+        x = max(getattr(self.obj, self.attr))
+        return x <= self.limit
+
+    def __call__(self) -> bool:
+        return self.holds()
+
+
 def all_hold(terms: tuple) -> bool:
-    """Whether every term holds, each looked at in order up to the first that does not: a Bound in C,
-    any other term (a monitor's condition) called."""
+    """Whether every term holds, each looked at in order up to the first that does not: a Bound, a
+    Comparison or a MaxBound in C, any other term (a monitor's compound condition) called."""
     for term in terms:
         if isinstance(term, Bound):
             bound = term
             if not bound.holds():
+                return False
+        elif isinstance(term, Comparison):
+            comparison = term
+            if not comparison.holds():
+                return False
+        elif isinstance(term, MaxBound):
+            most = term
+            if not most.holds():
                 return False
         elif not term():
             return False

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import operator
 from collections.abc import Callable
 
 from maneuver.model import sequence as m
 from maneuver.model.signals import SIGNALS
-from maneuver.record.reading import Reading
+from maneuver.record.reading import Comparison, Reading
 from maneuver.record.signals import Signals
+
 
 def reader(ref: m.SignalRef, sig: Signals, table=SIGNALS) -> Reading:
     """``reader()`` -> the signal's value now (record/reading.py)."""
@@ -25,17 +25,8 @@ def compile_condition(cond: m.Condition, sig: Signals, table=SIGNALS) -> Callabl
         read, op, limit = reader(cond.signal, sig, table), cond.op, cond.value.value
         return {"<": lambda: read() < limit, "<=": lambda: read() <= limit,
                 ">": lambda: read() > limit, ">=": lambda: read() >= limit}[op]
-    if isinstance(cond, m.Compare):
-        get, limit = operator.attrgetter(table[cond.signal.name].attr), cond.value.value
-        if cond.signal.absolute:
-            return {
-                "<": lambda: abs(get(sig)) < limit, "<=": lambda: abs(get(sig)) <= limit,
-                ">": lambda: abs(get(sig)) > limit, ">=": lambda: abs(get(sig)) >= limit,
-            }[cond.op]
-        return {
-            "<": lambda: get(sig) < limit, "<=": lambda: get(sig) <= limit,
-            ">": lambda: get(sig) > limit, ">=": lambda: get(sig) >= limit,
-        }[cond.op]
+    if isinstance(cond, m.Compare):  # compiled (record/reading.py): no Python frame a control step
+        return Comparison(sig, table[cond.signal.name].attr, cond.op, cond.value.value, cond.signal.absolute)
     if isinstance(cond, m.Between):
         read, lo, hi = reader(cond.signal, sig, table), cond.low.value, cond.high.value
         return lambda: lo <= read() <= hi

@@ -9,7 +9,7 @@ violated and to react (scheduler/safety.py for the graded limits).
 from __future__ import annotations
 
 from maneuver.errors import RunAborted
-from maneuver.record.reading import Bound
+from maneuver.record.reading import Bound, MaxBound
 from maneuver.record.results import MonitorRecord
 from maneuver.scheduler.conditions import compile_condition, describe
 from maneuver.scheduler.safety import SafetyLayer
@@ -34,7 +34,7 @@ class Monitors:
                          for rec, mon in zip(self.records, plan.sequence.monitors)]
         # the bench's own speed limit is a monitor the sequence cannot remove
         self.v_limit = v_limit = bench.info.speed_limit_mps
-        limit = (lambda: max(bench.speeds) <= v_limit) if per_roller else Bound(sig, "speed_mps", v_limit)
+        limit = MaxBound(bench, "speeds", v_limit) if per_roller else Bound(sig, "speed_mps", v_limit)
         self.safety = SafetyLayer(plan.bench.safety, sig, bench, per_roller)
         # everything fine: each of these holds (in this order)
         self.oks = (limit, *self.safety.terms, *[w.ok for w in self._watches])

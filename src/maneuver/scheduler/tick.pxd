@@ -15,6 +15,7 @@ cdef extern from "Python.h":
 
 cdef bint COMPILED
 cdef object _RUNNING
+cdef double _RPM
 
 
 cdef class Tick:

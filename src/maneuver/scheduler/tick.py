@@ -22,6 +22,7 @@ from maneuver.sim.powertrain import RPM_PER_RAD_S
 
 COMPILED = not __file__.endswith(".py")  # this module's own binary runs, not its source
 _RUNNING = Status.RUNNING
+_RPM = RPM_PER_RAD_S  # a C double when compiled
 
 
 class Tick:
@@ -121,7 +122,7 @@ class Tick:
         sig.pedal = pedal
         sig.brake = brake
         sig.clutch = clutch
-        sig.engine_rpm = engine_w * RPM_PER_RAD_S
+        sig.engine_rpm = engine_w * _RPM
         sig.gear = self.pt.selected if self.automatic else gear  # an automatic: the TCU's gear
         if self.driver_on:
             sig.target_speed_mps = self.driver.v_ref

@@ -1,6 +1,8 @@
 # C types for powertrain.py when Cython compiles it (pure-Python mode: the .py is the source).
 cimport cython
 
+cdef double _TABLE_STEP_RPM, _RPM
+
 
 cdef class EngineMap:
     cdef public double idle_w, max_w, inertia

@@ -22,6 +22,7 @@ if TYPE_CHECKING:  # parameter files are read, never imported, by the plant
 RPM_PER_RAD_S = 30.0 / math.pi
 LOCKUP_RAMP_S = 0.5
 _TABLE_STEP_RPM = 25.0
+_RPM = RPM_PER_RAD_S  # a C double when compiled (powertrain.pxd), as the table's step
 
 
 class EngineMap:
@@ -45,7 +46,7 @@ class EngineMap:
         self._k_gov = self.inertia * 20.0
 
     def curves(self, w: float) -> tuple[float, float]:
-        x = w * RPM_PER_RAD_S / _TABLE_STEP_RPM
+        x = w * _RPM / _TABLE_STEP_RPM
         if x <= 0.0:
             return self._full[0], self._drag[0]
         i = int(x)

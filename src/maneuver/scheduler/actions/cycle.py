@@ -10,6 +10,7 @@ from maneuver.driver.robot import reference_from_trace
 from maneuver.model import sequence as m
 from maneuver.record.measurements import TraceRecord
 from maneuver.scheduler.actions.base import REF_STEP_S, Action, Status
+from maneuver.scheduler.actions.trace_grid import TraceGrid
 
 
 class DriveCycle(Action):
@@ -27,36 +28,17 @@ class DriveCycle(Action):
 
     def start(self, ctx) -> None:
         self.record = TraceRecord(self.label, self.trace.name, ctx.sig.t_s, segments=self.segments())
-        self._t0 = ctx.sig.t_s
         self.start_speed_mps = ctx.sig.speed_mps
-        self._next = 0  # index of the next 10 Hz grid point, and its time
-        self._t_next = 0.0
-        self._t_prev, self._v_prev = 0.0, ctx.sig.speed_mps  # the step before
-        self._t_end = self.duration - 1e-9
+        self._grid = TraceGrid(self.record, self.ref, ctx.sig, self.duration)
+        # each control step's update is the grid's own (trace_grid.py, compiled): no Python frame a
+        # step (the interpreter takes `update` after `start`)
+        self.update = self._grid.update
         ctx.drive(self.ref)
 
     def update(self, ctx) -> Status:
-        """Sample the driven speed on the trace's exact 10 Hz grid, interpolating between steps (once
-        every 0.1 s of a run's time: the rest of the steps only compare)."""
-        sig = ctx.sig
-        tr = sig.t_s - self._t0
-        if self._t_next <= tr + 1e-9:
-            self._sample(sig, tr)
-        self._t_prev, self._v_prev = tr, sig.speed_mps
-        return Status.SUCCEEDED if tr >= self._t_end else Status.RUNNING
-
-    def _sample(self, sig, tr: float) -> None:
-        t_prev, v_prev = self._t_prev, self._v_prev
-        rec = self.record
-        while self._next * REF_STEP_S <= tr + 1e-9:
-            tg = self._next * REF_STEP_S
-            f = (tg - t_prev) / (tr - t_prev) if tr > t_prev else 1.0
-            rec.t.append(tg)
-            rec.target.append(self.ref.at(tg))
-            rec.driven.append(v_prev + f * (sig.speed_mps - v_prev))
-            rec.full_pedal.append(sig.pedal >= 0.99)
-            self._next += 1
-        self._t_next = self._next * REF_STEP_S
+        """Sample the driven speed on the trace's exact 10 Hz grid (trace_grid.py); done when the
+        trace's time has run out."""
+        return self._grid.update(ctx)
 
     def segments(self) -> list[tuple[str, float, float]]:
         """The parts J2951 is also reported for: each repetition, or each phase of a whole cycle."""
@@ -70,7 +52,7 @@ class DriveCycle(Action):
 
     def resume(self, ctx, held_s: float) -> bool:
         """The trace goes on where it was held (the robot's reference is shifted by the runner)."""
-        self._t0 += held_s
+        self._grid.t0 += held_s
         return True
 
     def end(self, ctx, status: Status) -> None:
