@@ -4,6 +4,7 @@ runs, and it gives the same bytes as its own source run interpreted."""
 from __future__ import annotations
 
 import importlib.machinery
+import json
 import os
 import shutil
 import subprocess
@@ -169,6 +170,36 @@ def test_a_bound_decides_as_the_comparison_it_stands_for():
     assert calls == [] and all_hold((Bound(sig, "x", 1.0), lambda: True)) and all_hold(())
 
 
+def test_an_install_without_sources_runs_interpreted(tmp_path, interpreted_package):
+    """A module shipped as a .pyc without its .py (compileall -b, a frozen app) is interpreted: it must
+    not take itself for its compiled binary (tick.py's signal check, decimals.py's row)."""
+    pkg = tmp_path / "pkg"
+    shutil.copytree(interpreted_package, pkg)
+    for mod in ("scheduler/tick.py", "record/decimals.py"):
+        source = pkg / "maneuver" / mod
+        subprocess.run([sys.executable, "-m", "compileall", "-q", "-b", str(source)], check=True)
+        source.unlink()
+    (tmp_path / "s.mnv").write_text(HWFET)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "maneuver", "run", str(tmp_path / "s.mnv"), "--out", str(out),
+                           "--quiet", "--no-db", "--vehicle", str(ROOT / "vehicles" / "compact_1l0_mt.toml")],
+                          env={**os.environ, "PYTHONPATH": str(pkg)}, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr + (out / "result.json").read_text()
+
+
+def test_a_recording_rate_below_one_row_a_run_records_none_compiled_or_not(tmp_path):
+    """`record at 1e-18 Hz` passes the checker; a row every 10**20 control steps is more than a run's
+    C counter holds, so the runner takes it as never (K_NEVER), and the run goes on without rows."""
+    seq = tmp_path / "rare.mnv"
+    seq.write_text(f'vehicle "{ROOT / "vehicles" / "sedan_1600.toml"}"\nrecord at 1e-18 Hz\nstep a:\n'
+                   '    shift neutral\n    accelerate to 20 km/h\n', encoding="utf-8")
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "maneuver", "run", str(seq), "--out", str(out), "--quiet", "--no-db"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((out / "result.json").read_text())["files"]["recording_rows"] == 0
+
+
 def test_a_comparison_and_a_max_bound_decide_as_python_compares():
     """A monitor's or an until's comparison (record/reading.py Comparison, compiled: C doubles where
     the signal and the limit are floats) and the per-wheel bench's speed limit (MaxBound) against the
@@ -195,8 +226,11 @@ def test_a_comparison_and_a_max_bound_decide_as_python_compares():
                 assert c.holds() == c() == want, (v, name, limit, absolute)
         speeds = [rng.choice(specials) if rng.random() < 0.2 else rng.uniform(0.0, 60.0) for _ in range(4)]
         sig.speeds = speeds
-        cap = rng.uniform(0.0, 60.0)
+        cap = rng.choice([2.0 ** 53, 1e300]) if rng.random() < 0.1 else rng.uniform(0.0, 60.0)
         assert MaxBound(sig, "speeds", cap).holds() == (max(speeds) <= cap), (speeds, cap)
+    for speeds in ([2 ** 53 + 1], [10 ** 400], [3, 2.5]):  # ints: compared as Python compares, however large
+        sig.speeds = speeds
+        assert MaxBound(sig, "speeds", 2.0 ** 53).holds() == (max(speeds) <= 2.0 ** 53)
     sig.x = 1.0
     calls = []
     assert not all_hold((Comparison(sig, "x", "<", 2.0), Comparison(sig, "x", ">", 2.0), lambda: calls.append(1)))

@@ -14,6 +14,7 @@ tests/test_decimals.py holds the compiled rows to Python's on ties, near-ties an
 from __future__ import annotations
 
 import math
+from importlib.machinery import EXTENSION_SUFFIXES
 
 _SPLIT = 134217729.0  # 2**27 + 1: Veltkamp's split of a double into two halves of 26 bits
 _FAST_LIMIT = 4503599627370496.0  # 2**52: below it a double's fraction is exact
@@ -124,4 +125,4 @@ def _copy(out, at: int, text: str) -> int:
     return at + len(data)
 
 
-COMPILED = not __file__.endswith(".py")  # this module's own binary runs, not its source
+COMPILED = __file__.endswith(tuple(EXTENSION_SUFFIXES))  # this module's own binary runs (not a .py or .pyc)

@@ -45,7 +45,7 @@ cdef class MaxBound:
     cdef public str attr
     cdef public double limit
 
-    @cython.locals(x=double)
+    @cython.locals(most=object, x=double)
     cpdef bint holds(self)
 
 

@@ -102,14 +102,18 @@ class Comparison:
 
 
 class MaxBound:
-    """``bound()`` -> whether the largest of a sequence of floats (a per-wheel bench's roller speeds,
-    the attribute `attr` of `obj`) is at most `limit`."""
+    """``bound()`` -> whether the largest of a sequence (a per-wheel bench's roller speeds, the
+    attribute `attr` of `obj`) is at most `limit` (a float): in C doubles when compiled where the
+    largest is a float, as Python compares for anything else."""
 
     def __init__(self, obj, attr: str, limit: float):
         self.obj, self.attr, self.limit = obj, attr, limit
 
     def holds(self) -> bool:
-        x = max(getattr(self.obj, self.attr))
+        most = max(getattr(self.obj, self.attr))
+        if not isinstance(most, float):  # an int (exact against the limit, however large) or anything else
+            return most <= self.limit
+        x = most
         return x <= self.limit
 
     def __call__(self) -> bool:

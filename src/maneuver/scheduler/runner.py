@@ -52,6 +52,12 @@ def _preload(plan) -> None:
         cd.preload()
 
 
+def _whole_steps(steps: float) -> int:
+    """A number of control steps, whole, at least one, at most K_NEVER (as many as a run has or more:
+    never)."""
+    return max(1, round(min(steps, K_NEVER)))
+
+
 def _on_tick(name: str, doc: str, settable: bool = True) -> property:
     """A field of the run's Tick (tick.py) as the runner's attribute."""
     def setter(run, value) -> None:
@@ -75,8 +81,9 @@ class Runner:
         pacer = options.pacer
         self._pace = pacer.wait_until if pacer else None
         self.paced = self._pace is not None
-        decim = max(1, round(1.0 / (plan.record_hz * self.dt)))  # control steps a recorded row
-        publish_k = max(1, round(options.publish_every_s / self.dt))
+        # control steps a recorded row, and a snapshot (a rate so low that no row comes: never)
+        decim = _whole_steps(1.0 / (plan.record_hz * self.dt))
+        publish_k = _whole_steps(options.publish_every_s / self.dt)
         # the per-step state and the control step (tick.py); rows counted to a snapshot
         self._tick = Tick(self, world, self.sig, self.modes, self.monitors, self.dt, decim,
                           max(1, round(publish_k / decim)))

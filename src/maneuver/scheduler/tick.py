@@ -14,13 +14,15 @@ the runner. Interpreted, this is the same code with the same numbers (hot_loop.p
 
 from __future__ import annotations
 
+from importlib.machinery import EXTENSION_SUFFIXES
+
 from maneuver.record.reading import all_hold
 from maneuver.record.windows import observe_all
 from maneuver.scheduler.actions.base import Status
 from maneuver.sim.car import CarOnRollers, FourWheelCar
 from maneuver.sim.powertrain import RPM_PER_RAD_S
 
-COMPILED = not __file__.endswith(".py")  # this module's own binary runs, not its source
+COMPILED = __file__.endswith(tuple(EXTENSION_SUFFIXES))  # this module's own binary runs (not a .py or .pyc)
 _RUNNING = Status.RUNNING
 _RPM = RPM_PER_RAD_S  # a C double when compiled
 
