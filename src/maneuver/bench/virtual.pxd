@@ -16,7 +16,7 @@ cdef class Roller:
     cdef public Py_ssize_t hn, hi
     cdef public bint saturated
     cdef public long saturated_steps
-    cdef public int n  # physics steps a control period, of h s, the car (or None) and the ledger (period)
+    cdef public int n  # physics steps a control period, of h s; the car (or None) and the ledger (period)
     cdef public double h
     cdef public CarOnRollers car
     cdef public PlantEnergy energy
@@ -26,17 +26,14 @@ cdef class Roller:
     @cython.locals(i=Py_ssize_t)
     cpdef void stop(self)
 
-    cpdef void period(self, double set_speed_mps, double set_accel_mps2, bint force_control, double force_cmd)
-
     @cython.locals(sp0=double, dsp=double, ff0=double, l0=double, l1=double, l2=double, m_static=double,
                    mounted=CarOnRollers, c1=double, c2=double, kp=double, ki=double, f_max=double, v=double,
                    v_prev=double, a=double, integ=double, v_still=double, saturated=bint, f_m=double,
                    dist=double, e_drive=double, e_machine=double, e_brake=double, e_kinetic=double, m0=double,
                    m1=double, m2=double, f_brake=double, j=int, sp=double, e=double, f_drive=double,
                    m_coupled=double, f_m_total=double, m_total=double, fade=double, f0=double, w=double,
-                   hi=Py_ssize_t)
-    cpdef void advance(self, int n, double h, double set_speed_mps, double set_accel_mps2, bint force_control,
-                       double force_cmd, CarOnRollers car, PlantEnergy energy)
+                   hi=Py_ssize_t, n=int, h=double, car=CarOnRollers, energy=PlantEnergy)
+    cpdef void period(self, double set_speed_mps, double set_accel_mps2, bint force_control, double force_cmd)
 
 
 cdef void _period(object bench, Roller r, double set_speed_mps, double set_accel_mps2, bint force_control,

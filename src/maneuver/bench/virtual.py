@@ -115,7 +115,7 @@ class Roller:
     """The roller's state and its drive (typed when compiled): its surface speed now and one physics
     step before, its acceleration, the drive's integral and last set point, the encoder's history,
     the last load-cell reading; the roller's mass, the true parasitic loss, the drive's gains, force
-    limit and calibrated feed-forward. One `advance` a control period."""
+    limit and calibrated feed-forward. One `period` a control period."""
 
     def __init__(self, m_roller: float, p0: float, p1: float, p2: float, kp: float, ki: float, f_max: float,
                  delay: int, cell: LoadCell):
@@ -145,16 +145,13 @@ class Roller:
             self.history[i] = 0.0
 
     def period(self, set_speed_mps: float, set_accel_mps2: float, force_control: bool, force_cmd: float) -> None:
-        """One control period: `advance` with the physics steps, the car and the ledger the bench gave."""
-        self.advance(self.n, self.h, set_speed_mps, set_accel_mps2, force_control, force_cmd, self.car, self.energy)
-
-    def advance(self, n: int, h: float, set_speed_mps: float, set_accel_mps2: float, force_control: bool,
-                force_cmd: float, car: CarOnRollers | None, energy) -> None:
-        """The physics steps of one control period (BENCH-1..BENCH-4, BENCH-6): the drive's controller,
-        the machine's force limit, roller + car; then the encoder (`delay` control steps late) and the
-        load cell (the machine's force at the period's end, braking positive). In force control
-        `force_cmd` is the machine's force, held over the period. EN-1 goes into `energy` (each force
-        times the step's mean speed; the losses split by the car's coefficients and the bench's)."""
+        """The `n` physics steps of `h` s of one control period (BENCH-1..BENCH-4, BENCH-6), with the car
+        and the ledger the bench gave: the drive's controller, the machine's force limit, roller + car;
+        then the encoder (`delay` control steps late) and the load cell (the machine's force at the
+        period's end, braking positive). In force control `force_cmd` is the machine's force, held over
+        the period. EN-1 goes into `energy` (each force times the step's mean speed; the losses split by
+        the car's coefficients and the bench's)."""
+        n, h, car, energy = self.n, self.h, self.car, self.energy
         sp0 = self.sp_prev
         dsp = (set_speed_mps - sp0) / n
         ff0 = self.m_roller * set_accel_mps2 + self.c0  # the feed-forward's part constant over the period

@@ -12,19 +12,6 @@ cdef class Reading:
     cpdef object value(self)
 
 
-cdef class Bound:
-    cdef public object sig
-    cdef public str attr
-    cdef public double limit, scale
-    cdef public bint absolute
-
-    @cython.locals(x=object)
-    cpdef object value(self)
-
-    @cython.locals(v=object, x=double)
-    cpdef bint holds(self)
-
-
 cdef tuple _OPS
 
 
@@ -33,11 +20,19 @@ cdef class Comparison:
     cdef public str attr
     cdef public int op
     cdef public bint absolute
+    cdef public double scale
     cdef bint _float_limit
     cdef double _limit
 
-    @cython.locals(v=object, x=double, f=double, lim=object, op=int)
+    @cython.locals(x=object)
+    cpdef object value(self)
+
+    @cython.locals(v=object, x=double, f=double, w=object, lim=object, op=int)
     cpdef bint holds(self)
+
+
+cdef class Bound(Comparison):
+    pass
 
 
 cdef class MaxBound:
@@ -49,5 +44,5 @@ cdef class MaxBound:
     cpdef bint holds(self)
 
 
-@cython.locals(term=object, bound=Bound, comparison=Comparison, most=MaxBound)
+@cython.locals(term=object, comparison=Comparison, most=MaxBound)
 cpdef bint all_hold(tuple terms)

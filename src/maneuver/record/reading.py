@@ -36,19 +36,23 @@ class Reading:
         return self.value()
 
 
-class Bound:
-    """``bound()`` -> whether `scale` times a signal (its absolute value, with `absolute`) is at most
-    `limit`: the bench's speed limit and the safety layer's lowest thresholds, looked at every control
-    step (all_hold), in C doubles when compiled (the same IEEE arithmetic as Python's floats) for a
-    signal that is a float, as Python compares for any other. `limit` is a float. value() is the scaled
+_OPS = ("<", "<=", ">", ">=")
+
+
+class Comparison:
+    """``comparison()`` -> whether `scale` times a signal (its absolute value, with `absolute`)
+    compares with `limit` by `op` ("<", "<=", ">", ">="): a monitor's or a statement's `until`
+    condition, the bench's speed limit and the safety layer's lowest thresholds (Bound), looked at
+    every control step (all_hold). In C doubles when compiled where the signal and the limit are floats
+    (the same IEEE arithmetic and comparison as Python's, NaN comparing false), as Python computes and
+    compares for anything else (an int exact against the limit, however large). value() is the scaled
     value as Python computes it, for the message of a limit passed."""
 
-    def __init__(self, sig, attr: str, limit: float, scale: float = 1.0, absolute: bool = False):
-        self.sig = sig
-        self.attr = attr
-        self.limit = limit
-        self.scale = scale
-        self.absolute = absolute
+    def __init__(self, sig, attr: str, op: str, limit, absolute: bool = False, scale: float = 1.0):
+        self.sig, self.attr, self.limit, self.absolute, self.scale = sig, attr, limit, absolute, scale
+        self.op = _OPS.index(op)
+        self._float_limit = isinstance(limit, float)
+        self._limit = limit if self._float_limit else 0.0
 
     def value(self):
         x = getattr(self.sig, self.attr)
@@ -58,47 +62,28 @@ class Bound:
 
     def holds(self) -> bool:
         v = getattr(self.sig, self.attr)
-        if not isinstance(v, float):  # an int (exact against the limit, however large) or anything else
-            return self.value() <= self.limit
-        x = v
-        if self.absolute:
-            x = abs(x)
-        if self.scale != 1.0:
-            x = x * self.scale
-        return x <= self.limit
-
-    def __call__(self) -> bool:
-        return self.holds()
-
-
-_OPS = ("<", "<=", ">", ">=")
-
-
-class Comparison:
-    """``comparison()`` -> whether a signal (its absolute value, with `absolute`) compares with
-    `limit` by `op` ("<", "<=", ">", ">="): a monitor's or a statement's `until` condition, looked at
-    every control step. In C doubles when compiled where the signal and the limit are floats (the same
-    IEEE comparison as Python's, NaN comparing false), as Python compares for anything else."""
-
-    def __init__(self, sig, attr: str, op: str, limit, absolute: bool = False):
-        self.sig, self.attr, self.limit, self.absolute = sig, attr, limit, absolute
-        self.op = _OPS.index(op)
-        self._float_limit = isinstance(limit, float)
-        self._limit = limit if self._float_limit else 0.0
-
-    def holds(self) -> bool:
-        v = getattr(self.sig, self.attr)
-        if self.absolute:
-            v = abs(v)
         op = self.op
         if self._float_limit and isinstance(v, float):
             x, f = v, self._limit
+            if self.absolute:
+                x = abs(x)
+            if self.scale != 1.0:
+                x = x * self.scale
             return x < f if op == 0 else x <= f if op == 1 else x > f if op == 2 else x >= f
-        lim = self.limit
-        return v < lim if op == 0 else v <= lim if op == 1 else v > lim if op == 2 else v >= lim
+        w, lim = self.value(), self.limit
+        return w < lim if op == 0 else w <= lim if op == 1 else w > lim if op == 2 else w >= lim
 
     def __call__(self) -> bool:
         return self.holds()
+
+
+class Bound(Comparison):
+    """A Comparison `scale * signal <= limit`: the bench's speed limit and the safety layer's lowest
+    thresholds. The limit is taken as a float (a threshold written `150` in a bench file too), so a float
+    signal is decided in C."""
+
+    def __init__(self, sig, attr: str, limit: float, scale: float = 1.0, absolute: bool = False):
+        super().__init__(sig, attr, "<=", float(limit), absolute, scale)
 
 
 class MaxBound:
@@ -121,14 +106,10 @@ class MaxBound:
 
 
 def all_hold(terms: tuple) -> bool:
-    """Whether every term holds, each looked at in order up to the first that does not: a Bound, a
-    Comparison or a MaxBound in C, any other term (a monitor's compound condition) called."""
+    """Whether every term holds, each looked at in order up to the first that does not: a Comparison
+    (a Bound too) or a MaxBound in C, any other term (a monitor's compound condition) called."""
     for term in terms:
-        if isinstance(term, Bound):
-            bound = term
-            if not bound.holds():
-                return False
-        elif isinstance(term, Comparison):
+        if isinstance(term, Comparison):
             comparison = term
             if not comparison.holds():
                 return False

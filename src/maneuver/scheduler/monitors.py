@@ -2,8 +2,9 @@
 layer of the bench file), watched every control step.
 
 In the hot loop only `oks` is looked at (record/reading.py all_hold): one term each, holding while
-everything is fine (a limit on a signal a compiled Bound, a monitor its condition's closure). The first one that does not hold sends the runner here to find out which monitor or limit is
-violated and to react (scheduler/safety.py for the graded limits).
+everything is fine (a limit or a monitor's comparison decided in C, a compound condition its closure).
+The first one that does not hold sends the runner here to find out which monitor or limit is violated
+and to react (scheduler/safety.py for the graded limits).
 """
 
 from __future__ import annotations
