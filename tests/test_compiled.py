@@ -237,6 +237,36 @@ def test_a_comparison_and_a_max_bound_decide_as_python_compares():
     assert calls == [] and all_hold((Comparison(sig, "x", "<=", 1.0), MaxBound(sig, "speeds", math.inf)))
 
 
+def test_a_load_cell_rounds_as_python_rounds():
+    """The load cell's resolution (bench/load_cell.py, compiled: C doubles, no integer object) against
+    the expression it replaced, round(x / res) * res: halves to even, negative zero, beyond 2**52, and
+    Python's own error on NaN."""
+    import math
+    import random
+    import struct
+
+    import numpy as np
+
+    from maneuver.bench.load_cell import _Cell, _round_even
+
+    rng = random.Random(11)
+    ys = [0.5, 1.5, 2.5, -0.5, -1.5, -2.5, 0.49999999999999994, -0.49999999999999994, 0.0, -0.0, 5e-324,
+          -5e-324, 2.0 ** 52 + 1, 4503599627370495.5, -4503599627370495.5, 2.0 ** 53, -1e300]
+    ys += [rng.uniform(-1e4, 1e4) for _ in range(20000)] + [rng.randint(-10 ** 6, 10 ** 6) / 2 for _ in range(20000)]
+    ys += [y for y in (struct.unpack("d", struct.pack("Q", rng.getrandbits(64)))[0] for _ in range(20000))
+           if math.isfinite(y)]
+    for y in ys:
+        want = float(round(y))
+        got = _round_even(y)
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), y
+    cell = _Cell(0.0, 0.5, 1e9, np.random.default_rng(0))  # no noise: the reading is the force, resolved
+    for f in (-0.0, 0.25, 0.75, -0.25, -0.75, 1234.5678, -3.0):
+        got, want = cell.read(f), round(f / 0.5) * 0.5
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), f
+    with pytest.raises(ValueError):
+        cell.read(math.nan)
+
+
 def test_the_signal_record_holds_every_live_signal_compiled_or_not():
     """record/signals.py compiled is a C struct (signals.pxd): each live signal a sequence can name has
     its slot there, a float one reads back as a float and a gear as an int, and a misspelt name is

@@ -13,6 +13,8 @@ index, not a call into numpy.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from maneuver.params.bench import LoadCell as LoadCellParams
@@ -44,7 +46,22 @@ class _Cell:
         elif x < -lim:
             x = -lim
         res = self.res
-        return round(x / res) * res if res > 0.0 else x
+        if res <= 0.0:
+            return x
+        y = x / res
+        if y - y != 0.0:  # NaN or infinite: round's own error
+            return round(y) * res
+        return _round_even(y) * res
+
+
+def _round_even(y: float) -> float:
+    """round(y) for a finite y, as a float: the nearest whole number, a half to the even one (as Python's
+    round; in C doubles when compiled, without its integer object). y - floor(y) is exact."""
+    f = math.floor(y)
+    d = y - f
+    if d > 0.5 or (d == 0.5 and f * 0.5 != math.floor(f * 0.5)):
+        f += 1.0
+    return f + 0.0  # (+0.0: round gives 0, never -0.0)
 
 
 class LoadCell:

@@ -23,9 +23,8 @@ cdef class Rollers:
 
     cpdef void account_into(self, PlantEnergy e)
 
-    @cython.locals(w=double, l0=double, l1=double, l2=double, brake_now=double, b_max=double, v_still=double,
-                   own=double, brake=double, q=Py_ssize_t, i=Py_ssize_t, vi=double, b=double)
-    cdef void _account(self, FourWheelCar car, Py_ssize_t j, double t_sum, double v, double v_new, double f,
+    @cython.locals(w=double)
+    cdef void _account(self, double t_sum, double own, double brake, double v, double v_new, double f,
                        double loss, double held_N, double m_kg, double h)
 
     @cython.locals(j=Py_ssize_t)
@@ -39,6 +38,7 @@ cdef class Rollers:
                    m_w=double, v_still=double, dist=double, k=int, i=Py_ssize_t, j=Py_ssize_t,
                    q=Py_ssize_t, a_sum=double, sp0=double, sp=double, e=double, f=double, vj=double,
                    loss=double, f0=double, t_sum=double, held=double, net=double, aj=double, v_new=double,
-                   m_turning=double, v_sum=double, held_N=double)
+                   m_turning=double, v_sum=double, held_N=double, own=double, brake=double,
+                   own_loss="double[::1]", braking="double[::1]")
     cpdef double advance(self, int n_sub, double h, FourWheelCar car, object set_speeds, object set_accels,
                          double c0, double c1, double c2)

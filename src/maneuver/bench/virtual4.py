@@ -183,6 +183,7 @@ class Rollers:
         for j in range(nr):
             set_v[j] = set_speeds[j]
             set_a[j] = set_accels[j]
+        own_loss, braking = car.own_loss_N, car.brake_N
         m_w = car.wheel_mass_kg
         v_still = STANDSTILL_MPS
         dist = 0.0
@@ -211,9 +212,14 @@ class Rollers:
                     loss = f0 + (p1 + p2 * vj) * vj
                 t_sum = 0.0
                 held = 0.0
+                own = 0.0
+                brake = 0.0
                 for q in range(g_first[j], g_first[j] + g_n[j]):
-                    t_sum += tyre[g_wheels[q]]
-                    held += hold[g_wheels[q]]
+                    i = g_wheels[q]
+                    t_sum += tyre[i]
+                    held += hold[i]
+                    own += own_loss[i]
+                    brake += braking[i]
                 net = f + t_sum - loss
                 m_turning = 0.0
                 held_N = 0.0  # the part of `held` that acts on the turning roller (EN-1)
@@ -227,7 +233,7 @@ class Rollers:
                     m_turning = m_w * g_n[j] + car.coupled_now_kg * g_driven[j]
                     aj = net / (m_roller + m_turning)
                     v_new = max(0.0, vj + aj * h)
-                self._account(car, j, t_sum, vj, v_new, f, loss, held_N, m_roller + m_turning, h)
+                self._account(t_sum, own, brake, vj, v_new, f, loss, held_N, m_roller + m_turning, h)
                 a[j] = aj
                 v_prev[j] = vj
                 v[j] = v_new
@@ -240,27 +246,13 @@ class Rollers:
             sp_prev[j] = set_v[j]
         return dist
 
-    def _account(self, car, j: int, t_sum: float, v: float, v_new: float, f: float, loss: float,
+    def _account(self, t_sum: float, own: float, brake: float, v: float, v_new: float, f: float, loss: float,
                  held_N: float, m_kg: float, h: float) -> None:
-        """EN-1 for roller j's physics step: the wheels' net force on it (t_sum) split back into
-        CAR-5's parts (the powertrain's drive, the service brake on a turning wheel, the car's own
-        loss), and `held_N` the brake of standing wheels that acted on the turning roller; each force
+        """EN-1 for a roller's physics step: the wheels' net force on it (t_sum) split back into CAR-5's
+        parts (the powertrain's drive, `brake` the service brake on its turning wheels, `own` the car's
+        own loss), and `held_N` the brake of standing wheels that acted on the turning roller; each force
         times the roller's mean speed."""
         w = 0.5 * (v + v_new) * h
-        l0, l1, l2 = car._l0, car._l1, car._l2
-        brake_now = car.inner.brake
-        b_max = car.brake_max_N
-        v_still = STANDSTILL_MPS
-        own = 0.0
-        brake = 0.0
-        for q in range(self.g_first[j], self.g_first[j] + self.g_n[j]):
-            i = self.g_wheels[q]
-            vi = self.wheel_v[i]
-            if vi > 0.0:
-                own += (l0 if vi >= v_still else l0 * vi / v_still) + (l1 + l2 * vi) * vi
-            b = brake_now * car._brake_share[i] + car._extra_brake[i] * 0.5
-            if vi >= v_still and b > 0.0:
-                brake += b * b_max
         self.e_tractive += (t_sum + own + brake) * w
         self.e_robot_brake += (brake + held_N) * w
         self.e_car_on_rollers += own * w

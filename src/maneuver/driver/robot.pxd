@@ -11,7 +11,7 @@ cdef class Reference:
     cdef public Py_ssize_t n
     cdef public object gear
 
-    @cython.locals(x=double, i=Py_ssize_t, v=list)
+    @cython.locals(x=double, i=Py_ssize_t, v=list, a=double, b=double)
     cpdef double at(self, double t)
 
 
@@ -20,6 +20,7 @@ cdef class DriverRobot:
     cdef public object open_loop_pedal, _phase
     cdef public double dt, r, m_eff, brake_gain_N, dyno_force_N, ref_t0, v_ref
     cdef public double _integ, _phase_t, _last_shift_t, _preview_s, _kp, _ki
+    cdef public double _eta, _motor_torque_Nm, _motor_power_W
     cdef public int fixed_gear, _next_gear
     cdef public bint full_pedal
     cdef public EngineMap engine

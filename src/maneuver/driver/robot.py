@@ -47,7 +47,8 @@ class Reference:
         if i >= self.n - 1:
             return self.v[-1]
         v = self.v
-        return v[i] + (x - i) * (v[i + 1] - v[i])
+        a, b = v[i], v[i + 1]  # (C doubles when compiled: a speed's float)
+        return a + (x - i) * (b - a)
 
     def gear_at(self, t: float) -> int | None:
         if self.gear is None:
@@ -102,6 +103,11 @@ class DriverRobot:
         else:
             inertia = pt.gearbox_inertia_kg_m2 + (pt.engine.inertia_kg_m2 if self.engine else 0.0)
             self._coupled = [0.0] + [inertia * n * n / (self.r * self.r) for n in self._ratios[1:]]
+        # the data sheet's figures _force_range predicts with, once (the same numbers, the same products)
+        self._eta = pt.efficiency if pt is not None else 1.0
+        electric = self.kind == "electric"
+        self._motor_torque_Nm = pt.motor_torque_Nm if electric else 0.0
+        self._motor_power_W = pt.motor_power_kW * 1000.0 if electric else 0.0
 
     # ---- what sequences ask for ---------------------------------------------------------------
     def follow(self, ref: Reference, t0: float) -> None:
@@ -235,11 +241,11 @@ class DriverRobot:
         pt = self.pt
         if pt is None or gear == 0:
             return 0.0, 0.0
-        eta = pt.efficiency
+        eta = self._eta
         if self.kind == "electric":
-            n = pt.ratios[0] * pt.final_drive
+            n = self._ratios[1]  # its single gear
             w = v / self.r * n
-            t_avail = min(pt.motor_torque_Nm, pt.motor_power_kW * 1000.0 / w) if w > 1.0 else pt.motor_torque_Nm
+            t_avail = min(self._motor_torque_Nm, self._motor_power_W / w) if w > 1.0 else self._motor_torque_Nm
             return t_avail * n / self.r * eta, 0.0
         n = self._ratios[gear]
         w = max(v / self.r * n, self.engine.idle_w)

@@ -40,8 +40,12 @@ cdef class MaxBound:
     cdef public str attr
     cdef public double limit
 
-    @cython.locals(most=object, x=double)
+    @cython.locals(values=object, most=object, x=double)
     cpdef bint holds(self)
+
+
+@cython.locals(x=double, y=double, item=object, i=Py_ssize_t)
+cpdef double _float_max(list values)
 
 
 @cython.locals(term=object, comparison=Comparison, most=MaxBound)

@@ -7,6 +7,8 @@ values. A value keeps its Python type (a gear is an int), so results read as bef
 
 from __future__ import annotations
 
+import math
+
 
 class Reading:
     """``reading()`` -> the value now. `attr`: the attribute of `sig` (a Signals record, or a step's
@@ -95,7 +97,12 @@ class MaxBound:
         self.obj, self.attr, self.limit = obj, attr, limit
 
     def holds(self) -> bool:
-        most = max(getattr(self.obj, self.attr))
+        values = getattr(self.obj, self.attr)
+        if type(values) is list and len(values) > 0:
+            x = _float_max(values)  # a list of floats: its largest in C; NaN: max() decides
+            if x == x:
+                return x <= self.limit
+        most = max(values)
         if not isinstance(most, float):  # an int (exact against the limit, however large) or anything else
             return most <= self.limit
         x = most
@@ -103,6 +110,27 @@ class MaxBound:
 
     def __call__(self) -> bool:
         return self.holds()
+
+
+def _float_max(values: list) -> float:
+    """max(values) of a non-empty list of floats, or NaN if one is not a float or is NaN (the caller then
+    asks max() itself)."""
+    item = values[0]
+    if type(item) is not float:
+        return math.nan
+    x = item
+    if x != x:
+        return math.nan
+    for i in range(1, len(values)):
+        item = values[i]
+        if type(item) is not float:
+            return math.nan
+        y = item
+        if y > x:
+            x = y
+        elif y != y:
+            return math.nan
+    return x
 
 
 def all_hold(terms: tuple) -> bool:

@@ -132,6 +132,9 @@ class FourWheelCar:
         self._l0, self._l1, self._l2 = c0 / 4, c1 / 4, c2 / 4  # the car's own losses on the rollers, per wheel
         self.n_driven = n
         self.coupled_now_kg = self.coupled_mass_kg
+        # each wheel's own loss and service brake of the last wheel_forces_into (N; the bench's EN-1)
+        self.own_loss_N = array("d", bytes(32))
+        self.brake_N = array("d", bytes(32))
 
     # the driver robot's view is the single-body car's: same powertrain, same pedals
     @property
@@ -171,7 +174,8 @@ class FourWheelCar:
     def wheel_forces_into(self, speeds, a: float, dt: float, out, hold) -> None:
         """CAR-5: drive minus brake minus own loss at each tyre (N) into `out`, for the wheel speeds
         given, and for a standing wheel the braking force that holds it into `hold` (static friction:
-        the bench decides). Four wheels, in arrays of doubles."""
+        the bench decides); each wheel's own loss and its service brake on a turning wheel into
+        own_loss_N and brake_N. Four wheels, in arrays of doubles."""
         if len(speeds) < 4 or len(out) < 4 or len(hold) < 4:  # (indices are not checked when compiled)
             raise ValueError("four wheels: speeds, out and hold need four values each")
         inner = self.inner
@@ -190,6 +194,7 @@ class FourWheelCar:
         per = f_drive / self.n_driven
         l0, l1, l2 = self._l0, self._l1, self._l2
         brake, share, extra, b_max = inner.brake, self._brake_share, self._extra_brake, self.brake_max_N
+        own, braking = self.own_loss_N, self.brake_N
         for i in range(4):
             v = speeds[i]
             f = per if drv[i] != 0.0 else 0.0
@@ -197,10 +202,15 @@ class FourWheelCar:
             fb = b * b_max if b > 0.0 else 0.0
             if v < _STILL:  # a standing wheel: the brake holds it, up to its force
                 hold[i] = fb
+                braking[i] = 0.0
             else:
                 hold[i] = 0.0
+                braking[i] = fb
                 f -= fb
+            loss = 0.0
             if v > 0.0:
                 c0 = l0 if v >= _STILL else l0 * v / _STILL
-                f -= c0 + (l1 + l2 * v) * v
+                loss = c0 + (l1 + l2 * v) * v
+                f -= loss
+            own[i] = loss
             out[i] = f

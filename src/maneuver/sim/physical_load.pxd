@@ -5,6 +5,8 @@ from libc cimport math  # the .py's math.sin etc.: the same C functions, without
 
 from maneuver.sim.environment cimport aero_force, curve_resistance, rolling_coefficient
 
+cdef double _G, _KMH_PER_MPS
+
 
 cdef class PhysicalRoadLoad:
     cdef public object ph, vehicle, env

@@ -17,6 +17,8 @@ from maneuver.sim import environment as envm
 from maneuver.sim.environment import aero_force, curve_resistance, rolling_coefficient
 from maneuver.sim.roadload import KMH_PER_MPS
 
+_G, _KMH_PER_MPS = envm.G, KMH_PER_MPS  # the same, C doubles when compiled (physical_load.pxd): used every step
+
 if TYPE_CHECKING:  # parameter files are read, never imported, by the plant
     from maneuver.params.vehicle import Vehicle
 
@@ -96,7 +98,7 @@ class PhysicalRoadLoad:
         m = self._m
         f = aero_force(self._rho, self._cd_area, v, self._head_wind)  # aero_N, the factors current
         if v > 0.0:
-            f += self._rolling(v) / self._k_t * m * envm.G * self._cos_theta + self.drive_line_N(v)
+            f += self._rolling(v) / self._k_t * m * _G * self._cos_theta + self.drive_line_N(v)
             f += curve_resistance(m, v, self._radius, self._stiffness)
         return f + self._grade_N
 
@@ -113,7 +115,7 @@ class PhysicalRoadLoad:
     def drive_line_N(self, v: float) -> float:
         """The drive line's drag in neutral at the tyre: a constant and its rise with speed; the same on
         the road and on the rollers (the driven wheels turn it in both)."""
-        return self._drag_N + self._drag_N_per_kmh * v * KMH_PER_MPS
+        return self._drag_N + self._drag_N_per_kmh * v * _KMH_PER_MPS
 
     def car_on_rollers_estimate(self, v: float) -> float:
         """PHY-5: the driven axle's rolling resistance on the drum, and the drive-line drag."""
