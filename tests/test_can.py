@@ -123,9 +123,10 @@ def test_the_shipped_coastdown_over_can_matches_the_virtual_bench(tmp_path):
             assert x["t_measured_s"] == pytest.approx(y["t_measured_s"], rel=0.01)
     steps = round(res.duration_s / plan.timestep_s)  # the run's clock is k dt
     # the protocol's invariant, whatever the machine's load: one command a control step, and the idle
-    # one at the end; each step waited for its measurement (and a status came with it)
+    # one at the end; each step waited for its measurement, and a status came every 100 ms (its DBC
+    # cycle: every 10 commands of 10 ms) and when it changed (a few times: ready, mode, standstill)
     assert bench.frames["sent"] == steps + 1
-    assert bench.frames["received"] >= 2 * steps
+    assert steps + steps // 10 <= bench.frames["received"] <= steps + steps // 10 + 20
     out = json.loads((tmp_path / "can" / "result.json").read_text())
     assert out["bench"]["kind"] == "can" and out["bus"]["unknown"] == 0
 
@@ -162,6 +163,42 @@ def test_a_fault_on_the_bus_ends_in_the_safe_state_with_its_cause(tmp_path, faul
     assert any(e["event"] == "safe_state" for e in events)
     rows = list(csv.reader((out / "recording.csv").open()))
     assert len(rows) - 1 == data["files"]["recording_rows"] and float(rows[-1][0]) == pytest.approx(5.0, abs=0.15)
+
+
+def test_a_dyno_that_stops_sending_its_status_faults_the_bench(tmp_path):
+    """The status watchdog: measurements go on, DYNO_STATUS stops; three of its cycles later, in
+    commands and in wall time both, the run ends in the safe state with the cause."""
+    plan = plan_of(tmp_path, watchdog_ms=WATCHDOG_MS)
+    out = tmp_path / "out"
+    with peer_on_virtual_bus(plan, {"no_status": 5.0}) as (bus, peer):
+        # paced 20 times real time: the watchdog's 2 s of wall time are 40 s of the run's, within the hold
+        res, _ = run_over_can(plan, bus, out, pacer=RealTimePacer(plan.timestep_s, time_scale=20.0))
+        assert wait_for(lambda: peer.vb.true_speed_mps <= 1e-3)
+    cause = f"no DYNO_STATUS for 30 commands and {WATCHDOG_MS:g} ms (status watchdog)"
+    assert res.verdict == "aborted" and res.reason == f"bench fault: {cause}"
+    assert 5.3 < res.duration_s < 70.0
+    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    assert any(e["event"] == "abort" and cause in e["reason"] for e in events)
+    assert any(e["event"] == "safe_state" for e in events)
+
+
+def test_a_dbc_without_a_status_cycle_has_a_status_with_every_answer(tmp_path):
+    """The protocol before: a DBC whose DYNO_STATUS has no GenMsgCycleTime; the dyno answers every
+    command with a measurement and a status, and the host's status watchdog waits three commands."""
+    from maneuver.bench import can_protocol as cp
+
+    dbc = tmp_path / "old.dbc"
+    dbc.write_text("\n".join(line for line in cp.dbc_path("dyno.dbc").read_text().splitlines()
+                              if "GenMsgCycleTime" not in line) + "\n")
+    plan = plan_of(tmp_path, HOLD.replace("60 s", "5 s"))
+    link = plan.bench.can.model_copy(update={"dbc": str(dbc)})
+    plan = plan.__class__(**{**plan.__dict__, "bench": plan.bench.model_copy(update={"can": link})})
+    with peer_on_virtual_bus(plan) as (bus, peer):
+        assert peer.proto.status_cycle_s == 0.0
+        res, bench = run_over_can(plan, bus)
+    steps = round(res.duration_s / plan.timestep_s)
+    assert res.verdict == "passed" and bench._status_cmds == 3
+    assert bench.frames["received"] >= 2 * steps
 
 
 def test_without_a_ready_dyno_the_bench_does_not_start(tmp_path):
@@ -561,3 +598,13 @@ def test_dyno_sim_refuses_bad_options_clearly(args, message):
                           timeout=60)
     assert proc.returncode == 2
     assert message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_the_dyno_sim_help_names_every_fault_it_can_inject():
+    """The parser keeps its list by hand (it must not import the peer, for start-up): it names them all."""
+    from maneuver.bench.dyno_sim import FAULTS
+
+    done = subprocess.run([sys.executable, "-m", "maneuver", "dyno-sim", "--help"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    help_text = " ".join(done.stdout.split())
+    assert all(name in help_text for name in FAULTS), [n for n in FAULTS if n not in help_text]

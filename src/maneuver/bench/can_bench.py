@@ -1,9 +1,11 @@
 """The CAN bench adapter: the bench contract over a python-can bus, with the shipped DBC.
 
 Each control step sends the roller's command (speed or force, the set point, an alive counter) and
-waits for the dyno's answer: a measurement (load cell, encoder speed, its alive counter) and a status
-word. A receive watchdog stands behind every answer. Any of these faults the bench at once:
+waits for the dyno's answer: a measurement (load cell, encoder speed, its alive counter). The dyno's
+status word comes on its own cycle (the DBC's) and at once when it changes. A receive watchdog stands
+behind every answer. Any of these faults the bench at once:
 - no valid measurement within `watchdog_ms`;
+- no status for three of its cycles (status watchdog);
 - an alive counter that stops moving;
 - a status with its fault or e-stop bit;
 - a value that is NaN or outside the DBC's range;
@@ -29,6 +31,7 @@ from maneuver.params.bench import Bench as BenchParams
 
 
 MAX_MEASUREMENT_LAG = 8  # commands; a dyno answers under the last one or the one before (docs/can.md)
+STATUS_CYCLES = 3  # DYNO_STATUS cycles without one before the bench is faulted (the status watchdog)
 
 
 class CanBench(Bench):
@@ -59,6 +62,13 @@ class CanBench(Bench):
         self.faulted: str | None = None
         self.frames = {"sent": 0, "received": 0, "unknown": 0}
         self._watchdog_s = self.link.watchdog_ms / 1000.0
+        # the status watchdog: STATUS_CYCLES of the status's cycle without one, in commands and in wall
+        # time both (a host slower or faster than real time does not trip it), faults the bench
+        cycle = self.proto.status_cycle_s
+        self._status_cmds = STATUS_CYCLES * max(1, round(cycle / dt))
+        self._status_s = max(STATUS_CYCLES * cycle, self._watchdog_s)
+        self._k = self._status_k = 0  # commands sent; and when the last status came, in commands and time
+        self._status_t = 0.0
         self._alive_tx = 0
         # the set accelerations sent with each alive counter: a measurement names the command it was
         # taken under (CmdCounter), and the road model pairs its load cell with that command's (XIL-1)
@@ -98,6 +108,7 @@ class CanBench(Bench):
                 self._check_status(v)
                 if v[0]:  # Ready
                     break
+        self._heard_status()
 
     def set_gear(self, gear: int) -> None:
         self._gear = gear
@@ -172,9 +183,20 @@ class CanBench(Bench):
         if estop:
             self._fault("the dyno reports an emergency stop")
 
+    def _heard_status(self) -> None:
+        self._status_k, self._status_t = self._k, time.perf_counter()
+
+    def _status_watchdog(self) -> None:
+        """More than the status watchdog's commands since the last DYNO_STATUS: faulted if its time is
+        over too."""
+        if time.perf_counter() - self._status_t > self._status_s:
+            self._fault(f"no DYNO_STATUS for {self._status_cmds} commands and {self._status_s * 1000:g} ms "
+                        "(status watchdog)")
+
     def _exchange(self, mode: int, speed: list[float], accel: list[float], force: list[float]) -> None:
         if self.faulted is not None:
             raise BenchFault(f"bench fault: {self.faulted}")
+        self._k += 1
         try:
             if self.car is not None:  # the robot's actuators first: the dyno steps on the command
                 self._alive_robot = (self._alive_robot + 1) % cp.ALIVE_MOD
@@ -188,6 +210,8 @@ class CanBench(Bench):
         except (can.CanError, OSError) as e:
             self._fault(f"cannot send on the CAN bus: {e}")
         self._await_answers()
+        if self._k - self._status_k > self._status_cmds:
+            self._status_watchdog()
         self.load_cell_N = sum(self.cells)
         self.speed_mps = sum(self.speeds) / self.n
         self.distance_m += self.speed_mps * self.dt
@@ -208,6 +232,7 @@ class CanBench(Bench):
             tag, r, codec = kind  # only the frames this step waits for are decoded
             if tag == cp.STATUS:
                 self._check_status(codec.decode(msg.data))
+                self._heard_status()
             elif tag == cp.VEHICLE:
                 if need_vehicle and self._vehicle_state(codec.decode(msg.data)):
                     need_vehicle = False

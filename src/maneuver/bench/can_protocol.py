@@ -50,6 +50,9 @@ class Protocol:
         self.cmd = [self.db.get_message_by_name(f"HOST_CMD_{r}") for r in range(rollers)]
         self.meas = [self.db.get_message_by_name(f"DYNO_MEAS_{r}") for r in range(rollers)]
         self.status = self.db.get_message_by_name("DYNO_STATUS")
+        # its cycle (the DBC's GenMsgCycleTime): the dyno sends it that often and at once on a change;
+        # none in the DBC: with every answer (the protocol before)
+        self.status_cycle_s = (self.status.cycle_time or 0) / 1000.0
         self.robot = self.db.get_message_by_name("ROBOT_CMD")
         self.vehicle = self.db.get_message_by_name("VEHICLE_MEAS")
         self.brake_hold = self.db.get_message_by_name("BRAKE_HOLD")

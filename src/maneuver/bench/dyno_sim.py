@@ -2,9 +2,10 @@
 
 `maneuver dyno-sim` runs it as its own process, so the CAN adapter is tested against a real peer
 over a real bus. It steps its physics once per host command (so a host that is paced in real time
-paces the peer too), answers with a measurement and a status frame, and keeps its own watchdog: if
-the host falls silent for `host_timeout_ms`, or asks for an emergency stop, it ramps the rollers
-down at `emergency_decel_mps2` on its own clock and reports the fault. docs/can.md.
+paces the peer too), answers with a measurement (and with a status frame on the status's DBC cycle, or
+at once when it changes), and keeps its own watchdog: if the host falls silent for `host_timeout_ms`,
+or asks for an emergency stop, it ramps the rollers down at `emergency_decel_mps2` on its own clock and
+reports the fault. docs/can.md.
 
 Free-running (`--free-running HZ`): the peer steps its physics on its own clock instead, HZ times
 a second of wall time (times `time_scale`, to test faster than real time), each period drawn with
@@ -39,6 +40,7 @@ FAULTS = {
     "silence": "stop sending (frames lost)",
     "stall_alive": "keep sending measurements with a frozen alive counter",
     "fault_bit": "report a drive fault in DYNO_STATUS",
+    "no_status": "stop sending DYNO_STATUS (the measurements go on)",
     "nan_force": "send NaN as the load-cell force",
     "range_force": "send a load-cell force beyond the DBC's range",
     "garbage": "send a burst of random frames, some with the measurement's identifier and a wrong length",
@@ -79,6 +81,9 @@ class DynoPeer:
         self._garbage_sent = False
         self._robot = False  # a driver robot on the bus (ROBOT_CMD) works the car's actuators
         self.measured_under = 0  # the AliveCounter of the command the next measurement was taken under
+        # DYNO_STATUS goes out every status_cycle_s of the peer's time, and at once when what it says changes
+        self._status_said: tuple | None = None
+        self._status_due = 0.0
 
     def _due(self, name: str) -> bool:
         at = self.faults.get(name)
@@ -107,7 +112,17 @@ class DynoPeer:
         car = vb.car
         if car is not None and car.pt is not None:
             self._send(proto.vehicle_state(car.pt, alive))
-        self._send(proto.status_frame(True, fault, self.estop, self._top_speed() <= 1e-3, self.mode, alive))
+        self._status(fault, alive)
+
+    def _status(self, fault: int, alive: int) -> None:
+        """DYNO_STATUS if it is due (its DBC cycle) or says something new: the host hears a fault at once."""
+        said = (fault, self.estop, self._top_speed() <= 1e-3, self.mode)
+        if said == self._status_said and self.t < self._status_due - 1e-9:
+            return
+        if self.faults and self._due("no_status"):
+            return
+        self._status_said, self._status_due = said, self.t + self.proto.status_cycle_s
+        self._send(self.proto.status_frame(True, fault, self.estop, said[2], self.mode, alive))
 
     def _injected(self, cells: list[float]) -> int:
         """The faults due by now, on the reply being made (its load cells); moves the alive counter

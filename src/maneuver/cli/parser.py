@@ -145,7 +145,7 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--no-noise", action="store_true", help="switch the load cell's noise off")
     d.add_argument("--fault", action="append", default=[], metavar="NAME@SECONDS",
                    help="inject a fault at a time of the peer's clock, e.g. nan_force@5; names: "
-                        "silence, stall_alive, fault_bit, nan_force, range_force, garbage, exit")
+                        "silence, stall_alive, fault_bit, no_status, nan_force, range_force, garbage, exit")
     d.add_argument("--free-running", type=float, metavar="HZ",
                    help="step the physics on the peer's own clock, HZ times a second, not once per command")
     d.add_argument("--time-scale", type=float, default=1.0, metavar="X",
