@@ -46,6 +46,18 @@ def test_every_other_node_hears_a_frame_whole_and_no_node_hears_its_own(buses):
     assert c.recv(2.0).arbitration_id == 0x301
 
 
+def test_after_its_first_frame_a_node_sends_on_a_connected_socket_and_is_still_heard(buses):
+    """The first frame to a node goes from the sender's bound socket (the receiver learns it from the
+    address); the rest on a socket connected to that node (no path lookup a frame), in order."""
+    a, b = buses(), buses()
+    for i in range(5):
+        a.send(can.Message(arbitration_id=0x200 + i, data=bytes([i]), is_extended_id=False))
+    assert [b.recv(2.0).arbitration_id for _ in range(5)] == [0x200 + i for i in range(5)]
+    assert list(a._tx) == [str(b.path)] and str(a.path) in b._peers  # learned from the first frame
+    b.send(can.Message(arbitration_id=0x300, data=b"", is_extended_id=False))
+    assert a.recv(2.0).arbitration_id == 0x300
+
+
 def test_a_node_that_left_is_dropped_and_its_socket_removed(buses, tmp_path):
     a, b = buses(), buses()
     a.send(can.Message(arbitration_id=1, data=b"x", is_extended_id=False))
@@ -54,7 +66,7 @@ def test_a_node_that_left_is_dropped_and_its_socket_removed(buses, tmp_path):
     b.shutdown()
     assert not path.exists()
     a.send(can.Message(arbitration_id=2, data=b"y", is_extended_id=False))  # no error: as on a bus no one acks
-    assert a._peers == []
+    assert a._peers == [] and a._tx == {}  # (its connected sending socket closed with it)
     late = buses()  # a node that joins later is heard as soon as it speaks
     late.send(can.Message(arbitration_id=3, data=b"z", is_extended_id=False))
     assert a.recv(2.0).arbitration_id == 3

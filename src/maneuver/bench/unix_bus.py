@@ -7,7 +7,9 @@ node hears every frame but its own, as on a CAN bus. Why not python-can's udp_mu
 each frame in msgpack, every node hears its own frames back, and on Linux it hears every group on
 the machine; its cost per frame (about 12-25 us of CPU at each end) kept a coastdown with the peer
 in another process near 30x real time (docs/performance.md). This is the same bus semantics in a
-few system calls.
+few system calls. After its first frame to a node (from its bound socket, whose address
+introduces it), a node sends to it on a socket connected to it: the kernel looks the node's path up
+once, not every frame.
 
 A receive looks for a frame for up to SPIN_S before it sleeps (on more than one core): a peer in
 lockstep answers within tens of microseconds, and a process put to sleep and woken again costs
@@ -58,6 +60,10 @@ class UnixDatagramBus(can.BusABC):
         self._poll = select.poll()
         self._poll.register(self._sock.fileno(), select.POLLIN)
         self._peers: list[str] = []
+        # each node's sending socket, connected to it: the kernel then looks its path up once, not at every
+        # frame (a send 2.2 us instead of 3.8 here). A node learns a sender from the address of its first frame
+        # (sent from the bound socket); a connected socket's frames come without one.
+        self._tx: dict[str, socket.socket] = {}
         self._scanned = 0.0
         self.channel_info = f"unix datagram sockets in {self.folder}"
         super().__init__(channel=channel, **kwargs)
@@ -68,6 +74,7 @@ class UnixDatagramBus(can.BusABC):
             self._peers = sorted(str(p) for p in self.folder.glob("*.sock") if str(p) != own)
         except OSError:
             self._peers = []
+        self._close_tx([p for p in self._tx if p not in self._peers])
         self._scanned = time.monotonic()
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
@@ -80,14 +87,27 @@ class UnixDatagramBus(can.BusABC):
             self._scan()
         gone = []
         for peer in self._peers:
-            try:
-                self._sock.sendto(data, socket.MSG_DONTWAIT, peer)  # a node that does not read never blocks the bus
+            tx = self._tx.get(peer)
+            try:  # (a node that does not read never blocks the bus)
+                if tx is None:  # from this node's own socket, until that node has heard it once
+                    self._sock.sendto(data, socket.MSG_DONTWAIT, peer)
+                    self._tx[peer] = tx = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+                    tx.connect(peer)
+                else:
+                    tx.send(data, socket.MSG_DONTWAIT)
             except (ConnectionRefusedError, FileNotFoundError):  # that node has left the bus
                 gone.append(peer)
             except BlockingIOError:  # its queue is full (it stopped reading): the frame is lost to it alone
                 pass
         if gone:
             self._peers = [p for p in self._peers if p not in gone]
+            self._close_tx(gone)
+
+    def _close_tx(self, peers) -> None:
+        for peer in peers:
+            tx = self._tx.pop(peer, None)
+            if tx is not None:
+                tx.close()
 
     def _recv_internal(self, timeout: float | None):
         data, sender = self._take(timeout)
@@ -132,6 +152,7 @@ class UnixDatagramBus(can.BusABC):
 
     def shutdown(self) -> None:
         super().shutdown()
+        self._close_tx(list(self._tx))
         self._sock.close()
         try:
             self.path.unlink()
