@@ -7,7 +7,7 @@ CASE is `warmup` (the robot driving HWFET's first 30 s or 90 s at a 1 ms control
 the warm-up's compact car on the single-axle bench) or `mu_split` (the mu-split start on the 4x4
 bench with its hold of 8 km/h for 10 s or 40 s, at 10 ms / 1 ms); both by default. Each case runs its
 short and its long variant under callgrind, with PYTHONHASHSEED=0 (the same dictionaries, the same
-count to 0.1 %); the difference in instructions over the difference in control steps is what a control
+count to 0.1 %) and one OpenBLAS thread (callgrind would count its idle workers' spinning); the difference in instructions over the difference in control steps is what a control
 step costs, start-up and checking cancelling out. `--src DIR` runs another tree's package (an earlier
 commit in a worktree, its compiled modules built), for a before/after. `--top N` lists the N functions
 (C functions: CPython's own and the compiled modules') that take the most of a step.
@@ -76,7 +76,9 @@ CASES = {"warmup": _warmup, "mu_split": _mu_split}
 
 def _count(seq: Path, dt: float, h: float, src: Path, out: Path) -> tuple[int, int]:
     """(control steps, instructions) of one run under callgrind."""
-    env = {**os.environ, "PYTHONHASHSEED": "0", "PYTHONPATH": str(src)}
+    # one OpenBLAS thread: its idle workers spin, and callgrind counts a spinning thread's instructions
+    # (2,000-3,000 a step, by the moment's scheduling) as the run's
+    env = {**os.environ, "PYTHONHASHSEED": "0", "PYTHONPATH": str(src), "OPENBLAS_NUM_THREADS": "1"}
     proc = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, "-c", RUN,
                            str(seq), str(dt), str(h)], env=env, cwd=seq.parent, capture_output=True, text=True)
     steps = re.search(r"^steps (\d+)", proc.stdout, re.M)
