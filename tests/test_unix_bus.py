@@ -49,6 +49,8 @@ def test_every_other_node_hears_a_frame_whole_and_no_node_hears_its_own(buses):
 def test_after_its_first_frame_a_node_sends_on_a_connected_socket_and_is_still_heard(buses):
     """The first frame to a node goes from the sender's bound socket (the receiver learns it from the
     address); the rest on a socket connected to that node (no path lookup a frame), in order."""
+    import socket
+
     a, b = buses(), buses()
     for i in range(5):
         a.send(can.Message(arbitration_id=0x200 + i, data=bytes([i]), is_extended_id=False))
@@ -56,6 +58,16 @@ def test_after_its_first_frame_a_node_sends_on_a_connected_socket_and_is_still_h
     assert list(a._tx) == [str(b.path)] and str(a.path) in b._peers  # learned from the first frame
     b.send(can.Message(arbitration_id=0x300, data=b"", is_extended_id=False))
     assert a.recv(2.0).arbitration_id == 0x300
+    # a node gone, and another at its path (a path is the process and the bus object's id, which Python
+    # reuses): the connected socket is refused, the frame goes to the path again, and the newcomer hears it
+    path = b.path
+    b.shutdown()
+    newcomer = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+    newcomer.bind(str(path))
+    newcomer.settimeout(2.0)
+    a.send(can.Message(arbitration_id=0x400, data=b"", is_extended_id=False))
+    assert newcomer.recv(64)[:4] == (0x400).to_bytes(4, "little") and str(path) in a._peers
+    newcomer.close()
 
 
 def test_a_node_that_left_is_dropped_and_its_socket_removed(buses, tmp_path):

@@ -87,14 +87,8 @@ class UnixDatagramBus(can.BusABC):
             self._scan()
         gone = []
         for peer in self._peers:
-            tx = self._tx.get(peer)
             try:  # (a node that does not read never blocks the bus)
-                if tx is None:  # from this node's own socket, until that node has heard it once
-                    self._sock.sendto(data, socket.MSG_DONTWAIT, peer)
-                    self._tx[peer] = tx = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
-                    tx.connect(peer)
-                else:
-                    tx.send(data, socket.MSG_DONTWAIT)
+                self._send_to(peer, data)
             except (ConnectionRefusedError, FileNotFoundError):  # that node has left the bus
                 gone.append(peer)
             except BlockingIOError:  # its queue is full (it stopped reading): the frame is lost to it alone
@@ -102,6 +96,20 @@ class UnixDatagramBus(can.BusABC):
         if gone:
             self._peers = [p for p in self._peers if p not in gone]
             self._close_tx(gone)
+
+    def _send_to(self, peer: str, data: bytes) -> None:
+        """On the socket connected to that node; without one (or the node it was connected to gone, and
+        maybe another at its path), from this node's own socket, which introduces it, and connect."""
+        tx = self._tx.get(peer)
+        if tx is not None:
+            try:
+                tx.send(data, socket.MSG_DONTWAIT)
+                return
+            except ConnectionRefusedError:
+                self._close_tx([peer])
+        self._sock.sendto(data, socket.MSG_DONTWAIT, peer)
+        self._tx[peer] = tx = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+        tx.connect(peer)
 
     def _close_tx(self, peers) -> None:
         for peer in peers:
