@@ -166,17 +166,16 @@ def test_a_fault_on_the_bus_ends_in_the_safe_state_with_its_cause(tmp_path, faul
 
 
 def test_a_dyno_that_stops_sending_its_status_faults_the_bench(tmp_path):
-    """The status watchdog: measurements go on, DYNO_STATUS stops; three of its cycles later, in
-    commands and in wall time both, the run ends in the safe state with the cause."""
-    plan = plan_of(tmp_path, watchdog_ms=WATCHDOG_MS)
+    """The status watchdog: measurements go on, DYNO_STATUS stops at 5.0 s; three of its 100 ms cycles of
+    the run's time later (30 commands) the run ends in the safe state with the cause, unpaced as paced."""
+    plan = plan_of(tmp_path)
     out = tmp_path / "out"
     with peer_on_virtual_bus(plan, {"no_status": 5.0}) as (bus, peer):
-        # paced 20 times real time: the watchdog's 2 s of wall time are 40 s of the run's, within the hold
-        res, _ = run_over_can(plan, bus, out, pacer=RealTimePacer(plan.timestep_s, time_scale=20.0))
+        res, _ = run_over_can(plan, bus, out)
         assert wait_for(lambda: peer.vb.true_speed_mps <= 1e-3)
-    cause = f"no DYNO_STATUS for 30 commands and {WATCHDOG_MS:g} ms (status watchdog)"
+    cause = "no DYNO_STATUS for 30 commands, 300 ms of the run (status watchdog)"
     assert res.verdict == "aborted" and res.reason == f"bench fault: {cause}"
-    assert 5.3 < res.duration_s < 70.0
+    assert 5.3 - 0.1 < res.duration_s <= 5.3 + 2 * plan.timestep_s  # the last status came 0-100 ms before 5.0 s
     events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
     assert any(e["event"] == "abort" and cause in e["reason"] for e in events)
     assert any(e["event"] == "safe_state" for e in events)

@@ -267,6 +267,32 @@ def test_a_load_cell_rounds_as_python_rounds():
         cell.read(math.nan)
 
 
+@pytest.mark.skipif(not hot_loop.is_compiled("maneuver.sim.car"), reason="interpreted: Python checks every index")
+def test_the_arrays_the_compiled_step_indexes_unchecked_cannot_be_replaced():
+    """The car's, the 4x4 rollers' and the single roller's arrays, indexed without bounds checks when
+    compiled, are readonly: a Python caller cannot swap in a shorter one (a crash, where the interpreted
+    code raises IndexError)."""
+    from array import array
+
+    from maneuver.bench.load_cell import LoadCell
+    from maneuver.bench.virtual import Roller
+    from maneuver.bench.virtual4 import Rollers
+    from maneuver.params.bench import LoadCell as LoadCellParams
+    from maneuver.params.vehicle import load_vehicle
+    from maneuver.sim.car import FourWheelCar
+
+    car = FourWheelCar(load_vehicle(VEHICLES / "awd_suv_ev.toml"))
+    cell = LoadCell(LoadCellParams(noise_N=0.0, resolution_N=0.1, range_N=9000.0), None, noise=False)
+    rollers = Rollers([[0], [1], [2], [3]], [0, 1, 2, 3], [True] * 4, 1000.0, 0.0, 0.0, 0.0, 1.0, 1.0, 9000.0,
+                      [cell] * 4)
+    roller = Roller(1000.0, 0.0, 0.0, 0.0, 1.0, 1.0, 9000.0, 1, cell)
+    for obj, names in ((car, ("own_loss_N", "brake_N")), (rollers, ("v", "tyre", "hold", "g_wheels", "n")),
+                       (roller, ("history", "hn", "hi"))):
+        for name in names:
+            with pytest.raises(AttributeError, match="not writable"):
+                setattr(obj, name, array("d", [0.0]) if name not in ("n", "hn", "hi") else 99)
+
+
 def test_the_signal_record_holds_every_live_signal_compiled_or_not():
     """record/signals.py compiled is a C struct (signals.pxd): each live signal a sequence can name has
     its slot there, a float one reads back as a float and a gear as an int, and a misspelt name is

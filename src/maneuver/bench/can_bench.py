@@ -62,13 +62,12 @@ class CanBench(Bench):
         self.faulted: str | None = None
         self.frames = {"sent": 0, "received": 0, "unknown": 0}
         self._watchdog_s = self.link.watchdog_ms / 1000.0
-        # the status watchdog: STATUS_CYCLES of the status's cycle without one, in commands and in wall
-        # time both (a host slower or faster than real time does not trip it), faults the bench
-        cycle = self.proto.status_cycle_s
-        self._status_cmds = STATUS_CYCLES * max(1, round(cycle / dt))
-        self._status_s = max(STATUS_CYCLES * cycle, self._watchdog_s)
-        self._k = self._status_k = 0  # commands sent; and when the last status came, in commands and time
-        self._status_t = 0.0
+        # the status watchdog: STATUS_CYCLES of the status's cycle of the run's time (commands) without one
+        # faults the bench. The run's time, not the wall clock's: a dyno in lockstep lives in it, a real one
+        # paced in real time lives in both, and an unpaced host would otherwise send thousands of commands
+        # before the wall clock's 300 ms were over
+        self._status_cmds = STATUS_CYCLES * max(1, round(self.proto.status_cycle_s / dt))
+        self._k = self._status_k = 0  # commands sent; when the last status came
         self._alive_tx = 0
         # the set accelerations sent with each alive counter: a measurement names the command it was
         # taken under (CmdCounter), and the road model pairs its load cell with that command's (XIL-1)
@@ -184,14 +183,7 @@ class CanBench(Bench):
             self._fault("the dyno reports an emergency stop")
 
     def _heard_status(self) -> None:
-        self._status_k, self._status_t = self._k, time.perf_counter()
-
-    def _status_watchdog(self) -> None:
-        """More than the status watchdog's commands since the last DYNO_STATUS: faulted if its time is
-        over too."""
-        if time.perf_counter() - self._status_t > self._status_s:
-            self._fault(f"no DYNO_STATUS for {self._status_cmds} commands and {self._status_s * 1000:g} ms "
-                        "(status watchdog)")
+        self._status_k = self._k
 
     def _exchange(self, mode: int, speed: list[float], accel: list[float], force: list[float]) -> None:
         if self.faulted is not None:
@@ -211,7 +203,8 @@ class CanBench(Bench):
             self._fault(f"cannot send on the CAN bus: {e}")
         self._await_answers()
         if self._k - self._status_k > self._status_cmds:
-            self._status_watchdog()
+            n = self._status_cmds
+            self._fault(f"no DYNO_STATUS for {n} commands, {n * self.dt * 1000:g} ms of the run (status watchdog)")
         self.load_cell_N = sum(self.cells)
         self.speed_mps = sum(self.speeds) / self.n
         self.distance_m += self.speed_mps * self.dt

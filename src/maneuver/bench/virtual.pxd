@@ -12,8 +12,8 @@ cdef class Roller:
     cdef public double m_roller, p0, p1, p2, kp, ki, f_max, c0, c1, c2
     cdef public LoadCell cell
     cdef public double v, v_prev, sp_prev, a, integ, speed_mps, load_cell_N, distance_m
-    cdef public double[::1] history
-    cdef public Py_ssize_t hn, hi
+    cdef readonly double[::1] history  # (readonly: indexed unchecked, hn long)
+    cdef readonly Py_ssize_t hn, hi  # (readonly: history's length and index)
     cdef public bint saturated
     cdef public long saturated_steps
     cdef public int n  # physics steps a control period, of h s; the car (or None) and the ledger (period)

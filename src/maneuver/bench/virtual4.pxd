@@ -8,9 +8,10 @@ from maneuver.sim.energy cimport PlantEnergy
 
 
 cdef class Rollers:
-    cdef public Py_ssize_t n
-    cdef public double[::1] v, v_prev, a, integ, sp_prev, set_v, set_a, f_m, wheel_v, tyre, hold
-    cdef public int[::1] roller_of, g_first, g_n, g_wheels, g_driven
+    cdef readonly Py_ssize_t n  # (readonly: the arrays' length)
+    # (readonly: indexed unchecked; the layout's lengths, set by __init__)
+    cdef readonly double[::1] v, v_prev, a, integ, sp_prev, set_v, set_a, f_m, wheel_v, tyre, hold
+    cdef readonly int[::1] roller_of, g_first, g_n, g_wheels, g_driven
     cdef public double m_roller, p0, p1, p2, kp, ki, f_max
     cdef public double e_tractive, e_rollers, e_robot_brake, e_car_on_rollers, e_bench_parasitic, e_kinetic
     cdef public list load_cells, encoder, cells

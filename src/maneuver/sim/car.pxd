@@ -22,7 +22,7 @@ cdef class FourWheelCar:
     cdef public CarOnRollers inner
     cdef public double wheel_mass_kg, coupled_mass_kg, brake_max_N, coupled_now_kg
     cdef public int n_driven
-    cdef public double[::1] own_loss_N, brake_N
+    cdef readonly double[::1] own_loss_N, brake_N  # (readonly: the car's own, four long)
     cdef double[::1] _driven, _brake_share, _extra_brake
     cdef double _l0, _l1, _l2
 
