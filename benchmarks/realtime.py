@@ -8,7 +8,8 @@ Three configurations: the default (10 ms control step, physics integrated at the
 process, so the peak resident memory (ru_maxrss) is that run's alone. A bare Python loop of a 1-D
 vehicle is timed first, as a reference for how fast this machine is at the moment (it varies). The real-time factor is simulated seconds per wall second of Runner.run() (parse, check and
 imports excluded; the recording and event log are written to a temporary folder, as in a real run).
-A second sequence that holds a speed for 2 h shows whether memory grows with run length.
+A hold of 5 min and of 2 h, on the single-axle bench and on the 4x4 one, shows whether memory grows
+with run length.
 """
 
 from __future__ import annotations
@@ -89,14 +90,16 @@ def main() -> None:
         print(f"{step * 1000:>6g}ms {phys * 1000:>6g}ms {r['sim_s']:>8.1f} {r['steps']:>10d} {r['rtf']:>12.0f} "
               f"{us:>13.2f} {r['peak_rss_MiB']:>9.1f} {r['verdict']}")
     with tempfile.TemporaryDirectory() as d:
-        print("memory against run length (1 ms physics step, hold 80 km/h):")
-        for minutes in (5, 120):
-            p = Path(d) / f"hold_{minutes}.mnv"
-            p.write_text(f'vehicle "{ROOT}/vehicles/sedan_1600.toml"\nstep hold:\n'
-                         f"    hold 80 km/h for {minutes} min\n")
-            r = measure(p, 0.01, 0.001, 1)
-            print(f"  {minutes:>4} min: {r['steps']:>9d} steps, peak {r['peak_rss_MiB']:.1f} MiB, "
-                  f"{r['rtf']:.0f}x real time")
+        for what, head in (("the sedan, hold 80 km/h", f'vehicle "{ROOT}/vehicles/sedan_1600.toml"\n'),
+                           ("the 4x4 bench, the SUV, hold 80 km/h",
+                            f'vehicle "{ROOT}/vehicles/awd_suv_ev.toml"\nbench awd_4x4\n')):
+            print(f"memory against run length (1 ms physics step, {what}):")
+            for minutes in (5, 120):
+                p = Path(d) / f"hold_{minutes}.mnv"
+                p.write_text(f"{head}step hold:\n    hold 80 km/h for {minutes} min\n")
+                r = measure(p, 0.01, 0.001, 1)
+                print(f"  {minutes:>4} min: {r['steps']:>9d} steps, peak {r['peak_rss_MiB']:.1f} MiB, "
+                      f"{r['rtf']:.0f}x real time")
 
 
 if __name__ == "__main__":
