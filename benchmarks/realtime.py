@@ -92,7 +92,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         for what, head in (("the sedan, hold 80 km/h", f'vehicle "{ROOT}/vehicles/sedan_1600.toml"\n'),
                            ("the 4x4 bench, the SUV, hold 80 km/h",
-                            f'vehicle "{ROOT}/vehicles/awd_suv_ev.toml"\nbench awd_4x4\n')):
+                            f'vehicle "{ROOT}/vehicles/awd_suv_ev.toml"\nbench awd_4x4\nroad load physical\n')):
             print(f"memory against run length (1 ms physics step, {what}):")
             for minutes in (5, 120):
                 p = Path(d) / f"hold_{minutes}.mnv"
