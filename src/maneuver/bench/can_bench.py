@@ -66,7 +66,8 @@ class CanBench(Bench):
         # faults the bench. The run's time, not the wall clock's: a dyno in lockstep lives in it, a real one
         # paced in real time lives in both, and an unpaced host would otherwise send thousands of commands
         # before the wall clock's 300 ms were over
-        self._status_cmds = STATUS_CYCLES * max(1, round(self.proto.status_cycle_s / dt))
+        # (commands a cycle rounded up: never less than three cycles, whatever the timestep)
+        self._status_cmds = STATUS_CYCLES * max(1, math.ceil(self.proto.status_cycle_s / dt - 1e-9))
         self._k = self._status_k = 0  # commands sent; when the last status came
         self._alive_tx = 0
         # the set accelerations sent with each alive counter: a measurement names the command it was
