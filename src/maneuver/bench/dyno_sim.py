@@ -116,13 +116,14 @@ class DynoPeer:
 
     def _status(self, fault: int, alive: int) -> None:
         """DYNO_STATUS if it is due (its DBC cycle) or says something new: the host hears a fault at once."""
-        said = (fault, self.estop, self._top_speed() <= 1e-3, self.mode)
+        standstill = self._top_speed() <= 1e-3
+        said = (fault, self.estop, standstill, self.mode)
         if said == self._status_said and self.t < self._status_due - 1e-9:
             return
         if self.faults and self._due("no_status"):
             return
         self._status_said, self._status_due = said, self.t + self.proto.status_cycle_s
-        self._send(self.proto.status_frame(True, fault, self.estop, said[2], self.mode, alive))
+        self._send(self.proto.status_frame(True, fault, self.estop, standstill, self.mode, alive))
 
     def _injected(self, cells: list[float]) -> int:
         """The faults due by now, on the reply being made (its load cells); moves the alive counter

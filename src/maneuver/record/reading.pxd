@@ -40,7 +40,7 @@ cdef class MaxBound:
     cdef public str attr
     cdef public double limit
 
-    @cython.locals(values=object, most=object, x=double)
+    @cython.locals(values=object, x=double)
     cpdef bint holds(self)
 
 

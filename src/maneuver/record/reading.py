@@ -90,8 +90,8 @@ class Bound(Comparison):
 
 class MaxBound:
     """``bound()`` -> whether the largest of a sequence (a per-wheel bench's roller speeds, the
-    attribute `attr` of `obj`) is at most `limit` (a float): in C doubles when compiled where the
-    largest is a float, as Python compares for anything else."""
+    attribute `attr` of `obj`) is at most `limit` (a float): the largest of a list of floats found and
+    compared in C doubles when compiled, of anything else by max() and Python's comparison."""
 
     def __init__(self, obj, attr: str, limit: float):
         self.obj, self.attr, self.limit = obj, attr, limit
@@ -102,11 +102,7 @@ class MaxBound:
             x = _float_max(values)  # a list of floats: its largest in C; NaN: max() decides
             if x == x:
                 return x <= self.limit
-        most = max(values)
-        if not isinstance(most, float):  # an int (exact against the limit, however large) or anything else
-            return most <= self.limit
-        x = most
-        return x <= self.limit
+        return max(values) <= self.limit  # (an int exact against the limit, however large)
 
     def __call__(self) -> bool:
         return self.holds()
